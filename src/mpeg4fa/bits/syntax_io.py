@@ -117,8 +117,8 @@ class SyntaxReader(SyntaxIO):
         if start % 8 == 0:
             got = self.bits.data[start // 8 : start // 8 + length]
             self.bits.seek(start + 8 * length)
-        else:
-            got = bytes(self.bits.read_u(8) for _ in range(length))
+        else:  # all the bits at once (the count was checked above)
+            got = self.bits.read_u(8 * length).to_bytes(length, "big")
         self.record(start, 8 * length, name, repr(got)[2:-1] if len(got) <= 64 else f"{len(got)} bytes")
         return got
 

@@ -305,9 +305,8 @@ def _packets(index: int, config: SLConfigDescriptor, body: bytes, au: AccessUnit
         last = len(body) - pos <= room
         chunk = body[pos : pos + room]
         pos += len(chunk)
-        out.append(
-            _PACKET.build({"index": index, "payload": _sl_header(config, first, last, au, seq) + chunk})
-        )
+        payload = _sl_header(config, first, last, au, seq) + chunk  # at most 255 bytes by the room above
+        out.append(bytes((index, len(payload))) + payload)  # _PACKET, without construct's per-call cost
         first = False
         if last:
             return b"".join(out)
@@ -351,6 +350,7 @@ class FlexMuxWriter:
         self._out = out
         self._flush = flush
         self._streams = by_kind
+        self._sl = {kind: s.sl_config() for kind, s in by_kind.items()}  # built once, used per unit
         self._seq = {kind: 0 for kind in by_kind}
         self._last_dts: dict[str, int] = {}
         self._last_time: Fraction | None = None
@@ -426,16 +426,16 @@ class FlexMuxWriter:
         self._last_time = unit.dts_seconds
         parts = []
         if unit.duration != stream.default_duration:
-            parts.append(
-                self._control(
-                    _CONTROL.build(
-                        {"type": _MSG_DURATION, "body": {"index": stream.index, "duration": unit.duration}}
-                    )
+            if 0 <= unit.duration < 1 << 32:  # _CONTROL's duration message, built by hand (one per unit)
+                message = bytes((_MSG_DURATION, stream.index)) + unit.duration.to_bytes(4, "big")
+            else:
+                message = _CONTROL.build(
+                    {"type": _MSG_DURATION, "body": {"index": stream.index, "duration": unit.duration}}
                 )
-            )
+            parts.append(self._control(message))
         seq = self._seq[au.stream]
         self._seq[au.stream] = (seq + 1) % (1 << AU_SEQ_NUM_LENGTH)
-        parts.append(_packets(stream.index, stream.sl_config(), unit.payload, unit, seq))
+        parts.append(_packets(stream.index, self._sl[au.stream], unit.payload, unit, seq))
         self._emit(b"".join(parts))
 
     def close(self) -> None:

@@ -25,8 +25,8 @@ from ..table.fap_table import FapTable
 from ..timing.timeline import Timeline
 from .params import USER_DATA_KEY, VttsParams
 
-__all__ = ["VttsOptions", "Encoded", "encode_script", "encode_table", "split_fba", "join_fba", "mp4_bytes",
-           "write_flexmux_stream", "flexmux_bytes", "FBA_END_CODE"]
+__all__ = ["VttsOptions", "Encoded", "encode_script", "encode_table", "split_fba", "split_encoded", "join_fba",
+           "mp4_bytes", "write_flexmux_stream", "flexmux_bytes", "FBA_END_CODE"]
 
 FBA_OBJECT_START = b"\x00\x00\x01\xba"
 FBA_PLANE_START = b"\x00\x00\x01\xbb"
@@ -99,8 +99,35 @@ def join_fba(config: bytes, payloads: list[bytes]) -> bytes:
     return config + b"".join(payloads) + FBA_END_CODE
 
 
+def split_encoded(result: EncodeResult) -> tuple[bytes, list[tuple[bytes, int, int, bool]]]:
+    """:func:`split_fba` of a stream the encoder has just made, from where it put the planes (no decode).
+
+    Raises:
+        UsageError: as :func:`split_fba`.
+    """
+    data, params = result.data, result.params
+    if len(result.plane_bits) != len(params.plane_frames):
+        return split_fba(data)
+    if not all(params.plane_start_codes):
+        raise UsageError("FBA carriage needs a plane start code on every plane (plane_start_codes='all')")
+    starts = []
+    for index, bit in enumerate(result.plane_bits):
+        at = bit // 8 + 1  # the stuffing before a start code is 1..8 bits and ends on a byte boundary
+        if data[at: at + 4] != FBA_PLANE_START:
+            raise UsageError(f"no plane start code where plane {index} begins (byte {at})")
+        starts.append(at)
+    if not data.endswith(FBA_END_CODE):
+        raise UsageError("the FBA stream does not end with visual_object_sequence_end_code")
+    first = data.find(FBA_OBJECT_START)
+    bounds = [first] + starts[1:] + [len(data) - len(FBA_END_CODE)]
+    frames = [*params.plane_frames, params.num_frames]
+    units = [(data[bounds[i]: bounds[i + 1]], frames[i], frames[i + 1] - frames[i], params.intra[i])
+             for i in range(len(starts))]
+    return data[:first], units
+
+
 def _fba_units(result: EncodeResult, fps: Fraction) -> tuple[bytes, tuple[AccessUnit, ...]]:
-    config, parts = split_fba(result.data)
+    config, parts = split_encoded(result)
     tick = Fraction(fps.denominator, fps.numerator)
     units = tuple(AccessUnit("fba", frame, frame, frames, tick, intra, payload)
                   for payload, frame, frames, intra in parts)

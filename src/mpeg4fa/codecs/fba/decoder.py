@@ -17,7 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Literal, NamedTuple, NoReturn
+from typing import Any, Literal, NamedTuple, NoReturn
 
 import numpy as np
 
@@ -192,8 +192,7 @@ class _Decoder:
         self.next_frame = 0
         self.first_time_code: tuple[int, int] | None = None  # (frame, seconds)
         self.partial_mask_type = 0  # the first fap_mask_type 1 or 2 seen
-        self._fast_run: tuple[object, tuple[tuple[int, int, int, tuple[int, int] | None], ...],
-                              tuple[tuple[int, int, int], ...]] | None = None  # see _fast_tables
+        self._fast_run: tuple[object, list[list[Any]], list[list[int]]] | None = None  # see _fast_tables
 
     # -- stream level -----------------------------------------------------------------------------------
     def run(self) -> None:
@@ -377,8 +376,7 @@ class _Decoder:
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
         return True
 
-    def _fast_tables(self) -> tuple[object, tuple[tuple[int, int, int, tuple[int, int] | None], ...],
-                                    tuple[tuple[int, int, int], ...]]:
+    def _fast_tables(self) -> tuple[object, list[list[Any]], list[list[int]]]:
         """Per run of P planes: (column, multiplier, level offset x multiplier[, select bounds]) per symbol.
 
         A symbol s of a column with range minimum m and step k reconstructs to recon + (s + m) k; keyed on
@@ -387,8 +385,10 @@ class _Decoder:
         st = self.st
         layout = st.layout
         mins = [*st.viseme_p[1], *st.expression_p[1]] if layout.viseme_cols else list(st.expression_p[1])
-        high = tuple((col, mult, m * mult, bounds) for (col, mult, bounds), m in zip(layout.p_high, mins))
-        low = tuple((col, mult, m * mult) for col, mult, m in zip(layout.low_cols, layout.low_mults, st.low_p_min))
+        # Lists, not tuples: tuples of a few items are kept on Python's free lists when released, which a
+        # long stream would fill at every I plane.
+        high = [[col, mult, m * mult, bounds] for (col, mult, bounds), m in zip(layout.p_high, mins)]
+        low = [[col, mult, m * mult] for col, mult, m in zip(layout.low_cols, layout.low_mults, st.low_p_min)]
         self._fast_run = (st.low_p_min, high, low)
         return self._fast_run
 

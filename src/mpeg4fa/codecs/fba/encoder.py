@@ -72,6 +72,7 @@ class EncodeResult:
     planes: int
     intra_planes: int
     symbols: int  # arithmetic-coded symbols
+    plane_bits: tuple[int, ...] = ()  # where each plane starts in ``data`` (bit offset, stuffing included)
 
 
 def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) -> InputError:
@@ -442,7 +443,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra)
         for p in planes
     ]
-    data = _assemble(payloads, starts, options)
+    boundaries: list[int] = []
+    data = _assemble(payloads, starts, options, boundaries)
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
@@ -459,7 +461,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         if any(_has_partial_group(p.layout.mask) for p in planes)
         else 1,
     )
-    return EncodeResult(data, params, len(planes), sum(p.is_intra for p in planes), symbols)
+    return EncodeResult(data, params, len(planes), sum(p.is_intra for p in planes), symbols, tuple(boundaries))
 
 
 def encode(
@@ -483,8 +485,10 @@ def encode(
     return encode_stream(table, options, pattern, source).data
 
 
-def _assemble(payloads: list[tuple[int, int]], starts: list[bool], options: EncoderOptions) -> bytes:
-    """Headers, planes with the chosen start codes, end code.
+def _assemble(
+    payloads: list[tuple[int, int]], starts: list[bool], options: EncoderOptions, plane_bits: list[int] | None = None
+) -> bytes:
+    """Headers, planes with the chosen start codes, end code (``plane_bits`` receives where each plane starts).
 
     A plane without a start code whose first bits would read as a start-code prefix at the decoder's
     byte-aligned check gets a start code after all (the syntax allows one before any plane).
@@ -515,6 +519,8 @@ def _assemble(payloads: list[tuple[int, int]], starts: list[bool], options: Enco
             i for i, pos in enumerate(boundaries) if not starts[i] and _looks_like_start_code(data, pos)
         ]
         if not emulated:
+            if plane_bits is not None:
+                plane_bits[:] = boundaries
             return data
         starts[emulated[0]] = True
 

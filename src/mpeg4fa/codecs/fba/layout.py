@@ -47,7 +47,21 @@ class Layout:
     low_mults: tuple[int, ...] = field(default=(), compare=False, repr=False)
 
 
+_LAYOUTS: dict[tuple[tuple[bool, ...], int], Layout] = {}
+
+
 def layout_for(mask: Sequence[bool], fap_quant: int) -> Layout:
+    """The layout of a run of planes with this mask (68 FAPs) and fap_quant (cached: one per I plane)."""
+    key = (tuple(bool(m) for m in mask[:NUM_FAPS]), fap_quant)
+    layout = _LAYOUTS.get(key)
+    if layout is None:
+        layout = _make_layout(mask, fap_quant)
+        if len(_LAYOUTS) < 1024:
+            _LAYOUTS[key] = layout
+    return layout
+
+
+def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
     viseme_cols = (0, 1, 2) if mask[0] else ()
     expression_cols = (4, 5, 6, 7) if mask[1] else ()
     low = tuple(n for n in LOW_LEVEL_FAPS if mask[n - 1])

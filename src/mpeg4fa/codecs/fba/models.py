@@ -95,6 +95,7 @@ def _uniform_tree(n: int) -> list[int]:
     return list(template)
 
 
+_STEPS: dict[int, tuple[int, ...]] = {}
 _SENTINEL = 1 << 40  # larger than any total, so the descent never steps past the last symbol
 
 
@@ -122,8 +123,13 @@ class FenwickModel:
         self.total = n  # == cumul[0]
         self.freq = [1] * n
         self.tree = _uniform_tree(n)
-        top = 1 << (n.bit_length() - 1)
-        self.steps = tuple(top >> k for k in range(top.bit_length()))  # top, top/2, ..., 1
+        steps = _STEPS.get(n)
+        if steps is None:
+            top = 1 << (n.bit_length() - 1)
+            steps = tuple(top >> k for k in range(top.bit_length()))  # top, top/2, ..., 1
+            if len(_STEPS) < 4096:
+                _STEPS[n] = steps  # shared: a decoder makes new models at every I plane
+        self.steps = steps
         self.hit = -1
         self.hit_below = 0
         self.pend = 0

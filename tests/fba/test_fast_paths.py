@@ -1,0 +1,231 @@
+"""The codec's fast paths against the plain reference implementations they replace.
+
+P planes are quantised, written and read without the generic syntax machinery (encoder.FAST_P_PLANES,
+decoder.FAST_P_PLANES), and the adaptive models skip their Fenwick tree while a symbol repeats.  Every
+output must equal the reference's bit for bit, errors included (message, bit offset, syntax path).
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mpeg4fa.bits import BitWriter
+from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream, reconstruct
+from mpeg4fa.codecs.fba import decoder as fba_decoder
+from mpeg4fa.codecs.fba import encoder as fba_encoder
+from mpeg4fa.codecs.fba.arith import ArithEncoder, decode_segment, encode_segment
+from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
+from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
+from mpeg4fa.codecs.fba.layout import ReconstructionError, apply_levels, apply_p_levels, layout_for
+from mpeg4fa.codecs.fba.models import FenwickModel, PlainModel
+from mpeg4fa.errors import InputError, UsageError
+from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.vtts.encoder import split_encoded, split_fba
+
+from .fba_strategies import encoder_options, fba_tables
+
+
+@contextmanager
+def reference_paths() -> Iterator[None]:
+    saved = fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES
+    fba_encoder.FAST_P_PLANES = fba_decoder.FAST_P_PLANES = False
+    try:
+        yield
+    finally:
+        fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES = saved
+
+
+def outcome(fn: Callable[[], Any]) -> Any:
+    """What ``fn`` gives: its value, or its error as (type, message, bit, path)."""
+    try:
+        return fn()
+    except (InputError, UsageError) as e:
+        return type(e).__name__, str(e), getattr(e, "bit", None), tuple(getattr(e, "path", None) or ())
+
+
+def decoded(data: bytes, **kwargs: Any) -> Any:
+    def run() -> Any:
+        r = decode(data, **kwargs)
+        return r.table, r.params, r.planes, r.lost, r.warnings, r.header
+
+    return outcome(run)
+
+
+def both(fn: Callable[[], Any]) -> tuple[Any, Any]:
+    fast = outcome(fn)
+    with reference_paths():
+        ref = outcome(fn)
+    return fast, ref
+
+
+@settings(max_examples=150, deadline=None)
+@given(fba_tables(max_frames=40), encoder_options)
+def test_encoder_fast_path_writes_the_reference_bytes(table: Any, options: EncoderOptions) -> None:
+    fast, ref = both(lambda: encode_stream(table, options))
+    assert fast == ref
+    if not isinstance(fast, tuple):
+        params = fast.params
+        fast_p, ref_p = both(lambda: encode_stream(table, options, pattern=params).data)
+        assert fast_p == ref_p
+        fast_r, ref_r = both(lambda: reconstruct(table, params))
+        assert fast_r == ref_r
+
+
+@settings(max_examples=150, deadline=None)
+@given(fba_tables(max_frames=40), encoder_options, st.sampled_from(("hold", "drop")), st.booleans())
+def test_decoder_fast_path_reads_what_the_reference_reads(
+    table: Any, options: EncoderOptions, unsent: str, lr_copy: bool
+) -> None:
+    data = encode_stream(table, options).data
+    fast, ref = both(lambda: decoded(data, unsent=unsent, lr_copy=lr_copy))
+    assert fast == ref
+
+
+@settings(max_examples=120, deadline=None)
+@given(fba_tables(max_frames=30), encoder_options, st.integers(0, 2**32 - 1), st.booleans())
+def test_decoder_fast_path_fails_like_the_reference(
+    table: Any, options: EncoderOptions, seed: int, resync: bool
+) -> None:
+    data = bytearray(encode_stream(table, options).data)
+    rng = random.Random(seed)
+    if rng.random() < 0.5:
+        for _ in range(rng.randint(1, 4)):
+            data[rng.randrange(len(data))] ^= 1 << rng.randrange(8)
+        bad = bytes(data)
+    else:
+        bad = bytes(data[: rng.randrange(len(data) + 1)])
+    fast, ref = both(lambda: decoded(bad, resync=resync))
+    assert fast == ref
+
+
+def _vtts_like_table(seed: int, n: int = 30) -> FapTable:
+    """Visemes, an expression and a few low-level FAPs wandering: the planes the fast paths take."""
+    rng = np.random.default_rng(seed)
+    mask = np.zeros((n, 68), bool)
+    mask[:, [0, 1, 2, 18, 19, 30, 47]] = True
+    values = np.zeros((n, 76), np.int64)
+    values[:, 0], values[:, 1] = rng.integers(0, 15, n), rng.integers(0, 15, n)
+    values[:, 2], values[:, 4], values[:, 5] = rng.integers(0, 64, n), rng.integers(0, 7, n), rng.integers(0, 64, n)
+    for c in (10, 11, 28, 29, 40, 57):
+        values[:, c] = np.cumsum(rng.integers(-40, 41, n))
+    return FapTable(25, mask, values)
+
+
+def test_every_truncation_and_bit_flip_of_one_stream() -> None:
+    for seed in range(3):
+        data = encode_stream(_vtts_like_table(seed), EncoderOptions(plane_start_codes="all")).data
+        for cut in range(0, len(data) + 1, 3):
+            fast, ref = both(lambda: decoded(data[:cut], resync=True))
+            assert fast == ref
+        for bit in range(0, len(data) * 8, 7):
+            bad = bytearray(data)
+            bad[bit >> 3] ^= 0x80 >> (bit & 7)
+            fast, ref = both(lambda: decoded(bytes(bad)))
+            assert fast == ref
+
+
+@settings(max_examples=60, deadline=None)
+@given(fba_tables(max_frames=30))
+def test_incremental_decoder_fast_path(table: Any) -> None:
+    data = encode_stream(table, EncoderOptions(plane_start_codes="all")).data
+    config, units = split_fba(data)
+
+    def run() -> list[Any]:
+        dec = IncrementalDecoder(config)
+        return [dec.push(payload, k) for k, (payload, *_rest) in enumerate(units)]
+
+    fast, ref = both(run)
+    assert fast == ref
+
+
+@settings(max_examples=80, deadline=None)
+@given(fba_tables(max_frames=40), encoder_options)
+def test_splitting_by_the_encoders_plane_offsets_equals_splitting_by_decoding(
+    table: FapTable, options: EncoderOptions
+) -> None:
+    from dataclasses import replace
+
+    carriage = replace(options, header="vos", plane_start_codes="all")
+    result = encode_stream(table, carriage)
+    assert split_encoded(result) == split_fba(result.data)
+
+
+def test_incremental_decoder_keeps_no_plane_history() -> None:
+    table = _vtts_like_table(7, n=400)
+    config, units = split_fba(encode_stream(table, EncoderOptions(plane_start_codes="all")).data)
+    dec = IncrementalDecoder(config)
+    frames = sum(dec.push(payload, k).num_frames for k, (payload, *_rest) in enumerate(units))
+    assert frames == table.num_frames
+    assert dec._dec.infos == [] and dec._dec.infos_dropped == len(units)
+    assert len(dec._dec.rows.values) == 1
+
+
+def test_apply_p_levels_matches_apply_levels() -> None:
+    rng = random.Random(9)
+    for _ in range(300):
+        mask = [rng.random() < 0.4 for _ in range(68)]
+        layout = layout_for(mask, rng.choice([0, 1, 2, 7]))
+        recon = [rng.randrange(-5, 6) for _ in range(76)]
+        recon[0], recon[1], recon[4], recon[6] = rng.randrange(15), rng.randrange(15), rng.randrange(7), rng.randrange(7)
+        viseme = [rng.randrange(-16, 17) for _ in layout.viseme_cols]
+        expression = [rng.randrange(-8, 9) for _ in layout.expression_cols]
+        faps = [rng.choice([rng.randrange(-3, 4), 2**31 // max(s, 1)]) for s in layout.low_steps]
+        defs = (rng.randrange(2), rng.randrange(2), rng.randrange(2))
+        a, b = list(recon), list(recon)
+        errors = []
+        for fn, state in ((apply_p_levels, a), (lambda *args: apply_levels(args[0], False, *args[1:]), b)):
+            try:
+                fn(layout, viseme, expression, defs, faps, state)
+                errors.append(None)
+            except ReconstructionError as e:
+                errors.append((str(e), e.column))
+        assert errors[0] == errors[1]
+        assert a == b
+
+
+def test_layouts_are_shared_and_equal_to_fresh_ones() -> None:
+    mask = [i % 3 == 0 for i in range(68)]
+    first, again = layout_for(mask, 2), layout_for(list(mask), 2)
+    assert first is again
+    assert layout_for(mask, 3) is not first
+    assert first.low_mults == tuple(s or 1 for s in first.low_steps)
+
+
+@pytest.mark.parametrize("n", [1, 2, 13, 127, 721])
+def test_repeat_cache_through_halvings_matches_the_plain_model(n: int) -> None:
+    """Long runs of one symbol (the cache), switches, and totals reaching MAX_FREQUENCY (halving)."""
+    rng = random.Random(n)
+    symbols: list[int] = []
+    while len(symbols) < 3 * MAX_FREQUENCY:
+        symbols += [rng.randrange(n)] * rng.choice([1, 1, 2, 5, 40, 400])
+    fast = [FenwickModel(n)]
+    plain = PlainModel(n)
+    ref = BitWriter()
+    coder = ArithEncoder(ref)
+    out = BitWriter()
+    for start in range(0, len(symbols), 997):  # segments of up to 997 symbols on one model
+        part = symbols[start : start + 997]
+        out.write_u(*encode_segment(fast * len(part), part))
+        for s in part:
+            coder.encode(s, plain.cumul)
+            plain.update(s)
+        coder.flush()
+    assert out.getvalue() == ref.getvalue()
+    assert fast[0].cumul_list() == plain.cumul_list() and fast[0].total == plain.total
+    assert [fast[0].bounds(s) for s in range(n)] == [plain.bounds(s) for s in range(n)]
+    data = out.getvalue() + b"\xff\xff\xff"
+    model = [FenwickModel(n)]
+    pos, got = 0, []
+    for start in range(0, len(symbols), 997):
+        part, pos = decode_segment(data, len(data) * 8, pos, model * len(symbols[start : start + 997]))
+        got += part
+    assert got == symbols
+    assert model[0].cumul_list() == plain.cumul_list()
