@@ -122,9 +122,73 @@ def viseme_rows(
     segments: Sequence[VisemeSegment], clock: TickClock, dominance: Dominance, k_start: int, k_end: int,
     closures: set[int],
 ) -> npt.NDArray[np.int64]:
-    """(k_end - k_start, 3) viseme_select1, viseme_select2, viseme_blend from time-ordered segments."""
-    rows = np.zeros((k_end - k_start, 3), np.int64)
+    """(k_end - k_start, 3) viseme_select1, viseme_select2, viseme_blend from time-ordered segments.
+
+    :func:`viseme_frame` per frame, with each segment's core, reach and weighted dominance constants
+    worked out once instead of at every frame it reaches (the same integers, so the same rows; tested
+    against :func:`_viseme_rows_reference`).
+    """
+    ra, rc = dominance.ra, dominance.rc
+    ra2, rc2, ra4, rc4 = ra * ra, rc * rc, ra**4, rc**4
+    weights = dominance.params.weights
     slack = dominance.half_hold + dominance.rc  # a segment reaches at most this far past its end
+    reach = dominance.reach_before
+    spans = []  # per segment: from, until (ticks it can reach), core, viseme, the three dominance factors
+    for seg in segments:
+        lo, hi = dominance.core(seg)
+        w = weights[seg.viseme]
+        spans.append((seg.start - reach, seg.end + slack, lo, hi, seg.viseme, w * dominance.plateau, w * rc4, w * ra4))
+    rows: list[tuple[int, int, int]] = []
+    first = last = 0  # the window of segments that can reach the frame: spans[first:last]
+    count = len(spans)
+    for k in range(k_start, k_end):
+        t = clock.frame(k)
+        while first < count and spans[first][1] < t:
+            first += 1
+        if last < first:
+            last = first
+        while last < count and spans[last][0] <= t:
+            last += 1
+        totals: dict[int, int] = {}
+        for _, _, lo, hi, viseme, plateau, before, after in spans[first:last]:
+            if lo <= t <= hi:
+                d = plateau
+            elif t < lo:
+                gap = lo - t
+                d = before * (ra2 - gap * gap) ** 2 if gap < ra else 0
+            else:
+                gap = t - hi
+                d = after * (rc2 - gap * gap) ** 2 if gap < rc else 0
+            if d:
+                totals[viseme] = totals.get(viseme, 0) + d
+        if k in closures:
+            totals.pop(PP, None)
+            other = min(totals.items(), key=lambda kv: (-kv[1], kv[0]))[0] if totals else 0
+            rows.append((PP, other, 63))
+        elif not totals:
+            rows.append((0, 0, 63))
+        else:
+            # The two largest totals, ties to the lower viseme: viseme_frame's ranking without a sort.
+            v1 = v2 = -1
+            d1 = d2 = 0
+            for v, d in totals.items():
+                if d > d1 or (d == d1 and v < v1):
+                    v2, d2, v1, d1 = v1, d1, v, d
+                elif v2 < 0 or d > d2 or (d == d2 and v < v2):
+                    v2, d2 = v, d
+            if v2 < 0:
+                v2, d2 = 0, 0
+            rows.append((v1, v2, (126 * d1 + d1 + d2) // (2 * (d1 + d2))))
+    return np.array(rows, np.int64).reshape(k_end - k_start, 3)
+
+
+def _viseme_rows_reference(
+    segments: Sequence[VisemeSegment], clock: TickClock, dominance: Dominance, k_start: int, k_end: int,
+    closures: set[int],
+) -> npt.NDArray[np.int64]:
+    """:func:`viseme_rows` the plain way: :func:`viseme_frame` on each frame's window (the tests' reference)."""
+    rows = np.zeros((k_end - k_start, 3), np.int64)
+    slack = dominance.half_hold + dominance.rc
     lo = 0
     for k in range(k_start, k_end):
         t = clock.frame(k)

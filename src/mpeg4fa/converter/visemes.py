@@ -21,6 +21,7 @@ frame times and the millisecond event times are integers.
 from __future__ import annotations
 
 import csv
+import functools
 import unicodedata
 from dataclasses import dataclass
 from fractions import Fraction
@@ -70,6 +71,7 @@ def _base(name: str) -> str:
     return "".join(ch for ch in decomposed if ch not in _STRIP and not unicodedata.combining(ch))
 
 
+@functools.lru_cache(maxsize=4096)  # a timeline repeats a few dozen names thousands of times
 def phoneme_visemes(name: str) -> tuple[tuple[int, ...], tuple[str, ...]]:
     """The visemes of one phoneme name, in order, and the characters no table entry covered.
 
