@@ -17,5 +17,8 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+bench: $(STAMP)
+	$(PY) tools/bench.py
+
 clean:
 	rm -rf $(VENV) examples/out build *.egg-info src/*.egg-info

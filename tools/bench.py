@@ -44,8 +44,11 @@ from typing import Any, TypeVar
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT / "bench" / "corpus"
 RESULTS = ROOT / "bench" / "results.json"
-sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(CORPUS))
+try:
+    import mpeg4fa  # noqa: F401  (the installed package, or the one PYTHONPATH names)
+except ImportError:
+    sys.path.insert(0, str(ROOT / "src"))
 
 import numpy as np  # noqa: E402
 
@@ -201,6 +204,21 @@ def quantised_levels(table: FapTable, fap_quant: int) -> np.ndarray:
     steps = field_steps(fap_quant)
     values = table.values[:, cols].tolist()
     return np.array([[quant(v, steps[c]) for v, c in zip(row, cols)] for row in values], dtype=np.int64)
+
+
+def delta_entropy_bits(levels: np.ndarray) -> float:
+    """Order-0 entropy of each field's frame-to-frame deltas over the whole table, summed (bits).
+
+    What a coder of P levels that knew each field's delta distribution in advance, and coded every frame
+    at no other cost, would need: a floor for the FAP coder's per-FAP adaptive models.
+    """
+    deltas = np.diff(levels, axis=0)
+    total = 0.0
+    for column in deltas.T:
+        _, counts = np.unique(column, return_counts=True)
+        p = counts / counts.sum()
+        total += float(-(counts * np.log2(p)).sum())
+    return total
 
 
 def general_purpose(levels: np.ndarray) -> dict[str, int]:
@@ -482,14 +500,14 @@ def main() -> int:
     conv_rtf = speech_s / t_conv.median
     report.line("converter (timeline -> FAP table)", fmt_time(t_conv, speech_s), ">= 2000x", conv_rtf >= 2000)
     enc_rtf, dec_rtf = video_s / t_fenc.median, video_s / t_fdec.median
-    report.line("FAP encode, typical VTTS", fmt_time(t_fenc, video_s) +
+    report.line("FAP encode, typical VTTS (converter output)", fmt_time(t_fenc, video_s) +
                 f", {typical_symbols / t_fenc.median / 1000:.0f}k sym/s", ">= 1000x", enc_rtf >= 1000)
-    report.line("FAP decode, typical VTTS", fmt_time(t_fdec, video_s) +
+    report.line("FAP decode, typical VTTS (converter output)", fmt_time(t_fdec, video_s) +
                 f", {typical_symbols / t_fdec.median / 1000:.0f}k sym/s", ">= 1000x", dec_rtf >= 1000)
-    report.line("FAP encode, 66 FAPs", fmt_time(t_denc, dense_s) +
+    report.line("FAP encode, 66 FAPs (FAP-table corpus)", fmt_time(t_denc, dense_s) +
                 f", {dense_stream.symbols / t_denc.median / 1000:.0f}k sym/s", ">= 200x",
                 dense_s / t_denc.median >= 200)
-    report.line("FAP decode, 66 FAPs", fmt_time(t_ddec, dense_s) +
+    report.line("FAP decode, 66 FAPs (FAP-table corpus)", fmt_time(t_ddec, dense_s) +
                 f", {dense_stream.symbols / t_ddec.median / 1000:.0f}k sym/s", ">= 200x",
                 dense_s / t_ddec.median >= 200)
     report.line("TTSI encode", fmt_time(t_tenc, speech_s))
@@ -529,8 +547,8 @@ def main() -> int:
         for fq in (0, 1, 2):
             try:
                 streams = [encode_stream(t, EncoderOptions(fap_quant=fq)) for t in tabs]
-            except InputError as e:
-                report.line(f"{name}, fap_quant {fq}", f"n/a: {e.message.split(':')[-1].strip()[:60]}")
+            except InputError as e:  # fap_quant 0 codes at most +-1860 raw units (range code 31 x 60)
+                report.line(f"{name}, fap_quant {fq}", "n/a: values beyond the +-1860 that fap_quant 0 can code")
                 comp[f"{name} fq{fq}"] = {"error": e.message}
                 continue
             bits = sum(len(r.data) * 8 for r in streams)
@@ -542,11 +560,14 @@ def main() -> int:
         n = sum(t.num_frames for t in tabs)
         fba = gp = None
         fba_bits = 0
+        h0 = 0.0
         sizes: dict[str, int] = {}
         for t in tabs:
             r = encode_stream(t, EncoderOptions(fap_quant=1))
             fba_bits += len(r.data) * 8
-            gp = general_purpose(quantised_levels(decode(r.data, unsent="drop").table, 1))
+            levels = quantised_levels(decode(r.data, unsent="drop").table, 1)
+            h0 += delta_entropy_bits(levels)
+            gp = general_purpose(levels)
             for k, v in gp.items():
                 sizes[k] = sizes.get(k, 0) + v
         fba = fba_bits / 8
@@ -558,7 +579,9 @@ def main() -> int:
         report.line(f"{name}: ... / xz -9 (deltas), / gzip -9 (levels, deltas)",
                     f"{fba / sizes['xz_deltas']:.2f}, {fba / sizes['gzip_levels']:.2f}, "
                     f"{fba / sizes['gzip_deltas']:.2f}")
-        versus[name] = {"fap_stream_bytes": int(fba), "frames": n, **sizes,
+        report.line(f"{name}: order-0 entropy of the deltas / xz -9 (levels)",
+                    f"{h0 / n:.1f} bits/frame = {h0 / 8 / sizes['xz_levels']:.2f} (a floor for per-FAP models)")
+        versus[name] = {"fap_stream_bytes": int(fba), "frames": n, **sizes, "delta_entropy_bits": round(h0),
                         "ratio_xz_levels": round(ratio, 3), "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3)}
     report.section("Arithmetic coder against the ideal adaptive code length (sum of -log2 p), fap_quant 1")
     coder: dict[str, Any] = {}
@@ -572,6 +595,11 @@ def main() -> int:
                     f"{account.ideal:,.0f} bits)", "<= +1%", excess <= 0.01)
         report.line(f"{name}: flush, stuffing", f"{account.flush:,.0f} bits ({account.flush / account.segments:.2f}"
                     f" per segment, {account.flush / (account.bits - account.stuffing):.1%}), {account.stuffing} bits")
+        n = sum(t.num_frames for t in tabs)
+        stream_bits = sum(len(encode_stream(t, EncoderOptions(fap_quant=1)).data) * 8 for t in tabs)
+        report.line(f"{name}: stream bits/frame: symbols + flush + other syntax",
+                    f"{account.coded / n:.1f} + {account.flush / n:.1f} + "
+                    f"{(stream_bits - account.bits + account.stuffing) / n:.1f} = {stream_bits / n:.1f}")
         coder[name] = dataclasses.asdict(account) | {"excess": round(excess, 5)}
     report.section("VTTS: the TTSI stream against the FAP stream it replaces (as carried, per second of speech)")
     ttsi_bits = sum(len(a.payload) * 8 for s in ttsi for a in s.access_units)

@@ -4,7 +4,7 @@
     .venv/bin/python bench/corpus/mark.py FILE.txt [...]     # rewrites each file in place
 
 Existing ``<FAP ...>`` bookmarks are removed first, so running it again gives the same files.  A bookmark
-group goes before every 7th to 11th word (about every 3 s of speech): an expression change
+group goes before every 7th to 11th word (every 2 to 3 s of speech): an expression change
 ``<FAP 2 s a T>``, or low-level FAPs: eyebrows (31-36, mostly as left/right pairs), head pitch/yaw/roll
 (48-50), a blink (eyelids 19-20, closed then opened a word later) or cheeks (39-42).  Returns to rest
 (amplitude 0) keep the face from drifting.  The seed is the file name, so each file gets its own pattern.
