@@ -27,7 +27,7 @@ from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
 from mpeg4fa.codecs.fba.layout import ReconstructionError, apply_levels, apply_p_levels, layout_for
 from mpeg4fa.codecs.fba.models import FenwickModel, PlainModel
 from mpeg4fa.errors import InputError, UsageError
-from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable
 from mpeg4fa.vtts.encoder import split_encoded, split_fba
 
 from .fba_strategies import encoder_options, fba_tables
@@ -165,7 +165,7 @@ def test_incremental_decoder_keeps_no_plane_history() -> None:
     frames = sum(dec.push(payload, k).num_frames for k, (payload, *_rest) in enumerate(units))
     assert frames == table.num_frames
     assert dec._dec.infos == [] and dec._dec.infos_dropped == len(units)
-    assert len(dec._dec.rows.values) == 1
+    assert len(dec._dec.rows.frames) == 1 and len(dec._dec.rows.values) == NUM_FIELDS
 
 
 def test_apply_p_levels_matches_apply_levels() -> None:

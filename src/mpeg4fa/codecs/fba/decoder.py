@@ -14,6 +14,7 @@ sent left/right partner ([VF] interpolateLR).
 from __future__ import annotations
 
 import math
+from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -103,12 +104,32 @@ class DecodeResult:
 
 @dataclass(slots=True)
 class _Rows:
-    """Per plane: its frame, the frames it covers, the FAPs it sends and the state after it."""
+    """Per plane: its frame, the frames it covers, the FAPs it sends and the state after it.
+
+    The states are one flat int64 array, NUM_FIELDS values a plane, rather than a list per plane: a long
+    stream then holds 8 bytes a value instead of a list and an int object each, which kept the decoder's
+    time per plane growing with the stream's length (bench: "10x input").
+    """
 
     frames: list[int] = field(default_factory=list)
     counts: list[int] = field(default_factory=list)
     masks: list[tuple[bool, ...]] = field(default_factory=list)
-    values: list[list[int]] = field(default_factory=list)
+    values: array[int] = field(default_factory=lambda: array("q"))
+
+    def add(self, frame: int, count: int, mask: tuple[bool, ...], state: Sequence[int]) -> None:
+        self.frames.append(frame)
+        self.counts.append(count)
+        self.masks.append(mask)
+        self.values.extend(state)
+
+    def state(self, index: int) -> list[int]:
+        """The decoder state after plane ``index`` (negative counts from the end)."""
+        start = (index % len(self.frames)) * NUM_FIELDS
+        return self.values[start : start + NUM_FIELDS].tolist()
+
+    def keep_last(self) -> None:
+        """Forget every plane but the last (streaming: memory stays flat)."""
+        del self.frames[:-1], self.counts[:-1], self.masks[:-1], self.values[:-NUM_FIELDS]
 
 
 def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:
@@ -135,7 +156,7 @@ def frames_from_planes(
         raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
     if not rows.values:
         return FapTable.empty(fps, num_frames)
-    vals = np.array(rows.values, dtype=np.int64)
+    vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()
     sent = _stack_masks(rows.masks)
     vals[:, _CLAMPED] = np.clip(vals[:, _CLAMPED], 0, 63)
     if lr_copy:
@@ -368,11 +389,7 @@ class _Decoder:
         if self.next_frame > MAX_FRAMES:
             raise InputError(f"the stream codes more than {MAX_FRAMES} frames", source=bits.source, bit=start,
                              path=["fba_object", f"fba_object_plane[{index}]"])
-        rows = self.rows
-        rows.frames.append(frame)
-        rows.counts.append(skip + 1)
-        rows.masks.append(layout.mask)
-        rows.values.append(recon[:])
+        self.rows.add(frame, skip + 1, layout.mask, recon)
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
         return True
 
@@ -475,10 +492,7 @@ class _Decoder:
                 bit=plane.bit,
                 path=["fba_object", f"fba_object_plane[{plane.index}]"],
             )
-        self.rows.frames.append(frame)
-        self.rows.counts.append(skip + 1)
-        self.rows.masks.append(self.st.mask)
-        self.rows.values.append(list(self.recon))
+        self.rows.add(frame, skip + 1, self.st.mask, self.recon)
         self.infos.append(
             PlaneInfo(
                 plane.index,
@@ -619,7 +633,7 @@ class _Decoder:
             self.rows.frames.insert(0, first)
             self.rows.counts.insert(0, count)
             self.rows.masks.insert(0, (False,) * NUM_FAPS)
-            self.rows.values.insert(0, [0] * NUM_FIELDS)
+            self.rows.values[0:0] = array("q", bytes(8 * NUM_FIELDS))
         else:
             self.rows.counts[position - 1] += count
 
@@ -721,13 +735,9 @@ def reconstruct(
     """
     from .encoder import plan
 
-    planned = plan(table, params.encoder_options(), params)
-    rows = _Rows()
-    for p in planned:
-        rows.frames.append(p.frame)
-        rows.counts.append(p.skip + 1)
-        rows.masks.append(p.layout.mask)
-        rows.values.append(p.recon)
+    states: array[int] = array("q")
+    planned = plan(table, params.encoder_options(), params, states)
+    rows = _Rows([p.frame for p in planned], [p.skip + 1 for p in planned], [p.layout.mask for p in planned], states)
     return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy)
 
 
@@ -809,16 +819,10 @@ class IncrementalDecoder:
                              hint="give the frame rate (--fps)")
         rows = _Rows()
         if self._last is not None:
-            rows.frames.append(0)
-            rows.counts.append(0)  # the state before this plane: no frames of its own
-            rows.masks.append(self._last[0])
-            rows.values.append(self._last[1])
-        rows.frames.append(dec.rows.frames[-1])
-        rows.counts.append(dec.rows.counts[-1])
-        rows.masks.append(dec.rows.masks[-1])
-        rows.values.append(dec.rows.values[-1])
+            rows.add(0, 0, *self._last)  # the state before this plane: no frames of its own
+        rows.add(dec.rows.frames[-1], dec.rows.counts[-1], dec.rows.masks[-1], dec.rows.state(-1))
         table = frames_from_planes(rate, rows, dec.rows.counts[-1], self.unsent, self.lr_copy)
         if table.num_frames:
             self._last = (tuple(bool(x) for x in table.mask[-1]), [int(x) for x in table.values[-1]])
-        del dec.rows.frames[:-1], dec.rows.counts[:-1], dec.rows.masks[:-1], dec.rows.values[:-1]
+        dec.rows.keep_last()
         return table

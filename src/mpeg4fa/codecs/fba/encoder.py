@@ -9,7 +9,8 @@ give the same bytes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from array import array
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -62,7 +63,6 @@ class PlannedPlane:
     defs: tuple[int, int, int]
     faps: list[int]
     skip: int = 0
-    recon: list[int] = field(default_factory=list)  # decoder state after this plane (76 columns)
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,10 +104,13 @@ def _signatures(mask: np.ndarray) -> list[bytes]:
     return [row.tobytes() for row in packed]
 
 
-def plan(table: FapTable, options: EncoderOptions, pattern: StreamParams | None = None) -> list[PlannedPlane]:
+def plan(
+    table: FapTable, options: EncoderOptions, pattern: StreamParams | None = None, states: array[int] | None = None
+) -> list[PlannedPlane]:
     """Run the encoder's closed loop: plane types, levels and reconstructed values, frame by frame.
 
     With ``pattern`` the plane types, frames and fap_quant values are taken from it instead of decided.
+    ``states``, if given, receives the decoder state after each plane (76 values a plane, in plane order).
     In a P plane, a FAP of the I plane's mask that the table lacks at that frame is held (level 0) and a
     FAP the table has beyond that mask is not sent.
 
@@ -118,7 +121,7 @@ def plan(table: FapTable, options: EncoderOptions, pattern: StreamParams | None 
     n = table.num_frames
     if pattern is not None and pattern.num_frames != n:
         raise UsageError(f"the pattern has {pattern.num_frames} frames, the table {n}")
-    values = table.values.tolist()
+    values = table.values  # a row at a time: a whole long table as lists would cost more than it saves
     tmask = table.mask
     sigs = _signatures(tmask)
     kinds: list[str] = []
@@ -137,7 +140,7 @@ def plan(table: FapTable, options: EncoderOptions, pattern: StreamParams | None 
     fast = FAST_P_PLANES
     p_levels = _PLevels() if fast else _p_levels
     for k in range(n):
-        x = values[k]
+        x = values[k].tolist()
         if pattern is not None:
             kind = kinds[k]
             if kind == "-":
@@ -157,7 +160,7 @@ def plan(table: FapTable, options: EncoderOptions, pattern: StreamParams | None 
                         f"frame {k}: the pattern codes it as a P plane but a change exceeds the "
                         f"P range at fap_quant {fq}"
                     )
-                planes.append(_plane(k, False, layout, levels, x, recon, fast))
+                planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
                 continue
         else:
             mask_changed = layout is None or sigs[k] != sig
@@ -169,12 +172,12 @@ def plan(table: FapTable, options: EncoderOptions, pattern: StreamParams | None 
                         planes[-1].skip += 1
                         continue
                     if not (options.intra_period and k - last_intra >= options.intra_period):
-                        planes.append(_plane(k, False, layout, levels, x, recon, fast))
+                        planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
                         continue
         layout = layout_for(tmask[k].tolist(), fq)
         sig = sigs[k]
         last_intra = k
-        planes.append(_plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon))
+        planes.append(_plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states))
     return planes
 
 
@@ -279,7 +282,8 @@ def _holds(layout: Layout, levels: _Levels, x: list[int], recon: list[int]) -> b
 
 
 def _plane(
-    k: int, intra: bool, layout: Layout, levels: _Levels, x: list[int], recon: list[int], fast: bool = False
+    k: int, intra: bool, layout: Layout, levels: _Levels, x: list[int], recon: list[int], fast: bool = False,
+    states: array[int] | None = None,
 ) -> PlannedPlane:
     viseme, expression, faps = levels
     defs = (x[3], x[8], x[9])
@@ -290,7 +294,9 @@ def _plane(
             apply_levels(layout, intra, viseme, expression, defs, faps, recon)
     except ReconstructionError as e:  # cannot happen for a valid FapTable: the loop checks the ranges
         raise UsageError(f"frame {k}: {e}") from None
-    return PlannedPlane(k, intra, layout, viseme, expression, defs, faps, recon=list(recon))
+    if states is not None:
+        states.extend(recon)
+    return PlannedPlane(k, intra, layout, viseme, expression, defs, faps)
 
 
 # -- range codes --------------------------------------------------------------------------------------------
