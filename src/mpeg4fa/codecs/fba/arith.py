@@ -276,11 +276,12 @@ def encode_segment(models: Sequence[Model], symbols: Sequence[int]) -> tuple[int
                 acc, nbits, zerorun = _emit_slow(acc, nbits, zerorun, chunk, count)
             low = (low << k1) & TOP
             high = ((high << k1) & TOP) | ((1 << k1) - 1)
-        k3 = 15 - (~low & 0x7FFF).bit_length()  # leading 1s of low below its top bit ...
-        zeros = 15 - (high & 0x7FFF).bit_length()  # ... and leading 0s of high below its top bit
-        if zeros < k3:
-            k3 = zeros
-        if k3 > 0:
+        # Now low < Q2 <= high, and the straddle case applies at least once iff low >= Q1 and high < Q3.
+        if low >= Q1 and high < Q3:
+            k3 = 15 - (~low & 0x7FFF).bit_length()  # leading 1s of low below its top bit ...
+            zeros = 15 - (high & 0x7FFF).bit_length()  # ... and leading 0s of high below its top bit
+            if zeros < k3:
+                k3 = zeros
             pending += k3
             low = (low & Q2) | ((low << k3) & 0x7FFF)
             high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1 << k3) - 1)
@@ -408,13 +409,15 @@ def decode_segment(
         if k1:
             low = (low << k1) & TOP
             high = ((high << k1) & TOP) | ((1 << k1) - 1)
-        k3 = 15 - (~low & 0x7FFF).bit_length()
-        zeros = 15 - (high & 0x7FFF).bit_length()
-        if zeros < k3:
-            k3 = zeros
-        if k3:  # never negative: both bit lengths are at most 15
+        if low >= Q1 and high < Q3:  # the straddle case, as in encode_segment
+            k3 = 15 - (~low & 0x7FFF).bit_length()
+            zeros = 15 - (high & 0x7FFF).bit_length()
+            if zeros < k3:
+                k3 = zeros
             low = (low & Q2) | ((low << k3) & 0x7FFF)
             high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1 << k3) - 1)
+        else:
+            k3 = 0
         count = k1 + k3
         if count:
             if (

@@ -295,7 +295,7 @@ def _plane(
     except ReconstructionError as e:  # cannot happen for a valid FapTable: the loop checks the ranges
         raise UsageError(f"frame {k}: {e}") from None
     if states is not None:
-        states.extend(recon)
+        states.fromlist(recon)
     return PlannedPlane(k, intra, layout, viseme, expression, defs, faps)
 
 
