@@ -11,7 +11,9 @@ from hypothesis import strategies as st
 
 from mpeg4fa.converter import Coarticulation
 from mpeg4fa.converter.convert import _viseme_rows_reference, viseme_rows
-from mpeg4fa.converter.visemes import PP, Dominance, TickClock, build_segments, closure_frame, visemes_of_phonemes
+from mpeg4fa.converter.visemes import (
+    PP, Dominance, TickClock, VisemeSegment, build_segments, closure_frame, visemes_of_phonemes,
+)
 from mpeg4fa.timing import PhonemeTiming
 
 _SYMBOLS = ["", "p", "b", "m", "a", "aɪ", "h", "s", "ʃ", "u", "oʊ", "t", "f", "i", "ə"]
@@ -42,3 +44,31 @@ def test_fast_viseme_rows_equal_the_reference(
         ref = _viseme_rows_reference(segments, clock, dominance, k0, k1, closures)
         assert fast.shape == ref.shape == (k1 - k0, 3)
         assert np.array_equal(fast, ref)
+
+
+def _build_segments_reference(parts: list[VisemeSegment]) -> list[VisemeSegment]:
+    """build_segments as first written: resolve every part to an object, then merge."""
+    resolved, following = [], 0
+    for part in reversed(parts):
+        if part.viseme != -1:
+            following = part.viseme
+        resolved.append(VisemeSegment(part.start, part.end, following))
+    resolved.reverse()
+    merged: list[VisemeSegment] = []
+    for seg in resolved:
+        if merged and merged[-1].viseme == seg.viseme and merged[-1].end == seg.start:
+            merged[-1] = VisemeSegment(merged[-1].start, seg.end, seg.viseme)
+        else:
+            merged.append(seg)
+    return merged
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.integers(-1, 14), st.integers(0, 40), st.integers(0, 3)), max_size=80))
+def test_build_segments_equals_the_reference(spec: list[tuple[int, int, int]]) -> None:
+    parts, t = [], 0
+    for viseme, length, gap in spec:  # gaps and zero lengths too, as odd timelines give
+        t += gap
+        parts.append(VisemeSegment(t, t + length, viseme))
+        t += length
+    assert build_segments(parts) == _build_segments_reference(parts)

@@ -171,20 +171,28 @@ def visemes_of_phonemes(
 
 
 def build_segments(parts: Sequence[VisemeSegment]) -> list[VisemeSegment]:
-    """Resolve transparent parts to the next viseme (0 at the end) and merge equal neighbours (batch)."""
-    resolved: list[VisemeSegment] = []
+    """Resolve transparent parts to the next viseme (0 at the end) and merge equal neighbours (batch).
+
+    Only the merged segments are made as objects: a long timeline has hundreds of thousands of parts.
+    """
+    resolved = [0] * len(parts)  # each part's viseme, transparent ones taking the next real one
     following = 0
-    for part in reversed(parts):
-        if part.viseme != _TRANSPARENT:
-            following = part.viseme
-        resolved.append(VisemeSegment(part.start, part.end, following))
-    resolved.reverse()
+    for i in range(len(parts) - 1, -1, -1):
+        viseme = parts[i].viseme
+        if viseme != _TRANSPARENT:
+            following = viseme
+        resolved[i] = following
     merged: list[VisemeSegment] = []
-    for seg in resolved:
-        if merged and merged[-1].viseme == seg.viseme and merged[-1].end == seg.start:
-            merged[-1] = VisemeSegment(merged[-1].start, seg.end, seg.viseme)
-        else:
-            merged.append(seg)
+    start = end = current = -1  # the open segment (none while start < 0)
+    for part, viseme in zip(parts, resolved):
+        if start >= 0 and viseme == current and part.start == end:
+            end = part.end
+            continue
+        if start >= 0:
+            merged.append(VisemeSegment(start, end, current))
+        start, end, current = part.start, part.end, viseme
+    if start >= 0:
+        merged.append(VisemeSegment(start, end, current))
     return merged
 
 
