@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """``make bench``: how fast and how compact mpeg4fa is, measured on the committed benchmark corpus.
 
-    .venv/bin/python tools/bench.py [--runs 3] [--quick] [--json bench/results.json] [--no-json]
+    .venv/bin/python tools/bench.py [--runs 5] [--quick] [--json bench/results.json] [--no-json]
 
 The corpus (bench/corpus/): nine scripts of prose in English, German and French (about 11.5 minutes of
 speech, a bookmark group every 7 to 11 words: expressions and low-level FAPs, see mark.py), and the
@@ -9,11 +9,13 @@ FAP-table corpus of fap_tables.py (all 66 low-level FAPs moving, generated from 
 
 Everything runs on one core (this process and its speech workers are pinned to the first CPU it may use;
 espeak-ng gets one worker).  Times are CPU seconds of this process plus its finished child processes,
-which a busy shared machine disturbs less than wall time; the median of ``--runs`` runs is shown with the
+which a busy shared machine disturbs less than wall time (though a neighbour on the same physical core
+still slows it: expect +-20 % between runs on a shared VM); the median of ``--runs`` runs is shown with the
 min and max (JSON also has the wall times).  The real-time factor (RTF) is media duration / time.
 Memory is measured in child processes (peak RSS, and the peak of Python allocations by tracemalloc).
 
-The table prints target against measured with PASS / MISS; bench/results.json receives every number.
+The table prints target against measured with PASS / MISS; bench/results.json receives every number
+(untracked; bench/reference.json is the run the README quotes, copied from it).
 """
 
 from __future__ import annotations
@@ -84,9 +86,10 @@ DENSE_SECONDS = 300
 
 # -- measuring --------------------------------------------------------------------------------------------
 def cpu_seconds() -> float:
-    """CPU time of this process and of its children that have finished (the speech workers)."""
+    """CPU time of this process (to the microsecond) and of its children that have finished (the speech
+    workers, to the clock tick: os.times is the only portable source of children's time)."""
     t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+    return time.process_time() + t.children_user + t.children_system
 
 
 @dataclass
@@ -323,22 +326,27 @@ def peak_rss_kb() -> int:
 
 
 def child_scale(factor: int, work: Path) -> dict[str, Any]:
-    """The whole toolkit minus speech on the corpus said ``factor`` times: time and peak memory."""
+    """The whole toolkit minus speech on the corpus said ``factor`` times: time and peak memory.
+
+    Each script's repeated input is made just before its turn and dropped after it, outside the timing:
+    a long document is processed one at a time, and holding all nine would only load the heap (and every
+    garbage collection) with objects that no stage is working on.
+    """
     items = load_corpus()
-    inputs = [repeat(it, read_timeline(str(work / f"{it.name}.json")), factor) for it in items]
+    timelines = [read_timeline(str(work / f"{it.name}.json")) for it in items]
     base_rss = peak_rss_kb()
-    longest = max(range(len(items)), key=lambda i: inputs[i][1].duration_ms)
-    media = sum(tl.duration_ms for _, tl in inputs) / 1000
+    longest = max(range(len(items)), key=lambda i: timelines[i].duration_ms)
+    media = factor * sum(tl.duration_ms for tl in timelines) / 1000
     stages: dict[str, float] = {}
 
     def stage(name: str, fn: Callable[[], T]) -> T:
         c0 = cpu_seconds()
         out = fn()
-        stages[name] = round(stages.get(name, 0.0) + cpu_seconds() - c0, 4)
+        stages[name] = stages.get(name, 0.0) + cpu_seconds() - c0
         return out
 
-    c0 = cpu_seconds()
-    for item, (script, timeline) in zip(items, inputs):
+    for index, (item, timeline_1x) in enumerate(zip(items, timelines)):
+        script, timeline = repeat(item, timeline_1x, factor)
         encoded = stage("encode (convert, FAP + TTSI streams)",
                         lambda: encode_script(script, VttsOptions(voice=item.voice), timeline=timeline))
         mp4 = stage("mp4 mux", lambda: mp4_bytes(encoded))
@@ -346,14 +354,12 @@ def child_scale(factor: int, work: Path) -> dict[str, Any]:
         stage("FAP path decode", lambda: fap_path(demuxed))
         stage("VTTS receiver decode", lambda: vtts_path(dataclasses.replace(demuxed, fba_config=None, fba_units=()),
                                                          speech=False))
-        if item is items[longest]:
+        if index == longest:  # the streaming input for the memory test (not timed)
             with open(work / f"stream_{factor}x.m4fx", "wb") as out:
-                c1 = cpu_seconds()
                 write_flexmux_stream(encoded, out)
-                c0 += cpu_seconds() - c1  # the streaming input for the memory test is not part of the timing
-        del encoded, mp4, demuxed
-    total = cpu_seconds() - c0
-    return {"factor": factor, "media_s": media, "cpu_s": round(total, 3), "stages": stages,
+        del script, timeline, encoded, mp4, demuxed
+    return {"factor": factor, "media_s": media, "cpu_s": round(sum(stages.values()), 3),
+            "stages": {k: round(v, 4) for k, v in stages.items()},
             "peak_rss_kb": peak_rss_kb(), "rss_after_imports_kb": base_rss}
 
 
@@ -423,7 +429,7 @@ def progress(message: str) -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--runs", type=int, default=3, help="runs per measurement (median, min, max)")
+    parser.add_argument("--runs", type=int, default=5, help="runs per measurement (median, min, max)")
     parser.add_argument("--quick", action="store_true", help="one run, no 10x scaling case (development)")
     parser.add_argument("--json", type=Path, default=RESULTS, help="where to write the results")
     parser.add_argument("--no-json", action="store_true", help="print only")
@@ -554,49 +560,53 @@ def main() -> int:
             bits = sum(len(r.data) * 8 for r in streams)
             report.line(f"{name}, fap_quant {fq}", f"{bits / n:.1f} bits/frame, {bits / n * FPS / 1000:.2f} kbit/s")
             comp[f"{name} fq{fq}"] = {"bits_per_frame": round(bits / n, 2), "kbit_s": round(bits / n * FPS / 1000, 3)}
-    report.section("Against general-purpose compressors (the same quantised table, fap_quant 1)")
-    versus: dict[str, Any] = {}
-    for name, tabs in (("typical VTTS", tables), ("66 FAPs", [dense])):
-        n = sum(t.num_frames for t in tabs)
-        fba = gp = None
-        fba_bits = 0
-        h0 = 0.0
-        sizes: dict[str, int] = {}
-        for t in tabs:
-            r = encode_stream(t, EncoderOptions(fap_quant=1))
-            fba_bits += len(r.data) * 8
-            levels = quantised_levels(decode(r.data, unsent="drop").table, 1)
-            h0 += delta_entropy_bits(levels)
-            gp = general_purpose(levels)
-            for k, v in gp.items():
-                sizes[k] = sizes.get(k, 0) + v
-        fba = fba_bits / 8
-        ratio = fba / sizes["xz_levels"]
-        target = name == "66 FAPs"
-        report.line(f"{name}: FAP stream / xz -9 (levels)",
-                    f"{fba_bits / n:.1f} vs {sizes['xz_levels'] * 8 / n:.1f} bits/frame = {ratio:.2f}",
-                    "<= 0.50" if target else "", ratio <= 0.5 if target else None)
-        report.line(f"{name}: ... / xz -9 (deltas), / gzip -9 (levels, deltas)",
-                    f"{fba / sizes['xz_deltas']:.2f}, {fba / sizes['gzip_levels']:.2f}, "
-                    f"{fba / sizes['gzip_deltas']:.2f}")
-        report.line(f"{name}: order-0 entropy of the deltas / xz -9 (levels)",
-                    f"{h0 / n:.1f} bits/frame = {h0 / 8 / sizes['xz_levels']:.2f} (a floor for per-FAP models)")
-        versus[name] = {"fap_stream_bytes": int(fba), "frames": n, **sizes, "delta_entropy_bits": round(h0),
-                        "ratio_xz_levels": round(ratio, 3), "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3)}
-    report.section("Arithmetic coder against the ideal adaptive code length (sum of -log2 p), fap_quant 1")
+    # The coder's own account first: the floors of the comparison with xz need its flush and syntax bits.
     coder: dict[str, Any] = {}
+    accounts: dict[str, tuple[CoderAccount, int, int]] = {}
     for name, tabs in (("typical VTTS", tables), ("66 FAPs", [dense])):
         account = CoderAccount()
         with account_arithmetic_coding(account):
-            for t in tabs:
-                encode_stream(t, EncoderOptions(fap_quant=1))
+            stream_bits = sum(len(encode_stream(t, EncoderOptions(fap_quant=1)).data) * 8 for t in tabs)
+        accounts[name] = account, stream_bits, sum(t.num_frames for t in tabs)
+    report.section("Against general-purpose compressors (the same quantised table, fap_quant 1; spec_notes: Benchmark)")
+    versus: dict[str, Any] = {}
+    for name, tabs in (("typical VTTS", tables), ("66 FAPs", [dense])):
+        account, fba_bits, n = accounts[name]
+        h0 = 0.0
+        sizes: dict[str, int] = {}
+        open_bits = 0  # intra_period 0: one I plane, no random access, the models never reset
+        for t in tabs:
+            r = encode_stream(t, EncoderOptions(fap_quant=1))
+            levels = quantised_levels(decode(r.data, unsent="drop").table, 1)
+            h0 += delta_entropy_bits(levels)
+            for k, v in general_purpose(levels).items():
+                sizes[k] = sizes.get(k, 0) + v
+            open_bits += len(encode_stream(t, EncoderOptions(fap_quant=1, intra_period=0)).data) * 8
+        fba = fba_bits / 8
+        xz_bits = sizes["xz_levels"] * 8
+        ratio = fba_bits / xz_bits
+        overhead = account.flush + fba_bits - account.bits + account.stuffing  # the bits no symbol needs
+        report.line(f"{name}: FAP stream / xz -9 (levels)",
+                    f"{fba_bits / n:.1f} vs {xz_bits / n:.1f} bits/frame = {ratio:.2f}", "<= 0.50", ratio <= 0.5)
+        report.line(f"{name}: ... / xz -9 (deltas), / gzip -9 (levels, deltas)",
+                    f"{fba / sizes['xz_deltas']:.2f}, {fba / sizes['gzip_levels']:.2f}, "
+                    f"{fba / sizes['gzip_deltas']:.2f}")
+        report.line(f"{name}: ... with intra_period 0 (no random access)", f"{open_bits / xz_bits:.2f}")
+        report.line(f"{name}: floor: flush + fixed syntax alone / xz -9",
+                    f"{overhead / n:.1f} bits/frame = {overhead / xz_bits:.2f}")
+        report.line(f"{name}: floor: + order-0 entropy of the deltas / xz -9",
+                    f"{(overhead + h0) / n:.1f} bits/frame = {(overhead + h0) / xz_bits:.2f}")
+        versus[name] = {"fap_stream_bytes": int(fba), "frames": n, **sizes, "delta_entropy_bits": round(h0),
+                        "syntax_overhead_bits": round(overhead), "intra_period_0_bytes": open_bits // 8,
+                        "ratio_xz_levels": round(ratio, 3), "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3),
+                        "ratio_floor": round((overhead + h0) / xz_bits, 3)}
+    report.section("Arithmetic coder against the ideal adaptive code length (sum of -log2 p), fap_quant 1")
+    for name, (account, stream_bits, n) in accounts.items():
         excess = account.coded / account.ideal - 1
         report.line(f"{name}: coder / ideal, flush aside", f"{excess:+.3%} ({account.coded:,.0f} vs "
                     f"{account.ideal:,.0f} bits)", "<= +1%", excess <= 0.01)
         report.line(f"{name}: flush, stuffing", f"{account.flush:,.0f} bits ({account.flush / account.segments:.2f}"
                     f" per segment, {account.flush / (account.bits - account.stuffing):.1%}), {account.stuffing} bits")
-        n = sum(t.num_frames for t in tabs)
-        stream_bits = sum(len(encode_stream(t, EncoderOptions(fap_quant=1)).data) * 8 for t in tabs)
         report.line(f"{name}: stream bits/frame: symbols + flush + other syntax",
                     f"{account.coded / n:.1f} + {account.flush / n:.1f} + "
                     f"{(stream_bits - account.bits + account.stuffing) / n:.1f} = {stream_bits / n:.1f}")
@@ -657,7 +667,7 @@ def main() -> int:
         scale: dict[int, list[dict[str, Any]]] = {}
         for factor in factors:
             progress(f"scaling {factor}x")
-            scale[factor] = [run_child("scale", str(factor), tmp) for _ in range(runs if factor == 1 else max(1, runs // 2))]
+            scale[factor] = [run_child("scale", str(factor), tmp) for _ in range(runs if factor == 1 else min(runs, 3))]
         stream: dict[int, dict[str, Any]] = {}
         for factor in factors:
             progress(f"streaming memory {factor}x")
@@ -696,7 +706,12 @@ def main() -> int:
           f"{bookmarks} bookmarks (one every {speech_s / bookmarks:.1f} s), {frames} frames at {FPS} fps; "
           f"FAP tables: 66 FAPs x {dense.num_frames} frames (seed 1; and within +-1860, seed 2)")
     print(report.render())
-    print(f"\n({elapsed:.0f} s)")
+    verdicts = [(what, verdict) for what, _, _, verdict in report.rows if verdict in ("PASS", "MISS")]
+    missed = [what.strip() for what, verdict in verdicts if verdict == "MISS"]
+    print(f"\ntargets met: {len(verdicts) - len(missed)} of {len(verdicts)}"
+          + (f"; missed: {'; '.join(missed)} (spec_notes.md, Benchmark, says why)" if missed else ""))
+    data["targets"] = {"met": len(verdicts) - len(missed), "of": len(verdicts), "missed": missed}
+    print(f"({elapsed:.0f} s)")
     data["table"] = report.rows
     if not args.no_json:
         args.json.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
