@@ -1,6 +1,8 @@
 """Huge declared lengths, counts, frame numbers and durations fail fast, without allocating.
 
 The cases run in a subprocess whose address space is capped (``memory_probe.py``), each under tracemalloc.
+The probe prints each case's time too; it is not asserted (speed belongs to ``make bench``), a hang would
+end the subprocess at its timeout.
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from .memory_probe import CASES
 
 ROOT = Path(__file__).resolve().parents[2]
 PEAK = 32 << 20  # bytes: the largest seed decodes in well under 1 MB
-SECONDS = {"fba skip count MAX_FRAMES": 5.0}  # 140 000 skip chunks are read before the count is refused
 # Cases that are not errors: the declared value is used for nothing that allocates.
 ACCEPTED = {
     "mp4 m4fa user data size 2^32-1",  # a malformed udta is another writer's: ignored, defaults used
@@ -40,5 +41,4 @@ def test_declared_sizes_are_checked_before_allocating(results: dict[str, dict[st
     r = results[case]
     expected = ("ok",) if case in ACCEPTED else ("rejected", "unpositioned")
     assert r["outcome"] in expected, r
-    assert float(r["seconds"]) < SECONDS.get(case, 2.0), r  # type: ignore[arg-type]
     assert int(r["peak"]) < PEAK, r  # type: ignore[call-overload]

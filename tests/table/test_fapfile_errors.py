@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import tracemalloc
 
 import pytest
 
@@ -165,10 +165,14 @@ def test_frame_number_beyond_max_frames_is_refused_before_allocating() -> None:
         1,
         f"expected at most {MAX_FRAMES} frames, found frame number {MAX_FRAMES} (frame {MAX_FRAMES})",
     )
-    start = time.perf_counter()
-    e = error_of(fap("2.1 x 25 2", flags(3), "0 10", flags(3), "99999999999999999 10"), frame_numbers="ms")
+    tracemalloc.start()
+    try:
+        e = error_of(fap("2.1 x 25 2", flags(3), "0 10", flags(3), "99999999999999999 10"), frame_numbers="ms")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     assert e.line == 5 and e.message.startswith(f"expected at most {MAX_FRAMES} frames")
-    assert time.perf_counter() - start < 1.0
+    assert peak < 1 << 20  # nothing sized by the frame number was allocated
 
 
 def test_max_frames_boundary(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,7 +8,6 @@ import shutil
 import subprocess
 import sys
 import threading
-import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -200,7 +199,6 @@ def test_pauses_and_long_sentences_travel_end_to_end(tmp_path: Path) -> None:
     demuxed = demux(mp4_bytes(encoded))
     assert len(demuxed.ttsi_units) > len(script.sentences)  # the pause and the long sentence were split
     assert vtts_path(demuxed, speech=False).table == fap_path(demuxed).table
-    assert time.time() > 0
 
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg missing")
