@@ -46,6 +46,7 @@ from typing import Any, TypeVar
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT / "bench" / "corpus"
 RESULTS = ROOT / "bench" / "results.json"
+REFERENCE = ROOT / "bench" / "reference.json"
 sys.path.insert(0, str(CORPUS))
 try:
     import mpeg4fa  # noqa: F401  (the installed package, or the one PYTHONPATH names)
@@ -126,6 +127,28 @@ def pin_one_core() -> int:
     cpu = min(os.sched_getaffinity(0))
     os.sched_setaffinity(0, {cpu})
     return cpu
+
+
+def calibration_s() -> float:
+    """Median CPU time of a fixed pure-Python loop that uses no mpeg4fa code (integer and list work like
+    the coders'), so that runs at different times can be compared: on a shared VM the same code runs up to
+    40 % slower when a neighbour is busy."""
+    def loop() -> int:
+        acc, low, high = 0, 0, 65535
+        table = list(range(64))
+        for i in range(300_000):
+            length = high - low + 1
+            low = (low + length * table[i & 63] // 97) & 0x7FFF
+            high = low + 16384 + (i & 4095)
+            acc ^= (low ^ high).bit_length()
+        return acc
+
+    times = []
+    for _ in range(7):
+        t0 = time.process_time()
+        loop()
+        times.append(time.process_time() - t0)
+    return statistics.median(times)
 
 
 def machine() -> dict[str, Any]:
@@ -416,6 +439,16 @@ class Report:
         return "\n".join(out)
 
 
+def _against_reference(calibration: list[float]) -> str:
+    """How fast this machine ran against the run in bench/reference.json (when it has a calibration)."""
+    try:
+        ref = json.loads(REFERENCE.read_text(encoding="utf-8"))["machine"]["calibration_s"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return ""
+    ratio = statistics.median(ref) / statistics.median(calibration)
+    return f"; the reference run's took {statistics.median(ref):.3f} s: this machine ran at {ratio:.0%} of its speed"
+
+
 def fmt_time(t: Timing, media_s: float | None = None) -> str:
     text = f"{t.median:.3f} s [{min(t.cpu):.3f}-{max(t.cpu):.3f}]"
     if media_s is not None:
@@ -448,7 +481,7 @@ def main() -> int:
     data = report.data
     started = time.perf_counter()
     data["machine"] = {**machine(), "pinned_cpu": cpu, "timer": "CPU seconds of the process and its reaped children",
-                       "runs": runs}
+                       "runs": runs, "calibration_s": [round(calibration_s(), 4)]}
     items = load_corpus()
     progress(f"corpus: {len(items)} scripts; speech synthesis x{runs}")
 
@@ -697,11 +730,14 @@ def main() -> int:
     data["scaling"] = {"runs": {str(f): rs for f, rs in scale.items()}, "median_cpu_s": {str(f): v for f, v in med.items()},
                        "streaming_decode": {str(f): v for f, v in stream.items()}}
 
+    data["machine"]["calibration_s"].append(round(calibration_s(), 4))
     elapsed = time.perf_counter() - started
     data["elapsed_s"] = round(elapsed, 1)
     m = data["machine"]
     print(f"mpeg4fa benchmark: {m['cpu_model']} ({m['nproc']} CPUs, pinned to CPU {cpu}), Python {m['python']}, "
           f"numpy {m['numpy']}, espeak-ng {m['espeak_ng']}")
+    print(f"calibration loop (no mpeg4fa code): {' / '.join(f'{c:.3f}' for c in m['calibration_s'])} s at start / end"
+          + _against_reference(m["calibration_s"]))
     print(f"corpus: {len(items)} scripts ({', '.join(languages)}), {speech_s:.1f} s of speech, {words} words, "
           f"{bookmarks} bookmarks (one every {speech_s / bookmarks:.1f} s), {frames} frames at {FPS} fps; "
           f"FAP tables: 66 FAPs x {dense.num_frames} frames (seed 1; and within +-1860, seed 2)")
