@@ -90,6 +90,31 @@ def test_both_paths_agree_bit_for_bit_without_the_speech_engine(hello: Path) -> 
     assert (deviation * 2 <= steps[None, :]).all()
 
 
+def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Path) -> None:
+    """--no-fap-stream: only the TTSI track travels; the VTTS path gives the converter's own table."""
+    both = demux(hello.read_bytes(), str(hello))
+    for name in ("tts.mp4", "tts.m4fx"):
+        out = tmp_path / name
+        timing = tmp_path / "timing.json"
+        if not timing.exists():
+            assert main(["speak", str(HELLO), "-o", str(timing), "-q"]) == 0
+        assert main(["encode", str(HELLO), "--timing", str(timing), "--no-fap-stream", "-o", str(out), "-q"]) == 0
+        alone = demux(out.read_bytes(), str(out))
+        assert alone.fba_config is None and alone.fba_units == ()
+        assert [u.payload for u in alone.ttsi_units] == [u.payload for u in both.ttsi_units]
+        assert len(out.read_bytes()) < len(hello.read_bytes()) // 2
+        with pytest.raises(InputError, match="no FAP"):
+            fap_path(alone)
+        assert vtts_path(alone, speech=False).table == vtts_path(both, speech=False).raw
+        assert main(["decode", str(out), "-o", str(tmp_path / "x.fap")]) == 1  # no FAP path: told to use vtts
+        assert not (tmp_path / "x.fap").exists()
+        assert main(["decode", str(out), "--path", "vtts", "-o", str(tmp_path / "y.fap")]) == 0
+    table = tmp_path / "t.fap"
+    assert main(["decode", str(hello), "-o", str(table)]) == 0
+    assert main(["encode", str(table), "--no-fap-stream", "-o", str(tmp_path / "z.mp4"), "-q"]) == 2
+    assert not (tmp_path / "z.mp4").exists()
+
+
 def test_without_prosody_the_decoder_speaks_and_still_agrees(tmp_path: Path) -> None:
     out = tmp_path / "np.mp4"
     assert main(["encode", str(HELLO), "--no-prosody", "-o", str(out), "-q"]) == 0

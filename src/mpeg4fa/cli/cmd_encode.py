@@ -74,6 +74,8 @@ def _encode_table(args: argparse.Namespace, kind: str, table: FapTable) -> bytes
                       f"{len(result.data)} bytes, {bits / max(table.num_frames, 1):.1f} bits/frame, "
                       f"{_bitrate(len(result.data), table.duration).split(', ')[1]}")
         return result.data
+    if args.no_fap_stream:
+        raise UsageError("--no-fap-stream needs a script: a FAP table has no TTSI stream to carry instead")
     encoded = encode_table(table, _fba_options(args))
     _report(args, f"FAP stream: {table.num_frames} frames, {_bitrate(len(encoded.fba.data), table.duration)}")
     return mp4_bytes(encoded, args.fba_sample_entry) if kind == "mp4" else flexmux_bytes(encoded)
@@ -87,6 +89,8 @@ def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
     timeline = read_timeline(args.timing) if args.timing else speak_for_cli(script, args)
     if kind == "ttsi":
         return write_ttsi_file(encode_ttsi(script, timeline, _ttsi_options(args)))
+    if kind == "fba" and args.no_fap_stream:
+        raise UsageError("--no-fap-stream leaves nothing to write to a .fba file")
     if kind == "fba":
         table = convert(script, timeline, converter_options(args)).table
         return encode_stream(table, _fba_options(args), source=display_name(args.input)).data
@@ -97,15 +101,18 @@ def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
     ttsi_bytes = sum(len(u.payload) for u in encoded.ttsi_units)
     _report(args, f"{len(script.sentences)} sentence(s), {timeline.duration_ms} ms, "
                   f"{encoded.table.num_frames if encoded.table else 0} frames at {encoded.fps} fps; "
-                  f"TTSI {_bitrate(ttsi_bytes, seconds)}; FAP {_bitrate(len(encoded.fba.data), seconds)}")
+                  f"TTSI {_bitrate(ttsi_bytes, seconds)}; "
+                  + ("FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(len(encoded.fba.data), seconds)}"))
+    fap_stream = not args.no_fap_stream
     if kind == "flexmux" and str(args.output) == "-":
-        write_flexmux_stream(encoded, sys.stdout.buffer)  # unit by unit, flushed: a pipe reader starts at once
+        # unit by unit, flushed: a pipe reader starts at once
+        write_flexmux_stream(encoded, sys.stdout.buffer, fap_stream=fap_stream)
         return None
     if kind == "flexmux":
         from ..vtts.encoder import flexmux_bytes
 
-        return flexmux_bytes(encoded)
-    return mp4_bytes(encoded, args.fba_sample_entry)
+        return flexmux_bytes(encoded, fap_stream=fap_stream)
+    return mp4_bytes(encoded, args.fba_sample_entry, fap_stream=fap_stream)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -140,6 +147,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--from", dest="from_format", choices=FORMATS, help="IN is a table in this format")
     p.add_argument("--timing", help="timeline JSON for a script, instead of speaking it")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    p.add_argument("--no-fap-stream", action="store_true",
+                   help="carry the TTSI stream alone (the paper's VTTS transmission: decode with --path vtts)")
     p.add_argument("--fba-sample-entry", choices=("mp4v", "mp4s"), default="mp4v",
                    help="MP4 sample entry of the FAP track: mp4v (mediainfo decodes the FBA object; default) or "
                    "mp4s (ffmpeg copies it with -f data)")

@@ -51,7 +51,7 @@ class AccessUnit:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 0:
                 raise UsageError(f"{name} must be an int >= 0, not {value!r}")
-        if not isinstance(self.time_base, Fraction) or self.time_base <= 0:
+        if not isinstance(self.time_base, Fraction) or self.time_base.numerator <= 0:  # (a Fraction's sign)
             raise UsageError(f"time_base must be a positive Fraction, not {self.time_base!r}")
         if not isinstance(self.payload, bytes):
             if isinstance(self.payload, (bytearray, memoryview)):

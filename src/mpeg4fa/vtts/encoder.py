@@ -170,37 +170,50 @@ def encode_script(
                    conversion, ttsi, _ttsi_units(ttsi))
 
 
-def _tracks(encoded: Encoded, fba_entry: str = "mp4v") -> list[TrackSpec]:
+def _tracks(encoded: Encoded, fba_entry: str = "mp4v", fap_stream: bool = True) -> list[TrackSpec]:
     tracks = []
     if encoded.ttsi is not None:
         tracks.append(TrackSpec("ttsi", 1, encoded.ttsi.config_bytes, list(encoded.ttsi_units),
                                 language="und", sample_rate=22050))
-    tracks.append(TrackSpec("fba", 2, encoded.fba_config, list(encoded.fba_units), visual_entry=fba_entry))
+    elif not fap_stream:
+        raise UsageError("without its FAP stream the container would be empty: a FAP table has no TTSI stream")
+    if fap_stream:
+        tracks.append(TrackSpec("fba", 2, encoded.fba_config, list(encoded.fba_units), visual_entry=fba_entry))
     return tracks
 
 
-def mp4_bytes(encoded: Encoded, fba_entry: str = "mp4v") -> bytes:
+def mp4_bytes(encoded: Encoded, fba_entry: str = "mp4v", *, fap_stream: bool = True) -> bytes:
     """The MP4 file: a TTSI track (if any) and the FAP track, with the VTTS parameters in moov/udta.
 
     ``fba_entry`` is the FAP track's sample entry: ``mp4v`` (a VisualSampleEntry: mediainfo decodes its FBA
     visual object) or ``mp4s`` (an MpegSampleEntry: ffmpeg copies its access units with ``-f data``).
+    ``fap_stream=False`` leaves the FAP track out: the paper's transmission, where the TTSI stream alone
+    drives the face (the decoder has only its VTTS path).
+
+    Raises:
+        UsageError: ``fap_stream=False`` for an encoding without a TTSI stream.
     """
-    return write_mp4(_tracks(encoded, fba_entry), user_data=[(USER_DATA_KEY, encoded.params.to_bytes())])
+    return write_mp4(_tracks(encoded, fba_entry, fap_stream), user_data=[(USER_DATA_KEY, encoded.params.to_bytes())])
 
 
-def _streams(encoded: Encoded) -> list[FlexMuxStream]:
+def _streams(encoded: Encoded, fap_stream: bool = True) -> list[FlexMuxStream]:
     return [FlexMuxStream.for_units(t.kind, i + 1, t.decoder_specific_info, t.access_units)
-            for i, t in enumerate(_tracks(encoded))]
+            for i, t in enumerate(_tracks(encoded, fap_stream=fap_stream))]
 
 
-def write_flexmux_stream(encoded: Encoded, out: BinaryIO) -> None:
-    """Write the FlexMux stream to ``out``, flushing after every access unit (for pipes)."""
-    with FlexMuxWriter(out, _streams(encoded), user_data=[(USER_DATA_KEY, encoded.params.to_bytes())]) as w:
-        for unit in interleave([encoded.ttsi_units, encoded.fba_units]):
+def write_flexmux_stream(encoded: Encoded, out: BinaryIO, *, fap_stream: bool = True) -> None:
+    """Write the FlexMux stream to ``out``, flushing after every access unit (for pipes).
+
+    Raises:
+        UsageError: as :func:`mp4_bytes`.
+    """
+    streams = _streams(encoded, fap_stream)
+    with FlexMuxWriter(out, streams, user_data=[(USER_DATA_KEY, encoded.params.to_bytes())]) as w:
+        for unit in interleave([encoded.ttsi_units, encoded.fba_units if fap_stream else ()]):
             w.write_au(unit)
 
 
-def flexmux_bytes(encoded: Encoded) -> bytes:
+def flexmux_bytes(encoded: Encoded, *, fap_stream: bool = True) -> bytes:
     out = io.BytesIO()
-    write_flexmux_stream(encoded, out)
+    write_flexmux_stream(encoded, out, fap_stream=fap_stream)
     return out.getvalue()
