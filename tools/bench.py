@@ -59,7 +59,7 @@ from fap_tables import dense_table  # noqa: E402
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream  # noqa: E402
 from mpeg4fa.codecs.fba import encoder as fba_encoder  # noqa: E402
 from mpeg4fa.codecs.fba import syntax as fba_syntax  # noqa: E402
-from mpeg4fa.codecs.fba.constants import Q1, Q2, Q3, QP, TOP  # noqa: E402
+from mpeg4fa.codecs.fba.constants import Q1, Q2, Q3, QP, TOP, ZERO_RUN_LIMIT  # noqa: E402
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder  # noqa: E402
 from mpeg4fa.codecs.fba.models import FenwickModel  # noqa: E402
 from mpeg4fa.codecs.fba.quant import quant  # noqa: E402
@@ -271,6 +271,19 @@ class CoderAccount:
     ideal: float = 0.0  # sum of -log2 p under the same adaptive models
     coded: float = 0.0  # -log2 of the final interval: what the integer coder spent before its flush
     flush: float = 0.0  # bits written minus stuffing minus coded: the termination
+    by_field: dict[str, float] = dataclasses.field(default_factory=dict)  # ideal bits per coded field
+
+
+_HIGH_LEVEL_SEGMENTS = {3: ("viseme_select1", "viseme_select2", "viseme_blend"),
+                        4: ("expression_select1", "intensity1", "expression_select2", "intensity2")}
+
+
+def _field_name(models: Sequence[Any], position: int) -> str:
+    """The field a symbol codes: FAP 1 and FAP 2 segments have 3 and 4 symbols, a low-level one (in the
+    benchmark's tables) more; its FAPs are named by position, as the layout differs between scripts."""
+    names = _HIGH_LEVEL_SEGMENTS.get(len(models))
+    kind = "I" if isinstance(models[position], int) else "P"
+    return f"{kind} {names[position]}" if names else f"{kind} low-level FAP #{position + 1} of the plane"
 
 
 @contextmanager
@@ -279,16 +292,27 @@ def account_arithmetic_coding(account: CoderAccount) -> Iterator[None]:
 
     Every adaptive model gets a replica (a fresh models.FenwickModel, as the encoder's own models start)
     that sees the same symbols, so -log2 p is taken under exactly the counts the coder used.  The coder
-    itself is replayed with the reference renormalisation to count its interval doublings D: a segment is
-    D + 2 data bits, of which D + log2(65536 / final width) are the code and the rest is the flush.
+    itself is replayed with the reference renormalisation (its bits and stuffed '1's included) to count its
+    interval doublings D: a segment is D + 2 data bits plus stuffing, which must equal what encode_segment
+    wrote; D + log2(65536 / final width) of them are the code and the rest is the flush.
     """
     real = fba_syntax.encode_segment
     replicas: dict[int, tuple[object, FenwickModel]] = {}  # keeps the models alive: ids stay unique
 
     def counted(models: Sequence[Any], symbols: Sequence[int]) -> tuple[int, int]:
         value, nbits = real(models, symbols)
-        low, high, doublings, ideal = 0, TOP, 0, 0.0
-        for model, s in zip(models, symbols):
+        low, high, doublings, pending, ideal = 0, TOP, 0, 0, 0.0
+        stuffing = zeros = 0  # the replay's own count of stuffed '1's, from the bits it emits
+
+        def emit(bit: int, count: int = 1) -> None:
+            nonlocal stuffing, zeros
+            for _ in range(count):
+                if zeros == ZERO_RUN_LIMIT:
+                    stuffing, zeros = stuffing + 1, 0
+                zeros = 0 if bit else zeros + 1
+
+        for position, (model, s) in enumerate(zip(models, symbols)):
+            before = ideal
             if isinstance(model, int):
                 total, c_low, c_high = model, model - s - 1, model - s
             else:
@@ -299,23 +323,33 @@ def account_arithmetic_coding(account: CoderAccount) -> Iterator[None]:
                 total = replica.total
                 c_low, c_high = replica.code(s)
             ideal -= math.log2((c_high - c_low) / total)
+            name = _field_name(models, position)
+            account.by_field[name] = account.by_field.get(name, 0.0) + ideal - before
             length = high - low + 1
             high = low - 1 + length * c_high // total
             low += length * c_low // total
             while True:
                 if high < Q2:
-                    pass
+                    emit(0)
+                    emit(1, pending)
+                    pending = 0
                 elif low >= Q2:
+                    emit(1)
+                    emit(0, pending)
+                    pending = 0
                     low, high = low - Q2, high - Q2
                 elif low >= Q1 and high < Q3:
+                    pending += 1
                     low, high = low - Q1, high - Q1
                 else:
                     break
                 low, high = 2 * low, 2 * high + 1
                 doublings += 1
-        stuffing = nbits - doublings - 2
-        if stuffing < 0:
-            raise AssertionError("the replayed coder disagrees with encode_segment")
+        bit = 0 if low < Q1 else 1  # encoder_flush: one more pending bit, then the quarter's bit
+        emit(bit)
+        emit(1 - bit, pending + 1)
+        if nbits != doublings + 2 + stuffing:
+            raise AssertionError(f"the replayed coder wrote {doublings + 2 + stuffing} bits, encode_segment {nbits}")
         coded = doublings + math.log2((TOP + 1) / (high - low + 1))
         account.segments += 1
         account.symbols += len(symbols)
@@ -375,15 +409,73 @@ def child_scale(factor: int, work: Path) -> dict[str, Any]:
         mp4 = stage("mp4 mux", lambda: mp4_bytes(encoded))
         demuxed = stage("mp4 demux", lambda: demux(mp4))
         stage("FAP path decode", lambda: fap_path(demuxed))
-        stage("VTTS receiver decode", lambda: vtts_path(dataclasses.replace(demuxed, fba_config=None, fba_units=()),
-                                                         speech=False))
+        tts_only = mp4_bytes(encoded, fap_stream=False)  # what the paper transmits (made outside the timing)
+        stage("VTTS receiver decode", lambda: vtts_path(demux(tts_only), speech=False))
         if index == longest:  # the streaming input for the memory test (not timed)
             with open(work / f"stream_{factor}x.m4fx", "wb") as out:
                 write_flexmux_stream(encoded, out)
-        del script, timeline, encoded, mp4, demuxed
+        del script, timeline, encoded, mp4, demuxed, tts_only
     return {"factor": factor, "media_s": media, "cpu_s": round(sum(stages.values()), 3),
             "stages": {k: round(v, 4) for k, v in stages.items()},
             "peak_rss_kb": peak_rss_kb(), "rss_after_imports_kb": base_rss}
+
+
+def child_espeak(requests_file: Path, ipa: bool) -> dict[str, Any]:
+    """espeak-ng's own work: every sentence of one voice through one engine, one pass, CPU seconds.
+
+    ``synthesize`` runs each sentence in a fresh worker process (the IPA pass with the audio, and a forked
+    mnemonic pass), for determinism; this is the same engine calls with none of that process overhead: the
+    engine is initialised once (its start-up is timed apart) and the sentences follow one another.
+    """
+    import marshal
+
+    from mpeg4fa.speech import _espeak
+
+    requests = marshal.loads(requests_file.read_bytes())
+    first = requests[0]
+    c0 = time.process_time()
+    engine = _espeak.Espeak(str(first["library"]), str(first["data"]), phoneme_events=True, ipa=ipa, seed=1)
+    engine.set_voice(str(first["voice"]))
+    engine.set_prosody(int(first["rate"]), int(first["pitch"]))
+    c1 = time.process_time()
+    for request in requests:
+        engine.synthesize(str(request["ssml"]), audio=ipa)
+    return {"init_s": c1 - c0, "synth_s": time.process_time() - c1, "sentences": len(requests)}
+
+
+def espeak_engine_seconds(items: list[Item], runs: int) -> Timing:
+    """CPU seconds espeak-ng itself spends on the corpus: both passes, engine start-ups included."""
+    from mpeg4fa.speech.engine import DEFAULT_PITCH, DEFAULT_RATE, DEFAULT_TIMEOUT_S, _request
+    from mpeg4fa.speech.ssml import build_document
+
+    import marshal
+
+    timing = Timing([], [])
+    with tempfile.TemporaryDirectory() as tmp:
+        files = []
+        for voice in sorted({it.voice for it in items}):
+            requests = []
+            for it in items:
+                if it.voice != voice:
+                    continue
+                for sentence in it.script.sentences:
+                    doc = build_document(it.script, sentence)
+                    if doc.spoken and not sentence.pause_ms:
+                        requests.append(marshal.loads(_request(doc, voice, DEFAULT_RATE, DEFAULT_PITCH,
+                                                               DEFAULT_TIMEOUT_S)))
+            path = Path(tmp) / f"{voice}.marshal"
+            path.write_bytes(marshal.dumps(requests))
+            files.append(path)
+        for _ in range(runs):
+            w0 = time.perf_counter()
+            total = 0.0
+            for path in files:
+                for ipa in (True, False):
+                    r = run_child("espeak", str(path), "ipa" if ipa else "mnemonic")
+                    total += r["init_s"] + r["synth_s"]
+            timing.cpu.append(total)
+            timing.wall.append(time.perf_counter() - w0)
+    return timing
 
 
 class _Sink(io.TextIOBase):
@@ -472,6 +564,8 @@ def main() -> int:
         kind = args.child[0]
         if kind == "scale":
             print(json.dumps(child_scale(int(args.child[1]), Path(args.child[2]))))
+        elif kind == "espeak":
+            print(json.dumps(child_espeak(Path(args.child[1]), args.child[2] == "ipa")))
         else:
             print(json.dumps(child_stream(Path(args.child[1]), args.child[2] == "trace")))
         return 0
@@ -487,6 +581,7 @@ def main() -> int:
 
     # -- speed ------------------------------------------------------------------------------------------
     t_speech, syntheses = measure(lambda: [synthesize(it.script, voice=it.voice, workers=1) for it in items], runs)
+    t_engine = espeak_engine_seconds(items, runs)
     timelines = [s.timeline for s in syntheses]
     speech_s = sum(tl.duration_ms for tl in timelines) / 1000
     words = sum(len(it.script.words) for it in items)
@@ -528,14 +623,17 @@ def main() -> int:
     t_dec_fap, _ = measure(lambda: [fap_path(demux(m)) for m in mp4s], runs)
     t_dec_vtts, _ = measure(lambda: [vtts_path(demux(m), speech=False) for m in mp4s], runs)
 
+    tts_only = [mp4_bytes(e, fap_stream=False) for e in encoded]  # the paper's transmission: TTSI alone
+
     def receiver() -> list[Any]:
-        # The VTTS decoder proper: the TTSI stream drives the converter; the FAP stream is not read.
-        return [vtts_path(dataclasses.replace(demux(m), fba_config=None, fba_units=()), speech=False) for m in mp4s]
+        # The VTTS decoder proper: the TTSI stream drives the converter; there is no FAP stream.
+        return [vtts_path(demux(m), speech=False) for m in tts_only]
 
     t_rx, _ = measure(receiver, runs)
 
     report.section(f"Speed (one core; CPU s, median of {runs} [min-max]; RTF = media duration / time)")
     report.line("speech synthesis (espeak-ng, 1 worker)", fmt_time(t_speech, speech_s))
+    report.line("  of which espeak-ng's own work (both passes, no process start-ups)", fmt_time(t_engine, speech_s))
     conv_rtf = speech_s / t_conv.median
     report.line("converter (timeline -> FAP table)", fmt_time(t_conv, speech_s), ">= 2000x", conv_rtf >= 2000)
     enc_rtf, dec_rtf = video_s / t_fenc.median, video_s / t_fdec.median
@@ -555,14 +653,19 @@ def main() -> int:
     report.line("FlexMux mux / demux", f"{fmt_time(t_fx, speech_s)} / {fmt_time(t_fxdemux, speech_s)}")
     report.line("full encode (speech + convert + both streams + MP4)", fmt_time(t_full_enc, speech_s))
     report.line("full decode, FAP path (MP4 -> table)", fmt_time(t_dec_fap, speech_s))
-    report.line("full decode, VTTS path with the FAP stream's coding loop", fmt_time(t_dec_vtts, speech_s))
-    report.line("full decode, VTTS receiver (TTSI -> table, no speech)", fmt_time(t_rx, speech_s))
+    report.line("full decode, VTTS path with the FAP stream's coding loop (no speech)", fmt_time(t_dec_vtts, speech_s))
+    report.line("full decode, VTTS receiver (TTSI-only MP4 -> table, no speech)", fmt_time(t_rx, speech_s))
     animation = t_rx.median / t_speech.median
-    report.line("animation side of the VTTS decoder / synthesis", f"{animation:.1%}", "<= 10%", animation <= 0.10)
-    report.line("  (with the FAP stream decoded and its coding loop run too)",
-                f"{t_dec_vtts.median / t_speech.median:.1%}")
+    strict = t_rx.median / t_engine.median
+    report.line("animation side of the VTTS decoder / synthesis as run", f"{animation:.1%}", "<= 10%",
+                animation <= 0.10)
+    report.line("animation side of the VTTS decoder / espeak-ng's own work", f"{strict:.1%}", "<= 10%",
+                strict <= 0.10)
+    report.line("  (VTTS path with the FAP stream's coding loop / synthesis as run, / espeak-ng's own work)",
+                f"{t_dec_vtts.median / t_speech.median:.1%}, {t_dec_vtts.median / t_engine.median:.1%}")
     data["speed"] = {
-        "speech_synthesis": t_speech.as_json(speech_s), "converter": t_conv.as_json(speech_s),
+        "speech_synthesis": t_speech.as_json(speech_s), "espeak_engine": t_engine.as_json(speech_s),
+        "converter": t_conv.as_json(speech_s),
         "fap_encode_typical": {**t_fenc.as_json(video_s), "symbols": typical_symbols, "frames": frames},
         "fap_decode_typical": {**t_fdec.as_json(video_s), "symbols": typical_symbols, "frames": frames},
         "fap_encode_66": {**t_denc.as_json(dense_s), "symbols": dense_stream.symbols, "frames": dense.num_frames},
@@ -572,11 +675,12 @@ def main() -> int:
         "flexmux_mux": t_fx.as_json(speech_s), "flexmux_demux": t_fxdemux.as_json(speech_s),
         "full_encode": t_full_enc.as_json(speech_s), "full_decode_fap_path": t_dec_fap.as_json(speech_s),
         "full_decode_vtts_path": t_dec_vtts.as_json(speech_s), "vtts_receiver": t_rx.as_json(speech_s),
-        "animation_over_synthesis": round(animation, 4),
+        "animation_over_synthesis": round(animation, 4), "animation_over_espeak_engine": round(strict, 4),
     }
 
     # -- compression ------------------------------------------------------------------------------------
     progress("compression")
+    data["machine"]["calibration_s"].append(round(calibration_s(), 4))
     report.section("Compression (the raw FAP elementary stream, default options; bits per frame at 25 fps)")
     comp: dict[str, Any] = {}
     small = dense_table(DENSE_SECONDS, seed=2, limit=1860)
@@ -633,6 +737,15 @@ def main() -> int:
                         "syntax_overhead_bits": round(overhead), "intra_period_0_bytes": open_bits // 8,
                         "ratio_xz_levels": round(ratio, 3), "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3),
                         "ratio_floor": round((overhead + h0) / xz_bits, 3)}
+    for amplitude in (0.1, 0.05):  # the stress corpus moves every FAP within +-20 % of its range; real faces less
+        small = dense_table(120, seed=1, amplitude=amplitude)
+        r = encode_stream(small, EncoderOptions(fap_quant=1))
+        sizes = general_purpose(quantised_levels(decode(r.data, unsent="drop").table, 1))
+        ratio = len(r.data) / sizes["xz_levels"]
+        report.line(f"66 FAPs moving within +-{amplitude * 50:.1f} % (120 s): FAP stream / xz -9 (levels, deltas)",
+                    f"{ratio:.2f}, {len(r.data) / sizes['xz_deltas']:.2f}")
+        versus[f"66 FAPs amplitude {amplitude}"] = {"fap_stream_bytes": len(r.data), **sizes,
+                                                    "ratio_xz_levels": round(ratio, 3)}
     report.section("Arithmetic coder against the ideal adaptive code length (sum of -log2 p), fap_quant 1")
     for name, (account, stream_bits, n) in accounts.items():
         excess = account.coded / account.ideal - 1
@@ -643,6 +756,10 @@ def main() -> int:
         report.line(f"{name}: stream bits/frame: symbols + flush + other syntax",
                     f"{account.coded / n:.1f} + {account.flush / n:.1f} + "
                     f"{(stream_bits - account.bits + account.stuffing) / n:.1f} = {stream_bits / n:.1f}")
+        top = sorted(account.by_field.items(), key=lambda kv: -kv[1])[:6]
+        report.line(f"{name}: ideal bits/frame of the costliest fields",
+                    ", ".join(f"{field.split(' ', 1)[1]} {bits / n:.1f}" + (" (I)" if field[0] == "I" else "")
+                              for field, bits in top))
         coder[name] = dataclasses.asdict(account) | {"excess": round(excess, 5)}
     report.section("VTTS: the TTSI stream against the FAP stream it replaces (as carried, per second of speech)")
     ttsi_bits = sum(len(a.payload) * 8 for s in ttsi for a in s.access_units)
@@ -650,11 +767,15 @@ def main() -> int:
     bare_bits = sum(len(a.payload) * 8 for s in bare for a in s.access_units)
     carried = sum(len(u.payload) * 8 for e in encoded for u in e.fba_units) + sum(len(e.fba_config) * 8 for e in encoded)
     raw_fap = sum(len(r.data) * 8 for r in fap_streams)
+    ttsi_config = sum(len(s.config_bytes) * 8 for s in ttsi)  # decoder specific info, like the FAP stream's header
     report.line("TTSI, text + bookmarks + prosody", f"{ttsi_bits / speech_s:.0f} bit/s")
     report.line("TTSI, text + bookmarks", f"{bare_bits / speech_s:.0f} bit/s")
-    report.line("FAP stream, as carried (MP4) / raw stream", f"{carried / speech_s:.0f} / {raw_fap / speech_s:.0f} bit/s")
-    report.line("TTSI / FAP stream (carried), with and without prosody",
-                f"{ttsi_bits / carried:.2f}, {bare_bits / carried:.2f}")
+    report.line("FAP stream, as carried (MP4: a start code on every plane) / raw stream",
+                f"{carried / speech_s:.0f} / {raw_fap / speech_s:.0f} bit/s")
+    report.line("TTSI (+ its config) / FAP stream carried, with and without prosody",
+                f"{(ttsi_bits + ttsi_config) / carried:.2f}, {(bare_bits + ttsi_config) / carried:.2f}")
+    report.line("TTSI (+ its config) / raw FAP stream, with and without prosody",
+                f"{(ttsi_bits + ttsi_config) / raw_fap:.2f}, {(bare_bits + ttsi_config) / raw_fap:.2f}")
     data["compression"] = {"fap_stream": comp, "versus_general_purpose": versus, "arithmetic_coder": coder,
                            "vtts": {"ttsi_bit_s": round(ttsi_bits / speech_s, 1),
                                     "ttsi_no_prosody_bit_s": round(bare_bits / speech_s, 1),
@@ -663,11 +784,17 @@ def main() -> int:
 
     # -- latency ----------------------------------------------------------------------------------------
     progress("streaming latency")
+    data["machine"]["calibration_s"].append(round(calibration_s(), 4))
     delays: list[float] = []
     for blob in fxs:
         decoder: IncrementalDecoder | None = None
         index = written = 0
-        for event in iter_flexmux(io.BytesIO(blob), "bench"):
+        events = iter_flexmux(io.BytesIO(blob), "bench")
+        while True:
+            arrived = time.perf_counter()  # the unit's bytes are there: demultiplexing it is timed too
+            event = next(events, None)
+            if event is None:
+                break
             if isinstance(event, FlexMuxHeader):
                 fba = next(s for s in event.streams if s.kind == "fba")
                 decoder = IncrementalDecoder(fba.decoder_specific_info)
@@ -675,7 +802,6 @@ def main() -> int:
             assert isinstance(event, AccessUnit) and decoder is not None
             if event.stream != "fba":
                 continue
-            arrived = time.perf_counter()
             chunk = decoder.push(event.payload, index)
             text = "\n".join(fap_frame_lines(chunk, written))
             delays.append(time.perf_counter() - arrived)
@@ -684,7 +810,7 @@ def main() -> int:
             del text
     delays.sort()
     q = {p: delays[min(len(delays) - 1, int(p / 100 * len(delays)))] * 1000 for p in (50, 95, 99)}
-    report.section("Latency of streaming decode (FlexMux -> .fap text), per FAP access unit (one plane, 40 ms+)")
+    report.section("Latency of streaming decode (FlexMux -> .fap text), per FAP access unit (one plane, 40 ms+), demux included")
     report.line("access unit in -> its frames out", f"median {q[50]:.3f} ms, p95 {q[95]:.3f} ms, p99 {q[99]:.3f} "
                 f"ms, max {delays[-1] * 1000:.3f} ms (wall)")
     data["latency_ms"] = {"units": len(delays), "median": round(q[50], 4), "p95": round(q[95], 4),
@@ -698,9 +824,11 @@ def main() -> int:
             (work / f"{it.name}.json").write_text(timeline_to_json(tl), encoding="utf-8")
         factors = (1,) if args.quick else (1, 10)
         scale: dict[int, list[dict[str, Any]]] = {}
-        for factor in factors:
-            progress(f"scaling {factor}x")
-            scale[factor] = [run_child("scale", str(factor), tmp) for _ in range(runs if factor == 1 else min(runs, 3))]
+        scale_runs = min(runs, 3)
+        for run in range(scale_runs):  # 1x and 10x interleaved, so that a busy spell touches both alike
+            for factor in factors:
+                progress(f"scaling {factor}x ({run + 1}/{scale_runs})")
+                scale.setdefault(factor, []).append(run_child("scale", str(factor), tmp))
         stream: dict[int, dict[str, Any]] = {}
         for factor in factors:
             progress(f"streaming memory {factor}x")
@@ -725,8 +853,10 @@ def main() -> int:
     if 10 in stream:
         rss_growth = stream[10]["peak_rss_kb"] / stream[1]["peak_rss_kb"]
         heap_growth = stream[10]["python_peak_bytes"] / stream[1]["python_peak_bytes"]
-        report.line("streaming decode memory, 10x / 1x", f"RSS {rss_growth:.2f}x, Python {heap_growth:.2f}x",
-                    "flat (<= 1.10x)", rss_growth <= 1.10 and heap_growth <= 1.10)
+        # The verdict is the Python heap's: the RSS is mostly the interpreter and numpy (about 45 MB), in which
+        # a growth of a few MB would hide.
+        report.line("streaming decode memory, 10x / 1x: Python heap peak (RSS)",
+                    f"{heap_growth:.2f}x ({rss_growth:.2f}x)", "flat (<= 1.10x)", heap_growth <= 1.10)
     data["scaling"] = {"runs": {str(f): rs for f, rs in scale.items()}, "median_cpu_s": {str(f): v for f, v in med.items()},
                        "streaming_decode": {str(f): v for f, v in stream.items()}}
 
@@ -736,7 +866,8 @@ def main() -> int:
     m = data["machine"]
     print(f"mpeg4fa benchmark: {m['cpu_model']} ({m['nproc']} CPUs, pinned to CPU {cpu}), Python {m['python']}, "
           f"numpy {m['numpy']}, espeak-ng {m['espeak_ng']}")
-    print(f"calibration loop (no mpeg4fa code): {' / '.join(f'{c:.3f}' for c in m['calibration_s'])} s at start / end"
+    print(f"calibration loop (no mpeg4fa code): {' / '.join(f'{c:.3f}' for c in m['calibration_s'])} s at the "
+          f"start, before the compression and the latency parts, and at the end"
           + _against_reference(m["calibration_s"]))
     print(f"corpus: {len(items)} scripts ({', '.join(languages)}), {speech_s:.1f} s of speech, {words} words, "
           f"{bookmarks} bookmarks (one every {speech_s / bookmarks:.1f} s), {frames} frames at {FPS} fps; "

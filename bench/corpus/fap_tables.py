@@ -26,13 +26,15 @@ __all__ = ["dense_table", "LOW_LEVEL"]
 LOW_LEVEL = tuple(range(3, 69))
 
 
-def _path(rng: np.random.Generator, n: int, fps: float, low: int, high: int, quantum: int) -> np.ndarray:
-    """One FAP's values for n frames within [low, high]."""
+def _path(
+    rng: np.random.Generator, n: int, fps: float, low: int, high: int, quantum: int, amplitude: float
+) -> np.ndarray:
+    """One FAP's values for n frames within [low, high]; key poses within +-amplitude/2 of the range."""
     t = np.arange(n) / fps
     keys_t = [0.0]
     while keys_t[-1] < t[-1] + 2:
         keys_t.append(keys_t[-1] + float(rng.uniform(0.15, 1.5)))
-    span = 0.4 * (high - low)
+    span = amplitude * (high - low)
     centre = 0.0 if low < 0 else 0.1 * high
     keys_v = np.where(rng.random(len(keys_t)) < 0.35, centre, rng.uniform(-0.5, 0.5, len(keys_t)) * span + centre)
     kt = np.array(keys_t)
@@ -45,11 +47,15 @@ def _path(rng: np.random.Generator, n: int, fps: float, low: int, high: int, qua
     return np.clip(np.rint(x), low, high).astype(np.int64)
 
 
-def dense_table(seconds: float = 300, seed: int = 1, fps: int = 25, limit: int | None = None) -> FapTable:
+def dense_table(
+    seconds: float = 300, seed: int = 1, fps: int = 25, limit: int | None = None, amplitude: float = 0.4
+) -> FapTable:
     """A table of ``seconds`` at ``fps`` with FAPs 3..68 all present and moving (FAPs 1, 2 absent).
 
     ``limit`` narrows every FAP's range to +-limit: 1860 makes a table that fap_quant 0 (lossless) can code,
     whose range syntax reaches only 31 x 60 raw units (head and eyeball rotations then move by about 1 degree).
+    ``amplitude`` is the key poses' spread as a fraction of each FAP's range (0.4: within +-20 %).  No frame
+    repeats, neither as values nor quantised with each FAP's QP (what fap_quant 1 codes): checked.
     """
     n = int(seconds * fps)
     rng = np.random.default_rng(seed)
@@ -61,7 +67,9 @@ def dense_table(seconds: float = 300, seed: int = 1, fps: int = 25, limit: int |
         if limit is not None:
             low, high = max(low, -limit), min(high, limit)
         mask[:, number - 1] = True
-        values[:, number + 7] = _path(rng, n, fps, low, high, info.quant_step)
-    if len(np.unique(values, axis=0)) != n:
+        values[:, number + 7] = _path(rng, n, fps, low, high, info.quant_step, amplitude)
+    steps = np.array([FAPS[number - 1].quant_step for number in LOW_LEVEL])
+    levels = np.floor_divide(values[:, 10:76] + steps // 2, steps)  # rounding to the nearest level
+    if len(np.unique(values, axis=0)) != n or len(np.unique(levels, axis=0)) != n:
         raise AssertionError("the generated table repeats a frame")
     return FapTable(Fraction(fps), mask, values)
