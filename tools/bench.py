@@ -854,9 +854,13 @@ def main() -> int:
         rss_growth = stream[10]["peak_rss_kb"] / stream[1]["peak_rss_kb"]
         heap_growth = stream[10]["python_peak_bytes"] / stream[1]["python_peak_bytes"]
         # The verdict is the Python heap's: the RSS is mostly the interpreter and numpy (about 45 MB), in which
-        # a growth of a few MB would hide.
-        report.line("streaming decode memory, 10x / 1x: Python heap peak (RSS)",
-                    f"{heap_growth:.2f}x ({rss_growth:.2f}x)", "flat (<= 1.10x)", heap_growth <= 1.10)
+        # a growth of a few MB would hide.  Flat = less than 64 KiB more for 27 000 more frames (a leak of even
+        # 3 bytes a frame would exceed it); the bounded caches (layouts, model step tables) fill a little more
+        # on a longer, more varied stream.
+        extra = stream[10]["python_peak_bytes"] - stream[1]["python_peak_bytes"]
+        report.line("streaming decode memory, 10x - 1x: Python heap peak (RSS ratio)",
+                    f"{extra / 1024:+.1f} KiB = {heap_growth:.2f}x ({rss_growth:.2f}x)", "flat (< 64 KiB)",
+                    extra < 64 * 1024)
     data["scaling"] = {"runs": {str(f): rs for f, rs in scale.items()}, "median_cpu_s": {str(f): v for f, v in med.items()},
                        "streaming_decode": {str(f): v for f, v in stream.items()}}
 
