@@ -10,8 +10,8 @@ FAP-table corpus of fap_tables.py (all 66 low-level FAPs moving, generated from 
 Everything runs on one core (this process and its speech workers are pinned to the first CPU it may use;
 espeak-ng gets one worker).  Times are CPU seconds of this process plus its finished child processes,
 which a busy shared machine disturbs less than wall time (though a neighbour on the same physical core
-still slows it: expect +-20 % between runs on a shared VM); the median of ``--runs`` runs is shown with the
-min and max (JSON also has the wall times).  The real-time factor (RTF) is media duration / time.
+still slows it: the same code ran up to 45 % slower at busy times here, which the calibration loop shows);
+the median of ``--runs`` runs is shown with the min and max (JSON also has the wall times).  The real-time factor (RTF) is media duration / time.
 Memory is measured in child processes (peak RSS, and the peak of Python allocations by tracemalloc).
 
 The table prints target against measured with PASS / MISS; bench/results.json receives every number
