@@ -93,11 +93,10 @@ def test_both_paths_agree_bit_for_bit_without_the_speech_engine(hello: Path) -> 
 def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Path) -> None:
     """--no-fap-stream: only the TTSI track travels; the VTTS path gives the converter's own table."""
     both = demux(hello.read_bytes(), str(hello))
+    timing = tmp_path / "timing.json"
+    assert main(["speak", str(HELLO), "-o", str(timing), "-q"]) == 0
     for name in ("tts.mp4", "tts.m4fx"):
         out = tmp_path / name
-        timing = tmp_path / "timing.json"
-        if not timing.exists():
-            assert main(["speak", str(HELLO), "-o", str(timing), "-q"]) == 0
         assert main(["encode", str(HELLO), "--timing", str(timing), "--no-fap-stream", "-o", str(out), "-q"]) == 0
         alone = demux(out.read_bytes(), str(out))
         assert alone.fba_config is None and alone.fba_units == ()

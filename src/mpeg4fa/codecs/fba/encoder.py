@@ -140,12 +140,12 @@ def plan(
     fast = FAST_P_PLANES
     p_levels = _PLevels() if fast else _p_levels
     for k in range(n):
+        if pattern is not None and kinds[k] == "-":  # a skipped frame: its row is not needed
+            planes[-1].skip += 1
+            continue
         x = values[k].tolist()
         if pattern is not None:
             kind = kinds[k]
-            if kind == "-":
-                planes[-1].skip += 1
-                continue
             fq = quants[k]
             limit = max_level(fq)
             hl_inter = high_level_ranges(fq)[1]
