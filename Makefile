@@ -21,4 +21,4 @@ bench: $(STAMP)
 	$(PY) tools/bench.py
 
 clean:
-	rm -rf $(VENV) examples/out build *.egg-info src/*.egg-info
+	rm -rf $(VENV) examples/out build dist *.egg-info

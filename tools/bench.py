@@ -51,7 +51,7 @@ sys.path.insert(0, str(CORPUS))
 try:
     import mpeg4fa  # noqa: F401  (the installed package, or the one PYTHONPATH names)
 except ImportError:
-    sys.path.insert(0, str(ROOT / "src"))
+    sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 

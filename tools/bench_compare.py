@@ -3,7 +3,7 @@
 
     .venv/bin/python tools/bench_compare.py [REV ...] [--runs 3]     # default: 4860596 HEAD
 
-Each revision's ``src/`` is exported with ``git archive`` into a temporary folder (the work tree is not
+Each revision's package (``mpeg4fa/``, or ``src/`` before the move to the top level) is exported with ``git archive`` into a temporary folder (the work tree is not
 touched) and timed in fresh processes, pinned to one CPU, on the same inputs: the corpus timelines that
 this tree's espeak-ng synthesis gives (written once as timeline JSON), and the seeded 66-FAP table.  The
 revisions take turns, one run each per round, so that a busy spell of a shared machine touches them alike;
@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CHILD = r"""
 import glob, json, os, statistics, sys, time
 tree, timelines, runs = sys.argv[1], sys.argv[2], int(sys.argv[3])
-sys.path[:0] = [os.path.join(tree, "src"), os.path.join(sys.argv[4], "bench", "corpus")]
+sys.path[:0] = [os.path.join(tree, "src"), tree, os.path.join(sys.argv[4], "bench", "corpus")]
 import mpeg4fa
 if not os.path.realpath(mpeg4fa.__file__).startswith(os.path.realpath(tree)):
     raise SystemExit(f"imported {mpeg4fa.__file__}, not the revision in {tree}")
@@ -68,8 +68,11 @@ print(json.dumps({"converter": speech / t_conv, "fap_encode_typical": video / t_
 
 
 def export(rev: str, into: Path) -> Path:
-    """The revision's src/ folder, unpacked under ``into``."""
-    blob = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev, "src"], check=True,
+    """The revision's package, unpacked under ``into``: ``mpeg4fa/`` at the top, or ``src/`` before the move."""
+    listed = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", rev], check=True,
+                            capture_output=True, text=True).stdout.split()
+    folder = "mpeg4fa" if "mpeg4fa" in listed else "src"
+    blob = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev, folder], check=True,
                           capture_output=True).stdout
     with tarfile.open(fileobj=BytesIO(blob)) as tar:
         if hasattr(tarfile, "data_filter"):  # Python >= 3.10.12: refuse odd members
@@ -85,7 +88,7 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=3, help="rounds (each revision once per round)")
     parser.add_argument("--json", type=Path, help="write every run and the medians here")
     args = parser.parse_args()
-    sys.path[:0] = [str(ROOT / "src"), str(ROOT / "tools")]
+    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     from bench import load_corpus  # noqa: PLC0415  (the corpus as make bench reads it)
 
     from mpeg4fa.speech import synthesize

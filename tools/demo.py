@@ -36,7 +36,7 @@ def rel(path: Path) -> str:
 
 
 def main() -> int:
-    sys.path.insert(0, str(ROOT / "src"))
+    sys.path.insert(0, str(ROOT))
     from mpeg4fa.vtts.decoder import demux
 
     OUT.mkdir(parents=True, exist_ok=True)

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-for _path in (ROOT, ROOT / "src"):  # runs from a fresh clone, installed or not
+for _path in (ROOT,):  # runs from a fresh clone, installed or not
     if str(_path) not in sys.path:
         sys.path.insert(0, str(_path))
 
