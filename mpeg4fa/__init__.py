@@ -7,11 +7,23 @@ synthesizers for visual TTS".  The public API is re-exported here.
 
 __version__ = "0.1.0"
 
-from .errors import ConformanceMismatch, Diagnostic, InputError, Mpeg4faError, ScriptError, UsageError  # noqa: E402
-from .face import FAPS, Fapu, FapuKind, fap  # noqa: E402
-from .table.fap_table import FapFrame, FapTable, parse_fps  # noqa: E402
+from .errors import ConformanceMismatch, Diagnostic, InputError, Mpeg4faError, ScriptError, UsageError
+from .face import FAPS, Fapu, FapuKind, fap
+from .table.fap_table import FapFrame, FapTable, parse_fps
 
 __all__ = [
-    "__version__", "ConformanceMismatch", "Diagnostic", "InputError", "Mpeg4faError", "ScriptError",
-    "UsageError", "FAPS", "Fapu", "FapuKind", "fap", "FapFrame", "FapTable", "parse_fps",
+    "FAPS",
+    "ConformanceMismatch",
+    "Diagnostic",
+    "FapFrame",
+    "FapTable",
+    "Fapu",
+    "FapuKind",
+    "InputError",
+    "Mpeg4faError",
+    "ScriptError",
+    "UsageError",
+    "__version__",
+    "fap",
+    "parse_fps",
 ]

@@ -14,14 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = [
-    "Mpeg4faError",
-    "InputError",
-    "Diagnostic",
-    "ScriptError",
-    "UnsupportedError",
-    "SpeechError",
-    "UsageError",
     "ConformanceMismatch",
+    "Diagnostic",
+    "InputError",
+    "Mpeg4faError",
+    "ScriptError",
+    "SpeechError",
+    "UnsupportedError",
+    "UsageError",
 ]
 
 
@@ -120,7 +120,11 @@ class ScriptError(InputError):
     def __init__(self, diagnostics: list[Diagnostic]) -> None:
         first = diagnostics[0]
         super().__init__(
-            first.message, source=first.source, line=first.line, column=first.column, hint=first.hint,
+            first.message,
+            source=first.source,
+            line=first.line,
+            column=first.column,
+            hint=first.hint,
             excerpt=first.excerpt,
         )
         self.diagnostics = tuple(diagnostics)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["read_input_bytes", "write_output_bytes", "MAX_INPUT_BYTES", "display_name"]
+__all__ = ["MAX_INPUT_BYTES", "display_name", "read_input_bytes", "write_output_bytes"]
 
 MAX_INPUT_BYTES = 1 << 30
 """Inputs larger than 1 GiB are refused before they are read."""

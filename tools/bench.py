@@ -39,7 +39,6 @@ import tracemalloc
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -53,31 +52,36 @@ try:
 except ImportError:
     sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
+import numpy as np
+from fap_tables import dense_table
 
-from fap_tables import dense_table  # noqa: E402
-from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream  # noqa: E402
-from mpeg4fa.codecs.fba import encoder as fba_encoder  # noqa: E402
-from mpeg4fa.codecs.fba import syntax as fba_syntax  # noqa: E402
-from mpeg4fa.codecs.fba.constants import Q1, Q2, Q3, QP, TOP, ZERO_RUN_LIMIT  # noqa: E402
-from mpeg4fa.codecs.fba.decoder import IncrementalDecoder  # noqa: E402
-from mpeg4fa.codecs.fba.models import FenwickModel  # noqa: E402
-from mpeg4fa.codecs.fba.quant import quant  # noqa: E402
-from mpeg4fa.codecs.ttsi import TtsiOptions, decode_ttsi, encode_ttsi  # noqa: E402
-from mpeg4fa.converter import convert  # noqa: E402
-from mpeg4fa.errors import InputError  # noqa: E402
-from mpeg4fa.face.tables import HIGH_LEVEL_FIELDS  # noqa: E402
-from mpeg4fa.script import Script, parse_script  # noqa: E402
-from mpeg4fa.speech import engine_info, synthesize  # noqa: E402
-from mpeg4fa.systems import AccessUnit, FlexMuxHeader, iter_flexmux  # noqa: E402
-from mpeg4fa.table.fap_table import FapTable, field_fap  # noqa: E402
-from mpeg4fa.table.fapfile import fap_frame_lines  # noqa: E402
-from mpeg4fa.timing import (  # noqa: E402
-    BookmarkTiming, SentenceTiming, Timeline, WordTiming, read_timeline, timeline_to_json,
+from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream
+from mpeg4fa.codecs.fba import encoder as fba_encoder
+from mpeg4fa.codecs.fba import syntax as fba_syntax
+from mpeg4fa.codecs.fba.constants import Q1, Q2, Q3, QP, TOP, ZERO_RUN_LIMIT
+from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
+from mpeg4fa.codecs.fba.models import FenwickModel
+from mpeg4fa.codecs.fba.quant import quant
+from mpeg4fa.codecs.ttsi import TtsiOptions, decode_ttsi, encode_ttsi
+from mpeg4fa.converter import convert
+from mpeg4fa.errors import InputError
+from mpeg4fa.face.tables import HIGH_LEVEL_FIELDS
+from mpeg4fa.script import Script, parse_script
+from mpeg4fa.speech import engine_info, synthesize
+from mpeg4fa.systems import AccessUnit, FlexMuxHeader, iter_flexmux
+from mpeg4fa.table.fap_table import FapTable, field_fap
+from mpeg4fa.table.fapfile import fap_frame_lines
+from mpeg4fa.timing import (
+    BookmarkTiming,
+    SentenceTiming,
+    Timeline,
+    WordTiming,
+    read_timeline,
+    timeline_to_json,
 )
-from mpeg4fa.vtts.decoder import demux, fap_path, vtts_path  # noqa: E402
-from mpeg4fa.vtts.encoder import VttsOptions, encode_script, flexmux_bytes, mp4_bytes, write_flexmux_stream  # noqa: E402
-from mpeg4fa.vtts.streaming import stream_fap_path  # noqa: E402
+from mpeg4fa.vtts.decoder import demux, fap_path, vtts_path
+from mpeg4fa.vtts.encoder import VttsOptions, encode_script, flexmux_bytes, mp4_bytes, write_flexmux_stream
+from mpeg4fa.vtts.streaming import stream_fap_path
 
 T = TypeVar("T")
 VOICES = {"en": "en-us", "de": "de", "fr": "fr"}
@@ -103,9 +107,13 @@ class Timing:
         return statistics.median(self.cpu)
 
     def as_json(self, media_s: float | None = None) -> dict[str, Any]:
-        out: dict[str, Any] = {"median_s": round(self.median, 4), "min_s": round(min(self.cpu), 4),
-                               "max_s": round(max(self.cpu), 4), "cpu_s": [round(x, 4) for x in self.cpu],
-                               "wall_s": [round(x, 4) for x in self.wall]}
+        out: dict[str, Any] = {
+            "median_s": round(self.median, 4),
+            "min_s": round(min(self.cpu), 4),
+            "max_s": round(max(self.cpu), 4),
+            "cpu_s": [round(x, 4) for x in self.cpu],
+            "wall_s": [round(x, 4) for x in self.wall],
+        }
         if media_s is not None:
             out["rtf"] = round(media_s / self.median, 1)
         return out
@@ -133,6 +141,7 @@ def calibration_s() -> float:
     """Median CPU time of a fixed pure-Python loop that uses no mpeg4fa code (integer and list work like
     the coders'), so that runs at different times can be compared: on a shared VM the same code runs up to
     40 % slower when a neighbour is busy."""
+
     def loop() -> int:
         acc, low, high = 0, 0, 65535
         table = list(range(64))
@@ -161,9 +170,15 @@ def machine() -> dict[str, Any]:
     except OSError:
         pass
     info = engine_info()
-    return {"cpu_model": model, "nproc": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__, "platform": platform.platform(),
-            "espeak_ng": info.version, "espeakng_loader": info.loader_version}
+    return {
+        "cpu_model": model,
+        "nproc": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "platform": platform.platform(),
+        "espeak_ng": info.version,
+        "espeakng_loader": info.loader_version,
+    }
 
 
 # -- the corpus -------------------------------------------------------------------------------------------
@@ -198,10 +213,16 @@ def repeat(item: Item, timeline: Timeline, factor: int) -> tuple[Script, Timelin
         d * factor,
         tuple(dataclasses.replace(p, start_ms=p.start_ms + r * d) for r in shift for p in timeline.phonemes),
         tuple(WordTiming(w.text, w.start_ms + r * d, w.end_ms + r * d) for r in shift for w in timeline.words),
-        tuple(BookmarkTiming(b.index + r * nb, None if b.time_ms is None else b.time_ms + r * d)
-              for r in shift for b in timeline.bookmarks),
-        tuple(SentenceTiming(s.index + r * ns, s.start_ms + r * d, s.end_ms + r * d)
-              for r in shift for s in timeline.sentences),
+        tuple(
+            BookmarkTiming(b.index + r * nb, None if b.time_ms is None else b.time_ms + r * d)
+            for r in shift
+            for b in timeline.bookmarks
+        ),
+        tuple(
+            SentenceTiming(s.index + r * ns, s.start_ms + r * d, s.end_ms + r * d)
+            for r in shift
+            for s in timeline.sentences
+        ),
         timeline.engine,
     )
 
@@ -274,8 +295,10 @@ class CoderAccount:
     by_field: dict[str, float] = dataclasses.field(default_factory=dict)  # ideal bits per coded field
 
 
-_HIGH_LEVEL_SEGMENTS = {3: ("viseme_select1", "viseme_select2", "viseme_blend"),
-                        4: ("expression_select1", "intensity1", "expression_select2", "intensity2")}
+_HIGH_LEVEL_SEGMENTS = {
+    3: ("viseme_select1", "viseme_select2", "viseme_blend"),
+    4: ("expression_select1", "intensity1", "expression_select2", "intensity2"),
+}
 
 
 def _field_name(models: Sequence[Any], position: int) -> str:
@@ -404,8 +427,10 @@ def child_scale(factor: int, work: Path) -> dict[str, Any]:
 
     for index, (item, timeline_1x) in enumerate(zip(items, timelines)):
         script, timeline = repeat(item, timeline_1x, factor)
-        encoded = stage("encode (convert, FAP + TTSI streams)",
-                        lambda: encode_script(script, VttsOptions(voice=item.voice), timeline=timeline))
+        encoded = stage(
+            "encode (convert, FAP + TTSI streams)",
+            lambda: encode_script(script, VttsOptions(voice=item.voice), timeline=timeline),
+        )
         mp4 = stage("mp4 mux", lambda: mp4_bytes(encoded))
         demuxed = stage("mp4 demux", lambda: demux(mp4))
         stage("FAP path decode", lambda: fap_path(demuxed))
@@ -415,9 +440,14 @@ def child_scale(factor: int, work: Path) -> dict[str, Any]:
             with open(work / f"stream_{factor}x.m4fx", "wb") as out:
                 write_flexmux_stream(encoded, out)
         del script, timeline, encoded, mp4, demuxed, tts_only
-    return {"factor": factor, "media_s": media, "cpu_s": round(sum(stages.values()), 3),
-            "stages": {k: round(v, 4) for k, v in stages.items()},
-            "peak_rss_kb": peak_rss_kb(), "rss_after_imports_kb": base_rss}
+    return {
+        "factor": factor,
+        "media_s": media,
+        "cpu_s": round(sum(stages.values()), 3),
+        "stages": {k: round(v, 4) for k, v in stages.items()},
+        "peak_rss_kb": peak_rss_kb(),
+        "rss_after_imports_kb": base_rss,
+    }
 
 
 def child_espeak(requests_file: Path, ipa: bool) -> dict[str, Any]:
@@ -445,10 +475,10 @@ def child_espeak(requests_file: Path, ipa: bool) -> dict[str, Any]:
 
 def espeak_engine_seconds(items: list[Item], runs: int) -> Timing:
     """CPU seconds espeak-ng itself spends on the corpus: both passes, engine start-ups included."""
+    import marshal
+
     from mpeg4fa.speech.engine import DEFAULT_PITCH, DEFAULT_RATE, DEFAULT_TIMEOUT_S, _request
     from mpeg4fa.speech.ssml import build_document
-
-    import marshal
 
     timing = Timing([], [])
     with tempfile.TemporaryDirectory() as tmp:
@@ -461,8 +491,9 @@ def espeak_engine_seconds(items: list[Item], runs: int) -> Timing:
                 for sentence in it.script.sentences:
                     doc = build_document(it.script, sentence)
                     if doc.spoken and not sentence.pause_ms:
-                        requests.append(marshal.loads(_request(doc, voice, DEFAULT_RATE, DEFAULT_PITCH,
-                                                               DEFAULT_TIMEOUT_S)))
+                        requests.append(
+                            marshal.loads(_request(doc, voice, DEFAULT_RATE, DEFAULT_PITCH, DEFAULT_TIMEOUT_S))
+                        )
             path = Path(tmp) / f"{voice}.marshal"
             path.write_bytes(marshal.dumps(requests))
             files.append(path)
@@ -496,8 +527,9 @@ def child_stream(path: Path, trace: bool) -> dict[str, Any]:
 
 
 def run_child(*args: str) -> dict[str, Any]:
-    done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", *args],
-                          capture_output=True, text=True, check=False)
+    done = subprocess.run(
+        [sys.executable, str(Path(__file__).resolve()), "--child", *args], capture_output=True, text=True, check=False
+    )
     if done.returncode:
         raise RuntimeError(f"bench child {args} failed:\n{done.stderr}")
     result: dict[str, Any] = json.loads(done.stdout)
@@ -574,8 +606,13 @@ def main() -> int:
     report = Report()
     data = report.data
     started = time.perf_counter()
-    data["machine"] = {**machine(), "pinned_cpu": cpu, "timer": "CPU seconds of the process and its reaped children",
-                       "runs": runs, "calibration_s": [round(calibration_s(), 4)]}
+    data["machine"] = {
+        **machine(),
+        "pinned_cpu": cpu,
+        "timer": "CPU seconds of the process and its reaped children",
+        "runs": runs,
+        "calibration_s": [round(calibration_s(), 4)],
+    }
     items = load_corpus()
     progress(f"corpus: {len(items)} scripts; speech synthesis x{runs}")
 
@@ -587,10 +624,16 @@ def main() -> int:
     words = sum(len(it.script.words) for it in items)
     bookmarks = sum(len(it.script.bookmarks) for it in items)
     languages = sorted({it.voice for it in items})
-    data["corpus"] = {"scripts": [it.name for it in items], "voices": languages, "speech_s": speech_s,
-                      "words": words, "bookmarks": bookmarks, "sentences": sum(len(it.script.sentences) for it in items),
-                      "bookmark_every_s": round(speech_s / bookmarks, 2),
-                      "dense_fap_table": {"seconds": DENSE_SECONDS, "fps": FPS, "faps": 66, "seed": 1}}
+    data["corpus"] = {
+        "scripts": [it.name for it in items],
+        "voices": languages,
+        "speech_s": speech_s,
+        "words": words,
+        "bookmarks": bookmarks,
+        "sentences": sum(len(it.script.sentences) for it in items),
+        "bookmark_every_s": round(speech_s / bookmarks, 2),
+        "dense_fap_table": {"seconds": DENSE_SECONDS, "fps": FPS, "faps": 66, "seed": 1},
+    }
     progress("converter, FAP coder, TTSI, systems")
     t_conv, tables = measure(lambda: [convert(it.script, tl).table for it, tl in zip(items, timelines)], runs)
     frames = sum(t.num_frames for t in tables)
@@ -607,7 +650,7 @@ def main() -> int:
     t_tdec, _ = measure(lambda: [decode_ttsi(s.config_bytes, [a.payload for a in s.access_units]) for s in ttsi], runs)
     encoded = [encode_script(it.script, VttsOptions(voice=it.voice), timeline=tl) for it, tl in zip(items, timelines)]
     t_mp4, mp4s = measure(lambda: [mp4_bytes(e) for e in encoded], runs)
-    t_demux, demuxed = measure(lambda: [demux(m) for m in mp4s], runs)
+    t_demux, _demuxed = measure(lambda: [demux(m) for m in mp4s], runs)
     t_fx, fxs = measure(lambda: [flexmux_bytes(e) for e in encoded], runs)
     t_fxdemux, _ = measure(lambda: [demux(f) for f in fxs], runs)
     progress(f"full encode x{runs} (speech included), full decode")
@@ -637,16 +680,30 @@ def main() -> int:
     conv_rtf = speech_s / t_conv.median
     report.line("converter (timeline -> FAP table)", fmt_time(t_conv, speech_s), ">= 2000x", conv_rtf >= 2000)
     enc_rtf, dec_rtf = video_s / t_fenc.median, video_s / t_fdec.median
-    report.line("FAP encode, typical VTTS (converter output)", fmt_time(t_fenc, video_s) +
-                f", {typical_symbols / t_fenc.median / 1000:.0f}k sym/s", ">= 1000x", enc_rtf >= 1000)
-    report.line("FAP decode, typical VTTS (converter output)", fmt_time(t_fdec, video_s) +
-                f", {typical_symbols / t_fdec.median / 1000:.0f}k sym/s", ">= 1000x", dec_rtf >= 1000)
-    report.line("FAP encode, 66 FAPs (FAP-table corpus)", fmt_time(t_denc, dense_s) +
-                f", {dense_stream.symbols / t_denc.median / 1000:.0f}k sym/s", ">= 200x",
-                dense_s / t_denc.median >= 200)
-    report.line("FAP decode, 66 FAPs (FAP-table corpus)", fmt_time(t_ddec, dense_s) +
-                f", {dense_stream.symbols / t_ddec.median / 1000:.0f}k sym/s", ">= 200x",
-                dense_s / t_ddec.median >= 200)
+    report.line(
+        "FAP encode, typical VTTS (converter output)",
+        fmt_time(t_fenc, video_s) + f", {typical_symbols / t_fenc.median / 1000:.0f}k sym/s",
+        ">= 1000x",
+        enc_rtf >= 1000,
+    )
+    report.line(
+        "FAP decode, typical VTTS (converter output)",
+        fmt_time(t_fdec, video_s) + f", {typical_symbols / t_fdec.median / 1000:.0f}k sym/s",
+        ">= 1000x",
+        dec_rtf >= 1000,
+    )
+    report.line(
+        "FAP encode, 66 FAPs (FAP-table corpus)",
+        fmt_time(t_denc, dense_s) + f", {dense_stream.symbols / t_denc.median / 1000:.0f}k sym/s",
+        ">= 200x",
+        dense_s / t_denc.median >= 200,
+    )
+    report.line(
+        "FAP decode, 66 FAPs (FAP-table corpus)",
+        fmt_time(t_ddec, dense_s) + f", {dense_stream.symbols / t_ddec.median / 1000:.0f}k sym/s",
+        ">= 200x",
+        dense_s / t_ddec.median >= 200,
+    )
     report.line("TTSI encode", fmt_time(t_tenc, speech_s))
     report.line("TTSI decode", fmt_time(t_tdec, speech_s))
     report.line("MP4 mux / demux", f"{fmt_time(t_mp4, speech_s)} / {fmt_time(t_demux, speech_s)}")
@@ -657,25 +714,34 @@ def main() -> int:
     report.line("full decode, VTTS receiver (TTSI-only MP4 -> table, no speech)", fmt_time(t_rx, speech_s))
     animation = t_rx.median / t_speech.median
     strict = t_rx.median / t_engine.median
-    report.line("animation side of the VTTS decoder / synthesis as run", f"{animation:.1%}", "<= 10%",
-                animation <= 0.10)
-    report.line("animation side of the VTTS decoder / espeak-ng's own work", f"{strict:.1%}", "<= 10%",
-                strict <= 0.10)
-    report.line("  (VTTS path with the FAP stream's coding loop / synthesis as run, / espeak-ng's own work)",
-                f"{t_dec_vtts.median / t_speech.median:.1%}, {t_dec_vtts.median / t_engine.median:.1%}")
+    report.line(
+        "animation side of the VTTS decoder / synthesis as run", f"{animation:.1%}", "<= 10%", animation <= 0.10
+    )
+    report.line("animation side of the VTTS decoder / espeak-ng's own work", f"{strict:.1%}", "<= 10%", strict <= 0.10)
+    report.line(
+        "  (VTTS path with the FAP stream's coding loop / synthesis as run, / espeak-ng's own work)",
+        f"{t_dec_vtts.median / t_speech.median:.1%}, {t_dec_vtts.median / t_engine.median:.1%}",
+    )
     data["speed"] = {
-        "speech_synthesis": t_speech.as_json(speech_s), "espeak_engine": t_engine.as_json(speech_s),
+        "speech_synthesis": t_speech.as_json(speech_s),
+        "espeak_engine": t_engine.as_json(speech_s),
         "converter": t_conv.as_json(speech_s),
         "fap_encode_typical": {**t_fenc.as_json(video_s), "symbols": typical_symbols, "frames": frames},
         "fap_decode_typical": {**t_fdec.as_json(video_s), "symbols": typical_symbols, "frames": frames},
         "fap_encode_66": {**t_denc.as_json(dense_s), "symbols": dense_stream.symbols, "frames": dense.num_frames},
         "fap_decode_66": {**t_ddec.as_json(dense_s), "symbols": dense_stream.symbols, "frames": dense.num_frames},
-        "ttsi_encode": t_tenc.as_json(speech_s), "ttsi_decode": t_tdec.as_json(speech_s),
-        "mp4_mux": t_mp4.as_json(speech_s), "mp4_demux": t_demux.as_json(speech_s),
-        "flexmux_mux": t_fx.as_json(speech_s), "flexmux_demux": t_fxdemux.as_json(speech_s),
-        "full_encode": t_full_enc.as_json(speech_s), "full_decode_fap_path": t_dec_fap.as_json(speech_s),
-        "full_decode_vtts_path": t_dec_vtts.as_json(speech_s), "vtts_receiver": t_rx.as_json(speech_s),
-        "animation_over_synthesis": round(animation, 4), "animation_over_espeak_engine": round(strict, 4),
+        "ttsi_encode": t_tenc.as_json(speech_s),
+        "ttsi_decode": t_tdec.as_json(speech_s),
+        "mp4_mux": t_mp4.as_json(speech_s),
+        "mp4_demux": t_demux.as_json(speech_s),
+        "flexmux_mux": t_fx.as_json(speech_s),
+        "flexmux_demux": t_fxdemux.as_json(speech_s),
+        "full_encode": t_full_enc.as_json(speech_s),
+        "full_decode_fap_path": t_dec_fap.as_json(speech_s),
+        "full_decode_vtts_path": t_dec_vtts.as_json(speech_s),
+        "vtts_receiver": t_rx.as_json(speech_s),
+        "animation_over_synthesis": round(animation, 4),
+        "animation_over_espeak_engine": round(strict, 4),
     }
 
     # -- compression ------------------------------------------------------------------------------------
@@ -723,64 +789,111 @@ def main() -> int:
         xz_bits = sizes["xz_levels"] * 8
         ratio = fba_bits / xz_bits
         overhead = account.flush + fba_bits - account.bits + account.stuffing  # the bits no symbol needs
-        report.line(f"{name}: FAP stream / xz -9 (levels)",
-                    f"{fba_bits / n:.1f} vs {xz_bits / n:.1f} bits/frame = {ratio:.2f}", "<= 0.50", ratio <= 0.5)
-        report.line(f"{name}: ... / xz -9 (deltas), / gzip -9 (levels, deltas)",
-                    f"{fba / sizes['xz_deltas']:.2f}, {fba / sizes['gzip_levels']:.2f}, "
-                    f"{fba / sizes['gzip_deltas']:.2f}")
+        report.line(
+            f"{name}: FAP stream / xz -9 (levels)",
+            f"{fba_bits / n:.1f} vs {xz_bits / n:.1f} bits/frame = {ratio:.2f}",
+            "<= 0.50",
+            ratio <= 0.5,
+        )
+        report.line(
+            f"{name}: ... / xz -9 (deltas), / gzip -9 (levels, deltas)",
+            f"{fba / sizes['xz_deltas']:.2f}, {fba / sizes['gzip_levels']:.2f}, {fba / sizes['gzip_deltas']:.2f}",
+        )
         report.line(f"{name}: ... with intra_period 0 (no random access)", f"{open_bits / xz_bits:.2f}")
-        report.line(f"{name}: floor: flush + fixed syntax alone / xz -9",
-                    f"{overhead / n:.1f} bits/frame = {overhead / xz_bits:.2f}")
-        report.line(f"{name}: floor: + order-0 entropy of the deltas / xz -9",
-                    f"{(overhead + h0) / n:.1f} bits/frame = {(overhead + h0) / xz_bits:.2f}")
-        versus[name] = {"fap_stream_bytes": int(fba), "frames": n, **sizes, "delta_entropy_bits": round(h0),
-                        "syntax_overhead_bits": round(overhead), "intra_period_0_bytes": open_bits // 8,
-                        "ratio_xz_levels": round(ratio, 3), "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3),
-                        "ratio_floor": round((overhead + h0) / xz_bits, 3)}
+        report.line(
+            f"{name}: floor: flush + fixed syntax alone / xz -9",
+            f"{overhead / n:.1f} bits/frame = {overhead / xz_bits:.2f}",
+        )
+        report.line(
+            f"{name}: floor: + order-0 entropy of the deltas / xz -9",
+            f"{(overhead + h0) / n:.1f} bits/frame = {(overhead + h0) / xz_bits:.2f}",
+        )
+        versus[name] = {
+            "fap_stream_bytes": int(fba),
+            "frames": n,
+            **sizes,
+            "delta_entropy_bits": round(h0),
+            "syntax_overhead_bits": round(overhead),
+            "intra_period_0_bytes": open_bits // 8,
+            "ratio_xz_levels": round(ratio, 3),
+            "ratio_xz_deltas": round(fba / sizes["xz_deltas"], 3),
+            "ratio_floor": round((overhead + h0) / xz_bits, 3),
+        }
     for amplitude in (0.1, 0.05):  # the stress corpus moves every FAP within +-20 % of its range; real faces less
         small = dense_table(120, seed=1, amplitude=amplitude)
         r = encode_stream(small, EncoderOptions(fap_quant=1))
         sizes = general_purpose(quantised_levels(decode(r.data, unsent="drop").table, 1))
         ratio = len(r.data) / sizes["xz_levels"]
-        report.line(f"66 FAPs moving within +-{amplitude * 50:.1f} % (120 s): FAP stream / xz -9 (levels, deltas)",
-                    f"{ratio:.2f}, {len(r.data) / sizes['xz_deltas']:.2f}")
-        versus[f"66 FAPs amplitude {amplitude}"] = {"fap_stream_bytes": len(r.data), **sizes,
-                                                    "ratio_xz_levels": round(ratio, 3)}
+        report.line(
+            f"66 FAPs moving within +-{amplitude * 50:.1f} % (120 s): FAP stream / xz -9 (levels, deltas)",
+            f"{ratio:.2f}, {len(r.data) / sizes['xz_deltas']:.2f}",
+        )
+        versus[f"66 FAPs amplitude {amplitude}"] = {
+            "fap_stream_bytes": len(r.data),
+            **sizes,
+            "ratio_xz_levels": round(ratio, 3),
+        }
     report.section("Arithmetic coder against the ideal adaptive code length (sum of -log2 p), fap_quant 1")
     for name, (account, stream_bits, n) in accounts.items():
         excess = account.coded / account.ideal - 1
-        report.line(f"{name}: coder / ideal, flush aside", f"{excess:+.3%} ({account.coded:,.0f} vs "
-                    f"{account.ideal:,.0f} bits)", "<= +1%", excess <= 0.01)
-        report.line(f"{name}: flush, stuffing", f"{account.flush:,.0f} bits ({account.flush / account.segments:.2f}"
-                    f" per segment, {account.flush / (account.bits - account.stuffing):.1%}), {account.stuffing} bits")
-        report.line(f"{name}: stream bits/frame: symbols + flush + other syntax",
-                    f"{account.coded / n:.1f} + {account.flush / n:.1f} + "
-                    f"{(stream_bits - account.bits + account.stuffing) / n:.1f} = {stream_bits / n:.1f}")
+        report.line(
+            f"{name}: coder / ideal, flush aside",
+            f"{excess:+.3%} ({account.coded:,.0f} vs {account.ideal:,.0f} bits)",
+            "<= +1%",
+            excess <= 0.01,
+        )
+        report.line(
+            f"{name}: flush, stuffing",
+            f"{account.flush:,.0f} bits ({account.flush / account.segments:.2f}"
+            f" per segment, {account.flush / (account.bits - account.stuffing):.1%}), {account.stuffing} bits",
+        )
+        report.line(
+            f"{name}: stream bits/frame: symbols + flush + other syntax",
+            f"{account.coded / n:.1f} + {account.flush / n:.1f} + "
+            f"{(stream_bits - account.bits + account.stuffing) / n:.1f} = {stream_bits / n:.1f}",
+        )
         top = sorted(account.by_field.items(), key=lambda kv: -kv[1])[:6]
-        report.line(f"{name}: ideal bits/frame of the costliest fields",
-                    ", ".join(f"{field.split(' ', 1)[1]} {bits / n:.1f}" + (" (I)" if field[0] == "I" else "")
-                              for field, bits in top))
+        report.line(
+            f"{name}: ideal bits/frame of the costliest fields",
+            ", ".join(
+                f"{field.split(' ', 1)[1]} {bits / n:.1f}" + (" (I)" if field[0] == "I" else "") for field, bits in top
+            ),
+        )
         coder[name] = dataclasses.asdict(account) | {"excess": round(excess, 5)}
     report.section("VTTS: the TTSI stream against the FAP stream it replaces (as carried, per second of speech)")
     ttsi_bits = sum(len(a.payload) * 8 for s in ttsi for a in s.access_units)
     bare = [encode_ttsi(it.script, tl, TtsiOptions(prosody=False)) for it, tl in zip(items, timelines)]
     bare_bits = sum(len(a.payload) * 8 for s in bare for a in s.access_units)
-    carried = sum(len(u.payload) * 8 for e in encoded for u in e.fba_units) + sum(len(e.fba_config) * 8 for e in encoded)
+    carried = sum(len(u.payload) * 8 for e in encoded for u in e.fba_units) + sum(
+        len(e.fba_config) * 8 for e in encoded
+    )
     raw_fap = sum(len(r.data) * 8 for r in fap_streams)
     ttsi_config = sum(len(s.config_bytes) * 8 for s in ttsi)  # decoder specific info, like the FAP stream's header
     report.line("TTSI, text + bookmarks + prosody", f"{ttsi_bits / speech_s:.0f} bit/s")
     report.line("TTSI, text + bookmarks", f"{bare_bits / speech_s:.0f} bit/s")
-    report.line("FAP stream, as carried (MP4: a start code on every plane) / raw stream",
-                f"{carried / speech_s:.0f} / {raw_fap / speech_s:.0f} bit/s")
-    report.line("TTSI (+ its config) / FAP stream carried, with and without prosody",
-                f"{(ttsi_bits + ttsi_config) / carried:.2f}, {(bare_bits + ttsi_config) / carried:.2f}")
-    report.line("TTSI (+ its config) / raw FAP stream, with and without prosody",
-                f"{(ttsi_bits + ttsi_config) / raw_fap:.2f}, {(bare_bits + ttsi_config) / raw_fap:.2f}")
-    data["compression"] = {"fap_stream": comp, "versus_general_purpose": versus, "arithmetic_coder": coder,
-                           "vtts": {"ttsi_bit_s": round(ttsi_bits / speech_s, 1),
-                                    "ttsi_no_prosody_bit_s": round(bare_bits / speech_s, 1),
-                                    "fap_carried_bit_s": round(carried / speech_s, 1),
-                                    "fap_raw_bit_s": round(raw_fap / speech_s, 1)}}
+    report.line(
+        "FAP stream, as carried (MP4: a start code on every plane) / raw stream",
+        f"{carried / speech_s:.0f} / {raw_fap / speech_s:.0f} bit/s",
+    )
+    report.line(
+        "TTSI (+ its config) / FAP stream carried, with and without prosody",
+        f"{(ttsi_bits + ttsi_config) / carried:.2f}, {(bare_bits + ttsi_config) / carried:.2f}",
+    )
+    report.line(
+        "TTSI (+ its config) / raw FAP stream, with and without prosody",
+        f"{(ttsi_bits + ttsi_config) / raw_fap:.2f}, {(bare_bits + ttsi_config) / raw_fap:.2f}",
+    )
+    data["compression"] = {
+        "fap_stream": comp,
+        "versus_general_purpose": versus,
+        "arithmetic_coder": coder,
+        "vtts": {
+            "ttsi_bit_s": round(ttsi_bits / speech_s, 1),
+            "ttsi_no_prosody_bit_s": round(bare_bits / speech_s, 1),
+            "fap_carried_bit_s": round(carried / speech_s, 1),
+            "fap_raw_bit_s": round(raw_fap / speech_s, 1),
+        },
+    }
 
     # -- latency ----------------------------------------------------------------------------------------
     progress("streaming latency")
@@ -810,11 +923,20 @@ def main() -> int:
             del text
     delays.sort()
     q = {p: delays[min(len(delays) - 1, int(p / 100 * len(delays)))] * 1000 for p in (50, 95, 99)}
-    report.section("Latency of streaming decode (FlexMux -> .fap text), per FAP access unit (one plane, 40 ms+), demux included")
-    report.line("access unit in -> its frames out", f"median {q[50]:.3f} ms, p95 {q[95]:.3f} ms, p99 {q[99]:.3f} "
-                f"ms, max {delays[-1] * 1000:.3f} ms (wall)")
-    data["latency_ms"] = {"units": len(delays), "median": round(q[50], 4), "p95": round(q[95], 4),
-                          "p99": round(q[99], 4), "max": round(delays[-1] * 1000, 4)}
+    report.section(
+        "Latency of streaming decode (FlexMux -> .fap text), per FAP access unit (one plane, 40 ms+), demux included"
+    )
+    report.line(
+        "access unit in -> its frames out",
+        f"median {q[50]:.3f} ms, p95 {q[95]:.3f} ms, p99 {q[99]:.3f} ms, max {delays[-1] * 1000:.3f} ms (wall)",
+    )
+    data["latency_ms"] = {
+        "units": len(delays),
+        "median": round(q[50], 4),
+        "p95": round(q[95], 4),
+        "p99": round(q[99], 4),
+        "max": round(delays[-1] * 1000, 4),
+    }
 
     # -- scaling ----------------------------------------------------------------------------------------
     report.section("Scaling (toolkit minus speech: encode, MP4, demux, FAP path, VTTS receiver; child processes)")
@@ -834,22 +956,29 @@ def main() -> int:
             progress(f"streaming memory {factor}x")
             rss = run_child("stream", str(work / f"stream_{factor}x.m4fx"), "rss")
             heap = run_child("stream", str(work / f"stream_{factor}x.m4fx"), "trace")
-            stream[factor] = {"frames": rss["frames"], "peak_rss_kb": rss["peak_rss_kb"],
-                              "python_peak_bytes": heap["python_peak_bytes"],
-                              "input_bytes": (work / f"stream_{factor}x.m4fx").stat().st_size}
+            stream[factor] = {
+                "frames": rss["frames"],
+                "peak_rss_kb": rss["peak_rss_kb"],
+                "python_peak_bytes": heap["python_peak_bytes"],
+                "input_bytes": (work / f"stream_{factor}x.m4fx").stat().st_size,
+            }
     med = {f: statistics.median(r["cpu_s"] for r in rs) for f, rs in scale.items()}
     peak = {f: max(r["peak_rss_kb"] for r in rs) for f, rs in scale.items()}
     for f in factors:
-        report.line(f"{f}x corpus ({scale[f][0]['media_s']:.0f} s of speech)",
-                    f"{med[f]:.2f} s [{min(r['cpu_s'] for r in scale[f]):.2f}-{max(r['cpu_s'] for r in scale[f]):.2f}]"
-                    f", peak RSS {peak[f] / 1024:.0f} MB")
+        report.line(
+            f"{f}x corpus ({scale[f][0]['media_s']:.0f} s of speech)",
+            f"{med[f]:.2f} s [{min(r['cpu_s'] for r in scale[f]):.2f}-{max(r['cpu_s'] for r in scale[f]):.2f}]"
+            f", peak RSS {peak[f] / 1024:.0f} MB",
+        )
     if 10 in med:
         growth = med[10] / med[1]
         report.line("10x input: time", f"{growth:.2f}x", "<= 11x", growth <= 11)
     for f in factors:
         s = stream[f]
-        report.line(f"streaming decode, {f}x ({s['input_bytes'] / 1e6:.1f} MB, {s['frames']} frames)",
-                    f"peak RSS {s['peak_rss_kb'] / 1024:.1f} MB, Python peak {s['python_peak_bytes'] / 1e6:.2f} MB")
+        report.line(
+            f"streaming decode, {f}x ({s['input_bytes'] / 1e6:.1f} MB, {s['frames']} frames)",
+            f"peak RSS {s['peak_rss_kb'] / 1024:.1f} MB, Python peak {s['python_peak_bytes'] / 1e6:.2f} MB",
+        )
     if 10 in stream:
         rss_growth = stream[10]["peak_rss_kb"] / stream[1]["peak_rss_kb"]
         heap_growth = stream[10]["python_peak_bytes"] / stream[1]["python_peak_bytes"]
@@ -858,29 +987,42 @@ def main() -> int:
         # 3 bytes a frame would exceed it); the bounded caches (layouts, model step tables) fill a little more
         # on a longer, more varied stream.
         extra = stream[10]["python_peak_bytes"] - stream[1]["python_peak_bytes"]
-        report.line("streaming decode memory, 10x - 1x: Python heap peak (RSS ratio)",
-                    f"{extra / 1024:+.1f} KiB = {heap_growth:.2f}x ({rss_growth:.2f}x)", "flat (< 64 KiB)",
-                    extra < 64 * 1024)
-    data["scaling"] = {"runs": {str(f): rs for f, rs in scale.items()}, "median_cpu_s": {str(f): v for f, v in med.items()},
-                       "streaming_decode": {str(f): v for f, v in stream.items()}}
+        report.line(
+            "streaming decode memory, 10x - 1x: Python heap peak (RSS ratio)",
+            f"{extra / 1024:+.1f} KiB = {heap_growth:.2f}x ({rss_growth:.2f}x)",
+            "flat (< 64 KiB)",
+            extra < 64 * 1024,
+        )
+    data["scaling"] = {
+        "runs": {str(f): rs for f, rs in scale.items()},
+        "median_cpu_s": {str(f): v for f, v in med.items()},
+        "streaming_decode": {str(f): v for f, v in stream.items()},
+    }
 
     data["machine"]["calibration_s"].append(round(calibration_s(), 4))
     elapsed = time.perf_counter() - started
     data["elapsed_s"] = round(elapsed, 1)
     m = data["machine"]
-    print(f"mpeg4fa benchmark: {m['cpu_model']} ({m['nproc']} CPUs, pinned to CPU {cpu}), Python {m['python']}, "
-          f"numpy {m['numpy']}, espeak-ng {m['espeak_ng']}")
-    print(f"calibration loop (no mpeg4fa code): {' / '.join(f'{c:.3f}' for c in m['calibration_s'])} s at the "
-          f"start, before the compression and the latency parts, and at the end"
-          + _against_reference(m["calibration_s"]))
-    print(f"corpus: {len(items)} scripts ({', '.join(languages)}), {speech_s:.1f} s of speech, {words} words, "
-          f"{bookmarks} bookmarks (one every {speech_s / bookmarks:.1f} s), {frames} frames at {FPS} fps; "
-          f"FAP tables: 66 FAPs x {dense.num_frames} frames (seed 1; and within +-1860, seed 2)")
+    print(
+        f"mpeg4fa benchmark: {m['cpu_model']} ({m['nproc']} CPUs, pinned to CPU {cpu}), Python {m['python']}, "
+        f"numpy {m['numpy']}, espeak-ng {m['espeak_ng']}"
+    )
+    print(
+        f"calibration loop (no mpeg4fa code): {' / '.join(f'{c:.3f}' for c in m['calibration_s'])} s at the "
+        f"start, before the compression and the latency parts, and at the end" + _against_reference(m["calibration_s"])
+    )
+    print(
+        f"corpus: {len(items)} scripts ({', '.join(languages)}), {speech_s:.1f} s of speech, {words} words, "
+        f"{bookmarks} bookmarks (one every {speech_s / bookmarks:.1f} s), {frames} frames at {FPS} fps; "
+        f"FAP tables: 66 FAPs x {dense.num_frames} frames (seed 1; and within +-1860, seed 2)"
+    )
     print(report.render())
     verdicts = [(what, verdict) for what, _, _, verdict in report.rows if verdict in ("PASS", "MISS")]
     missed = [what.strip() for what, verdict in verdicts if verdict == "MISS"]
-    print(f"\ntargets met: {len(verdicts) - len(missed)} of {len(verdicts)}"
-          + (f"; missed: {'; '.join(missed)} (spec_notes.md, Benchmark, says why)" if missed else ""))
+    print(
+        f"\ntargets met: {len(verdicts) - len(missed)} of {len(verdicts)}"
+        + (f"; missed: {'; '.join(missed)} (spec_notes.md, Benchmark, says why)" if missed else "")
+    )
     data["targets"] = {"met": len(verdicts) - len(missed), "of": len(verdicts), "missed": missed}
     print(f"({elapsed:.0f} s)")
     data["table"] = report.rows

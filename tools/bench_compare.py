@@ -69,11 +69,13 @@ print(json.dumps({"converter": speech / t_conv, "fap_encode_typical": video / t_
 
 def export(rev: str, into: Path) -> Path:
     """The revision's package, unpacked under ``into``: ``mpeg4fa/`` at the top, or ``src/`` before the move."""
-    listed = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", rev], check=True,
-                            capture_output=True, text=True).stdout.split()
+    listed = subprocess.run(
+        ["git", "-C", str(ROOT), "ls-tree", "--name-only", rev], check=True, capture_output=True, text=True
+    ).stdout.split()
     folder = "mpeg4fa" if "mpeg4fa" in listed else "src"
-    blob = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev, folder], check=True,
-                          capture_output=True).stdout
+    blob = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", rev, folder], check=True, capture_output=True
+    ).stdout
     with tarfile.open(fileobj=BytesIO(blob)) as tar:
         if hasattr(tarfile, "data_filter"):  # Python >= 3.10.12: refuse odd members
             tar.extractall(into, filter="data")
@@ -89,8 +91,7 @@ def main() -> int:
     parser.add_argument("--json", type=Path, help="write every run and the medians here")
     args = parser.parse_args()
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
-    from bench import load_corpus  # noqa: PLC0415  (the corpus as make bench reads it)
-
+    from bench import load_corpus
     from mpeg4fa.speech import synthesize
     from mpeg4fa.timing import timeline_to_json
 
@@ -104,8 +105,12 @@ def main() -> int:
         runs: dict[str, list[dict[str, float]]] = {rev: [] for rev in args.revs}
         for _ in range(args.runs):
             for rev, tree in trees.items():
-                done = subprocess.run([sys.executable, "-c", CHILD, str(tree), str(timelines), "1", str(ROOT)],
-                                      capture_output=True, text=True, check=False)
+                done = subprocess.run(
+                    [sys.executable, "-c", CHILD, str(tree), str(timelines), "1", str(ROOT)],
+                    capture_output=True,
+                    text=True,
+                    check=False,
+                )
                 if done.returncode:
                     print(f"{rev}: failed\n{done.stderr}", file=sys.stderr)
                     return 1

@@ -25,7 +25,7 @@ MPEG4FA = [sys.executable, "-m", "mpeg4fa"]
 def step(title: str, *args: str) -> None:
     print(f"\n$ mpeg4fa {' '.join(args)}", flush=True)
     started = time.perf_counter()
-    result = subprocess.run([*MPEG4FA, *args], cwd=ROOT)
+    result = subprocess.run([*MPEG4FA, *args], cwd=ROOT, check=False)
     if result.returncode != 0:
         sys.exit(f"demo: step '{title}' failed with exit code {result.returncode}")
     print(f"  ({title}: {time.perf_counter() - started:.2f} s)", flush=True)
@@ -68,10 +68,14 @@ def main() -> int:
     print("\nreport")
     print(f"  script       {rel(EXAMPLE)}")
     print(f"  duration     {speech_ms} ms of speech ({audio_ms} ms of WAV), {frames} frames at {fps} fps")
-    print(f"  TTSI stream  {len(demuxed.ttsi_units)} access units, {ttsi_bytes} bytes, "
-          f"{ttsi_bytes * 8 / (speech_ms / 1000):.0f} bit/s (text, bookmarks and prosody)")
-    print(f"  FAP stream   {len(demuxed.fba_units)} planes, {fba_bytes} bytes, {fba_bytes * 8 / seconds:.0f} bit/s, "
-          f"{fba_bytes * 8 / frames:.1f} bits/frame")
+    print(
+        f"  TTSI stream  {len(demuxed.ttsi_units)} access units, {ttsi_bytes} bytes, "
+        f"{ttsi_bytes * 8 / (speech_ms / 1000):.0f} bit/s (text, bookmarks and prosody)"
+    )
+    print(
+        f"  FAP stream   {len(demuxed.fba_units)} planes, {fba_bytes} bytes, {fba_bytes * 8 / seconds:.0f} bit/s, "
+        f"{fba_bytes * 8 / frames:.1f} bits/frame"
+    )
     print(f"  MP4 file     {rel(mp4)}, {mp4.stat().st_size} bytes")
     print(f"  both paths   {'agree bit for bit' if same else 'DIFFER'} ({rel(fap)} vs {rel(vtts)})")
     faces = "hello_face.gif, hello_face.mp4" if video else "hello_face.gif"

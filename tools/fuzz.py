@@ -39,12 +39,63 @@ from tests.robustness.readers import READERS, Hang, on_alarm, run_one, vectors  
 CORPUS = ROOT / "tests" / "data" / "regressions"
 BOUNDARY_INTS = (0, 1, 2, 0x7F, 0x80, 0xFF, 0x100, 0x7FFF, 0xFFFF, 0x10000, 0x7FFFFFFF, 0xFFFFFFFF)
 TEXT_TOKENS = (
-    b"0", b"-1", b"1", b"63", b"64", b"99999999999999999999", b"1e309", b"NaN", b"-0", b"0x10", b"2.1",
-    b"<FAP 2 1 40 500>", b"<FAP 48 20000 600>", b"<FAP", b"<PAUSE 60001>", b"<", b"\\<", b"\\", b">",
-    b"\n", b"\r\n", b"\n\n", b"\t", b" ", b",", b";", b'"', b"'", b"#", b"# fps=30000/1001", b".", b"!",
-    b"{", b"}", b"[", b"]", b":", b"null", b"true", b'"frames"', b'"fps"', b'"format"', b'"version"',
-    b'"duration_ms"', b"[" * 50, b"\xef\xbb\xbf", b"\xff", b"\xc3", b"\x00", b"\x01", "…".encode(),
-    b"Infinity", b"-Infinity", b"NaN", b"1e400", b"9" * 5000, b"-" + b"9" * 19,
+    b"0",
+    b"-1",
+    b"1",
+    b"63",
+    b"64",
+    b"99999999999999999999",
+    b"1e309",
+    b"NaN",
+    b"-0",
+    b"0x10",
+    b"2.1",
+    b"<FAP 2 1 40 500>",
+    b"<FAP 48 20000 600>",
+    b"<FAP",
+    b"<PAUSE 60001>",
+    b"<",
+    b"\\<",
+    b"\\",
+    b">",
+    b"\n",
+    b"\r\n",
+    b"\n\n",
+    b"\t",
+    b" ",
+    b",",
+    b";",
+    b'"',
+    b"'",
+    b"#",
+    b"# fps=30000/1001",
+    b".",
+    b"!",
+    b"{",
+    b"}",
+    b"[",
+    b"]",
+    b":",
+    b"null",
+    b"true",
+    b'"frames"',
+    b'"fps"',
+    b'"format"',
+    b'"version"',
+    b'"duration_ms"',
+    b"[" * 50,
+    b"\xef\xbb\xbf",
+    b"\xff",
+    b"\xc3",
+    b"\x00",
+    b"\x01",
+    "…".encode(),
+    b"Infinity",
+    b"-Infinity",
+    b"NaN",
+    b"1e400",
+    b"9" * 5000,
+    b"-" + b"9" * 19,
 )
 
 
@@ -78,18 +129,26 @@ class Report:
         return sum(c.inputs for c in self.counts.values())
 
     def table(self) -> str:
-        lines = [(f"{'reader':<16} {'inputs':>9} {'ok':>8} {'rejected':>9} {'no bit/line':>11} {'failures':>8} "
-                  f"{'hangs':>6} {'per s':>7}")]
+        lines = [
+            (
+                f"{'reader':<16} {'inputs':>9} {'ok':>8} {'rejected':>9} {'no bit/line':>11} {'failures':>8} "
+                f"{'hangs':>6} {'per s':>7}"
+            )
+        ]
         for name, c in self.counts.items():
             rate = c.inputs / c.seconds if c.seconds else 0.0
-            lines.append(f"{name:<16} {c.inputs:>9} {c.ok:>8} {c.rejected:>9} {c.unpositioned:>11} {c.failures:>8} "
-                         f"{c.hangs:>6} {rate:>7.0f}")
+            lines.append(
+                f"{name:<16} {c.inputs:>9} {c.ok:>8} {c.rejected:>9} {c.unpositioned:>11} {c.failures:>8} "
+                f"{c.hangs:>6} {rate:>7.0f}"
+            )
         t = self.total
-        lines.append(f"{'total':<16} {t:>9} {sum(c.ok for c in self.counts.values()):>8} "
-                     f"{sum(c.rejected for c in self.counts.values()):>9} "
-                     f"{sum(c.unpositioned for c in self.counts.values()):>11} "
-                     f"{sum(c.failures for c in self.counts.values()):>8} "
-                     f"{sum(c.hangs for c in self.counts.values()):>6}")
+        lines.append(
+            f"{'total':<16} {t:>9} {sum(c.ok for c in self.counts.values()):>8} "
+            f"{sum(c.rejected for c in self.counts.values()):>9} "
+            f"{sum(c.unpositioned for c in self.counts.values()):>11} "
+            f"{sum(c.failures for c in self.counts.values()):>8} "
+            f"{sum(c.hangs for c in self.counts.values()):>6}"
+        )
         return "\n".join(lines)
 
 
@@ -111,7 +170,7 @@ def _boundary(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: 
     value = rng.choice(BOUNDARY_INTS + (len(data), len(data) + 1, rng.randrange(1 << 32)))
     raw = (value & ((1 << (8 * width)) - 1)).to_bytes(width, rng.choice(("big", "little")))
     at = rng.randrange(len(data) + 1)
-    data[at: at + width] = raw
+    data[at : at + width] = raw
 
 
 def _insert(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: bool) -> None:
@@ -125,18 +184,18 @@ def _insert(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: bo
 def _delete(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: bool) -> None:
     if data:
         at = rng.randrange(len(data))
-        del data[at: at + rng.choice((1, 1, 2, 4, 16, 64))]
+        del data[at : at + rng.choice((1, 1, 2, 4, 16, 64))]
 
 
 def _truncate(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: bool) -> None:
     if data:
-        del data[rng.randrange(len(data)):]
+        del data[rng.randrange(len(data)) :]
 
 
 def _duplicate(rng: random.Random, data: bytearray, pool: Sequence[bytes], text: bool) -> None:
     if data:
         a = rng.randrange(len(data))
-        chunk = data[a: a + rng.choice((1, 4, 16, 64, 256))]
+        chunk = data[a : a + rng.choice((1, 4, 16, 64, 256))]
         at = rng.randrange(len(data) + 1)
         data[at:at] = chunk * rng.choice((1, 1, 2, 8))
 
@@ -154,11 +213,21 @@ def _swap_digit(rng: random.Random, data: bytearray, pool: Sequence[bytes], text
     digits = [i for i, b in enumerate(data) if 0x30 <= b <= 0x39]
     if digits:
         at = rng.choice(digits)
-        data[at: at + 1] = rng.choice((b"0", b"9", b"-", b"99999999999", str(rng.randrange(10)).encode()))
+        data[at : at + 1] = rng.choice((b"0", b"9", b"-", b"99999999999", str(rng.randrange(10)).encode()))
 
 
 MUTATIONS: tuple[Callable[[random.Random, bytearray, Sequence[bytes], bool], None], ...] = (
-    _flip, _flip, _flip, _set_byte, _boundary, _boundary, _insert, _delete, _truncate, _duplicate, _splice,
+    _flip,
+    _flip,
+    _flip,
+    _set_byte,
+    _boundary,
+    _boundary,
+    _insert,
+    _delete,
+    _truncate,
+    _duplicate,
+    _splice,
     _swap_digit,
 )
 
@@ -212,8 +281,10 @@ def fuzz(
     """
     names = list(readers or READERS)
     rng = random.Random(seed)
-    pools = {n: [*READERS[n].seeds(), *(v for _, v in vectors(n)),
-                *(corpus_inputs(corpus, n) if corpus else [])] for n in names}
+    pools = {
+        n: [*READERS[n].seeds(), *(v for _, v in vectors(n)), *(corpus_inputs(corpus, n) if corpus else [])]
+        for n in names
+    }
     report = Report({n: Counts() for n in names})
     seen: dict[tuple[str, str], int] = {}
     old = signal.signal(signal.SIGALRM, on_alarm) if timeout > 0 else None
@@ -248,13 +319,19 @@ def fuzz(
                     sig = f"hang past {timeout:g} s"
                 else:
                     c.failures += 1
-                    sig = ("InputError without source or path" if outcome == "unlocated"
-                           else _signature(exc) if exc is not None else "?")
+                    sig = (
+                        "InputError without source or path"
+                        if outcome == "unlocated"
+                        else _signature(exc)
+                        if exc is not None
+                        else "?"
+                    )
                 key = (name, sig)
                 seen[key] = seen.get(key, 0) + 1
                 path = None
-                text = (f"reader: {name}\nfinding: {sig}\n\n"
-                        + "".join(traceback.format_exception(type(exc), exc, exc.__traceback__) if exc else []))
+                text = f"reader: {name}\nfinding: {sig}\n\n" + "".join(
+                    traceback.format_exception(type(exc), exc, exc.__traceback__) if exc else []
+                )
                 if seen[key] <= per_signature and corpus is not None:
                     path = save_finding(corpus, name, data, text)
                 if seen[key] == 1:
@@ -269,8 +346,9 @@ def fuzz(
 
 
 # -- atheris (coverage-guided), optional ---------------------------------------------------------------------
-def fuzz_atheris(names: list[str], seconds: float | None, count: int | None, seed: int, corpus: Path,
-                 timeout: float) -> Report:
+def fuzz_atheris(
+    names: list[str], seconds: float | None, count: int | None, seed: int, corpus: Path, timeout: float
+) -> Report:
     """One process, coverage-guided: the first byte of each input picks the reader."""
     import tempfile
 
@@ -306,7 +384,8 @@ def fuzz_atheris(names: list[str], seconds: float | None, count: int | None, see
             if (name, sig) not in seen:
                 seen.add((name, sig))
                 text = f"reader: {name}\nfinding: {sig}\n\n" + "".join(
-                    traceback.format_exception(type(exc), exc, exc.__traceback__) if exc else [])
+                    traceback.format_exception(type(exc), exc, exc.__traceback__) if exc else []
+                )
                 path = save_finding(corpus, name, data, text)
                 report.findings.append(Finding(name, outcome, sig, path, text.splitlines()[-1]))
                 print(f"finding: {name}: {sig} -> {path}", file=sys.stderr, flush=True)
@@ -318,8 +397,14 @@ def fuzz_atheris(names: list[str], seconds: float | None, count: int | None, see
             _print_findings(report)
             os._exit(1 if report.findings else 0)  # libFuzzer never returns
 
-    args = [sys.argv[0], f"-seed={seed}", f"-timeout={max(int(timeout) + 5, 10)}", "-rss_limit_mb=4096",
-            "-max_len=65536", str(seeds_dir)]
+    args = [
+        sys.argv[0],
+        f"-seed={seed}",
+        f"-timeout={max(int(timeout) + 5, 10)}",
+        "-rss_limit_mb=4096",
+        "-max_len=65536",
+        str(seeds_dir),
+    ]
     atheris.Setup(args, target)
     atheris.Fuzz()
     return report  # not reached
@@ -334,16 +419,21 @@ def _print_findings(report: Report) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--seconds", type=float, help="time budget (default 30 s when --count is not given)")
     p.add_argument("--count", type=int, help="count budget: this many inputs in total")
     p.add_argument("--reader", action="append", choices=sorted(READERS), help="fuzz only these readers (repeat)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--corpus", type=Path, default=CORPUS, help=f"findings go here (default {CORPUS})")
     p.add_argument("--timeout", type=float, default=2.0, help="seconds per input before it counts as a hang")
-    p.add_argument("--memory-mb", type=int, default=4096,
-                   help="address space limit, so that a blow-up is a MemoryError (0 = none; default 4096)")
+    p.add_argument(
+        "--memory-mb",
+        type=int,
+        default=4096,
+        help="address space limit, so that a blow-up is a MemoryError (0 = none; default 4096)",
+    )
     p.add_argument("--engine", choices=("mutate", "atheris"), default="mutate")
     p.add_argument("--list", action="store_true", help="list the readers and exit")
     args = p.parse_args(argv)
@@ -363,8 +453,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     def progress(r: Report) -> None:
         print(f"[{time.monotonic() - began:.0f} s] {r.total} inputs, {len(r.findings)} finding(s)", flush=True)
 
-    report = fuzz(names, seconds=seconds, count=args.count, seed=args.seed, corpus=args.corpus,
-                  timeout=args.timeout, progress=progress)
+    report = fuzz(
+        names,
+        seconds=seconds,
+        count=args.count,
+        seed=args.seed,
+        corpus=args.corpus,
+        timeout=args.timeout,
+        progress=progress,
+    )
     print(report.table())
     _print_findings(report)
     return 1 if report.findings else 0

@@ -21,14 +21,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from mpeg4fa.codecs.fba import EncoderOptions, encode_stream  # noqa: E402
-from mpeg4fa.codecs.ttsi import TtsiOptions  # noqa: E402
-from mpeg4fa.conformance import Suite, Vector, decode_paths, md5_of, save_suite  # noqa: E402
-from mpeg4fa.converter import ConverterOptions, Transition  # noqa: E402
-from mpeg4fa.script import read_script  # noqa: E402
-from mpeg4fa.table.fap_table import FapTable  # noqa: E402
-from mpeg4fa.table.fapfile import write_fap_text  # noqa: E402
-from mpeg4fa.vtts.encoder import VttsOptions, encode_script, encode_table, flexmux_bytes, mp4_bytes  # noqa: E402
+from mpeg4fa.codecs.fba import EncoderOptions, encode_stream
+from mpeg4fa.codecs.ttsi import TtsiOptions
+from mpeg4fa.conformance import Suite, Vector, decode_paths, md5_of, save_suite
+from mpeg4fa.converter import ConverterOptions, Transition
+from mpeg4fa.script import read_script
+from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.table.fapfile import write_fap_text
+from mpeg4fa.vtts.encoder import VttsOptions, encode_script, encode_table, flexmux_bytes, mp4_bytes
 
 CONF = ROOT / "conformance"
 SCRIPTS, VECTORS, TABLES, SUITES = CONF / "scripts", CONF / "vectors", CONF / "tables", CONF / "suites"
@@ -70,11 +70,13 @@ def _script(name: str, options: VttsOptions | None = None, container: str = "mp4
 
 def _options(**kw: object) -> VttsOptions:
     conv = {k: kw.pop(k) for k in ("fps", "transition", "lam") if k in kw}
-    fba = {k: kw.pop(k) for k in list(kw) if k in ("fap_quant", "intra_period", "skip_frames", "time_codes",
-                                                    "partial_mask_type")}
+    fba = {
+        k: kw.pop(k)
+        for k in list(kw)
+        if k in ("fap_quant", "intra_period", "skip_frames", "time_codes", "partial_mask_type")
+    }
     ttsi = {k: kw.pop(k) for k in list(kw) if k in ("prosody", "lip_shapes")}
-    return VttsOptions(converter=ConverterOptions(**conv), fba=EncoderOptions(**fba), ttsi=TtsiOptions(**ttsi),
-                       **kw)  # type: ignore[arg-type]
+    return VttsOptions(converter=ConverterOptions(**conv), fba=EncoderOptions(**fba), ttsi=TtsiOptions(**ttsi), **kw)  # type: ignore[arg-type]
 
 
 # -- VTTS vectors (TTSI + FAP stream) -----------------------------------------------------------------------
@@ -83,8 +85,13 @@ def transitions_hermite() -> Made:
     """Three joy bookmarks, the second interrupting the first (gradient continuity by eq. 5, rescaled to
     the new T), a step (T = 0) reset of the eyebrows; Hermite (eq. 4), prosody on."""
     data, speech = _script("transitions.txt")
-    return Made(data, ".mp4", ["hermite", "interrupted transition", "T=0 step", "reset", "prosody"],
-                ["paper s4 eq. 4", "paper s4 eq. 5", "14496-3 TTS_Sentence prosody (UNVERIFIED layout)"], speech)
+    return Made(
+        data,
+        ".mp4",
+        ["hermite", "interrupted transition", "T=0 step", "reset", "prosody"],
+        ["paper s4 eq. 4", "paper s4 eq. 5", "14496-3 TTS_Sentence prosody (UNVERIFIED layout)"],
+        speech,
+    )
 
 
 @vtts
@@ -113,16 +120,26 @@ def overlapping_expressions() -> Made:
     """Joy and surprise overlapping (FAP 2's two strongest expressions), anger joining, resets of all;
     head pitch and yaw low-level FAPs."""
     data, speech = _script("overlap.txt")
-    return Made(data, ".mp4", ["two expressions", "reset", "low-level FAPs", "head rotation"],
-                ["fba.md s4 (expression_select1/2, intensity1/2)", "paper s4 (a = 0 resets)"], speech)
+    return Made(
+        data,
+        ".mp4",
+        ["two expressions", "reset", "low-level FAPs", "head rotation"],
+        ["fba.md s4 (expression_select1/2, intensity1/2)", "paper s4 (a = 0 resets)"],
+        speech,
+    )
 
 
 @vtts
 def bilabial_closures() -> Made:
     """Dense p, b, m: every bilabial gets a full closure frame (PP, blend 63); viseme blends in between."""
     data, speech = _script("bilabials.txt")
-    return Made(data, ".mp4", ["viseme blend", "bilabial closure", "coarticulation", "non-ASCII punctuation"],
-                ["paper Table 1", "fba.md s4 (viseme_blend)"], speech)
+    return Made(
+        data,
+        ".mp4",
+        ["viseme blend", "bilabial closure", "coarticulation", "non-ASCII punctuation"],
+        ["paper Table 1", "fba.md s4 (viseme_blend)"],
+        speech,
+    )
 
 
 @vtts
@@ -143,16 +160,22 @@ def coarse_fap_quant8() -> Made:
 def ntsc_time_codes_intra() -> Made:
     """30000/1001 fps, a time code in every I plane, an I plane at least every 12 frames."""
     data, speech = _script("transitions.txt", _options(fps=Fraction(30000, 1001), time_codes=True, intra_period=12))
-    return Made(data, ".mp4", ["30000/1001 fps", "time codes", "intra period"],
-                ["fba.md s6 (frame_rate, frequency_offset, time_code)"], speech)
+    return Made(
+        data,
+        ".mp4",
+        ["30000/1001 fps", "time codes", "intra period"],
+        ["fba.md s6 (frame_rate, frequency_offset, time_code)"],
+        speech,
+    )
 
 
 @vtts
 def mask_type_2() -> Made:
     """Partly masked FAP groups coded with fap_mask_type 2 (1 elsewhere)."""
     data, speech = _script("overlap.txt", _options(partial_mask_type=2))
-    return Made(data, ".mp4", ["fap_mask_type 2", "fap_mask_type 0", "fap_mask_type 3"],
-                ["fba.md s6 (fap_mask_type)"], speech)
+    return Made(
+        data, ".mp4", ["fap_mask_type 2", "fap_mask_type 0", "fap_mask_type 3"], ["fba.md s6 (fap_mask_type)"], speech
+    )
 
 
 @vtts
@@ -166,8 +189,14 @@ def no_skip_frames() -> Made:
 def no_prosody() -> Made:
     """TTSI without prosody: the decoder must speak the text with the same TTS (engine, version, voice)."""
     data, speech = _script("transitions.txt", _options(prosody=False))
-    return Made(data, ".mp4", ["prosody off", "needs the same TTS"], ["14496-3 TTS_Sequence Prosody_Enable"],
-                speech, needs_speech=True)
+    return Made(
+        data,
+        ".mp4",
+        ["prosody off", "needs the same TTS"],
+        ["14496-3 TTS_Sequence Prosody_Enable"],
+        speech,
+        needs_speech=True,
+    )
 
 
 @vtts
@@ -181,8 +210,7 @@ def silence_sentences() -> Made:
 def long_sentence() -> Made:
     """One sentence of more than 4095 UTF-8 bytes: split over access units with one TTS_Sentence_ID."""
     data, speech = _script("long_sentence.txt")
-    return Made(data, ".mp4", ["sentence > 4095 bytes", "non-ASCII text"], ["14496-3 Length_of_Text (12 bits)"],
-                speech)
+    return Made(data, ".mp4", ["sentence > 4095 bytes", "non-ASCII text"], ["14496-3 Length_of_Text (12 bits)"], speech)
 
 
 @vtts
@@ -210,8 +238,9 @@ def spanish() -> Made:
 def lip_shapes_flexmux() -> Made:
     """TTSI lip shapes on, carried in a FlexMux stream (SL packets) instead of MP4."""
     data, speech = _script("bilabials.txt", _options(lip_shapes=True), container="flexmux")
-    return Made(data, ".m4fx", ["lip shapes", "FlexMux"], ["14496-3 Lip_Shape (UNVERIFIED layout)", "14496-1 FlexMux"],
-                speech)
+    return Made(
+        data, ".m4fx", ["lip shapes", "FlexMux"], ["14496-3 Lip_Shape (UNVERIFIED layout)", "14496-1 FlexMux"], speech
+    )
 
 
 # -- FAP-only vectors (from FAP tables, no TTSI) ---------------------------------------------------------------
@@ -246,18 +275,27 @@ def fap_masks_skips() -> Made:
     """A raw .fba of _masks_table: fap_mask_type 0, 1 and 3 per group, a mask change (I plane), skip frames,
     intra period 30, fap_quant 2, plane start codes on I planes."""
     data = _fap_vector("fap_masks_skips", _masks_table(), EncoderOptions(fap_quant=2, intra_period=30), "fba")
-    return Made(data, ".fba", ["FAP-only", "fap_mask_type 0/1/3", "mask change", "skip frames", "intra period",
-                               "fap_quant 2"], ["fba.md s5-s7"])
+    return Made(
+        data,
+        ".fba",
+        ["FAP-only", "fap_mask_type 0/1/3", "mask change", "skip frames", "intra period", "fap_quant 2"],
+        ["fba.md s5-s7"],
+    )
 
 
 @fap
 def fap_lossless_visage() -> Made:
     """fap_quant 0 (lossless), no VOS/VO headers and no plane start codes: a stream as Visage writes it."""
     table = _masks_table()[:80]
-    data = _fap_vector("fap_lossless_visage", table,
-                       EncoderOptions(fap_quant=0, header="none", plane_start_codes="none"), "fba")
-    return Made(data, ".fba", ["FAP-only", "fap_quant 0", "no headers", "no plane start codes"],
-                ["fba.md s1 (Visage framing)", "fba.md s5"])
+    data = _fap_vector(
+        "fap_lossless_visage", table, EncoderOptions(fap_quant=0, header="none", plane_start_codes="none"), "fba"
+    )
+    return Made(
+        data,
+        ".fba",
+        ["FAP-only", "fap_quant 0", "no headers", "no plane start codes"],
+        ["fba.md s1 (Visage framing)", "fba.md s5"],
+    )
 
 
 @fap
@@ -266,8 +304,12 @@ def fap_ntsc_mp4() -> Made:
     base = _masks_table()
     table = FapTable(Fraction(30000, 1001), base.mask, base.values)
     data = _fap_vector("fap_ntsc_mp4", table, EncoderOptions(time_codes=True, partial_mask_type=2), "mp4")
-    return Made(data, ".mp4", ["FAP-only", "MP4", "30000/1001 fps", "time codes", "fap_mask_type 2"],
-                ["fba.md s6", "14496-14 FBA track"])
+    return Made(
+        data,
+        ".mp4",
+        ["FAP-only", "MP4", "30000/1001 fps", "time codes", "fap_mask_type 2"],
+        ["fba.md s6", "14496-14 FBA track"],
+    )
 
 
 def _build(generators: dict[str, Generator], suite_name: str, description: str) -> Suite:
@@ -282,9 +324,19 @@ def _build(generators: dict[str, Generator], suite_name: str, description: str) 
         path = VECTORS / f"{name}{made.suffix}"
         path.write_bytes(made.data)
         doc = (gen.__doc__ or "").strip().replace("\n", " ")
-        vectors.append(Vector(name, " ".join(doc.split()), f"../vectors/{path.name}", md5_of(made.data),
-                              {"fap": decoded.fap_md5, "vtts": decoded.vtts_md5}, tuple(made.features),
-                              tuple(made.clauses), made.speech, made.needs_speech))
+        vectors.append(
+            Vector(
+                name,
+                " ".join(doc.split()),
+                f"../vectors/{path.name}",
+                md5_of(made.data),
+                {"fap": decoded.fap_md5, "vtts": decoded.vtts_md5},
+                tuple(made.features),
+                tuple(made.clauses),
+                made.speech,
+                made.needs_speech,
+            )
+        )
         print(f"{name:28} {len(made.data):7} bytes  fap {decoded.fap_md5}  vtts {decoded.vtts_md5}")
     suite = Suite(suite_name, description, tuple(vectors), SUITES / f"{suite_name}.json")
     save_suite(suite)
@@ -306,8 +358,12 @@ def _selfcheck(suite: Suite) -> None:
 def main() -> int:
     for folder in (VECTORS, TABLES, SUITES):
         folder.mkdir(parents=True, exist_ok=True)
-    vtts_suite = _build(VTTS, "mpeg4fa-vtts", "Scripts encoded to MP4/FlexMux with TTSI + FAP streams: the VTTS "
-                        "path (TTSI + converter) must equal the FAP path bit for bit.")
+    vtts_suite = _build(
+        VTTS,
+        "mpeg4fa-vtts",
+        "Scripts encoded to MP4/FlexMux with TTSI + FAP streams: the VTTS "
+        "path (TTSI + converter) must equal the FAP path bit for bit.",
+    )
     _build(FAP, "mpeg4fa-fap", "FAP-only streams made from FAP tables: FBA syntax and coder features.")
     _selfcheck(vtts_suite)
     return 0

@@ -25,19 +25,60 @@ from mpeg4fa.script import parse_script
 from mpeg4fa.speech import build_document, engine, synthesize
 from mpeg4fa.timing import timeline_to_json
 
-_SUBJECTS = ["The old captain", "A young engineer", "My neighbour", "The committee", "Every student",
-             "Our small team", "The river", "A quiet musician", "The city council", "Her grandmother"]
-_VERBS = ["carefully explained", "quickly rejected", "happily accepted", "slowly described", "never forgot",
-          "proudly presented", "briefly mentioned", "loudly questioned", "gently repaired",
-          "clearly remembered"]
-_OBJECTS = ["the strange proposal", "a long journey through the mountains", "the results of the experiment",
-            "an unusual recipe for bread", "the history of the harbour", "three new ideas for the garden",
-            "the broken clock in the hall", "a letter from nineteen fifty-two", "the rules of the game",
-            "the sound of the distant train"]
-_TAILS = ["", ", and everyone agreed", " before the sun went down", ", although nobody listened",
-          " with great patience", " in front of the whole village", ", which surprised us all", ""]
-_BOOKMARKS = ["<FAP 2 1 40 500>", "<FAP 2 1 0 400>", "<FAP 31 100 300>", "<FAP 32 100 300>",
-              "<FAP 3 200 250>", "<FAP 19 50 200>"]
+_SUBJECTS = [
+    "The old captain",
+    "A young engineer",
+    "My neighbour",
+    "The committee",
+    "Every student",
+    "Our small team",
+    "The river",
+    "A quiet musician",
+    "The city council",
+    "Her grandmother",
+]
+_VERBS = [
+    "carefully explained",
+    "quickly rejected",
+    "happily accepted",
+    "slowly described",
+    "never forgot",
+    "proudly presented",
+    "briefly mentioned",
+    "loudly questioned",
+    "gently repaired",
+    "clearly remembered",
+]
+_OBJECTS = [
+    "the strange proposal",
+    "a long journey through the mountains",
+    "the results of the experiment",
+    "an unusual recipe for bread",
+    "the history of the harbour",
+    "three new ideas for the garden",
+    "the broken clock in the hall",
+    "a letter from nineteen fifty-two",
+    "the rules of the game",
+    "the sound of the distant train",
+]
+_TAILS = [
+    "",
+    ", and everyone agreed",
+    " before the sun went down",
+    ", although nobody listened",
+    " with great patience",
+    " in front of the whole village",
+    ", which surprised us all",
+    "",
+]
+_BOOKMARKS = [
+    "<FAP 2 1 40 500>",
+    "<FAP 2 1 0 400>",
+    "<FAP 31 100 300>",
+    "<FAP 32 100 300>",
+    "<FAP 3 200 250>",
+    "<FAP 19 50 200>",
+]
 
 
 def generate(words: int, seed: int = 7) -> str:
@@ -80,17 +121,17 @@ def worker_peak_rss_mb(payload: bytes) -> float:
     From this process, RUSAGE_CHILDREN would count this (large) process's own pages in the child.
     """
     worker = [sys.executable, "-I", "-S", str(engine._WORKER)]
-    probe = ("import resource, subprocess, sys; "
-             f"subprocess.run({worker!r}, input=sys.stdin.buffer.read(), capture_output=True, check=True); "
-             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
-    done = subprocess.run([sys.executable, "-I", "-S", "-c", probe], input=payload, capture_output=True,
-                          check=True)
+    probe = (
+        "import resource, subprocess, sys; "
+        f"subprocess.run({worker!r}, input=sys.stdin.buffer.read(), capture_output=True, check=True); "
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    done = subprocess.run([sys.executable, "-I", "-S", "-c", probe], input=payload, capture_output=True, check=True)
     return int(done.stdout) / 1024
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--words", type=int, default=1800)
     parser.add_argument("--voice", default="en-us")
     parser.add_argument("--out", type=Path)
@@ -98,8 +139,9 @@ def main() -> int:
 
     script = parse_script(generate(args.words), "<generated>")
     sentences = len(script.sentences)
-    print(f"script: {sentences} sentences, {len(script.words)} words, {len(script.bookmarks)} bookmarks",
-          file=sys.stderr)
+    print(
+        f"script: {sentences} sentences, {len(script.words)} words, {len(script.bookmarks)} bookmarks", file=sys.stderr
+    )
     bare, initialised = worker_startup_ms()
 
     last = [0]
@@ -115,15 +157,24 @@ def main() -> int:
     audio = result.audio_seconds
     parent_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     longest = max(script.sentences, key=lambda s: len(s.text))
-    worker_mb = worker_peak_rss_mb(engine._request(build_document(script, longest), args.voice,
-                                                   engine.DEFAULT_RATE, engine.DEFAULT_PITCH, 60))
+    worker_mb = worker_peak_rss_mb(
+        engine._request(build_document(script, longest), args.voice, engine.DEFAULT_RATE, engine.DEFAULT_PITCH, 60)
+    )
     report = {
-        "sentences": sentences, "words": len(script.words), "bookmarks": len(script.bookmarks),
-        "phonemes": len(result.timeline.phonemes), "wall_s": round(wall, 2), "audio_s": round(audio, 1),
-        "real_time_factor": round(wall / audio, 4), "ms_per_sentence": round(wall * 1000 / sentences, 1),
-        "worker_start_ms": round(bare, 1), "worker_start_and_init_ms": round(initialised, 1),
-        "parent_peak_rss_mb": round(parent_kb / 1024, 1), "worker_peak_rss_mb": round(worker_mb, 1),
-        "pcm_mb": round(len(result.pcm) / 2**20, 1), "unreported_bookmarks": len(result.unreported_bookmarks),
+        "sentences": sentences,
+        "words": len(script.words),
+        "bookmarks": len(script.bookmarks),
+        "phonemes": len(result.timeline.phonemes),
+        "wall_s": round(wall, 2),
+        "audio_s": round(audio, 1),
+        "real_time_factor": round(wall / audio, 4),
+        "ms_per_sentence": round(wall * 1000 / sentences, 1),
+        "worker_start_ms": round(bare, 1),
+        "worker_start_and_init_ms": round(initialised, 1),
+        "parent_peak_rss_mb": round(parent_kb / 1024, 1),
+        "worker_peak_rss_mb": round(worker_mb, 1),
+        "pcm_mb": round(len(result.pcm) / 2**20, 1),
+        "unreported_bookmarks": len(result.unreported_bookmarks),
     }
     print(json.dumps(report, indent=1))
     if args.out:

@@ -16,8 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from mpeg4fa.conformance import load_suite, save_suite  # noqa: E402
-from mpeg4fa.conformance.suite import update_suite  # noqa: E402
+from mpeg4fa.conformance import load_suite, save_suite
+from mpeg4fa.conformance.suite import update_suite
 
 
 def main(argv: list[str]) -> int:

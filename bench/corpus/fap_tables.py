@@ -21,7 +21,7 @@ import numpy as np
 from mpeg4fa.face.tables import FAPS
 from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable
 
-__all__ = ["dense_table", "LOW_LEVEL"]
+__all__ = ["LOW_LEVEL", "dense_table"]
 
 LOW_LEVEL = tuple(range(3, 69))
 

@@ -80,9 +80,7 @@ class BitReader:
         end = pos + nbits
         if end > self._nbits:
             _check_width(nbits)
-            raise EndOfStream(
-                f"expected {nbits} more bit(s), found {self._nbits - pos}", source=self.source, bit=pos
-            )
+            raise EndOfStream(f"expected {nbits} more bit(s), found {self._nbits - pos}", source=self.source, bit=pos)
         b0 = pos >> 3
         b1 = (end + 7) >> 3
         self._pos = end

@@ -36,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "animate", help="script (+ timing) -> per-frame FAP table",
+        "animate",
+        help="script (+ timing) -> per-frame FAP table",
         description="Run the phoneme/bookmark-to-FAP converter on a script. The timing comes from "
         "--timing (a timeline JSON, e.g. from 'mpeg4fa speak') or, without it, from the speech engine.",
         epilog="example: mpeg4fa animate examples/hello.txt --timing hello.timing.json -o hello.fap",
@@ -45,9 +46,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("-o", "--output", required=True, help="output table (.fap .csv .json .npz, - = stdout)")
     p.add_argument("--to", default=None, help="output format when it is not given by the extension")
     p.add_argument("--timing", help="timeline JSON (mpeg4fa-timing); without it the script is spoken")
-    p.add_argument("--timing-format", choices=timing_format_choices(), default="mpeg4fa",
-                   help="what --timing is: mpeg4fa (timeline JSON, the default) or another engine's output, "
-                   "as for 'mpeg4fa import'")
+    p.add_argument(
+        "--timing-format",
+        choices=timing_format_choices(),
+        default="mpeg4fa",
+        help="what --timing is: mpeg4fa (timeline JSON, the default) or another engine's output, "
+        "as for 'mpeg4fa import'",
+    )
     p.add_argument("--audio", help="also write the speech as a WAV file (when the script is spoken)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     from ..speech.cli_support import add_speech_args

@@ -20,8 +20,10 @@ def _describe(b: Bookmark) -> str:
 def _report(script: Script) -> str:
     words = script.words
     lines = [
-        f"{script.source}: {len(script.sentences)} sentence(s), {len(words)} word(s), "
-        f"{len(script.bookmarks)} bookmark(s)"
+        (
+            f"{script.source}: {len(script.sentences)} sentence(s), {len(words)} word(s), "
+            f"{len(script.bookmarks)} bookmark(s)"
+        )
     ]
     for s in script.sentences:
         if s.pause_ms is not None:
@@ -29,14 +31,20 @@ def _report(script: Script) -> str:
             continue
         lines.append(f"sentence {s.index}: {s.normalized_text}")
         for b in s.bookmarks:
-            where = "at the end of the sentence" if b.word is None else (
-                f"{'inside' if b.inside_word else 'before'} word {b.word} {words[b.word].text!r}")
-            lines.append(f"  bookmark {b.index} {b.canonical()} {where} (line {b.line}, column {b.column}): "
-                         f"{_describe(b)}")
+            where = (
+                "at the end of the sentence"
+                if b.word is None
+                else (f"{'inside' if b.inside_word else 'before'} word {b.word} {words[b.word].text!r}")
+            )
+            lines.append(
+                f"  bookmark {b.index} {b.canonical()} {where} (line {b.line}, column {b.column}): {_describe(b)}"
+            )
     warnings = [b for b in script.bookmarks if b.inside_word]
     for b in warnings:
-        lines.append(f"warning: {script.source}:{b.line}:{b.column}: bookmark {b.index} is inside the word "
-                     f"{words[b.word or 0].text!r}; it will take effect at the word's start")
+        lines.append(
+            f"warning: {script.source}:{b.line}:{b.column}: bookmark {b.index} is inside the word "
+            f"{words[b.word or 0].text!r}; it will take effect at the word's start"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -45,13 +53,25 @@ def _json(script: Script) -> str:
         "source": script.source,
         "sentences": [
             {
-                "index": s.index, "text": s.normalized_text, "marked_text": s.marked_text(),
+                "index": s.index,
+                "text": s.normalized_text,
+                "marked_text": s.marked_text(),
                 "pause_ms": s.pause_ms,
                 "words": [w.text for w in s.words],
                 "bookmarks": [
-                    {"index": b.index, "canonical": b.canonical(), "fap": b.fap, "expression": b.expression,
-                     "amplitude": b.amplitude, "transition_ms": b.transition_ms, "word": b.word,
-                     "inside_word": b.inside_word, "offset": b.offset, "line": b.line, "column": b.column}
+                    {
+                        "index": b.index,
+                        "canonical": b.canonical(),
+                        "fap": b.fap,
+                        "expression": b.expression,
+                        "amplitude": b.amplitude,
+                        "transition_ms": b.transition_ms,
+                        "word": b.word,
+                        "inside_word": b.inside_word,
+                        "offset": b.offset,
+                        "line": b.line,
+                        "column": b.column,
+                    }
                     for b in s.bookmarks
                 ],
             }
@@ -69,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "check", help="validate a script and list its sentences and bookmarks",
+        "check",
+        help="validate a script and list its sentences and bookmarks",
         description="Validate a script (text with <FAP n (s) a T> bookmarks). All errors are reported, "
         "each as file:line:column with the line and a caret; the exit code is then 1.",
     )

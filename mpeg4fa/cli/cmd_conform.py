@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "conform", help="check that the VTTS path equals the FAP path, or run a conformance suite",
+        "conform",
+        help="check that the VTTS path equals the FAP path, or run a conformance suite",
         description="Decode both paths and compare every frame and FAP field (exit 0 identical, 3 mismatch), "
         "or run a conformance suite of vectors with MD5s.",
         epilog="examples:\n  mpeg4fa conform examples/out/hello.mp4\n"
@@ -89,7 +90,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--suite", help="a suite JSON file")
     p.add_argument("-k", metavar="PATTERN", help="only the vectors whose name contains PATTERN")
     p.add_argument("--tolerance", type=int, metavar="V", help="accept a largest value error up to V (FILE mode)")
-    p.add_argument("--no-speech", action="store_true", help="never run espeak-ng (vectors without prosody are "
-                   "then not supported)")
+    p.add_argument(
+        "--no-speech", action="store_true", help="never run espeak-ng (vectors without prosody are then not supported)"
+    )
     p.add_argument("--update", action="store_true", help="rewrite the suite's MD5s from this decoder, loudly")
     p.set_defaults(run=run)

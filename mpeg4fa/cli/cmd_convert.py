@@ -7,7 +7,10 @@ import sys
 
 from ..errors import UsageError
 from ..interop.cli_support import (
-    add_table_output_args, check_table_output_args, transform_table, write_interop_output,
+    add_table_output_args,
+    check_table_output_args,
+    transform_table,
+    write_interop_output,
 )
 from ..table.fap_table import parse_fps
 from ..table.io import FORMATS, FRAME_NUMBER_MODES, format_for, read_table, write_table
@@ -44,18 +47,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("input", metavar="IN", help="input file, or - for stdin")
     p.add_argument("-o", "--output", metavar="OUT", required=True, help="output file, or - for stdout")
-    p.add_argument(
-        "--from", dest="from_format", choices=FORMATS, help="input format (default: from IN's extension)"
-    )
-    p.add_argument(
-        "--to", dest="to_format", choices=FORMATS, help="output format (default: from OUT's extension)"
-    )
-    p.add_argument(
-        "--fps", metavar="F", help="frame rate for inputs that give none (default 25), e.g. 30000/1001"
-    )
-    p.add_argument(
-        "--name", metavar="NAME", help="name in the .fap header (default: the input's, else mpeg4fa)"
-    )
+    p.add_argument("--from", dest="from_format", choices=FORMATS, help="input format (default: from IN's extension)")
+    p.add_argument("--to", dest="to_format", choices=FORMATS, help="output format (default: from OUT's extension)")
+    p.add_argument("--fps", metavar="F", help="frame rate for inputs that give none (default 25), e.g. 30000/1001")
+    p.add_argument("--name", metavar="NAME", help="name in the .fap header (default: the input's, else mpeg4fa)")
     p.add_argument(
         "--frame-numbers",
         choices=FRAME_NUMBER_MODES,

@@ -36,7 +36,10 @@ def input_kind(data: bytes, source: str, forced: str | None) -> str:
     if kind is None:
         raise InputError(
             "not an MP4 file, a FlexMux stream or a raw FBA / TTSI stream (an FBA stream starts with "
-            "0x000001B0, 0x000001B5 or 0x000001BA, a .ttsi file with 'TTSI')", source=source, bit=0)
+            "0x000001B0, 0x000001B5 or 0x000001BA, a .ttsi file with 'TTSI')",
+            source=source,
+            bit=0,
+        )
     return kind
 
 
@@ -44,8 +47,10 @@ def _fba_notes(result: DecodeResult) -> list[str]:
     notes = list(result.warnings)
     for lost in result.lost:
         bound = "" if lost.exact else "at least "
-        notes.append(f"lost {bound}{lost.num_frames} frame(s) from frame {lost.first_frame} "
-                     f"(bits {lost.bit_start}..{lost.bit_end}): {lost.reason}")
+        notes.append(
+            f"lost {bound}{lost.num_frames} frame(s) from frame {lost.first_frame} "
+            f"(bits {lost.bit_start}..{lost.bit_end}): {lost.reason}"
+        )
     p = result.params
     notes.append(f"{p.num_frames} frame(s) at {p.fps} fps from {len(result.planes)} plane(s)")
     return notes
@@ -70,24 +75,39 @@ def _decode_raw_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tupl
         raise UsageError("a raw TTSI stream has no FAP stream: decode it with --path vtts")
     raw = read_ttsi_file(data, source)
     fps = parse_fps(args.fps if args.fps is not None else 25)
-    units = tuple(AccessUnit("ttsi", u.start_ms, u.start_ms, u.duration_ms, Fraction(1, 1000), True, u.payload)
-                  for u in raw.access_units)
-    demuxed = Demuxed("ttsi", source, ttsi_config=raw.config, ttsi_units=units,
-                      params=VttsParams(ConverterOptions(fps=fps)))
+    units = tuple(
+        AccessUnit("ttsi", u.start_ms, u.start_ms, u.duration_ms, Fraction(1, 1000), True, u.payload)
+        for u in raw.access_units
+    )
+    demuxed = Demuxed(
+        "ttsi", source, ttsi_config=raw.config, ttsi_units=units, params=VttsParams(ConverterOptions(fps=fps))
+    )
     return _run_vtts(demuxed, args, None)
 
 
 def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | None) -> tuple[FapTable, list[str]]:
     from ..vtts.decoder import vtts_path
 
-    result = vtts_path(demuxed, fap=fap, voice=args.voice, speech=not args.no_speech,
-                       audio=bool(args.audio), unsent=args.unsent, lr_copy=args.lr_copy)
+    result = vtts_path(
+        demuxed,
+        fap=fap,
+        voice=args.voice,
+        speech=not args.no_speech,
+        audio=bool(args.audio),
+        unsent=args.unsent,
+        lr_copy=args.lr_copy,
+    )
     if args.audio:
         assert result.synthesis is not None
         write_output_bytes(args.audio, result.synthesis.wav())
     source = "transmitted prosody" if result.ttsi.timeline is not None else "espeak-ng"
-    notes = [*result.notes, f"VTTS path: {len(result.script.sentences)} sentence(s), timing from {source}, "
-                            f"{result.table.num_frames} frame(s) at {result.table.fps} fps"]
+    notes = [
+        *result.notes,
+        (
+            f"VTTS path: {len(result.script.sentences)} sentence(s), timing from {source}, "
+            f"{result.table.num_frames} frame(s) at {result.table.fps} fps"
+        ),
+    ]
     return result.table, notes
 
 
@@ -95,8 +115,11 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
     from ..vtts.decoder import demux, fap_path
 
     demuxed = demux(data, source)
-    fap = fap_path(demuxed, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync) \
-        if demuxed.fba_config is not None else None
+    fap = (
+        fap_path(demuxed, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync)
+        if demuxed.fba_config is not None
+        else None
+    )
     if args.path == "fap" and not args.audio:
         if fap is None:
             raise InputError("the container has no FAP stream: decode it with --path vtts", source=source)
@@ -109,7 +132,10 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
 
 
 DECODERS: dict[str, Callable[[bytes, str, argparse.Namespace], tuple[FapTable, list[str]]]] = {
-    "fba": _decode_raw_fba, "ttsi": _decode_raw_ttsi, "mp4": _decode_container, "flexmux": _decode_container,
+    "fba": _decode_raw_fba,
+    "ttsi": _decode_raw_ttsi,
+    "mp4": _decode_container,
+    "flexmux": _decode_container,
 }
 
 
@@ -124,13 +150,16 @@ def run(args: argparse.Namespace) -> int:
     from ..interop.cli_support import check_table_output_args, transform_table, write_interop_output
 
     # stdout defaults to .fap text, so that `encode ... -o - | decode - -o -` needs no options
-    target = format_for(args.output, args.to_format or ("fap" if args.output == "-" else None)) \
-        if args.visemes is None else None
+    target = (
+        format_for(args.output, args.to_format or ("fap" if args.output == "-" else None))
+        if args.visemes is None
+        else None
+    )
     check_table_output_args(args, target)
-    plain = args.visemes is None and args.fap_dialect == "standard" and not (args.expand_visemes
-                                                                             or args.expand_expressions)
-    if (plain and args.input == "-" and args.output == "-" and args.path == "fap" and not args.audio
-            and target == "fap"):
+    plain = (
+        args.visemes is None and args.fap_dialect == "standard" and not (args.expand_visemes or args.expand_expressions)
+    )
+    if plain and args.input == "-" and args.output == "-" and args.path == "fap" and not args.audio and target == "fap":
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
             return _stream_flexmux(args, target)
@@ -149,7 +178,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "decode", help="MP4 / FlexMux / raw stream -> per-frame FAP table (FAP or VTTS path)",
+        "decode",
+        help="MP4 / FlexMux / raw stream -> per-frame FAP table (FAP or VTTS path)",
         description="Decode to a FAP table (.fap .csv .json .npz). --path fap (default) decodes the FAP stream; "
         "--path vtts runs the converter on the TTSI stream (timing from its prosody, else espeak-ng) and codes it "
         "like the FAP stream. Bad data is an error with its bit or byte offset and syntax path.",
@@ -166,8 +196,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")
     p.add_argument("--no-speech", action="store_true", help="never run espeak-ng (needs prosody in the stream)")
-    p.add_argument("--unsent", choices=("hold", "drop"), default="hold",
-                   help="FAPs a plane does not send: hold their last value (default) or leave them out")
+    p.add_argument(
+        "--unsent",
+        choices=("hold", "drop"),
+        default="hold",
+        help="FAPs a plane does not send: hold their last value (default) or leave them out",
+    )
     p.add_argument("--lr-copy", action="store_true", help="give an unsent FAP the value of its sent left/right partner")
     p.add_argument("--resync", action="store_true", help="on bad FAP data continue at the next I plane")
     p.add_argument("--fps", metavar="F", help="frame rate for streams that send none (raw .ttsi: default 25)")

@@ -35,22 +35,35 @@ TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
 def _container(args: argparse.Namespace) -> str:
     kind = args.container or CONTAINERS.get(Path(str(args.output)).suffix.lower())
     if kind is None:
-        raise UsageError(f"cannot tell the output kind of {args.output!r} from its extension "
-                         f"(expected {', '.join(CONTAINERS)}; or give --container)")
+        raise UsageError(
+            f"cannot tell the output kind of {args.output!r} from its extension "
+            f"(expected {', '.join(CONTAINERS)}; or give --container)"
+        )
     return kind
 
 
 def _fba_options(args: argparse.Namespace) -> EncoderOptions:
     return EncoderOptions(
-        fap_quant=args.fap_quant, intra_period=args.intra_period, skip_frames=not args.no_skip,
-        time_codes=args.time_codes, plane_start_codes=args.start_codes, header=args.header,
-        partial_mask_type=args.mask_type, ranges=args.ranges,
+        fap_quant=args.fap_quant,
+        intra_period=args.intra_period,
+        skip_frames=not args.no_skip,
+        time_codes=args.time_codes,
+        plane_start_codes=args.start_codes,
+        header=args.header,
+        partial_mask_type=args.mask_type,
+        ranges=args.ranges,
     )
 
 
 def _ttsi_options(args: argparse.Namespace) -> TtsiOptions:
-    return TtsiOptions(prosody=not args.no_prosody, lip_shapes=args.lip_shapes, language=args.language,
-                       gender=args.gender, age=args.age, speech_rate=args.speech_rate)
+    return TtsiOptions(
+        prosody=not args.no_prosody,
+        lip_shapes=args.lip_shapes,
+        language=args.language,
+        gender=args.gender,
+        age=args.age,
+        speech_rate=args.speech_rate,
+    )
 
 
 def _bitrate(nbytes: int, seconds: Fraction) -> str:
@@ -70,9 +83,12 @@ def _encode_table(args: argparse.Namespace, kind: str, table: FapTable) -> bytes
     if kind == "fba":
         result = encode_stream(table, _fba_options(args), source=display_name(args.input))
         bits = 8 * len(result.data)
-        _report(args, f"{table.num_frames} frame(s), {result.planes} plane(s) ({result.intra_planes} I), "
-                      f"{len(result.data)} bytes, {bits / max(table.num_frames, 1):.1f} bits/frame, "
-                      f"{_bitrate(len(result.data), table.duration).split(', ')[1]}")
+        _report(
+            args,
+            f"{table.num_frames} frame(s), {result.planes} plane(s) ({result.intra_planes} I), "
+            f"{len(result.data)} bytes, {bits / max(table.num_frames, 1):.1f} bits/frame, "
+            f"{_bitrate(len(result.data), table.duration).split(', ')[1]}",
+        )
         return result.data
     if args.no_fap_stream:
         raise UsageError("--no-fap-stream needs a script: a FAP table has no TTSI stream to carry instead")
@@ -94,15 +110,24 @@ def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
     if kind == "fba":
         table = convert(script, timeline, converter_options(args)).table
         return encode_stream(table, _fba_options(args), source=display_name(args.input)).data
-    options = VttsOptions(converter=converter_options(args), fba=_fba_options(args), ttsi=_ttsi_options(args),
-                          voice=args.voice, rate=args.rate, pitch=args.pitch)
+    options = VttsOptions(
+        converter=converter_options(args),
+        fba=_fba_options(args),
+        ttsi=_ttsi_options(args),
+        voice=args.voice,
+        rate=args.rate,
+        pitch=args.pitch,
+    )
     encoded = encode_script(script, options, timeline)
     seconds = Fraction(timeline.duration_ms, 1000)
     ttsi_bytes = sum(len(u.payload) for u in encoded.ttsi_units)
-    _report(args, f"{len(script.sentences)} sentence(s), {timeline.duration_ms} ms, "
-                  f"{encoded.table.num_frames if encoded.table else 0} frames at {encoded.fps} fps; "
-                  f"TTSI {_bitrate(ttsi_bytes, seconds)}; "
-                  + ("FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(len(encoded.fba.data), seconds)}"))
+    _report(
+        args,
+        f"{len(script.sentences)} sentence(s), {timeline.duration_ms} ms, "
+        f"{encoded.table.num_frames if encoded.table else 0} frames at {encoded.fps} fps; "
+        f"TTSI {_bitrate(ttsi_bytes, seconds)}; "
+        + ("FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(len(encoded.fba.data), seconds)}"),
+    )
     fap_stream = not args.no_fap_stream
     if kind == "flexmux" and str(args.output) == "-":
         # unit by unit, flushed: a pipe reader starts at once
@@ -132,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "encode", help="script or FAP table -> MP4 / FlexMux / raw FAP or TTSI stream",
+        "encode",
+        help="script or FAP table -> MP4 / FlexMux / raw FAP or TTSI stream",
         description="Encode a script (text with <FAP ...> bookmarks: speech -> converter -> FAP stream, and the "
         "text with its bookmarks and prosody -> TTSI stream) or a FAP table (FAP stream only). Deterministic to "
         "the byte.",
@@ -147,35 +173,64 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--from", dest="from_format", choices=FORMATS, help="IN is a table in this format")
     p.add_argument("--timing", help="timeline JSON for a script, instead of speaking it")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
-    p.add_argument("--no-fap-stream", action="store_true",
-                   help="carry the TTSI stream alone (the paper's VTTS transmission: decode with --path vtts)")
-    p.add_argument("--fba-sample-entry", choices=("mp4v", "mp4s"), default="mp4v",
-                   help="MP4 sample entry of the FAP track: mp4v (mediainfo decodes the FBA object; default) or "
-                   "mp4s (ffmpeg copies it with -f data)")
+    p.add_argument(
+        "--no-fap-stream",
+        action="store_true",
+        help="carry the TTSI stream alone (the paper's VTTS transmission: decode with --path vtts)",
+    )
+    p.add_argument(
+        "--fba-sample-entry",
+        choices=("mp4v", "mp4s"),
+        default="mp4v",
+        help="MP4 sample entry of the FAP track: mp4v (mediainfo decodes the FBA object; default) or "
+        "mp4s (ffmpeg copies it with -f data)",
+    )
     from ..speech.cli_support import add_speech_args
 
     add_speech_args(p)
     add_converter_args(p)
     g = p.add_argument_group("FAP stream (FBA)")
-    g.add_argument("--fap-quant", type=int, default=1, metavar="Q",
-                   help="0..31: 0 lossless, else FAP n uses step QP[n]*Q (default 1)")
-    g.add_argument("--intra-period", type=int, default=250, metavar="N",
-                   help="an I plane at least every N frames, 0 = only when needed (default 250)")
+    g.add_argument(
+        "--fap-quant",
+        type=int,
+        default=1,
+        metavar="Q",
+        help="0..31: 0 lossless, else FAP n uses step QP[n]*Q (default 1)",
+    )
+    g.add_argument(
+        "--intra-period",
+        type=int,
+        default=250,
+        metavar="N",
+        help="an I plane at least every N frames, 0 = only when needed (default 250)",
+    )
     g.add_argument("--no-skip", action="store_true", help="code every frame (no skipped frames)")
     g.add_argument("--time-codes", action="store_true", help="a time code in every I plane")
-    g.add_argument("--start-codes", choices=("none", "intra", "all"), default="intra",
-                   help="plane start codes in a raw .fba (MP4/FlexMux always put one on every plane)")
-    g.add_argument("--header", choices=("vos", "vo", "none"), default="vos",
-                   help="headers of a raw .fba: VOS+VO, VO only, or none (MP4/FlexMux: always VOS+VO)")
+    g.add_argument(
+        "--start-codes",
+        choices=("none", "intra", "all"),
+        default="intra",
+        help="plane start codes in a raw .fba (MP4/FlexMux always put one on every plane)",
+    )
+    g.add_argument(
+        "--header",
+        choices=("vos", "vo", "none"),
+        default="vos",
+        help="headers of a raw .fba: VOS+VO, VO only, or none (MP4/FlexMux: always VOS+VO)",
+    )
     g.add_argument("--mask-type", type=int, choices=(1, 2), default=1, help="fap_mask_type for partial groups")
     g.add_argument("--ranges", choices=("tight", "default"), default="tight", help="range codes sent in I planes")
     t = p.add_argument_group("TTSI stream")
-    t.add_argument("--no-prosody", action="store_true",
-                   help="send text and bookmarks only (the decoder then needs a TTS for the timing)")
+    t.add_argument(
+        "--no-prosody",
+        action="store_true",
+        help="send text and bookmarks only (the decoder then needs a TTS for the timing)",
+    )
     t.add_argument("--lip-shapes", action="store_true", help="send each phoneme's viseme and position")
     t.add_argument("--language", help="ISO 639 language code (default: from the voice)")
     t.add_argument("--gender", type=int, choices=(0, 1), help="send Gender (0/1)")
     t.add_argument("--age", type=int, choices=range(8), metavar="0..7", help="send Age")
-    t.add_argument("--speech-rate", type=int, choices=range(16), metavar="0..15",
-                   help="send Speech_Rate (code r = 100 + 25 r wpm)")
+    t.add_argument(
+        "--speech-rate", type=int, choices=range(16), metavar="0..15", help="send Speech_Rate (code r = 100 + 25 r wpm)"
+    )
     p.set_defaults(run=run)

@@ -20,7 +20,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "import", help="timings of other engines (Polly, Azure, MBROLA, MaryTTS, Festival, Rhubarb) -> timeline",
+        "import",
+        help="timings of other engines (Polly, Azure, MBROLA, MaryTTS, Festival, Rhubarb) -> timeline",
         description="Read phoneme, viseme, word and mark times written by another speech engine or lip-sync "
         "tool and write them as an mpeg4fa timeline (the input of 'mpeg4fa animate --timing'). Marks named "
         "b0, b1, ... are the script's bookmarks in order; --script checks and pairs them. Viseme-level "

@@ -30,8 +30,11 @@ def _inspect_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple[st
 
 
 def _element_rows(elements: list[SyntaxElement], offset: int) -> list[dict[str, Any]]:
-    return [{"bit": e.bit, "bits": e.nbits, "path": e.path, "name": e.name, "value": e.value, "note": e.note}
-            for e in elements if e.nbits is None or e.bit + (e.nbits or 0) > offset]
+    return [
+        {"bit": e.bit, "bits": e.nbits, "path": e.path, "name": e.name, "value": e.value, "note": e.note}
+        for e in elements
+        if e.nbits is None or e.bit + (e.nbits or 0) > offset
+    ]
 
 
 def _format_rows(rows: list[dict[str, Any]]) -> str:
@@ -39,8 +42,9 @@ def _format_rows(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         width = "" if r["bits"] is None else f"{r['bits']:>5}"
         where = f"{r['path']} -> " if r["path"] else ""
-        lines.append(f"{r['bit']:>9} {width:>5}  {where}{r['name']} = {r['value']}"
-                     + (f"   ({r['note']})" if r["note"] else ""))
+        lines.append(
+            f"{r['bit']:>9} {width:>5}  {where}{r['name']} = {r['value']}" + (f"   ({r['note']})" if r["note"] else "")
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -63,8 +67,9 @@ def _inspect_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tuple[s
         elements = inspect_ttsi(data, source)
     except InputError as e:
         elements, error = [], str(e)
-    return _render({"file": source, "kind": "raw TTSI stream"}, _element_rows(elements, args.offset), args,
-                   error), error
+    return _render(
+        {"file": source, "kind": "raw TTSI stream"}, _element_rows(elements, args.offset), args, error
+    ), error
 
 
 def _unit_syntax(kind: str, config: bytes | None, payload: bytes, byte: int, label: str) -> list[SyntaxElement]:
@@ -94,14 +99,18 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> tu
             doc["boxes"] = [f"byte {b.offset:>8}  size {b.size:>8}  {b.path}" for b in f.boxes]
         doc["parameters"] = demuxed.params.to_bytes().decode() if demuxed.params else None
         units = []
-        for kind, config, aus in (("ttsi", demuxed.ttsi_config, demuxed.ttsi_units),
-                                  ("fba", demuxed.fba_config, demuxed.fba_units)):
+        for kind, config, aus in (
+            ("ttsi", demuxed.ttsi_config, demuxed.ttsi_units),
+            ("fba", demuxed.fba_config, demuxed.fba_units),
+        ):
             if config is None:
                 continue
             doc[f"{kind}_decoder_specific_info"] = config.hex(" ")
             for k, au in enumerate(aus):
-                units.append(f"{kind}[{k}] dts {au.dts} cts {au.cts} dur {au.duration} x {au.time_base} s"
-                             f"{' RAP' if au.random_access else ''}  {len(au.payload)} bytes")
+                units.append(
+                    f"{kind}[{k}] dts {au.dts} cts {au.cts} dur {au.duration} x {au.time_base} s"
+                    f"{' RAP' if au.random_access else ''}  {len(au.payload)} bytes"
+                )
                 if kind == "ttsi":  # bit offsets within the access unit
                     rows += _element_rows(_unit_syntax(kind, config, au.payload, 0, f"ttsi[{k}]"), args.offset)
         doc["access_units"] = units
@@ -109,8 +118,18 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> tu
             stream = demuxed.fba_stream
             assert stream is not None
             found = inspect(stream, f"{source} (FAP stream, reassembled)")
-            rows += [{"bit": e.bit, "bits": e.nbits, "path": "fba (reassembled stream) -> " + e.path,
-                      "name": e.name, "value": e.value, "note": e.note} for e in found.elements if e.bit >= args.offset]
+            rows += [
+                {
+                    "bit": e.bit,
+                    "bits": e.nbits,
+                    "path": "fba (reassembled stream) -> " + e.path,
+                    "name": e.name,
+                    "value": e.value,
+                    "note": e.note,
+                }
+                for e in found.elements
+                if e.bit >= args.offset
+            ]
             if found.error is not None:
                 error = str(found.error)
     except InputError as e:
@@ -119,7 +138,10 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> tu
 
 
 INSPECTORS: dict[str, Inspector] = {
-    "fba": _inspect_fba, "ttsi": _inspect_ttsi, "mp4": _inspect_container, "flexmux": _inspect_container,
+    "fba": _inspect_fba,
+    "ttsi": _inspect_ttsi,
+    "mp4": _inspect_container,
+    "flexmux": _inspect_container,
 }
 
 
@@ -138,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "inspect", help="list every syntax element (and box, access unit) with its offset",
+        "inspect",
+        help="list every syntax element (and box, access unit) with its offset",
         description="Show a stream's structure: for MP4 the boxes with byte offsets, the tracks and access units "
         "with time stamps; for every stream each syntax element (arithmetic-coded symbols included) with its bit "
         "offset, length, syntax path and value, up to the first error.",

@@ -30,8 +30,9 @@ def _load(args: argparse.Namespace) -> tuple[FapTable, Script | None, tuple[int,
     return result.table, script, result.bookmark_times
 
 
-def render_plot(table: FapTable, faps: list[int], expressions: list[int], script: Script | None,
-                times: tuple[int, ...], title: str) -> bytes:
+def render_plot(
+    table: FapTable, faps: list[int], expressions: list[int], script: Script | None, times: tuple[int, ...], title: str
+) -> bytes:
     try:
         import matplotlib
 
@@ -66,8 +67,16 @@ def render_plot(table: FapTable, faps: list[int], expressions: list[int], script
             for b, t in zip(script.bookmarks, times):
                 if b.fap == number and (number != 2 or not expressions or b.expression in expressions):
                     ax.axvline(t, color="tab:red", ls="--", lw=0.9)
-                    ax.annotate(b.canonical(), (t, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
-                                rotation=90, va="top", ha="right", color="tab:red")
+                    ax.annotate(
+                        b.canonical(),
+                        (t, 1.0),
+                        xycoords=("data", "axes fraction"),
+                        fontsize=7,
+                        rotation=90,
+                        va="top",
+                        ha="right",
+                        color="tab:red",
+                    )
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (ms)")
     fig.suptitle(title, fontsize=10)
@@ -93,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "plot", help="plot FAP curves over time (needs the plot extra)",
+        "plot",
+        help="plot FAP curves over time (needs the plot extra)",
         description="Plot FAP curves from a FAP table, or from a script with --timing (bookmark times marked).",
         epilog="example: mpeg4fa plot examples/figure6.txt --timing examples/figure6.timing.json "
         "--fap 2 --expression 1 --fps 100 -o figure6.png",
@@ -105,5 +115,3 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--expression", type=int, action="append", help="with --fap 2: which expression(s)")
     add_converter_args(p)
     p.set_defaults(run=run)
-
-

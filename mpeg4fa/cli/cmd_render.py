@@ -32,8 +32,10 @@ def _output_kind(args: argparse.Namespace) -> str:
         return str(args.to)
     ext = Path(str(args.output)).suffix.lower().lstrip(".")
     if ext not in OUTPUTS:
-        raise UsageError(f"cannot tell the picture kind of {args.output!r} from its extension "
-                         f"(expected .png, .apng, .gif or .mp4, or give --to)")
+        raise UsageError(
+            f"cannot tell the picture kind of {args.output!r} from its extension "
+            f"(expected .png, .apng, .gif or .mp4, or give --to)"
+        )
     return ext
 
 
@@ -47,8 +49,10 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
             raise UsageError("a raw FAP stream has no TTSI stream: only --path fap renders it")
         return decode(data, source=source).table, None
     if kind == "ttsi":
-        raise UsageError("a raw TTSI stream: render its MP4, or decode it first "
-                         "(mpeg4fa decode IN --path vtts -o OUT.fap) and render the table")
+        raise UsageError(
+            "a raw TTSI stream: render its MP4, or decode it first "
+            "(mpeg4fa decode IN --path vtts -o OUT.fap) and render the table"
+        )
     demuxed = demux(data, source)
     fap = fap_path(demuxed) if demuxed.fba_config is not None else None
     path = args.path or ("fap" if fap is not None else "vtts")
@@ -138,8 +142,10 @@ def run(args: argparse.Namespace) -> int:
 
     ffmpeg = animate.find_ffmpeg() if kind == "mp4" else None
     if kind == "mp4" and ffmpeg is None:
-        raise UsageError("writing MP4 needs ffmpeg, and there is none on this machine (PATH): install it "
-                         "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead")
+        raise UsageError(
+            "writing MP4 needs ffmpeg, and there is none on this machine (PATH): install it "
+            "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead"
+        )
     want_audio = kind == "mp4" and not args.mute and args.audio is None
     table, wav = load_input(args, want_audio)
     if args.audio is not None and kind == "mp4" and not args.mute:
@@ -151,8 +157,11 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--frame must be 0..{table.num_frames - 1}, got {args.frame}")
         (image,) = animate.render_frames(table, size, [args.frame])
         write_output_bytes(args.output, animate.png_bytes(image))
-        _note(args, f"frame {args.frame} of {table.num_frames} ({float(table.frame_time(args.frame)):.3f} s), "
-                    f"{size}x{size} -> {display_name(args.output)}")
+        _note(
+            args,
+            f"frame {args.frame} of {table.num_frames} ({float(table.frame_time(args.frame)):.3f} s), "
+            f"{size}x{size} -> {display_name(args.output)}",
+        )
         return 0
     if kind == "mp4":
         plan = animate.plan_frames(table, max_fps)
@@ -183,7 +192,8 @@ def _max_fps(text: str) -> str:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "render", help="draw the animated face: PNG, GIF, APNG, or MP4 with the speech (needs the render extra)",
+        "render",
+        help="draw the animated face: PNG, GIF, APNG, or MP4 with the speech (needs the render extra)",
         description="Draw the face that the FAPs animate (a 2-D MPEG-4 face model, spec_notes.md 'Face renderer').\n"
         "IN: a FAP table, an MP4 / FlexMux / .fba stream, or a script (spoken with espeak-ng, or timed by\n"
         "--timing). OUT: .png (one frame, or a --sheet), .apng / .gif (animation), .mp4 (video with the\n"
@@ -195,20 +205,37 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "  mpeg4fa render --sheet visemes -o visemes.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("input", metavar="IN", nargs="?", help="FAP table, MP4 / FlexMux / .fba stream, or script; - = stdin")
-    p.add_argument("-o", "--output", metavar="OUT", required=True, help=".png, .apng, .gif or .mp4 (- = stdout with --to)")
+    p.add_argument(
+        "input", metavar="IN", nargs="?", help="FAP table, MP4 / FlexMux / .fba stream, or script; - = stdin"
+    )
+    p.add_argument(
+        "-o", "--output", metavar="OUT", required=True, help=".png, .apng, .gif or .mp4 (- = stdout with --to)"
+    )
     p.add_argument("--to", choices=OUTPUTS, help="picture kind (default: from OUT's extension)")
-    p.add_argument("--sheet", choices=("visemes", "expressions"),
-                   help="a contact sheet of the 14 visemes (and sil) or the 6 expressions at full intensity")
+    p.add_argument(
+        "--sheet",
+        choices=("visemes", "expressions"),
+        help="a contact sheet of the 14 visemes (and sil) or the 6 expressions at full intensity",
+    )
     p.add_argument("--size", type=int, metavar="PX", help="image side in px (default 512; sheets: 256 per face)")
     p.add_argument("--frame", type=int, default=0, metavar="N", help="for .png: the table frame to draw (default 0)")
-    p.add_argument("--max-fps", type=_max_fps, metavar="F",
-                   help="show at most F frames a second, every k-th frame (default 25 for .gif/.apng; MP4: all)")
-    p.add_argument("--path", choices=("fap", "vtts"),
-                   help="for MP4 / FlexMux input: the FAP stream (default) or the VTTS path (TTSI + converter)")
+    p.add_argument(
+        "--max-fps",
+        type=_max_fps,
+        metavar="F",
+        help="show at most F frames a second, every k-th frame (default 25 for .gif/.apng; MP4: all)",
+    )
+    p.add_argument(
+        "--path",
+        choices=("fap", "vtts"),
+        help="for MP4 / FlexMux input: the FAP stream (default) or the VTTS path (TTSI + converter)",
+    )
     p.add_argument("--timing", metavar="JSON", help="for a script: a timeline JSON instead of speaking it")
-    p.add_argument("--audio", metavar="WAV", help="for .mp4: this WAV as the sound (default: the speech of a "
-                   "script or of the stream's TTSI)")
+    p.add_argument(
+        "--audio",
+        metavar="WAV",
+        help="for .mp4: this WAV as the sound (default: the speech of a script or of the stream's TTSI)",
+    )
     p.add_argument("--mute", action="store_true", help="for .mp4: no sound track")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or notes on stderr")
     from ..speech.cli_support import add_speech_args

@@ -24,7 +24,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "speak", help="speak a script with espeak-ng: its timeline (phonemes, words, bookmarks) and audio",
+        "speak",
+        help="speak a script with espeak-ng: its timeline (phonemes, words, bookmarks) and audio",
         description="Synthesise a script with espeak-ng, one sentence per worker process, and write the "
         "timeline (JSON: phonemes with IPA and mnemonic, words, a time for every bookmark) and optionally "
         "the speech as 16-bit mono WAV. The same script and options always give the same bytes.",

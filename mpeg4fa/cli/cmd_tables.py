@@ -16,19 +16,32 @@ def _rows(name: str) -> list[dict[str, Any]]:
     if name == "faps":
         return [
             {
-                "number": f.number, "name": f.name, "unit": f.unit.value if f.unit else None,
+                "number": f.number,
+                "name": f.name,
+                "unit": f.unit.value if f.unit else None,
                 "direction": None if f.bidirectional is None else ("B" if f.bidirectional else "U"),
-                "motion": f.motion, "group": f.group, "feature_point": f.feature_point,
-                "quant_step": f.quant_step, "i_min": f.i_min, "i_max": f.i_max, "p_min": f.p_min,
-                "p_max": f.p_max, "bifs_name": f.bifs_name,
+                "motion": f.motion,
+                "group": f.group,
+                "feature_point": f.feature_point,
+                "quant_step": f.quant_step,
+                "i_min": f.i_min,
+                "i_max": f.i_max,
+                "p_min": f.p_min,
+                "p_max": f.p_max,
+                "bifs_name": f.bifs_name,
             }
             for f in FAPS
         ]
     if name == "fapu":
         return [
             {
-                "name": d.kind.value, "neutral_distance": d.neutral_distance, "definition": d.definition,
-                "from": d.fp_a, "to": d.fp_b, "axis": d.axis, "divisor": d.divisor,
+                "name": d.kind.value,
+                "neutral_distance": d.neutral_distance,
+                "definition": d.definition,
+                "from": d.fp_a,
+                "to": d.fp_b,
+                "axis": d.axis,
+                "divisor": d.divisor,
             }
             for d in FAPU_DEFINITIONS
         ]
@@ -64,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "tables", help="print the FAP, FAPU, viseme, expression or feature-point table",
+        "tables",
+        help="print the FAP, FAPU, viseme, expression or feature-point table",
         description="Print one of the MPEG-4 face tables (sources: spec_notes.md).",
     )
     p.add_argument("table", choices=TABLES)

@@ -13,10 +13,18 @@ from ..table.fap_table import parse_fps
 def add_converter_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("converter")
     g.add_argument("--fps", default="25", help="frame rate, exact: 25, 30000/1001, 29.97 (default 25)")
-    g.add_argument("--transition", choices=[t.value for t in Transition], default="hermite",
-                   help="bookmark transition function (the paper's eq. 1-4; default hermite)")
-    g.add_argument("--lambda", dest="lam", default=None,
-                   help="rate of the exponential (default 1) / steepness of the logistic (default 10)")
+    g.add_argument(
+        "--transition",
+        choices=[t.value for t in Transition],
+        default="hermite",
+        help="bookmark transition function (the paper's eq. 1-4; default hermite)",
+    )
+    g.add_argument(
+        "--lambda",
+        dest="lam",
+        default=None,
+        help="rate of the exponential (default 1) / steepness of the logistic (default 10)",
+    )
     g.add_argument("--anticipation-ms", type=int, default=80, help="viseme dominance reach before a segment")
     g.add_argument("--carryover-ms", type=int, default=60, help="viseme dominance reach after a segment")
     g.add_argument("--min-hold-ms", type=int, default=60, help="shortest viseme core (anti-jitter)")
@@ -32,5 +40,10 @@ def converter_options(args: argparse.Namespace) -> ConverterOptions:
         coart = Coarticulation(args.anticipation_ms, args.carryover_ms, args.min_hold_ms)
     except ValueError as e:
         raise UsageError(str(e)) from None
-    return ConverterOptions(fps=parse_fps(args.fps), transition=Transition(args.transition), lam=lam,
-                            coarticulation=coart, visemes=not args.no_visemes)
+    return ConverterOptions(
+        fps=parse_fps(args.fps),
+        transition=Transition(args.transition),
+        lam=lam,
+        coarticulation=coart,
+        visemes=not args.no_visemes,
+    )

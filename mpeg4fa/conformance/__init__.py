@@ -4,6 +4,19 @@ from .compare import Comparison, Mismatch, canonical_bytes, canonical_md5, compa
 from .suite import Result, Suite, Vector, VectorOutcome, decode_paths, load_suite, run_suite, run_vector, save_suite
 
 __all__ = [
-    "Comparison", "Mismatch", "canonical_bytes", "canonical_md5", "compare_tables", "md5_of", "Result", "Suite",
-    "Vector", "VectorOutcome", "decode_paths", "load_suite", "run_suite", "run_vector", "save_suite",
+    "Comparison",
+    "Mismatch",
+    "Result",
+    "Suite",
+    "Vector",
+    "VectorOutcome",
+    "canonical_bytes",
+    "canonical_md5",
+    "compare_tables",
+    "decode_paths",
+    "load_suite",
+    "md5_of",
+    "run_suite",
+    "run_vector",
+    "save_suite",
 ]

@@ -17,7 +17,7 @@ import numpy as np
 from ..table.fap_table import FIELD_NAMES, FapTable, field_fap
 from ..table.fapfile import write_fap_text
 
-__all__ = ["canonical_bytes", "canonical_md5", "Mismatch", "Comparison", "compare_tables", "md5_of"]
+__all__ = ["Comparison", "Mismatch", "canonical_bytes", "canonical_md5", "compare_tables", "md5_of"]
 
 MAX_LAG_FRAMES = 25
 
@@ -63,8 +63,12 @@ class Comparison:
     def report(self) -> str:
         if self.identical:
             return f"identical: {self.frames[0]} frames"
-        lines = [f"{self.mismatch_count} field mismatch(es); frames {self.frames[0]} vs {self.frames[1]}; largest "
-                 f"value error {self.max_value_error}; largest timing offset {self.max_timing_offset_ms:.1f} ms"]
+        lines = [
+            (
+                f"{self.mismatch_count} field mismatch(es); frames {self.frames[0]} vs {self.frames[1]}; largest "
+                f"value error {self.max_value_error}; largest timing offset {self.max_timing_offset_ms:.1f} ms"
+            )
+        ]
         lines += [f"  {m}" for m in self.mismatches]
         return "\n".join(lines)
 
@@ -77,7 +81,7 @@ def _lag(a: np.ndarray, b: np.ndarray) -> int:
         lo, hi = max(0, lag), min(n, n + lag)
         if hi - lo < 2:
             continue
-        cost = int(np.abs(a[lo:hi] - b[lo - lag: hi - lag]).sum())
+        cost = int(np.abs(a[lo:hi] - b[lo - lag : hi - lag]).sum())
         if best_cost is None or cost < best_cost or (cost == best_cost and abs(lag) < abs(best)):
             best, best_cost = lag, cost
     return best
@@ -102,8 +106,16 @@ def compare_tables(expected: FapTable, actual: FapTable, limit: int = 10) -> Com
     for k, c in zip(*np.nonzero(differ)):
         if len(found) >= limit:
             break
-        found.append(Mismatch(int(k), float(Fraction(1000 * int(k)) / fps), field_fap(int(c)), FIELD_NAMES[c],
-                              int(ev[k, c]) if e_has[k, c] else None, int(av[k, c]) if a_has[k, c] else None))
+        found.append(
+            Mismatch(
+                int(k),
+                float(Fraction(1000 * int(k)) / fps),
+                field_fap(int(c)),
+                FIELD_NAMES[c],
+                int(ev[k, c]) if e_has[k, c] else None,
+                int(av[k, c]) if a_has[k, c] else None,
+            )
+        )
     both = e_has & a_has
     value_error = int(np.abs(ev - av)[both].max()) if both.any() else 0
     lags = [_lag(ev[:, c], av[:, c]) for c in range(ev.shape[1]) if both[:, c].any() and np.ptp(ev[:, c]) > 0]

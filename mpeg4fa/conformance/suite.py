@@ -23,8 +23,18 @@ from ..errors import InputError, Mpeg4faError
 from ..fileio import read_input_bytes, write_output_bytes
 from .compare import Comparison, canonical_md5, compare_tables, md5_of
 
-__all__ = ["Result", "Vector", "Suite", "VectorOutcome", "load_suite", "save_suite", "run_vector", "run_suite",
-           "decode_paths", "update_suite"]
+__all__ = [
+    "Result",
+    "Suite",
+    "Vector",
+    "VectorOutcome",
+    "decode_paths",
+    "load_suite",
+    "run_suite",
+    "run_vector",
+    "save_suite",
+    "update_suite",
+]
 
 
 class Result(enum.Enum):
@@ -47,9 +57,17 @@ class Vector:
     needs_speech: bool = False
 
     def to_json(self) -> dict[str, Any]:
-        return {"name": self.name, "description": self.description, "input_file": self.input_file,
-                "input_md5": self.input_md5, "result": dict(self.result), "features": list(self.features),
-                "clauses": list(self.clauses), "speech": self.speech, "needs_speech": self.needs_speech}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "input_file": self.input_file,
+            "input_md5": self.input_md5,
+            "result": dict(self.result),
+            "features": list(self.features),
+            "clauses": list(self.clauses),
+            "speech": self.speech,
+            "needs_speech": self.needs_speech,
+        }
 
 
 @dataclass(frozen=True)
@@ -62,8 +80,13 @@ class Suite:
     test_method: str = "md5"
 
     def to_json(self) -> dict[str, Any]:
-        return {"name": self.name, "codec": self.codec, "description": self.description,
-                "test_method": self.test_method, "test_vectors": [v.to_json() for v in self.vectors]}
+        return {
+            "name": self.name,
+            "codec": self.codec,
+            "description": self.description,
+            "test_method": self.test_method,
+            "test_vectors": [v.to_json() for v in self.vectors],
+        }
 
     def input_path(self, vector: Vector) -> Path:
         return (self.path.parent / vector.input_file).resolve()
@@ -79,9 +102,17 @@ def load_suite(path: str | Path) -> Suite:
     try:
         doc = json.loads(read_input_bytes(p).decode("utf-8"))
         vectors = tuple(
-            Vector(v["name"], v.get("description", ""), v["input_file"], v["input_md5"], dict(v["result"]),
-                   tuple(v.get("features", ())), tuple(v.get("clauses", ())), v.get("speech"),
-                   bool(v.get("needs_speech", False)))
+            Vector(
+                v["name"],
+                v.get("description", ""),
+                v["input_file"],
+                v["input_md5"],
+                dict(v["result"]),
+                tuple(v.get("features", ())),
+                tuple(v.get("clauses", ())),
+                v.get("speech"),
+                bool(v.get("needs_speech", False)),
+            )
             for v in doc["test_vectors"]
         )
         if doc.get("test_method", "md5") != "md5":
@@ -116,8 +147,7 @@ def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
 
     if container_kind(data) is None:
         if sniff(data) != "fba":
-            raise InputError("a conformance input is an MP4 file, a FlexMux stream or a raw .fba stream",
-                             source=source)
+            raise InputError("a conformance input is an MP4 file, a FlexMux stream or a raw .fba stream", source=source)
         return Decoded(canonical_md5(decode(data, source=source).table), None, None)
     demuxed = demux(data, source)
     fap = fap_path(demuxed) if demuxed.fba_config is not None else None
@@ -146,8 +176,10 @@ def _engine_ok(vector: Vector) -> str | None:
 
     info = engine_info()
     if (vector.speech.get("engine"), vector.speech.get("version")) != (info.name, info.version):
-        return (f"needs {vector.speech.get('engine')} {vector.speech.get('version')} (voice "
-                f"{vector.speech.get('voice')}); this machine has {info.name} {info.version}")
+        return (
+            f"needs {vector.speech.get('engine')} {vector.speech.get('version')} (voice "
+            f"{vector.speech.get('voice')}); this machine has {info.name} {info.version}"
+        )
     return None
 
 

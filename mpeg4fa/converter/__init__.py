@@ -5,6 +5,12 @@ from .curves import Transition
 from .visemes import Coarticulation, phoneme_visemes
 
 __all__ = [
-    "Conversion", "ConverterOptions", "convert", "frame_count", "resolve_bookmark_times", "Transition",
-    "Coarticulation", "phoneme_visemes",
+    "Coarticulation",
+    "Conversion",
+    "ConverterOptions",
+    "Transition",
+    "convert",
+    "frame_count",
+    "phoneme_visemes",
+    "resolve_bookmark_times",
 ]

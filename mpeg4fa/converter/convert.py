@@ -8,9 +8,9 @@ neutral viseme where no phoneme reaches), so the mask is constant.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -23,13 +23,26 @@ from ..timing.timeline import Timeline
 from .curves import DEFAULT_LAMBDA, Segment, Transition
 from .tracks import TrackKey, build_tracks, track_values
 from .visemes import (
-    PP, Coarticulation, Dominance, TickClock, VisemeSegment, build_segments, closure_frame, viseme_frame,
+    PP,
+    Coarticulation,
+    Dominance,
+    TickClock,
+    VisemeSegment,
+    build_segments,
+    closure_frame,
+    viseme_frame,
     visemes_of_phonemes,
 )
 
 __all__ = [
-    "ConverterOptions", "Conversion", "convert", "resolve_bookmark_times", "frame_count", "viseme_rows",
-    "expression_rows", "track_range",
+    "Conversion",
+    "ConverterOptions",
+    "convert",
+    "expression_rows",
+    "frame_count",
+    "resolve_bookmark_times",
+    "track_range",
+    "viseme_rows",
 ]
 
 
@@ -90,8 +103,10 @@ def resolve_bookmark_times(script: Script, timeline: Timeline) -> tuple[list[int
     given: dict[int, int] = {}
     for reported in timeline.bookmarks:
         if reported.index >= count:
-            raise InputError(f"timeline has bookmark {reported.index} but the script has {count} bookmark(s)",
-                             hint="pair the timeline with the script it was made from")
+            raise InputError(
+                f"timeline has bookmark {reported.index} but the script has {count} bookmark(s)",
+                hint="pair the timeline with the script it was made from",
+            )
         if reported.time_ms is not None:
             given[reported.index] = reported.time_ms
     aligned = len(timeline.words) == len(script.words)
@@ -111,15 +126,21 @@ def resolve_bookmark_times(script: Script, timeline: Timeline) -> tuple[list[int
             t = max(t, previous)
             notes.append(f"bookmark {b.index} has no time in the timeline: {t} ms ({rule})")
         elif t < previous:
-            raise InputError(f"bookmark {b.index} at {t} ms comes before bookmark {previous_index} at {previous} ms",
-                             hint="bookmark times must follow script order")
+            raise InputError(
+                f"bookmark {b.index} at {t} ms comes before bookmark {previous_index} at {previous} ms",
+                hint="bookmark times must follow script order",
+            )
         times.append(t)
         previous, previous_index = t, b.index
     return times, notes
 
 
 def viseme_rows(
-    segments: Sequence[VisemeSegment], clock: TickClock, dominance: Dominance, k_start: int, k_end: int,
+    segments: Sequence[VisemeSegment],
+    clock: TickClock,
+    dominance: Dominance,
+    k_start: int,
+    k_end: int,
     closures: set[int],
 ) -> npt.NDArray[np.int64]:
     """(k_end - k_start, 3) viseme_select1, viseme_select2, viseme_blend from time-ordered segments.
@@ -145,8 +166,7 @@ def viseme_rows(
         t = clock.frame(k)
         while first < count and spans[first][1] < t:
             first += 1
-        if last < first:
-            last = first
+        last = max(last, first)
         while last < count and spans[last][0] <= t:
             last += 1
         totals: dict[int, int] = {}
@@ -183,7 +203,11 @@ def viseme_rows(
 
 
 def _viseme_rows_reference(
-    segments: Sequence[VisemeSegment], clock: TickClock, dominance: Dominance, k_start: int, k_end: int,
+    segments: Sequence[VisemeSegment],
+    clock: TickClock,
+    dominance: Dominance,
+    k_start: int,
+    k_end: int,
     closures: set[int],
 ) -> npt.NDArray[np.int64]:
     """:func:`viseme_rows` the plain way: :func:`viseme_frame` on each frame's window (the tests' reference)."""
@@ -230,8 +254,13 @@ def track_range(key: TrackKey) -> tuple[int, int]:
 
 
 def _fill(
-    mask: npt.NDArray[np.bool_], values: npt.NDArray[np.int64], tracks: dict[TrackKey, list[Segment]],
-    clock: TickClock, k_start: int, k_end: int, options: ConverterOptions,
+    mask: npt.NDArray[np.bool_],
+    values: npt.NDArray[np.int64],
+    tracks: dict[TrackKey, list[Segment]],
+    clock: TickClock,
+    k_start: int,
+    k_end: int,
+    options: ConverterOptions,
 ) -> None:
     """Write the bookmark-driven FAPs of frames k_start..k_end-1 into rows 0.. of mask/values."""
     lam = options.effective_lambda
@@ -263,7 +292,8 @@ def convert(script: Script, timeline: Timeline, options: ConverterOptions | None
     bms = script.bookmarks
     tracks = build_tracks(
         ((bms[i].track, times[i], bms[i].transition_ms, bms[i].amplitude, i) for i in order),
-        options.transition, options.effective_lambda,
+        options.transition,
+        options.effective_lambda,
     )
     mask = np.zeros((n, NUM_FAPS), bool)
     values = np.zeros((n, NUM_FIELDS), np.int64)

@@ -20,14 +20,14 @@ from decimal import ROUND_HALF_UP, Context, Decimal
 from fractions import Fraction
 
 __all__ = [
-    "Transition",
-    "STATE_BITS",
-    "ONE",
-    "Segment",
-    "round_div",
-    "evaluate",
-    "start_state",
     "DEFAULT_LAMBDA",
+    "ONE",
+    "STATE_BITS",
+    "Segment",
+    "Transition",
+    "evaluate",
+    "round_div",
+    "start_state",
 ]
 
 STATE_BITS = 32
@@ -99,8 +99,11 @@ def _value_fixed(seg: Segment, transition: Transition, lam: Fraction, u: int, w:
     a_fixed = seg.target * ONE
     if transition is Transition.HERMITE:
         # (4): f = a_s + (a - a_s)(3 tau^2 - 2 tau^3) + g_s (tau^3 - 2 tau^2 + tau), times W^3.
-        num = (seg.a_s * w**3 + (a_fixed - seg.a_s) * (3 * u * u * w - 2 * u**3)
-               + seg.g_s * (u**3 - 2 * u * u * w + u * w * w))
+        num = (
+            seg.a_s * w**3
+            + (a_fixed - seg.a_s) * (3 * u * u * w - 2 * u**3)
+            + seg.g_s * (u**3 - 2 * u * u * w + u * w * w)
+        )
         return num, ONE * w**3
     if transition is Transition.LINEAR:
         return seg.a_s * w + (a_fixed - seg.a_s) * u, ONE * w  # (1)

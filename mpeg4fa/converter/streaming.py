@@ -58,8 +58,10 @@ class StreamingConverter:
         if self._finished:
             raise UsageError("the converter is finished")
         if time_ms < self._watermark:
-            raise InputError(f"{what} at {time_ms} ms arrives after an event at {self._watermark} ms",
-                             hint="push timeline events in time order")
+            raise InputError(
+                f"{what} at {time_ms} ms arrives after an event at {self._watermark} ms",
+                hint="push timeline events in time order",
+            )
         self._watermark = time_ms
 
     def push_phoneme(self, phoneme: PhonemeTiming) -> FapTable:
@@ -71,8 +73,10 @@ class StreamingConverter:
 
     def push_bookmark(self, index: int, time_ms: int) -> FapTable:
         if index != self._next_bookmark:
-            raise InputError(f"bookmark {index} arrives, expected bookmark {self._next_bookmark}",
-                             hint="bookmarks are reported in script order")
+            raise InputError(
+                f"bookmark {index} arrives, expected bookmark {self._next_bookmark}",
+                hint="bookmarks are reported in script order",
+            )
         if index >= len(self._bookmarks):
             raise InputError(f"bookmark {index} does not exist: the script has {len(self._bookmarks)}")
         self._advance(time_ms, f"bookmark {index}")
@@ -99,8 +103,15 @@ class StreamingConverter:
     # -- state ----------------------------------------------------------------------------------------
     def _add_bookmark(self, index: int, time_ms: int) -> None:
         b = self._bookmarks[index]
-        append_bookmark(self._tracks[b.track], time_ms, b.transition_ms, b.amplitude, self.options.transition,
-                        self.options.effective_lambda, index)
+        append_bookmark(
+            self._tracks[b.track],
+            time_ms,
+            b.transition_ms,
+            b.amplitude,
+            self.options.transition,
+            self.options.effective_lambda,
+            index,
+        )
         self._next_bookmark += 1
 
     def _add_part(self, part: VisemeSegment) -> None:

@@ -6,8 +6,8 @@ bookmark of the same track; a = 0 resets.  Before a track's first bookmark its v
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from fractions import Fraction
-from typing import Iterable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -22,7 +22,12 @@ TrackKey = tuple[int, int]
 
 
 def append_bookmark(
-    track: list[Segment], t0: int, duration: int, target: int, transition: Transition, lam: Fraction,
+    track: list[Segment],
+    t0: int,
+    duration: int,
+    target: int,
+    transition: Transition,
+    lam: Fraction,
     bookmark: int = -1,
 ) -> Segment:
     """Add the next bookmark of a track, with its start state from the paper's three cases."""
@@ -46,8 +51,14 @@ def build_tracks(
 
 
 def track_values(
-    segments: Sequence[Segment], clock: TickClock, k_start: int, k_end: int, transition: Transition,
-    lam: Fraction, low: int, high: int,
+    segments: Sequence[Segment],
+    clock: TickClock,
+    k_start: int,
+    k_end: int,
+    transition: Transition,
+    lam: Fraction,
+    low: int,
+    high: int,
 ) -> npt.NDArray[np.int64]:
     """The track's values for frames k_start..k_end-1, clamped to [low, high].
 
@@ -56,8 +67,9 @@ def track_values(
     out = np.zeros(k_end - k_start, np.int64)
     for i, seg in enumerate(segments):
         first = max(clock.first_frame_at_or_after(clock.ms(seg.t0)), k_start)
-        stop = k_end if i + 1 == len(segments) else min(
-            clock.first_frame_at_or_after(clock.ms(segments[i + 1].t0)), k_end)
+        stop = (
+            k_end if i + 1 == len(segments) else min(clock.first_frame_at_or_after(clock.ms(segments[i + 1].t0)), k_end)
+        )
         if first >= stop:
             continue
         settled = max(min(clock.first_frame_at_or_after(clock.ms(seg.t0 + seg.duration)), stop), first)
@@ -65,6 +77,6 @@ def track_values(
         base = clock.ms(seg.t0)
         for k in range(first, settled):
             out[k - k_start] = evaluate(seg, transition, lam, clock.frame(k) - base, w)
-        out[settled - k_start: stop - k_start] = seg.target
+        out[settled - k_start : stop - k_start] = seg.target
     np.clip(out, low, high, out=out)
     return out

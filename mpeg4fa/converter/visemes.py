@@ -23,26 +23,26 @@ from __future__ import annotations
 import csv
 import functools
 import unicodedata
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from importlib import resources
-from typing import Iterable, Mapping, Sequence
 
 from ..timing.timeline import PhonemeTiming
 
 __all__ = [
     "IPA_VISEMES",
-    "VISEME_WEIGHTS",
-    "VisemeSegment",
-    "Coarticulation",
-    "phoneme_visemes",
-    "visemes_of_phonemes",
-    "build_segments",
-    "TickClock",
-    "viseme_frame",
-    "closure_frame",
-    "Dominance",
     "PP",
+    "VISEME_WEIGHTS",
+    "Coarticulation",
+    "Dominance",
+    "TickClock",
+    "VisemeSegment",
+    "build_segments",
+    "closure_frame",
+    "phoneme_visemes",
+    "viseme_frame",
+    "visemes_of_phonemes",
 ]
 
 PP = 1
@@ -88,7 +88,7 @@ def phoneme_visemes(name: str) -> tuple[tuple[int, ...], tuple[str, ...]]:
     i = 0
     while i < len(text):
         for size in range(min(_LONGEST, len(text) - i), 0, -1):
-            viseme = IPA_VISEMES.get(text[i: i + size])
+            viseme = IPA_VISEMES.get(text[i : i + size])
             if viseme is not None:
                 out.append(viseme)
                 i += size
@@ -256,4 +256,3 @@ def viseme_frame(
 def closure_frame(seg: VisemeSegment, clock: TickClock) -> int:
     """The frame nearest the centre of a PP segment (ties go to the later frame)."""
     return clock.nearest_frame((seg.start + seg.end) // 2)
-

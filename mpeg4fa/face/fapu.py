@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 from ..errors import UsageError
 from .tables import FAPU_DEFINITIONS, FapuKind, fap
 
-__all__ = ["Fapu", "ANGLE_UNIT_RAD"]
+__all__ = ["ANGLE_UNIT_RAD", "Fapu"]
 
 ANGLE_UNIT_RAD = 1e-5
 """AU, the unit of the rotation FAPs: 1e-5 rad (fba.md s2; [VA] and [VN] agree)."""
@@ -38,8 +38,11 @@ class Fapu:
         if kind is FapuKind.AU:
             return ANGLE_UNIT_RAD
         distance = {
-            FapuKind.IRISD: self.irisd0, FapuKind.ES: self.es0, FapuKind.ENS: self.ens0,
-            FapuKind.MNS: self.mns0, FapuKind.MW: self.mw0,
+            FapuKind.IRISD: self.irisd0,
+            FapuKind.ES: self.es0,
+            FapuKind.ENS: self.ens0,
+            FapuKind.MNS: self.mns0,
+            FapuKind.MW: self.mw0,
         }[kind]
         return distance / 1024
 

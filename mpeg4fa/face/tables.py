@@ -8,32 +8,32 @@ from __future__ import annotations
 
 import csv
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from types import MappingProxyType
-from typing import Mapping
 
 __all__ = [
-    "FapuKind",
-    "FapInfo",
-    "HighLevelField",
-    "FeaturePoint",
-    "Viseme",
-    "Expression",
-    "FapuDefinition",
-    "FAPS",
-    "FAP_BY_NAME",
-    "FAP_BY_BIFS_NAME",
-    "FAP_GROUP_SIZES",
-    "HIGH_LEVEL_FIELDS",
-    "VISEME_FIELDS",
-    "EXPRESSION_FIELDS",
-    "FEATURE_POINTS",
-    "VISEMES",
     "EXPRESSIONS",
+    "EXPRESSION_FIELDS",
+    "FAPS",
     "FAPU_DEFINITIONS",
+    "FAP_BY_BIFS_NAME",
+    "FAP_BY_NAME",
+    "FAP_GROUP_SIZES",
+    "FEATURE_POINTS",
+    "HIGH_LEVEL_FIELDS",
     "LR_PAIRS",
     "NUM_FAPS",
+    "VISEMES",
+    "VISEME_FIELDS",
+    "Expression",
+    "FapInfo",
+    "FapuDefinition",
+    "FapuKind",
+    "FeaturePoint",
+    "HighLevelField",
+    "Viseme",
     "fap",
 ]
 

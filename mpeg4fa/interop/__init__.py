@@ -16,16 +16,43 @@ from .arkit import ARKIT_SHAPES, arkit_numerators
 from .expand import EXPRESSION_FAPS, VISEME_FAPS, expand_expressions, expand_visemes
 from .fapdialects import FAP_DIALECTS, dialect_losses, write_fap_dialect
 from .importers import (
-    DEFAULT_TAIL_MS, IMPORT_FORMATS, IMPORTERS, ImportOptions, ImportResult, import_timing, read_timing,
+    DEFAULT_TAIL_MS,
+    IMPORT_FORMATS,
+    IMPORTERS,
+    ImportOptions,
+    ImportResult,
+    import_timing,
+    read_timing,
 )
 from .phonesets import PHONE_SETS, to_ipa
 from .ssml import SSML_ENGINES, script_ssml
 from .visemesets import VISEME_SETS, WEIGHT_SETS, VisemeSet, viseme_weights, weight_numerators, weights_csv_bytes
 
 __all__ = [
-    "ARKIT_SHAPES", "arkit_numerators", "EXPRESSION_FAPS", "VISEME_FAPS", "expand_expressions", "expand_visemes",
-    "FAP_DIALECTS", "dialect_losses", "write_fap_dialect", "DEFAULT_TAIL_MS", "IMPORT_FORMATS", "IMPORTERS",
-    "ImportOptions", "ImportResult", "import_timing", "read_timing", "PHONE_SETS", "to_ipa", "SSML_ENGINES",
-    "script_ssml", "VISEME_SETS", "WEIGHT_SETS", "VisemeSet", "viseme_weights", "weight_numerators",
+    "ARKIT_SHAPES",
+    "DEFAULT_TAIL_MS",
+    "EXPRESSION_FAPS",
+    "FAP_DIALECTS",
+    "IMPORTERS",
+    "IMPORT_FORMATS",
+    "PHONE_SETS",
+    "SSML_ENGINES",
+    "VISEME_FAPS",
+    "VISEME_SETS",
+    "WEIGHT_SETS",
+    "ImportOptions",
+    "ImportResult",
+    "VisemeSet",
+    "arkit_numerators",
+    "dialect_losses",
+    "expand_expressions",
+    "expand_visemes",
+    "import_timing",
+    "read_timing",
+    "script_ssml",
+    "to_ipa",
+    "viseme_weights",
+    "weight_numerators",
     "weights_csv_bytes",
+    "write_fap_dialect",
 ]

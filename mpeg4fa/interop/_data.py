@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 from importlib import resources
 
-__all__ = ["rows", "citation"]
+__all__ = ["citation", "rows"]
 
 
 def _text(name: str) -> str:

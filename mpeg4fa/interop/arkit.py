@@ -14,9 +14,9 @@ over one common denominator, so the weights are exact and the same on every plat
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from decimal import Decimal
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 import numpy.typing as npt

@@ -20,28 +20,56 @@ from .phonesets import PHONE_SETS
 from .visemesets import WEIGHT_SETS, weights_csv_bytes
 
 __all__ = [
-    "add_import_args", "import_options", "import_for_cli", "add_table_output_args", "check_table_output_args",
-    "transform_table", "write_interop_output",
+    "add_import_args",
+    "add_table_output_args",
+    "check_table_output_args",
+    "import_for_cli",
+    "import_options",
+    "transform_table",
+    "write_interop_output",
 ]
 
 
 def add_import_args(p: argparse.ArgumentParser) -> None:
     """Options of foreign-timing import (shared by ``import`` and ``animate``)."""
     g = p.add_argument_group("timing import")
-    g.add_argument("--audio-duration-ms", type=int, default=None, metavar="MS",
-                   help="the audio's duration: ends the last viseme of files with start times only "
-                   "(default: last event + --tail-ms)")
-    g.add_argument("--tail-ms", type=int, default=DEFAULT_TAIL_MS, metavar="MS",
-                   help=f"how long the last event of a start-times-only file lasts (default {DEFAULT_TAIL_MS})")
-    g.add_argument("--phone-set", choices=PHONE_SETS, default=None,
-                   help="phone names of mbrola/marytts (default sampa) and festival (default arpabet) input")
-    g.add_argument("--drop-pauses-over-ms", type=int, default=None, metavar="MS",
-                   help="remove pauses longer than MS and move later times earlier (MaryTTS phantom pause)")
+    g.add_argument(
+        "--audio-duration-ms",
+        type=int,
+        default=None,
+        metavar="MS",
+        help="the audio's duration: ends the last viseme of files with start times only "
+        "(default: last event + --tail-ms)",
+    )
+    g.add_argument(
+        "--tail-ms",
+        type=int,
+        default=DEFAULT_TAIL_MS,
+        metavar="MS",
+        help=f"how long the last event of a start-times-only file lasts (default {DEFAULT_TAIL_MS})",
+    )
+    g.add_argument(
+        "--phone-set",
+        choices=PHONE_SETS,
+        default=None,
+        help="phone names of mbrola/marytts (default sampa) and festival (default arpabet) input",
+    )
+    g.add_argument(
+        "--drop-pauses-over-ms",
+        type=int,
+        default=None,
+        metavar="MS",
+        help="remove pauses longer than MS and move later times earlier (MaryTTS phantom pause)",
+    )
 
 
 def import_options(args: argparse.Namespace) -> ImportOptions:
-    return ImportOptions(duration_ms=args.audio_duration_ms, tail_ms=args.tail_ms, phone_set=args.phone_set,
-                         drop_pauses_over_ms=args.drop_pauses_over_ms)
+    return ImportOptions(
+        duration_ms=args.audio_duration_ms,
+        tail_ms=args.tail_ms,
+        phone_set=args.phone_set,
+        drop_pauses_over_ms=args.drop_pauses_over_ms,
+    )
 
 
 def import_for_cli(path: str, format: str, script: Script | None, args: argparse.Namespace) -> Timeline:
@@ -55,16 +83,29 @@ def import_for_cli(path: str, format: str, script: Script | None, args: argparse
 def add_table_output_args(p: argparse.ArgumentParser) -> None:
     """``convert``'s options for players and engines."""
     g = p.add_argument_group("players and engines")
-    g.add_argument("--expand-visemes", action="store_true",
-                   help="write FAP 1 as low-level FAPs 3-18, 51-60 (for players that ignore FAP 1)")
-    g.add_argument("--expand-expressions", action="store_true",
-                   help="write FAP 2 as low-level FAPs (for players that ignore FAP 2)")
-    g.add_argument("--fap-dialect", choices=FAP_DIALECTS, default="standard",
-                   help=".fap output as a player reads it: standard (default), xface, greta (69 flags, single "
-                   "FAP 1/2 values)")
-    g.add_argument("--visemes", choices=WEIGHT_SETS, default=None, metavar="SET",
-                   help="write per-frame weights of a viseme set instead of a table: "
-                   + ", ".join(WEIGHT_SETS) + " (CSV)")
+    g.add_argument(
+        "--expand-visemes",
+        action="store_true",
+        help="write FAP 1 as low-level FAPs 3-18, 51-60 (for players that ignore FAP 1)",
+    )
+    g.add_argument(
+        "--expand-expressions",
+        action="store_true",
+        help="write FAP 2 as low-level FAPs (for players that ignore FAP 2)",
+    )
+    g.add_argument(
+        "--fap-dialect",
+        choices=FAP_DIALECTS,
+        default="standard",
+        help=".fap output as a player reads it: standard (default), xface, greta (69 flags, single FAP 1/2 values)",
+    )
+    g.add_argument(
+        "--visemes",
+        choices=WEIGHT_SETS,
+        default=None,
+        metavar="SET",
+        help="write per-frame weights of a viseme set instead of a table: " + ", ".join(WEIGHT_SETS) + " (CSV)",
+    )
 
 
 def check_table_output_args(args: argparse.Namespace, target: str | None) -> None:

@@ -17,8 +17,8 @@ The same tables serve a 2D renderer later, so they are sized in FAPU like real f
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -27,7 +27,7 @@ from ..face.tables import EXPRESSIONS, FAPS, VISEMES, fap
 from ..table.fap_table import FapTable, field_slice
 from ._data import rows
 
-__all__ = ["VISEME_FAPS", "EXPRESSION_FAPS", "expand_visemes", "expand_expressions"]
+__all__ = ["EXPRESSION_FAPS", "VISEME_FAPS", "expand_expressions", "expand_visemes"]
 
 _FULL = 63
 
@@ -51,15 +51,14 @@ def _load(name: str, key: str, count: int) -> tuple[tuple[int, ...], npt.NDArray
 _VIS_FAPS, _VIS_POSES = _load("viseme_faps.csv", "viseme", len(VISEMES))
 _EXP_FAPS, _EXP_POSES = _load("expression_faps.csv", "expression", len(EXPRESSIONS))
 
-VISEME_FAPS: Mapping[int, Mapping[int, int]] = MappingProxyType({
-    v: MappingProxyType({n: int(x) for n, x in zip(_VIS_FAPS, _VIS_POSES[v]) if x}) for v in range(len(VISEMES))
-})
+VISEME_FAPS: Mapping[int, Mapping[int, int]] = MappingProxyType(
+    {v: MappingProxyType({n: int(x) for n, x in zip(_VIS_FAPS, _VIS_POSES[v]) if x}) for v in range(len(VISEMES))}
+)
 """viseme -> {FAP number: value at full weight} (zeros left out)."""
 
-EXPRESSION_FAPS: Mapping[int, Mapping[int, int]] = MappingProxyType({
-    e: MappingProxyType({n: int(x) for n, x in zip(_EXP_FAPS, _EXP_POSES[e]) if x})
-    for e in range(len(EXPRESSIONS))
-})
+EXPRESSION_FAPS: Mapping[int, Mapping[int, int]] = MappingProxyType(
+    {e: MappingProxyType({n: int(x) for n, x in zip(_EXP_FAPS, _EXP_POSES[e]) if x}) for e in range(len(EXPRESSIONS))}
+)
 """expression -> {FAP number: value at intensity 63} (zeros left out)."""
 
 
@@ -69,9 +68,7 @@ def _round63(num: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
     return np.where(num < 0, -magnitude, magnitude)
 
 
-def _apply(
-    table: FapTable, high: int, numbers: tuple[int, ...], add: npt.NDArray[np.int64], keep: bool
-) -> FapTable:
+def _apply(table: FapTable, high: int, numbers: tuple[int, ...], add: npt.NDArray[np.int64], keep: bool) -> FapTable:
     mask = table.mask.copy()
     values = table.values.astype(np.int64)
     rows_ = mask[:, high - 1]

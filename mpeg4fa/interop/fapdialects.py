@@ -31,7 +31,7 @@ from ..face.tables import NUM_FAPS
 from ..table.fap_table import FapTable, format_fps
 from ..table.fapfile import write_fap_text
 
-__all__ = ["FAP_DIALECTS", "write_fap_dialect", "dialect_losses"]
+__all__ = ["FAP_DIALECTS", "dialect_losses", "write_fap_dialect"]
 
 FAP_DIALECTS: tuple[str, ...] = ("standard", "xface", "greta")
 
@@ -96,7 +96,6 @@ def write_fap_dialect(table: FapTable, dialect: str, name: str = "mpeg4fa") -> s
     return "\n".join(lines) + "\n"
 
 
-
 def dialect_losses(table: FapTable, dialect: str) -> tuple[str, ...]:
     """What ``dialect`` cannot carry of ``table``, one message each (empty: the file reads back equal).
 
@@ -123,9 +122,13 @@ def dialect_losses(table: FapTable, dialect: str) -> tuple[str, ...]:
     one_full = (active1 & ~active2 & (v[:, 5] == 63)) | (active2 & ~active1 & (v[:, 7] == 63))
     lossy2 = mask[:, 1] & ~(one_full | (~active1 & ~active2))
     if lossy1.any():
-        out.append(f"Greta takes one viseme per frame: {int(lossy1.sum())} frame(s) with a viseme blend written "
-                   "as their dominant viseme (--expand-visemes keeps the blend as low-level FAPs)")
+        out.append(
+            f"Greta takes one viseme per frame: {int(lossy1.sum())} frame(s) with a viseme blend written "
+            "as their dominant viseme (--expand-visemes keeps the blend as low-level FAPs)"
+        )
     if lossy2.any():
-        out.append(f"Greta takes one expression at full intensity per frame: {int(lossy2.sum())} frame(s) "
-                   "written as their stronger expression (--expand-expressions keeps them as low-level FAPs)")
+        out.append(
+            f"Greta takes one expression at full intensity per frame: {int(lossy2.sum())} frame(s) "
+            "written as their stronger expression (--expand-expressions keeps them as low-level FAPs)"
+        )
     return tuple(out)

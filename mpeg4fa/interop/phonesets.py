@@ -13,13 +13,13 @@ converter then treats what it cannot read as transparent.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Mapping
 
 from ..errors import UsageError
 from ._data import rows
 
-__all__ = ["PHONE_SETS", "SAMPA", "ARPABET", "to_ipa"]
+__all__ = ["ARPABET", "PHONE_SETS", "SAMPA", "to_ipa"]
 
 SAMPA: Mapping[str, str] = MappingProxyType({r["sampa"]: r["ipa"] for r in rows("sampa.csv")})
 ARPABET: Mapping[str, str] = MappingProxyType({r["arpabet"]: r["ipa"] for r in rows("arpabet.csv")})
@@ -38,7 +38,7 @@ def _sampa(name: str) -> tuple[str, tuple[str, ...]]:
     i = 0
     while i < len(name):
         for size in range(min(_LONGEST, len(name) - i), 0, -1):
-            ipa = SAMPA.get(name[i: i + size])
+            ipa = SAMPA.get(name[i : i + size])
             if ipa is not None:
                 out.append(ipa)
                 i += size

@@ -37,8 +37,9 @@ def _body(script: Script) -> str:
     return " ".join(p for p in parts if p)
 
 
-def script_ssml(script: Script, engine: str = "polly", *, voice: str = "en-US-JennyNeural",
-                language: str = "en-US") -> str:
+def script_ssml(
+    script: Script, engine: str = "polly", *, voice: str = "en-US-JennyNeural", language: str = "en-US"
+) -> str:
     """The whole script as one SSML document for ``engine`` (polly or azure).
 
     Raises:
@@ -49,6 +50,8 @@ def script_ssml(script: Script, engine: str = "polly", *, voice: str = "en-US-Je
         return f"<speak>{body}</speak>"
     if engine == "azure":
         body = body.replace('<mark name="', '<bookmark mark="')
-        return (f'<speak version="1.0" xmlns="http://www.w3.org/2001/10/synthesis" xml:lang={quoteattr(language)}>'
-                f'<voice name={quoteattr(voice)}>{body}</voice></speak>')
+        return (
+            f'<speak version="1.0" xmlns="http://www.w3.org/2001/10/synthesis" xml:lang={quoteattr(language)}>'
+            f"<voice name={quoteattr(voice)}>{body}</voice></speak>"
+        )
     raise UsageError(f"unknown SSML engine {engine!r} (expected one of {', '.join(SSML_ENGINES)})")

@@ -17,10 +17,10 @@ viseme goes to one id of the set (``mpeg4_to_sets.csv``), and a frame's weights 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -31,12 +31,12 @@ from ..table.fap_table import FapTable
 from ._data import rows
 
 __all__ = [
-    "VisemeSet",
     "VISEME_SETS",
     "WEIGHT_SETS",
+    "VisemeSet",
     "mpeg4_weights",
-    "weight_numerators",
     "viseme_weights",
+    "weight_numerators",
     "weights_csv_bytes",
 ]
 
@@ -163,5 +163,5 @@ def weights_csv_bytes(table: FapTable, set_name: str) -> bytes:
     width = len(names)
     lines = ["frame,time_s," + ",".join(names)]
     for i in range(n):
-        lines.append(f"{i},{times[i]}," + ",".join(cells[i * width: (i + 1) * width]))
+        lines.append(f"{i},{times[i]}," + ",".join(cells[i * width : (i + 1) * width]))
     return ("\n".join(lines) + "\n").encode("ascii")

@@ -16,6 +16,14 @@ from .deform import Pose, deform, fap_vector, low_level_faps
 from .model import FaceModel, face_model
 
 __all__ = [
-    "Contours", "FaceModel", "Pose", "deform", "face_contours", "face_model", "fap_vector", "low_level_faps",
-    "polygon_area", "spline",
+    "Contours",
+    "FaceModel",
+    "Pose",
+    "deform",
+    "face_contours",
+    "face_model",
+    "fap_vector",
+    "low_level_faps",
+    "polygon_area",
+    "spline",
 ]

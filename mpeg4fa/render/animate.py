@@ -56,7 +56,7 @@ _PALETTE_SAMPLES = 8
 
 
 class FrameProgress(CountProgress):
-    """"frame k/n" on a stream (see :class:`~mpeg4fa.progress.CountProgress`)."""
+    """ "frame k/n" on a stream (see :class:`~mpeg4fa.progress.CountProgress`)."""
 
     unit = "frame"
 
@@ -81,8 +81,14 @@ def plan_frames(table: FapTable, max_fps: Fraction | None) -> FramePlan:
     return FramePlan(tuple(range(0, table.num_frames, step)), table.fps / step)
 
 
-def render_frames(table: FapTable, size: int, indices: Sequence[int] | None = None, *, view: View = HEAD_VIEW,
-                  progress: Progress | None = None) -> Iterator[Image.Image]:
+def render_frames(
+    table: FapTable,
+    size: int,
+    indices: Sequence[int] | None = None,
+    *,
+    view: View = HEAD_VIEW,
+    progress: Progress | None = None,
+) -> Iterator[Image.Image]:
     """The pictures of the table's frames ``indices`` (default all), in order."""
     faps = low_level_faps(table)
     chosen = range(table.num_frames) if indices is None else indices
@@ -105,8 +111,12 @@ def png_bytes(image: Image.Image) -> bytes:
 
 
 def _palette(table: FapTable, plan: FramePlan, size: int, view: View) -> Image.Image:
-    picks = sorted({plan.indices[round(i * (len(plan.indices) - 1) / max(_PALETTE_SAMPLES - 1, 1))]
-                    for i in range(_PALETTE_SAMPLES)})
+    picks = sorted(
+        {
+            plan.indices[round(i * (len(plan.indices) - 1) / max(_PALETTE_SAMPLES - 1, 1))]
+            for i in range(_PALETTE_SAMPLES)
+        }
+    )
     samples = list(render_frames(table, size, picks, view=view))
     strip = Image.new("RGB", (size * len(samples), size))
     for i, im in enumerate(samples):
@@ -119,30 +129,60 @@ def _need_frames(table: FapTable) -> None:
         raise UsageError("the table has no frames to animate")
 
 
-def gif_bytes(table: FapTable, size: int, max_fps: Fraction | None = DEFAULT_MAX_FPS, *, view: View = HEAD_VIEW,
-              progress: Progress | None = None) -> bytes:
+def gif_bytes(
+    table: FapTable,
+    size: int,
+    max_fps: Fraction | None = DEFAULT_MAX_FPS,
+    *,
+    view: View = HEAD_VIEW,
+    progress: Progress | None = None,
+) -> bytes:
     """An animated GIF that loops."""
     _need_frames(table)
     limit = GIF_MAX_FPS if max_fps is None else min(max_fps, GIF_MAX_FPS)
     plan = plan_frames(table, limit)
     palette = _palette(table, plan, size, view)
-    frames = [im.quantize(palette=palette, dither=Image.Dither.NONE)
-              for im in render_frames(table, size, plan.indices, view=view, progress=progress)]
+    frames = [
+        im.quantize(palette=palette, dither=Image.Dither.NONE)
+        for im in render_frames(table, size, plan.indices, view=view, progress=progress)
+    ]
     buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
-                   duration=[10 * d for d in plan.durations(100)], loop=0, optimize=False)
+    frames[0].save(
+        buf,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=[10 * d for d in plan.durations(100)],
+        loop=0,
+        optimize=False,
+    )
     return buf.getvalue()
 
 
-def apng_bytes(table: FapTable, size: int, max_fps: Fraction | None = DEFAULT_MAX_FPS, *, view: View = HEAD_VIEW,
-               progress: Progress | None = None) -> bytes:
+def apng_bytes(
+    table: FapTable,
+    size: int,
+    max_fps: Fraction | None = DEFAULT_MAX_FPS,
+    *,
+    view: View = HEAD_VIEW,
+    progress: Progress | None = None,
+) -> bytes:
     """An animated PNG (APNG) that loops."""
     _need_frames(table)
     plan = plan_frames(table, max_fps)
     frames = list(render_frames(table, size, plan.indices, view=view, progress=progress))
     buf = io.BytesIO()
-    frames[0].save(buf, format="PNG", save_all=True, append_images=frames[1:], duration=plan.durations(1000),
-                   loop=0, optimize=False, compress_level=9, default_image=False)
+    frames[0].save(
+        buf,
+        format="PNG",
+        save_all=True,
+        append_images=frames[1:],
+        duration=plan.durations(1000),
+        loop=0,
+        optimize=False,
+        compress_level=9,
+        default_image=False,
+    )
     return buf.getvalue()
 
 
@@ -154,8 +194,9 @@ def find_ffmpeg() -> str | None:
 @cache
 def _has_encoder(ffmpeg: str, name: str) -> bool:
     try:
-        listing = subprocess.run([ffmpeg, "-hide_banner", "-encoders"], capture_output=True, text=True,
-                                 timeout=30, check=False).stdout
+        listing = subprocess.run(
+            [ffmpeg, "-hide_banner", "-encoders"], capture_output=True, text=True, timeout=30, check=False
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return False
     return any(line.split()[1:2] == [name] for line in listing.splitlines() if line.strip())
@@ -168,8 +209,16 @@ def video_codec(ffmpeg: str) -> tuple[str, list[str]]:
     return "mpeg4", ["-c:v", "mpeg4", "-q:v", "3"]
 
 
-def mp4_bytes(table: FapTable, size: int, wav: bytes | None, max_fps: Fraction | None = None, *,
-              view: View = HEAD_VIEW, progress: Progress | None = None, ffmpeg: str | None = None) -> bytes:
+def mp4_bytes(
+    table: FapTable,
+    size: int,
+    wav: bytes | None,
+    max_fps: Fraction | None = None,
+    *,
+    view: View = HEAD_VIEW,
+    progress: Progress | None = None,
+    ffmpeg: str | None = None,
+) -> bytes:
     """An MP4 of the animation with ``wav`` (the speech) as its sound track, made by ffmpeg.
 
     Frames go to ffmpeg as raw RGB through a pipe; the sound is muxed with ``-shortest``.
@@ -181,22 +230,62 @@ def mp4_bytes(table: FapTable, size: int, wav: bytes | None, max_fps: Fraction |
     _need_frames(table)
     tool = ffmpeg or find_ffmpeg()
     if tool is None:
-        raise UsageError("writing MP4 needs ffmpeg, and there is none on this machine (PATH): install it "
-                         "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead")
+        raise UsageError(
+            "writing MP4 needs ffmpeg, and there is none on this machine (PATH): install it "
+            "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead"
+        )
     if size % 2:
         raise UsageError(f"MP4 video needs an even --size, got {size}")
     plan = plan_frames(table, max_fps)
     _, codec = video_codec(tool)
     with tempfile.TemporaryDirectory(prefix="mpeg4fa-render-") as tmp:
         out, log = Path(tmp) / "out.mp4", Path(tmp) / "ffmpeg.log"
-        cmd = [tool, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
-               "-s", f"{size}x{size}", "-framerate", f"{plan.fps.numerator}/{plan.fps.denominator}", "-i", "pipe:0"]
+        cmd = [
+            tool,
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{size}x{size}",
+            "-framerate",
+            f"{plan.fps.numerator}/{plan.fps.denominator}",
+            "-i",
+            "pipe:0",
+        ]
         if wav is not None:
             (Path(tmp) / "speech.wav").write_bytes(wav)
-            cmd += ["-i", str(Path(tmp) / "speech.wav"), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac",
-                    "-b:a", "96k", "-shortest"]
-        cmd += [*codec, "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-fflags", "+bitexact",
-                "-flags:v", "+bitexact", "-map_metadata", "-1", str(out)]
+            cmd += [
+                "-i",
+                str(Path(tmp) / "speech.wav"),
+                "-map",
+                "0:v:0",
+                "-map",
+                "1:a:0",
+                "-c:a",
+                "aac",
+                "-b:a",
+                "96k",
+                "-shortest",
+            ]
+        cmd += [
+            *codec,
+            "-pix_fmt",
+            "yuv420p",
+            "-movflags",
+            "+faststart",
+            "-fflags",
+            "+bitexact",
+            "-flags:v",
+            "+bitexact",
+            "-map_metadata",
+            "-1",
+            str(out),
+        ]
         with open(log, "wb") as err:
             proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=err)
             assert proc.stdin is not None

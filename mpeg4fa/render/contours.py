@@ -26,8 +26,9 @@ SAMPLES = 10
 def _basis(samples: int) -> Array:
     t = np.arange(samples) / samples
     # uniform Catmull-Rom (tension 1/2) weights of p0..p3 at t
-    return 0.5 * np.stack([-t**3 + 2 * t**2 - t, 3 * t**3 - 5 * t**2 + 2, -3 * t**3 + 4 * t**2 + t, t**3 - t**2],
-                          axis=1)
+    return 0.5 * np.stack(
+        [-(t**3) + 2 * t**2 - t, 3 * t**3 - 5 * t**2 + 2, -3 * t**3 + 4 * t**2 + t, t**3 - t**2], axis=1
+    )
 
 
 _BASIS = _basis(SAMPLES)
@@ -46,7 +47,7 @@ def spline(points: Array, closed: bool = False) -> Array:
     else:
         ext = np.vstack([2 * p[:1] - p[1:2], p, 2 * p[-1:] - p[-2:-1]])
         spans = len(p) - 1
-    windows = np.stack([ext[i:i + 4] for i in range(spans)])  # (spans, 4, 2)
+    windows = np.stack([ext[i : i + 4] for i in range(spans)])  # (spans, 4, 2)
     curve: Array = np.einsum("sk,nkc->nsc", _BASIS, windows).reshape(-1, 2)
     out: Array = curve if closed else np.vstack([curve, p[-1:]])
     return out
@@ -134,37 +135,76 @@ def face_contours(pose: Pose) -> Contours:
         out: Array = pa + t * (pb - pa)
         return out
 
-    outline = spline(p("2.1", "2.11", "m.jaw_l", "2.13", "m.cheek_l", "10.7", "10.9", "m.temple_l", "m.crown_l",
-                       "11.4", "m.crown_r", "m.temple_r", "10.10", "10.8", "m.cheek_r", "2.14", "m.jaw_r", "2.12"),
-                     closed=True)
-    hair_outer = spline(p("m.hair_side_l", "m.hair_temple_l", "m.hair_crown_l", "11.5", "m.hair_crown_r",
-                          "m.hair_temple_r", "m.hair_side_r"))
-    hair = _join(hair_outer,
-                 spline(p("m.hair_side_r", "m.hairline_r", "11.2", "11.1", "11.3", "m.hairline_l", "m.hair_side_l")))
+    outline = spline(
+        p(
+            "2.1",
+            "2.11",
+            "m.jaw_l",
+            "2.13",
+            "m.cheek_l",
+            "10.7",
+            "10.9",
+            "m.temple_l",
+            "m.crown_l",
+            "11.4",
+            "m.crown_r",
+            "m.temple_r",
+            "10.10",
+            "10.8",
+            "m.cheek_r",
+            "2.14",
+            "m.jaw_r",
+            "2.12",
+        ),
+        closed=True,
+    )
+    hair_outer = spline(
+        p(
+            "m.hair_side_l",
+            "m.hair_temple_l",
+            "m.hair_crown_l",
+            "11.5",
+            "m.hair_crown_r",
+            "m.hair_temple_r",
+            "m.hair_side_r",
+        )
+    )
+    hair = _join(
+        hair_outer, spline(p("m.hair_side_r", "m.hairline_r", "11.2", "11.1", "11.3", "m.hairline_l", "m.hair_side_l"))
+    )
     # the shine: the outer hair curve from the top toward the face's right temple, shrunk toward the middle
     # of the hair (affine in the points, so it turns with the head)
     middle = p("11.1", "11.5").mean(axis=0)
-    hair_shine = middle + 0.84 * (hair_outer[3 * SAMPLES + 2:4 * SAMPLES + 6] - middle)
+    hair_shine = middle + 0.84 * (hair_outer[3 * SAMPLES + 2 : 4 * SAMPLES + 6] - middle)
     ears: list[Array] = []
     folds: list[Array] = []
-    for crest, back, lobe, low, high in (("10.1", "10.3", "10.5", "10.7", "10.9"),
-                                         ("10.2", "10.4", "10.6", "10.8", "10.10")):
+    for crest, back, lobe, low, high in (
+        ("10.1", "10.3", "10.5", "10.7", "10.9"),
+        ("10.2", "10.4", "10.6", "10.8", "10.10"),
+    ):
         ears.append(spline(p(high, crest, back, lobe, low), closed=True))
         centre = p(high, low).mean(axis=0)
         rim = p(crest, back, lobe)
         folds.append(spline(centre + 0.6 * (rim - centre)))
     neckline = spline(p("m.neck_l", "m.collar", "m.neck_r"))
     neck = np.vstack([p("m.neck_top_l"), neckline, p("m.neck_top_r")])
-    shirt = np.vstack([spline(p("m.neck_l", "m.shoulder_l", "m.arm_l", "m.base_l")),
-                       spline(p("m.base_r", "m.arm_r", "m.shoulder_r", "m.neck_r")), neckline[::-1][1:-1]])
+    shirt = np.vstack(
+        [
+            spline(p("m.neck_l", "m.shoulder_l", "m.arm_l", "m.base_l")),
+            spline(p("m.base_r", "m.arm_r", "m.shoulder_r", "m.neck_r")),
+            neckline[::-1][1:-1],
+        ]
+    )
     brows = (_brow(spline(p("4.1", "4.3", "4.5"))), _brow(spline(p("4.2", "4.4", "4.6"))))
 
     eyes: list[Array] = []
     uppers: list[Array] = []
     lowers: list[Array] = []
     creases: list[Array] = []
-    for inner, upper, outer, lower, crease in (("3.11", "3.1", "3.7", "3.3", "3.13"),
-                                               ("3.8", "3.2", "3.12", "3.4", "3.14")):
+    for inner, upper, outer, lower, crease in (
+        ("3.11", "3.1", "3.7", "3.3", "3.13"),
+        ("3.8", "3.2", "3.12", "3.4", "3.14"),
+    ):
         top = spline(p(inner, upper, outer))
         bottom = spline(p(outer, lower, inner))
         eyes.append(_join(top, bottom))
@@ -179,8 +219,9 @@ def face_contours(pose: Pose) -> Contours:
         spline(p("9.5", "9.15", "9.4")),
         spline(np.vstack([p("9.6", "9.14"), lerp("9.14", "9.2", 0.45)])),
     )
-    nostrils = np.vstack([0.5 * p("9.5") + 0.2 * p("9.1") + 0.3 * p("9.3"),
-                          0.5 * p("9.4") + 0.2 * p("9.2") + 0.3 * p("9.3")])
+    nostrils = np.vstack(
+        [0.5 * p("9.5") + 0.2 * p("9.1") + 0.3 * p("9.3"), 0.5 * p("9.4") + 0.2 * p("9.2") + 0.3 * p("9.3")]
+    )
 
     outer_upper = spline(p("8.3", "8.5", "8.10", "8.1", "8.9", "8.6", "8.4"))
     outer_lower = spline(p("8.4", "8.8", "8.2", "8.7", "8.3"))
@@ -193,13 +234,32 @@ def face_contours(pose: Pose) -> Contours:
     tongue_local[3:, 1] -= 16.0  # the tongue's body reaches down behind the lower teeth
     tongue_local[3:, 0] *= 1.25
     return Contours(
-        outline=outline, hair=hair, hair_shine=hair_shine, ears=(ears[0], ears[1]), ear_folds=(folds[0], folds[1]), neck=neck,
-        shirt=shirt, brows=brows, eyes=(eyes[0], eyes[1]), upper_lids=(uppers[0], uppers[1]),
-        lower_lids=(lowers[0], lowers[1]), creases=(creases[0], creases[1]), irises=irises,
-        iris_radius=pose.iris_radius, pupil_radii=pose.pupil_radii, nose=nose, nostrils=nostrils,
-        nose_tip=p("9.3")[0], lips=_join(outer_upper, outer_lower),
-        upper_lip=np.vstack([outer_upper, inner_upper[::-1]]), inner_upper=inner_upper, inner_lower=inner_lower,
-        inner_mouth=_join(inner_upper, inner_lower), upper_teeth=upper_teeth, lower_teeth=lower_teeth,
-        tooth_gaps=upper_gaps + lower_gaps, tongue=spline(pose.project(tongue_local), closed=True),
+        outline=outline,
+        hair=hair,
+        hair_shine=hair_shine,
+        ears=(ears[0], ears[1]),
+        ear_folds=(folds[0], folds[1]),
+        neck=neck,
+        shirt=shirt,
+        brows=brows,
+        eyes=(eyes[0], eyes[1]),
+        upper_lids=(uppers[0], uppers[1]),
+        lower_lids=(lowers[0], lowers[1]),
+        creases=(creases[0], creases[1]),
+        irises=irises,
+        iris_radius=pose.iris_radius,
+        pupil_radii=pose.pupil_radii,
+        nose=nose,
+        nostrils=nostrils,
+        nose_tip=p("9.3")[0],
+        lips=_join(outer_upper, outer_lower),
+        upper_lip=np.vstack([outer_upper, inner_upper[::-1]]),
+        inner_upper=inner_upper,
+        inner_lower=inner_lower,
+        inner_mouth=_join(inner_upper, inner_lower),
+        upper_teeth=upper_teeth,
+        lower_teeth=lower_teeth,
+        tooth_gaps=upper_gaps + lower_gaps,
+        tongue=spline(pose.project(tongue_local), closed=True),
         cheeks=p("5.1", "5.2"),
     )

@@ -47,8 +47,16 @@ removal (the far eye would be drawn over the cheek)."""
 MAX_EYE_ANGLE = 0.6
 """Eyeball rotations beyond about 34 degrees would put the iris outside the eye."""
 LIP_PARTNERS: tuple[tuple[int, int, bool], ...] = (
-    (4, 51, True), (5, 52, True), (8, 55, True), (9, 56, True), (10, 57, True), (11, 58, True),
-    (6, 53, True), (7, 54, True), (12, 59, False), (13, 60, False),
+    (4, 51, True),
+    (5, 52, True),
+    (8, 55, True),
+    (9, 56, True),
+    (10, 57, True),
+    (11, 58, True),
+    (6, 53, True),
+    (7, 54, True),
+    (12, 59, False),
+    (13, 60, False),
 )
 """(inner, outer, both ways): a lip FAP that is 0 takes its partner's value (fba.md s8, Xface)."""
 MIN_LIP = 2.0
@@ -99,8 +107,9 @@ def _linear(model: FaceModel) -> Array:
     for number in POINT_FAPS:
         info = FAPS[number - 1]
         assert info.unit is not None and info.motion is not None and info.feature_point is not None
-        own[model.index[info.feature_point], :, number] += np.array(MOTION_VECTORS[info.motion]) * \
-            model.fapu.unit(info.unit)
+        own[model.index[info.feature_point], :, number] += np.array(MOTION_VECTORS[info.motion]) * model.fapu.unit(
+            info.unit
+        )
     total: Array = own + np.einsum("pq,qcf->pcf", model.follow, own)
     for number, points, sense in ((17, _OUTER_UPPER_ALL, 1.0), (16, _OUTER_LOWER_ALL, -1.0)):
         push = model.fapu.unit(FAPS[number - 1].unit or FapuKind.MNS)
@@ -119,8 +128,14 @@ def _linear(model: FaceModel) -> Array:
 def rotation(pitch: float, yaw: float, roll: float) -> Array:
     """The head rotation: roll (positive: the top toward the face's right), then pitch (positive: the
     face down), then yaw (positive: the face turns to its left), in the head frame."""
-    cp, sp, cy, sy, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw), \
-        math.cos(roll), math.sin(roll)
+    cp, sp, cy, sy, cr, sr = (
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+        math.cos(roll),
+        math.sin(roll),
+    )
     r_roll = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
     r_pitch = np.array([[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]])
     r_yaw = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
@@ -189,8 +204,12 @@ def _contacts(model: FaceModel, p: Array, tucked: bool) -> None:
         # corners stay on their side of the face, the inner one inside the outer one
         p[ix[outer], 0] = side * max(side * p[ix[outer], 0], MIN_CORNER + 1.0)
         p[ix[inner], 0] = side * min(max(side * p[ix[inner], 0], MIN_CORNER), side * p[ix[outer], 0] - 1.0)
-    for corner, between in (("2.4", ("2.6", "2.8")), ("2.5", ("2.7", "2.9")), ("8.3", ("8.5", "8.7")),
-                            ("8.4", ("8.6", "8.8"))):
+    for corner, between in (
+        ("2.4", ("2.6", "2.8")),
+        ("2.5", ("2.7", "2.9")),
+        ("8.3", ("8.5", "8.7")),
+        ("8.4", ("8.6", "8.8")),
+    ):
         reach = p[ix[corner], 0]  # the mid-lateral points stay between the middle and their corner
         for point in between:
             p[ix[point], 0] = float(np.clip(p[ix[point], 0], *sorted((0.2 * reach, 0.8 * reach))))

@@ -25,8 +25,18 @@ except ImportError:  # pragma: no cover - exercised only without the extra
     raise UsageError("rendering needs Pillow: pip install 'mpeg4fa[render]'") from None
 
 __all__ = [
-    "FACE_VIEW", "HEAD_VIEW", "STYLE", "Image", "ImageDraw", "ImageFont", "Style", "View", "draw_contours",
-    "draw_pose", "montage", "supersample_for",
+    "FACE_VIEW",
+    "HEAD_VIEW",
+    "STYLE",
+    "Image",
+    "ImageDraw",
+    "ImageFont",
+    "Style",
+    "View",
+    "draw_contours",
+    "draw_pose",
+    "montage",
+    "supersample_for",
 ]  # Image, ImageDraw, ImageFont: the other modules import Pillow through here, for its missing-extra error
 
 Array = npt.NDArray[np.float64]
@@ -111,15 +121,21 @@ class _Canvas:
         if len(mm) >= 2:
             self.draw.line(self.pts(mm), fill=fill, width=self.width(line_mm), joint="curve")
 
-    def disc(self, centre: Array, radius_mm: float, fill: Rgb, draw: ImageDraw.ImageDraw | None = None,
-             offset: tuple[int, int] = (0, 0)) -> None:
-        (x, y), = self.pts(centre.reshape(1, 2))
+    def disc(
+        self,
+        centre: Array,
+        radius_mm: float,
+        fill: Rgb,
+        draw: ImageDraw.ImageDraw | None = None,
+        offset: tuple[int, int] = (0, 0),
+    ) -> None:
+        ((x, y),) = self.pts(centre.reshape(1, 2))
         r = radius_mm * self.scale
         target = draw or self.draw
         target.ellipse((x - r - offset[0], y - r - offset[1], x + r - offset[0], y + r - offset[1]), fill=fill)
 
     def blob(self, centre: Array, rx_mm: float, ry_mm: float, fill: Rgb) -> None:
-        (x, y), = self.pts(centre.reshape(1, 2))
+        ((x, y),) = self.pts(centre.reshape(1, 2))
         rx, ry = rx_mm * self.scale, ry_mm * self.scale
         self.draw.ellipse((x - rx, y - ry, x + rx, y + ry), fill=fill)
 
@@ -149,14 +165,15 @@ class _Canvas:
 
     def soft_disc(self, centre: Array, radius_mm: float, colour: Rgb, strength: float) -> None:
         """A blurred disc blended over the canvas (cheek blush)."""
-        (x, y), = self.pts(centre.reshape(1, 2))
+        ((x, y),) = self.pts(centre.reshape(1, 2))
         r = radius_mm * self.scale
         blur = r * 0.6
         reach = r + 3 * blur
         box = (int(x - reach), int(y - reach), int(x + reach) + 1, int(y + reach) + 1)
         mask = Image.new("L", (box[2] - box[0], box[3] - box[1]), 0)
-        ImageDraw.Draw(mask).ellipse((x - r - box[0], y - r - box[1], x + r - box[0], y + r - box[1]),
-                                     fill=round(255 * strength))
+        ImageDraw.Draw(mask).ellipse(
+            (x - r - box[0], y - r - box[1], x + r - box[0], y + r - box[1]), fill=round(255 * strength)
+        )
         mask = mask.filter(ImageFilter.GaussianBlur(blur))
         self.image.paste(colour, box, mask)
 
@@ -164,8 +181,9 @@ class _Canvas:
         return [(x - at[0], y - at[1]) for x, y in self.pts(mm)]
 
 
-def draw_contours(c: Contours, size: int, *, view: View = HEAD_VIEW, style: Style = STYLE,
-                  supersample: int | None = None) -> Image.Image:
+def draw_contours(
+    c: Contours, size: int, *, view: View = HEAD_VIEW, style: Style = STYLE, supersample: int | None = None
+) -> Image.Image:
     """The face as an RGB image ``size`` x ``size``.
 
     Raises:
@@ -193,8 +211,9 @@ def draw_contours(c: Contours, size: int, *, view: View = HEAD_VIEW, style: Styl
     for k, eye in enumerate(c.eyes):
         iris, pupil = c.irises[k], c.pupil_radii[k]
 
-        def paint_eye(d: ImageDraw.ImageDraw, at: tuple[int, int], iris: Array = iris, pupil: float = pupil,
-                      eye: Array = eye) -> None:
+        def paint_eye(
+            d: ImageDraw.ImageDraw, at: tuple[int, int], iris: Array = iris, pupil: float = pupil, eye: Array = eye
+        ) -> None:
             d.polygon(cv.offset(eye, at), fill=s.eye_white)
             cv.disc(iris, c.iris_radius, s.iris_rim, d, at)
             cv.disc(iris, c.iris_radius * 0.86, s.iris, d, at)
@@ -238,8 +257,9 @@ def _area_px(cv: _Canvas, mm: Array) -> float:
     return abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) / 2
 
 
-def draw_pose(pose: Pose, size: int, *, view: View = HEAD_VIEW, style: Style = STYLE,
-              supersample: int | None = None) -> Image.Image:
+def draw_pose(
+    pose: Pose, size: int, *, view: View = HEAD_VIEW, style: Style = STYLE, supersample: int | None = None
+) -> Image.Image:
     """:func:`draw_contours` of the pose's :func:`~.contours.face_contours`."""
     return draw_contours(face_contours(pose), size, view=view, style=style, supersample=supersample)
 

@@ -36,11 +36,15 @@ __all__ = [
 
 Array = npt.NDArray[np.float64]
 
-MOTION_VECTORS: Mapping[str, tuple[float, float, float]] = MappingProxyType({
-    "up": (0.0, 1.0, 0.0), "down": (0.0, -1.0, 0.0),
-    "left": (1.0, 0.0, 0.0), "right": (-1.0, 0.0, 0.0),  # x is the face's own left (fba.md s3, [XF])
-    "forward": (0.0, 0.0, 1.0),
-})
+MOTION_VECTORS: Mapping[str, tuple[float, float, float]] = MappingProxyType(
+    {
+        "up": (0.0, 1.0, 0.0),
+        "down": (0.0, -1.0, 0.0),
+        "left": (1.0, 0.0, 0.0),
+        "right": (-1.0, 0.0, 0.0),  # x is the face's own left (fba.md s3, [XF])
+        "forward": (0.0, 0.0, 1.0),
+    }
+)
 """Unit vectors of the translating FAPs' positive motion (faps.csv ``motion``)."""
 
 JAW_FAPS = (3, 14, 15)
@@ -50,7 +54,8 @@ EYEBALL_FAPS = (23, 24, 25, 26, 29, 30)
 HEAD_FAPS = (48, 49, 50)
 """head_pitch, head_yaw, head_roll: rotations of the head about 7.1."""
 POINT_FAPS: tuple[int, ...] = tuple(
-    f.number for f in FAPS
+    f.number
+    for f in FAPS
     if not f.high_level and f.number not in JAW_FAPS + EYEBALL_FAPS + HEAD_FAPS and f.motion in MOTION_VECTORS
 )
 """FAPs that translate their own feature point along their direction (everything else is above, or
@@ -135,11 +140,12 @@ def face_model() -> FaceModel:
     follow = np.zeros((len(ids), len(ids)))
     for r in _rows("follow.csv"):
         if r["neighbour"] not in own or r["point"] not in index:
-            raise RuntimeError(f"render/data/follow.csv: {r['point']} cannot follow {r['neighbour']} "
-                               "(a follower follows a point that a FAP moves)")
+            raise RuntimeError(
+                f"render/data/follow.csv: {r['point']} cannot follow {r['neighbour']} "
+                "(a follower follows a point that a FAP moves)"
+            )
         follow[index[r["point"]], index[r["neighbour"]]] += float(r["weight"])
     xy = {i: (float(p[0]), float(p[1])) for i, p in zip(ids, neutral)}
     for a in (neutral, jaw, head, follow):
         a.flags.writeable = False
     return FaceModel(ids, neutral, jaw, head, follow, Fapu.from_feature_points(xy))
-

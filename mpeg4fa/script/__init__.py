@@ -13,6 +13,16 @@ from .parser import (
 )
 
 __all__ = [
-    "MAX_INTENSITY", "MAX_TRANSITION_MS", "Bookmark", "validate_bookmark", "Script", "Sentence", "Word",
-    "collapse_whitespace", "parse_script", "parse_script_bytes", "parse_sentence_texts", "read_script",
+    "MAX_INTENSITY",
+    "MAX_TRANSITION_MS",
+    "Bookmark",
+    "Script",
+    "Sentence",
+    "Word",
+    "collapse_whitespace",
+    "parse_script",
+    "parse_script_bytes",
+    "parse_sentence_texts",
+    "read_script",
+    "validate_bookmark",
 ]

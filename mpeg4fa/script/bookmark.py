@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from ..face.tables import EXPRESSIONS, NUM_FAPS, fap
 
-__all__ = ["Bookmark", "MAX_TRANSITION_MS", "MAX_INTENSITY", "validate_bookmark"]
+__all__ = ["MAX_INTENSITY", "MAX_TRANSITION_MS", "Bookmark", "validate_bookmark"]
 
 MAX_TRANSITION_MS = 60_000
 """The longest transition a bookmark may ask for (one minute; the paper's are below 1 s)."""

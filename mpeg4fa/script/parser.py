@@ -19,16 +19,22 @@ from __future__ import annotations
 
 import bisect
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 from ..errors import Diagnostic, ScriptError
 from ..fileio import display_name, read_input_bytes
 from .bookmark import Bookmark, validate_bookmark
 
 __all__ = [
-    "Script", "Sentence", "Word", "parse_script", "parse_script_bytes", "parse_sentence_texts", "read_script",
+    "Script",
+    "Sentence",
+    "Word",
     "collapse_whitespace",
+    "parse_script",
+    "parse_script_bytes",
+    "parse_sentence_texts",
+    "read_script",
 ]
 
 _WORD_RE = re.compile(r"\d+(?:[.,]\d+)+|\w+(?:['’\-]\w+)*")
@@ -136,7 +142,7 @@ class _Lines:
         line = bisect.bisect_right(self.starts, offset) - 1
         start = self.starts[line]
         end = self.text.find("\n", start)
-        excerpt = self.text[start: end if end >= 0 else len(self.text)].rstrip("\r")
+        excerpt = self.text[start : end if end >= 0 else len(self.text)].rstrip("\r")
         return Diagnostic(message, line + 1, offset - start + 1, self.source, excerpt, hint)
 
     def position(self, offset: int) -> tuple[int, int]:
@@ -147,9 +153,7 @@ class _Lines:
 _LITERAL_HINT = "write \\< for a literal '<'"
 
 
-def _lex(
-    text: str, lines: _Lines
-) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]], list[Diagnostic]]:
+def _lex(text: str, lines: _Lines) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]], list[Diagnostic]]:
     """Split the source into plain text, bookmarks and pauses: (plain, [(offset, bookmark)], [(offset, ms)], errors)."""
     plain: list[str] = []
     marks: list[tuple[int, Bookmark]] = []
@@ -200,8 +204,11 @@ _MAX_DIGITS = 18  # longer numbers are out of every range; int() of thousands of
 def _integer(digits: str, at: int, lines: _Lines, errors: list[Diagnostic]) -> int | None:
     """``digits`` as an int, or None (and an error) when it has more than _MAX_DIGITS digits."""
     if len(digits.lstrip("+-")) > _MAX_DIGITS:
-        errors.append(lines.diagnostic(at, f"expected a number of at most {_MAX_DIGITS} digits, "
-                                           f"found {len(digits.lstrip('+-'))} digits"))
+        errors.append(
+            lines.diagnostic(
+                at, f"expected a number of at most {_MAX_DIGITS} digits, found {len(digits.lstrip('+-'))} digits"
+            )
+        )
         return None
     return int(digits)
 
@@ -210,9 +217,12 @@ def _bookmark(text: str, start: int, stop: int, lines: _Lines, errors: list[Diag
     """Parse the tag text[start:stop + 1] (``<`` .. ``>``); None (and errors appended) when it is bad."""
     tag = _TAG_RE.match(text, start + 1, stop)
     if tag is None:
-        shown = text[start: min(stop + 1, start + 30)]
-        errors.append(lines.diagnostic(
-            start, f"unknown tag {shown!r}: only <FAP n (s) a T> bookmarks and <PAUSE T> are markup", _LITERAL_HINT))
+        shown = text[start : min(stop + 1, start + 30)]
+        errors.append(
+            lines.diagnostic(
+                start, f"unknown tag {shown!r}: only <FAP n (s) a T> bookmarks and <PAUSE T> are markup", _LITERAL_HINT
+            )
+        )
         return None
     args: list[tuple[int, int, bool]] = []  # (value, offset, in parentheses)
     ok = True
@@ -227,8 +237,7 @@ def _bookmark(text: str, start: int, stop: int, lines: _Lines, errors: list[Diag
     if not ok:
         return None
     if len(args) not in (3, 4):
-        errors.append(lines.diagnostic(
-            start, f"expected <FAP n a T> or <FAP 2 s a T>, found {len(args)} number(s)"))
+        errors.append(lines.diagnostic(start, f"expected <FAP n a T> or <FAP 2 s a T>, found {len(args)} number(s)"))
         return None
     if any(paren for k, (_, _, paren) in enumerate(args) if not (len(args) == 4 and k == 1)):
         bad = next(off for k, (_, off, paren) in enumerate(args) if paren and not (len(args) == 4 and k == 1))
@@ -281,8 +290,10 @@ def _sentence_spans(plain: str, cuts: Sequence[int] = ()) -> list[tuple[int, int
 
 def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple[int, int]], source: str) -> Script:
     cuts = [p for p, _ in pauses]
-    spans = [(a, b, [(m.start() + a, m.end() + a, m.group()) for m in _WORD_RE.finditer(plain[a:b])])
-             for a, b in _sentence_spans(plain, cuts)]
+    spans = [
+        (a, b, [(m.start() + a, m.end() + a, m.group()) for m in _WORD_RE.finditer(plain[a:b])])
+        for a, b in _sentence_spans(plain, cuts)
+    ]
     spans = [s for s in spans if s[2]]  # stretches without a word ("...") are not sentences
     if not spans and marks:
         spans = [(marks[0][0], marks[0][0], [])]
@@ -310,11 +321,16 @@ def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple
         placed = []
         for number, offset, bm in assigned[j]:
             following = next((w for w in words if w.end > offset), None)
-            placed.append(replace(
-                bm, index=number, offset=offset, sentence=index,
-                word=None if following is None else following.index,
-                inside_word=following is not None and following.start < offset,
-            ))
+            placed.append(
+                replace(
+                    bm,
+                    index=number,
+                    offset=offset,
+                    sentence=index,
+                    word=None if following is None else following.index,
+                    inside_word=following is not None and following.start < offset,
+                )
+            )
         sentences.append(Sentence(index, plain[a:b], a, b, words, tuple(placed)))
         word_index += len(words)
     return Script(plain, tuple(sentences), source)
@@ -366,8 +382,9 @@ def parse_sentence_texts(texts: Sequence[str | int], source: str = "<ttsi>") -> 
     for k, item in enumerate(texts):
         if isinstance(item, int):
             if not 1 <= item <= MAX_PAUSE_MS:
-                raise ScriptError([Diagnostic(f"pause must be 1..{MAX_PAUSE_MS} ms, found {item}", 1, 1,
-                                              f"{source}[sentence {k}]")])
+                raise ScriptError(
+                    [Diagnostic(f"pause must be 1..{MAX_PAUSE_MS} ms, found {item}", 1, 1, f"{source}[sentence {k}]")]
+                )
             sentences.append(Sentence(k, "", len(plain), len(plain), (), (), pause_ms=item))
             continue
         part = parse_script(item, f"{source}[sentence {k}]")
@@ -377,8 +394,13 @@ def parse_sentence_texts(texts: Sequence[str | int], source: str = "<ttsi>") -> 
         plain = plain + (" " if plain else "") + part.text
         words = tuple(Word(w.text, w.start + base, w.end + base, words_seen + j, k) for j, w in enumerate(part.words))
         marks = tuple(
-            replace(b, index=bookmarks_seen + j, offset=b.offset + base, sentence=k,
-                    word=None if b.word is None else b.word + words_seen)
+            replace(
+                b,
+                index=bookmarks_seen + j,
+                offset=b.offset + base,
+                sentence=k,
+                word=None if b.word is None else b.word + words_seen,
+            )
             for j, b in enumerate(part.bookmarks)
         )
         start = base + (part.sentences[0].start if part.sentences else 0)

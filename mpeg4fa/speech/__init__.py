@@ -26,7 +26,23 @@ from .ssml import build_document, escape_text
 from .wav import samples_to_ms, wav_bytes
 
 __all__ = [
-    "DEFAULT_PITCH", "DEFAULT_RATE", "DEFAULT_TIMEOUT_S", "DEFAULT_VOICE", "ENGINE_NAME", "MAX_WORKERS",
-    "PITCH_RANGE", "RATE_RANGE", "EngineInfo", "Progress", "Synthesis", "VoiceInfo", "engine_info",
-    "list_voices", "synthesize", "build_document", "escape_text", "samples_to_ms", "wav_bytes",
+    "DEFAULT_PITCH",
+    "DEFAULT_RATE",
+    "DEFAULT_TIMEOUT_S",
+    "DEFAULT_VOICE",
+    "ENGINE_NAME",
+    "MAX_WORKERS",
+    "PITCH_RANGE",
+    "RATE_RANGE",
+    "EngineInfo",
+    "Progress",
+    "Synthesis",
+    "VoiceInfo",
+    "build_document",
+    "engine_info",
+    "escape_text",
+    "list_voices",
+    "samples_to_ms",
+    "synthesize",
+    "wav_bytes",
 ]

@@ -23,8 +23,17 @@ if TYPE_CHECKING:
     """
 
 __all__ = [
-    "EVENT_WORD", "EVENT_SENTENCE", "EVENT_MARK", "EVENT_PLAY", "EVENT_END", "EVENT_MSG_TERMINATED",
-    "EVENT_PHONEME", "EVENT_SAMPLERATE", "Espeak", "EspeakFailure", "decode_phoneme_name",
+    "EVENT_END",
+    "EVENT_MARK",
+    "EVENT_MSG_TERMINATED",
+    "EVENT_PHONEME",
+    "EVENT_PLAY",
+    "EVENT_SAMPLERATE",
+    "EVENT_SENTENCE",
+    "EVENT_WORD",
+    "Espeak",
+    "EspeakFailure",
+    "decode_phoneme_name",
 ]
 
 # espeak_AUDIO_OUTPUT, espeak_Initialize options and espeak_Synth flags (speak_lib.h, ttsi.md 4.1).
@@ -83,8 +92,7 @@ class _Voice(ctypes.Structure):
     ]
 
 
-_SynthCallback = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_short), ctypes.c_int,
-                                  ctypes.POINTER(_Event))
+_SynthCallback = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_short), ctypes.c_int, ctypes.POINTER(_Event))
 
 
 class EspeakFailure(Exception):
@@ -113,8 +121,9 @@ def decode_phoneme_name(raw: bytes) -> str:
 class Espeak:
     """One initialised engine in this process (espeak-ng allows one per process)."""
 
-    def __init__(self, library_path: str, data_path: str, *, phoneme_events: bool = True,
-                 ipa: bool = True, seed: int = 1) -> None:
+    def __init__(
+        self, library_path: str, data_path: str, *, phoneme_events: bool = True, ipa: bool = True, seed: int = 1
+    ) -> None:
         try:
             lib = ctypes.CDLL(library_path)
         except OSError as e:
@@ -129,8 +138,16 @@ class Espeak:
         lib.espeak_SetVoiceByName.restype = ctypes.c_int
         lib.espeak_SetParameter.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int]
         lib.espeak_SetParameter.restype = ctypes.c_int
-        lib.espeak_Synth.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_uint, ctypes.c_int,
-                                     ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p]
+        lib.espeak_Synth.argtypes = [
+            ctypes.c_void_p,
+            ctypes.c_size_t,
+            ctypes.c_uint,
+            ctypes.c_int,
+            ctypes.c_uint,
+            ctypes.c_uint,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+        ]
         lib.espeak_Synth.restype = ctypes.c_int
         lib.espeak_ListVoices.argtypes = [ctypes.c_void_p]
         lib.espeak_ListVoices.restype = ctypes.POINTER(ctypes.POINTER(_Voice))
@@ -177,13 +194,15 @@ class Espeak:
         i = 0
         while voices[i]:
             v = voices[i].contents
-            out.append({
-                "name": (v.name or b"").decode("utf-8", "replace"),
-                "identifier": (v.identifier or b"").decode("utf-8", "replace"),
-                "languages": _languages(v.languages),
-                "gender": v.gender,
-                "age": v.age,
-            })
+            out.append(
+                {
+                    "name": (v.name or b"").decode("utf-8", "replace"),
+                    "identifier": (v.identifier or b"").decode("utf-8", "replace"),
+                    "languages": _languages(v.languages),
+                    "gender": v.gender,
+                    "age": v.age,
+                }
+            )
             i += 1
         return out
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from ..progress import CountProgress
 from ..script import Script
@@ -27,7 +27,11 @@ from .engine import (
 )
 
 __all__ = [
-    "PROGRESS_MIN_SENTENCES", "StderrProgress", "add_speech_args", "synthesize_for_cli", "speak_for_cli",
+    "PROGRESS_MIN_SENTENCES",
+    "StderrProgress",
+    "add_speech_args",
+    "speak_for_cli",
+    "synthesize_for_cli",
 ]
 
 PROGRESS_MIN_SENTENCES = 4
@@ -35,7 +39,7 @@ PROGRESS_MIN_SENTENCES = 4
 
 
 class StderrProgress(CountProgress):
-    """"sentence k/n" on a stream (see :class:`~mpeg4fa.progress.CountProgress`)."""
+    """ "sentence k/n" on a stream (see :class:`~mpeg4fa.progress.CountProgress`)."""
 
     unit = "sentence"
 
@@ -49,6 +53,7 @@ def _int_in(low: int, high: int) -> Callable[[str], int]:
         if not low <= value <= high:
             raise argparse.ArgumentTypeError(f"expected {low}..{high}, found {value}")
         return value
+
     return parse
 
 
@@ -64,15 +69,30 @@ def _seconds(text: str) -> float:
 
 def add_speech_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("speech (espeak-ng)")
-    g.add_argument("--voice", default=DEFAULT_VOICE,
-                   help=f"voice, e.g. de, fr, es, en-us+f3 (default {DEFAULT_VOICE}; "
-                   "`mpeg4fa voices` lists them)")
-    g.add_argument("--rate", type=_int_in(*RATE_RANGE), default=DEFAULT_RATE,
-                   help=f"words per minute, {RATE_RANGE[0]}..{RATE_RANGE[1]} (default {DEFAULT_RATE})")
-    g.add_argument("--pitch", type=_int_in(*PITCH_RANGE), default=DEFAULT_PITCH,
-                   help=f"{PITCH_RANGE[0]}..{PITCH_RANGE[1]} (default {DEFAULT_PITCH})")
-    g.add_argument("--timeout", type=_seconds, default=DEFAULT_TIMEOUT_S, metavar="SECONDS",
-                   help=f"longest time one sentence may take (default {DEFAULT_TIMEOUT_S:g})")
+    g.add_argument(
+        "--voice",
+        default=DEFAULT_VOICE,
+        help=f"voice, e.g. de, fr, es, en-us+f3 (default {DEFAULT_VOICE}; `mpeg4fa voices` lists them)",
+    )
+    g.add_argument(
+        "--rate",
+        type=_int_in(*RATE_RANGE),
+        default=DEFAULT_RATE,
+        help=f"words per minute, {RATE_RANGE[0]}..{RATE_RANGE[1]} (default {DEFAULT_RATE})",
+    )
+    g.add_argument(
+        "--pitch",
+        type=_int_in(*PITCH_RANGE),
+        default=DEFAULT_PITCH,
+        help=f"{PITCH_RANGE[0]}..{PITCH_RANGE[1]} (default {DEFAULT_PITCH})",
+    )
+    g.add_argument(
+        "--timeout",
+        type=_seconds,
+        default=DEFAULT_TIMEOUT_S,
+        metavar="SECONDS",
+        help=f"longest time one sentence may take (default {DEFAULT_TIMEOUT_S:g})",
+    )
 
 
 def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
@@ -82,17 +102,24 @@ def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
     count = len(script.sentences)
     progress = StderrProgress(sys.stderr) if not quiet and count >= PROGRESS_MIN_SENTENCES else None
     started = time.perf_counter()
-    result = synthesize(script, voice=voice, rate=int(getattr(args, "rate", DEFAULT_RATE)),
-                        pitch=int(getattr(args, "pitch", DEFAULT_PITCH)),
-                        timeout_s=float(getattr(args, "timeout", DEFAULT_TIMEOUT_S)), progress=progress)
+    result = synthesize(
+        script,
+        voice=voice,
+        rate=int(getattr(args, "rate", DEFAULT_RATE)),
+        pitch=int(getattr(args, "pitch", DEFAULT_PITCH)),
+        timeout_s=float(getattr(args, "timeout", DEFAULT_TIMEOUT_S)),
+        progress=progress,
+    )
     elapsed = time.perf_counter() - started
     if not quiet:
         audio = result.audio_seconds
         factor = f", real-time factor {elapsed / audio:.4f}" if audio > 0 else ""
         engine = result.timeline.engine
-        print(f"speech: {count} sentence(s), {len(script.words)} word(s), {audio:.2f} s of speech in "
-              f"{elapsed:.2f} s{factor} ({engine.get('name')} {engine.get('version')}, voice {voice})",
-              file=sys.stderr)
+        print(
+            f"speech: {count} sentence(s), {len(script.words)} word(s), {audio:.2f} s of speech in "
+            f"{elapsed:.2f} s{factor} ({engine.get('name')} {engine.get('version')}, voice {voice})",
+            file=sys.stderr,
+        )
     return result
 
 

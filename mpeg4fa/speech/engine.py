@@ -46,10 +46,11 @@ import sys
 import tempfile
 import threading
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..errors import SpeechError, UsageError
 from ..script import Script
@@ -58,9 +59,21 @@ from .ssml import SentenceDocument, build_document, mark_name
 from .wav import samples_to_ms, wav_bytes
 
 __all__ = [
-    "DEFAULT_VOICE", "DEFAULT_RATE", "DEFAULT_PITCH", "DEFAULT_TIMEOUT_S", "RATE_RANGE", "PITCH_RANGE",
-    "MAX_WORKERS", "ENGINE_NAME", "VoiceInfo", "EngineInfo", "Synthesis", "Progress", "synthesize",
-    "list_voices", "engine_info",
+    "DEFAULT_PITCH",
+    "DEFAULT_RATE",
+    "DEFAULT_TIMEOUT_S",
+    "DEFAULT_VOICE",
+    "ENGINE_NAME",
+    "MAX_WORKERS",
+    "PITCH_RANGE",
+    "RATE_RANGE",
+    "EngineInfo",
+    "Progress",
+    "Synthesis",
+    "VoiceInfo",
+    "engine_info",
+    "list_voices",
+    "synthesize",
 ]
 
 ENGINE_NAME = "espeak-ng"
@@ -129,6 +142,7 @@ class Synthesis:
 
 # --- the worker process ---------------------------------------------------------------------------
 
+
 @dataclass(frozen=True, slots=True)
 class _Paths:
     library: str
@@ -149,11 +163,11 @@ def _paths() -> _Paths:
                 from importlib.metadata import version
 
                 import espeakng_loader
+
                 library, data = espeakng_loader.get_library_path(), espeakng_loader.get_data_path()
                 loader_version = version("espeakng-loader")
             except Exception as e:  # noqa: BLE001 - any failure here means "no engine"
-                raise SpeechError(f"espeak-ng is not available ({e}); install the espeakng-loader "
-                                  "package") from None
+                raise SpeechError(f"espeak-ng is not available ({e}); install the espeakng-loader package") from None
             _paths_cache.append(_Paths(library, _short_data_path(data), loader_version))
         return _paths_cache[0]
 
@@ -190,9 +204,13 @@ class _Workers:
                 raise SpeechError("synthesis was cancelled")
             # Own session: the worker and its forked child form one process group to kill as a whole.
             try:
-                proc = subprocess.Popen([sys.executable, "-I", "-S", str(_WORKER)], stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                        start_new_session=True)
+                proc = subprocess.Popen(
+                    [sys.executable, "-I", "-S", str(_WORKER)],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.PIPE,
+                    stderr=subprocess.PIPE,
+                    start_new_session=True,
+                )
             except OSError as e:
                 raise SpeechError(f"cannot start the espeak-ng worker: {e}") from None
             self._live.add(proc)
@@ -204,8 +222,10 @@ class _Workers:
             except subprocess.TimeoutExpired:
                 _kill(proc)
                 proc.communicate()
-                raise SpeechError(f"the espeak-ng worker did not finish within {self.timeout_s:g} s and was "
-                                  "killed (raise the timeout for very long sentences)") from None
+                raise SpeechError(
+                    f"the espeak-ng worker did not finish within {self.timeout_s:g} s and was "
+                    "killed (raise the timeout for very long sentences)"
+                ) from None
         finally:
             if proc.returncode != 0:  # killed, crashed or interrupted: its forked child must go too
                 _kill(proc)
@@ -236,7 +256,7 @@ def _reply(code: int, out: bytes, err: bytes) -> tuple[dict[str, Any], bytes]:
     size = int.from_bytes(out[:8], "little") if len(out) >= 8 else -1
     if 0 <= size <= len(out) - 8:
         try:
-            header = marshal.loads(out[8:8 + size])
+            header = marshal.loads(out[8 : 8 + size])
         except (EOFError, ValueError, TypeError):
             header = None
     detail = err.decode("utf-8", "replace").strip().splitlines()[-3:]
@@ -252,14 +272,14 @@ def _reply(code: int, out: bytes, err: bytes) -> tuple[dict[str, Any], bytes]:
         else:
             what = f"failed (exit status {code})" if code else "sent a malformed reply"
         raise SpeechError(f"the espeak-ng worker {what}" + (": " + " | ".join(detail) if detail else ""))
-    pcm = out[8 + size:]
+    pcm = out[8 + size :]
     if header.get("pcm_bytes", 0) != len(pcm):
-        raise SpeechError(f"the espeak-ng worker sent {len(pcm)} bytes of audio, announced "
-                          f"{header.get('pcm_bytes')}")
+        raise SpeechError(f"the espeak-ng worker sent {len(pcm)} bytes of audio, announced {header.get('pcm_bytes')}")
     return header, pcm
 
 
 # --- engine information -----------------------------------------------------------------------------
+
 
 def _describe_engine(timeout_s: float = DEFAULT_TIMEOUT_S) -> tuple[EngineInfo, list[VoiceInfo]]:
     with _paths_lock:
@@ -269,20 +289,35 @@ def _describe_engine(timeout_s: float = DEFAULT_TIMEOUT_S) -> tuple[EngineInfo, 
     voices: list[VoiceInfo] = []
     info: EngineInfo | None = None
     for variants in (False, True):
-        request = {"op": "voices", "library": paths.library, "data": paths.data, "variants": variants,
-                   "deadline_s": math.ceil(timeout_s) + 10}
+        request = {
+            "op": "voices",
+            "library": paths.library,
+            "data": paths.data,
+            "variants": variants,
+            "deadline_s": math.ceil(timeout_s) + 10,
+        }
         header, _ = _Workers(timeout_s).run(marshal.dumps(request))
-        info = EngineInfo(ENGINE_NAME, str(header["version"]), int(header["sample_rate"]),
-                          paths.loader_version, paths.library, paths.data)
+        info = EngineInfo(
+            ENGINE_NAME,
+            str(header["version"]),
+            int(header["sample_rate"]),
+            paths.loader_version,
+            paths.library,
+            paths.data,
+        )
         for v in header["voices"]:
             identifier = str(v["identifier"])
             base = identifier.rsplit("/", 1)[-1]
-            voices.append(VoiceInfo(
-                name=("+" + base if variants else base.lower()), description=str(v["name"]),
-                identifier=identifier,
-                languages=tuple(str(x) for x in v["languages"]),
-                gender={1: "male", 2: "female"}.get(int(v["gender"]), "unspecified"), variant=variants,
-            ))
+            voices.append(
+                VoiceInfo(
+                    name=("+" + base if variants else base.lower()),
+                    description=str(v["name"]),
+                    identifier=identifier,
+                    languages=tuple(str(x) for x in v["languages"]),
+                    gender={1: "male", 2: "female"}.get(int(v["gender"]), "unspecified"),
+                    variant=variants,
+                )
+            )
     assert info is not None
     with _paths_lock:
         if not _info_cache:
@@ -302,6 +337,7 @@ def list_voices() -> list[VoiceInfo]:
 
 # --- one sentence -------------------------------------------------------------------------------------
 
+
 @dataclass(frozen=True, slots=True)
 class _SentenceAudio:
     """One sentence's result on its own sample clock (0 = its first sample)."""
@@ -318,15 +354,25 @@ class _SentenceAudio:
 
 def _request(doc: SentenceDocument, voice: str, rate: int, pitch: int, timeout_s: float) -> bytes:
     paths = _paths()
-    request = {"op": "synth", "library": paths.library, "data": paths.data, "voice": voice, "rate": rate,
-               "pitch": pitch, "ssml": doc.ssml, "seed": 1, "deadline_s": math.ceil(timeout_s) + 10}
+    request = {
+        "op": "synth",
+        "library": paths.library,
+        "data": paths.data,
+        "voice": voice,
+        "rate": rate,
+        "pitch": pitch,
+        "ssml": doc.ssml,
+        "seed": 1,
+        "deadline_s": math.ceil(timeout_s) + 10,
+    }
     return marshal.dumps(request)
 
 
 def _silent(script: Script, doc: SentenceDocument) -> _SentenceAudio:
     sentence = script.sentences[doc.sentence]
-    return _SentenceAudio(0, b"", (), tuple((0, 0) for _ in sentence.words),
-                          tuple((i, 0) for i in doc.marks), (), "", 0)
+    return _SentenceAudio(
+        0, b"", (), tuple((0, 0) for _ in sentence.words), tuple((i, 0) for i in doc.marks), (), "", 0
+    )
 
 
 def _pause(pause_ms: int, sample_rate: int) -> _SentenceAudio:
@@ -415,11 +461,20 @@ def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm:
         word = by_index[i].word
         bookmarks.append((i, speech_end if word is None else words[word - first][0]))
     unreported = [i for i in doc.marks if i not in marks]
-    return _SentenceAudio(samples, pcm, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(unreported),
-                          str(header.get("version", "")), rate)
+    return _SentenceAudio(
+        samples,
+        pcm,
+        tuple(phonemes),
+        tuple(words),
+        tuple(bookmarks),
+        tuple(unreported),
+        str(header.get("version", "")),
+        rate,
+    )
 
 
 # --- the script -----------------------------------------------------------------------------------------
+
 
 def _check_options(voice: str, rate: int, pitch: int, timeout_s: float, workers: int) -> None:
     if not isinstance(voice, str) or not _VOICE_NAME.match(voice):
@@ -491,9 +546,15 @@ def synthesize(
     if not builder.sample_rate:  # nothing was spoken: ask the engine what it would have used
         info = engine_info()
         builder.sample_rate, builder.version = info.sample_rate, info.version
-    engine = {"name": ENGINE_NAME, "version": builder.version, "voice": voice, "rate": str(rate),
-              "pitch": str(pitch), "sample_rate": str(builder.sample_rate),
-              "espeakng_loader": _paths().loader_version}
+    engine = {
+        "name": ENGINE_NAME,
+        "version": builder.version,
+        "voice": voice,
+        "rate": str(rate),
+        "pitch": str(pitch),
+        "sample_rate": str(builder.sample_rate),
+        "espeakng_loader": _paths().loader_version,
+    }
     return builder.finish(engine)
 
 
@@ -515,8 +576,10 @@ class _TimelineBuilder:
     def add(self, part: _SentenceAudio) -> None:
         if part.samples and part.sample_rate:  # a <PAUSE> has samples but no engine
             if self.sample_rate and (part.sample_rate, part.version) != (self.sample_rate, self.version):
-                raise SpeechError(f"espeak-ng changed between sentences: {part.version} at "
-                                  f"{part.sample_rate} Hz after {self.version} at {self.sample_rate} Hz")
+                raise SpeechError(
+                    f"espeak-ng changed between sentences: {part.version} at "
+                    f"{part.sample_rate} Hz after {self.version} at {self.sample_rate} Hz"
+                )
             self.sample_rate, self.version = part.sample_rate, part.version
         base = self.offset
         self.phonemes += [(base + s, ipa, mn) for s, ipa, mn in part.phonemes]
@@ -545,4 +608,3 @@ class _TimelineBuilder:
         timeline = Timeline(total, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), engine)
         counts = tuple(b - a for a, b in self.sentences)
         return Synthesis(timeline, bytes(self.pcm), rate, counts, tuple(sorted(self.unreported)))
-

@@ -111,5 +111,6 @@ def build_document(script: Script, sentence: Sentence) -> SentenceDocument:
         size += len(piece)
     parts.append(_TAIL)
     marks = tuple(i for _, group in sorted(at.items()) for i in group)
-    return SentenceDocument(sentence.index, "".join(parts), tuple(zip(span_start, span_end)), marks,
-                            bool(sentence.text.strip()))
+    return SentenceDocument(
+        sentence.index, "".join(parts), tuple(zip(span_start, span_end)), marks, bool(sentence.text.strip())
+    )

@@ -9,7 +9,7 @@ from array import array
 
 from ..errors import UsageError
 
-__all__ = ["wav_bytes", "samples_to_ms"]
+__all__ = ["samples_to_ms", "wav_bytes"]
 
 
 def samples_to_ms(samples: int, sample_rate: int) -> int:

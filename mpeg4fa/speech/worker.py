@@ -55,8 +55,13 @@ class _Refused(Exception):
 
 def _engine(request: dict[str, Any], *, events: bool, ipa: bool) -> _espeak.Espeak:
     try:
-        engine = _espeak.Espeak(str(request["library"]), str(request["data"]), phoneme_events=events, ipa=ipa,
-                                seed=int(request.get("seed", 1)))
+        engine = _espeak.Espeak(
+            str(request["library"]),
+            str(request["data"]),
+            phoneme_events=events,
+            ipa=ipa,
+            seed=int(request.get("seed", 1)),
+        )
         if "voice" in request:
             engine.set_voice(str(request["voice"]))
             engine.set_prosody(int(request["rate"]), int(request["pitch"]))
@@ -65,8 +70,7 @@ def _engine(request: dict[str, Any], *, events: bool, ipa: bool) -> _espeak.Espe
     return engine
 
 
-def _synthesize(request: dict[str, Any], *, ipa: bool,
-                audio: bool) -> tuple[_espeak.Espeak, list[Any], bytes]:
+def _synthesize(request: dict[str, Any], *, ipa: bool, audio: bool) -> tuple[_espeak.Espeak, list[Any], bytes]:
     engine = _engine(request, events=True, ipa=ipa)
     try:
         events, pcm = engine.synthesize(str(request["ssml"]), audio=audio)
@@ -101,8 +105,7 @@ def _mnemonic_child(request: dict[str, Any], fd: int) -> None:
 
 def _merge(ipa_events: list[Any], mnemonic_events: list[Any]) -> list[Any]:
     if len(ipa_events) != len(mnemonic_events):
-        raise RuntimeError(f"the IPA and mnemonic passes disagree: {len(ipa_events)} != "
-                           f"{len(mnemonic_events)} events")
+        raise RuntimeError(f"the IPA and mnemonic passes disagree: {len(ipa_events)} != {len(mnemonic_events)} events")
     merged = []
     for a, b in zip(ipa_events, mnemonic_events):
         if a[:4] != b[:4] or (a[0] != _espeak.EVENT_PHONEME and a[4] != b[4]):
@@ -128,23 +131,33 @@ def _synth_job(request: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
             _, status = os.waitpid(child, 0)
     reply = marshal.loads(names) if names else {}
     if status != 0 or "events" not in reply:
-        raise RuntimeError(f"the mnemonic pass failed (wait status {status:#x}): "
-                           f"{reply.get('error', 'no reply')}")
+        raise RuntimeError(f"the mnemonic pass failed (wait status {status:#x}): {reply.get('error', 'no reply')}")
     events = _merge(events, reply["events"])
     if sys.byteorder != "little":
         from array import array  # only here: it imports collections.abc (~2 ms)
+
         samples = array("h", pcm)
         samples.byteswap()
         pcm = samples.tobytes()
-    header = {"ok": True, "version": engine.version(), "sample_rate": engine.sample_rate,
-              "samples": len(pcm) // 2, "pcm_bytes": len(pcm), "events": events}
+    header = {
+        "ok": True,
+        "version": engine.version(),
+        "sample_rate": engine.sample_rate,
+        "samples": len(pcm) // 2,
+        "pcm_bytes": len(pcm),
+        "events": events,
+    }
     return header, pcm
 
 
 def _voices_job(request: dict[str, Any]) -> dict[str, Any]:
     engine = _engine(request, events=False, ipa=False)
-    return {"ok": True, "version": engine.version(), "sample_rate": engine.sample_rate,
-            "voices": engine.list_voices(variants=bool(request.get("variants", False)))}
+    return {
+        "ok": True,
+        "version": engine.version(),
+        "sample_rate": engine.sample_rate,
+        "voices": engine.list_voices(variants=bool(request.get("variants", False))),
+    }
 
 
 def _write(header: dict[str, Any], pcm: bytes = b"") -> None:

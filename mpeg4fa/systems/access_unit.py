@@ -89,9 +89,7 @@ class AccessUnit:
                     f"whole number of {time_base} s ticks"
                 )
             values.append(int(scaled))
-        return AccessUnit(
-            self.stream, values[0], values[1], values[2], time_base, self.random_access, self.payload
-        )
+        return AccessUnit(self.stream, values[0], values[1], values[2], time_base, self.random_access, self.payload)
 
 
 def interleave(tracks: Iterable[Iterable[AccessUnit]]) -> list[AccessUnit]:

@@ -122,9 +122,7 @@ class ParseContext:
     path: tuple[str, ...] = ()
 
     def error(self, message: str, pos: int, *more: str, bit: int = 0) -> InputError:
-        return InputError(
-            message, source=self.source, bit=(self.base + pos) * 8 + bit, path=(*self.path, *more)
-        )
+        return InputError(message, source=self.source, bit=(self.base + pos) * 8 + bit, path=(*self.path, *more))
 
     def inside(self, *names: str) -> ParseContext:
         return ParseContext(self.base, self.source, (*self.path, *names))
@@ -323,9 +321,7 @@ class DecoderConfigDescriptor:
             ("avg_bitrate", 32),
         ):
             if not 0 <= getattr(self, name) < (1 << bits):
-                raise UsageError(
-                    f"DecoderConfigDescriptor.{name} {getattr(self, name)} does not fit {bits} bits"
-                )
+                raise UsageError(f"DecoderConfigDescriptor.{name} {getattr(self, name)} does not fit {bits} bits")
         body = _DECODER_CONFIG.build(
             {
                 "object_type_indication": self.object_type_indication,
@@ -504,9 +500,7 @@ class InitialObjectDescriptor:
         return descriptor_bytes(self.tag, body)
 
 
-def parse_initial_object_descriptor(
-    data: bytes, pos: int, end: int, ctx: ParseContext
-) -> InitialObjectDescriptor:
+def parse_initial_object_descriptor(data: bytes, pos: int, end: int, ctx: ParseContext) -> InitialObjectDescriptor:
     """The (MP4_)InitialObjectDescriptor at ``data[pos:end]``.
 
     Raises:

@@ -274,9 +274,7 @@ def _parse_sl_header(payload: bytes, config: SLConfigDescriptor, start_default: 
     rap = False
     seq = dts = cts = None
     if start:
-        rap = (
-            r.read_flag() if config.use_random_access_point_flag else config.has_random_access_units_only_flag
-        )
+        rap = r.read_flag() if config.use_random_access_point_flag else config.has_random_access_units_only_flag
         seq = r.read_u(config.au_seq_num_length) if config.au_seq_num_length else None
         dts_flag = cts_flag = False
         if config.use_time_stamps_flag:
@@ -327,8 +325,14 @@ class FlexMuxWriter:
         UsageError: no streams, two of one kind, a bad index, timescale or default duration.
     """
 
-    def __init__(self, out: BinaryIO, streams: Sequence[FlexMuxStream], *, flush: bool = True,
-                 user_data: Sequence[tuple[str, bytes]] = ()) -> None:
+    def __init__(
+        self,
+        out: BinaryIO,
+        streams: Sequence[FlexMuxStream],
+        *,
+        flush: bool = True,
+        user_data: Sequence[tuple[str, bytes]] = (),
+    ) -> None:
         if not streams or len(streams) > MAX_INDEX:
             raise UsageError(f"a FlexMux stream needs 1..{MAX_INDEX} streams, not {len(streams)}")
         by_kind: dict[str, FlexMuxStream] = {}
@@ -406,9 +410,7 @@ class FlexMuxWriter:
         if stream is None:
             raise UsageError(f"this FlexMux stream has no {au.stream!r} stream")
         if len(au.payload) > MAX_AU_BYTES:
-            raise UsageError(
-                f"{au.stream} access unit of {len(au.payload)} bytes is larger than {MAX_AU_BYTES}"
-            )
+            raise UsageError(f"{au.stream} access unit of {len(au.payload)} bytes is larger than {MAX_AU_BYTES}")
         unit = au.rescale(stream.time_base)
         if max(unit.dts, unit.cts) >> TIME_STAMP_LENGTH:
             raise UsageError(
@@ -454,8 +456,9 @@ class FlexMuxWriter:
             self._closed = True  # no end message: the stream must read as cut
 
 
-def write_flexmux(streams: Sequence[FlexMuxStream], access_units: Iterable[AccessUnit], *,
-                  user_data: Sequence[tuple[str, bytes]] = ()) -> bytes:
+def write_flexmux(
+    streams: Sequence[FlexMuxStream], access_units: Iterable[AccessUnit], *, user_data: Sequence[tuple[str, bytes]] = ()
+) -> bytes:
     """A whole FlexMux stream in memory; ``access_units`` in decoding order (see :func:`interleave`).
 
     Raises:
@@ -600,8 +603,7 @@ class _Demuxer:
         if header.start:
             if current is not None:
                 raise self.error(
-                    f"a new access unit starts on index {index} before the one started at byte "
-                    f"{current.offset} ended",
+                    f"a new access unit starts on index {index} before the one started at byte {current.offset} ended",
                     at,
                     where,
                     "SL_PacketHeader",
@@ -631,8 +633,9 @@ class _Demuxer:
             if len(message) == 6 and message[0] == _MSG_DURATION:
                 # The one message that comes with access units, read by hand: construct's parse contexts
                 # are reference cycles, which a long stream would pile up until a full garbage collection.
-                parsed = cs.Container(type=_MSG_DURATION, body=cs.Container(
-                    index=message[1], duration=int.from_bytes(message[2:], "big")))
+                parsed = cs.Container(
+                    type=_MSG_DURATION, body=cs.Container(index=message[1], duration=int.from_bytes(message[2:], "big"))
+                )
             else:
                 parsed = _CONTROL.parse(message)
         except cs.ConstructError as e:
@@ -675,24 +678,18 @@ class _Demuxer:
             return False, None
         if kind == _MSG_STREAM:
             if self.header_sent:
-                raise self.error(
-                    "a stream message after the stream header was complete", at, where, "control"
-                )
+                raise self.error("a stream message after the stream header was complete", at, where, "control")
             self._declare(parsed.body.index, message, at, where)
             if len(self.streams) == self.expected_streams:
                 self.header_sent = True
                 return False, FlexMuxHeader(tuple(self.streams.values()), self.source, tuple(self.user_data))
             return False, None
         if not self.header_sent:
-            raise self.error(
-                f"message type {kind} before the stream header was complete", at, where, "control"
-            )
+            raise self.error(f"message type {kind} before the stream header was complete", at, where, "control")
         if kind == _MSG_DURATION:
             index = parsed.body.index
             if index not in self.streams:
-                raise self.error(
-                    f"duration message for unknown FlexMux index {index}", at + 1, where, "control"
-                )
+                raise self.error(f"duration message for unknown FlexMux index {index}", at + 1, where, "control")
             self.durations[index] = parsed.body.duration
             return False, None
         return True, None  # _MSG_END
@@ -708,13 +705,9 @@ class _Demuxer:
         ctx = ParseContext(at, self.source, ("flexmux", where, "control"))
         es, end = parse_es_descriptor(message, 2, len(message), ctx)
         if end != len(message):
-            raise self.error(
-                f"{len(message) - end} byte(s) after the ES_Descriptor", at + end, where, "control"
-            )
+            raise self.error(f"{len(message) - end} byte(s) after the ES_Descriptor", at + end, where, "control")
         config = es.decoder_config
-        kind, why = stream_kind(
-            config.object_type_indication, config.stream_type, config.decoder_specific_info
-        )
+        kind, why = stream_kind(config.object_type_indication, config.stream_type, config.decoder_specific_info)
         if kind is None:
             raise self.error(
                 f"stream on index {index} is neither TTSI nor FBA: {why}",
@@ -724,9 +717,7 @@ class _Demuxer:
                 cls=UnsupportedError,
             )
         if any(s.kind == kind for s in self.streams.values()):
-            raise self.error(
-                f"a second {kind} stream (index {index})", at + 2, where, "control", cls=UnsupportedError
-            )
+            raise self.error(f"a second {kind} stream (index {index})", at + 2, where, "control", cls=UnsupportedError)
         sl = es.sl_config
         if (
             sl.predefined != 0
@@ -736,8 +727,7 @@ class _Demuxer:
             or sl.use_access_unit_start_flag != sl.use_access_unit_end_flag
         ):
             raise self.error(
-                f"stream on index {index}: its SLConfigDescriptor has no usable time stamps or "
-                "access unit boundaries",
+                f"stream on index {index}: its SLConfigDescriptor has no usable time stamps or access unit boundaries",
                 at + 2,
                 where,
                 "control",
@@ -767,9 +757,7 @@ class _Demuxer:
         at = unit.offset
         config = self.configs[stream.index]
         if header.cts is None and header.dts is None:
-            raise self.error(
-                f"access unit on index {stream.index} has no time stamp", at, where, "SL_PacketHeader"
-            )
+            raise self.error(f"access unit on index {stream.index} has no time stamp", at, where, "SL_PacketHeader")
         cts = header.cts if header.cts is not None else header.dts
         dts = header.dts if header.dts is not None else cts
         assert dts is not None and cts is not None
@@ -777,8 +765,7 @@ class _Demuxer:
             expected = self.next_seq.get(stream.index, header.au_seq)
             if header.au_seq != expected:
                 raise self.error(
-                    f"access unit sequence number {header.au_seq} on index {stream.index}, expected "
-                    f"{expected}",
+                    f"access unit sequence number {header.au_seq} on index {stream.index}, expected {expected}",
                     at,
                     where,
                     "SL_PacketHeader",

@@ -268,9 +268,7 @@ def _plan(spec: TrackSpec, used_ids: set[int]) -> _Plan:
         spec.decoder_specific_info,
     )
     if kind != spec.kind:
-        raise UsageError(
-            f"{name} track {spec.track_id}: decoder_specific_info does not describe {name}: {why}"
-        )
+        raise UsageError(f"{name} track {spec.track_id}: decoder_specific_info does not describe {name}: {why}")
     units = list(spec.access_units)
     timescale = spec.timescale
     if timescale is None:
@@ -339,9 +337,7 @@ def _sample_entry(plan: _Plan) -> bytes:
     spec = plan.spec
     buffer_size, max_rate, avg_rate = _bitrates(plan)
     oti, stream_type = (
-        (OTI_MPEG4_AUDIO, STREAM_TYPE_AUDIO)
-        if spec.kind == "ttsi"
-        else (OTI_MPEG4_VISUAL, STREAM_TYPE_VISUAL)
+        (OTI_MPEG4_AUDIO, STREAM_TYPE_AUDIO) if spec.kind == "ttsi" else (OTI_MPEG4_VISUAL, STREAM_TYPE_VISUAL)
     )
     es = ESDescriptor(
         0,
@@ -408,9 +404,7 @@ def _version_for(*values: int) -> int:
 
 def _stbl(plan: _Plan, base: int, co64: bool) -> bytes:
     units = plan.units
-    stsd = _box(
-        b"stsd", bx.STSD_HEAD.build({"version": 0, "flags": 0, "entry_count": 1}), _sample_entry(plan)
-    )
+    stsd = _box(b"stsd", bx.STSD_HEAD.build({"version": 0, "flags": 0, "entry_count": 1}), _sample_entry(plan))
     deltas = _runs(au.duration for au in units)
     stts = _box(
         b"stts",
@@ -444,9 +438,7 @@ def _stbl(plan: _Plan, base: int, co64: bool) -> bytes:
         )
     if not all(au.random_access for au in units):  # no stss = every sample is a sync sample
         sync = [i + 1 for i, au in enumerate(units) if au.random_access]
-        parts.append(
-            _box(b"stss", bx.STSS.build({"version": 0, "flags": 0, "entry_count": len(sync), "table": sync}))
-        )
+        parts.append(_box(b"stss", bx.STSS.build({"version": 0, "flags": 0, "entry_count": len(sync), "table": sync})))
     stsc_rows: list[int] = []
     previous = None
     for number, (_, count) in enumerate(plan.chunks, 1):
@@ -465,9 +457,7 @@ def _stbl(plan: _Plan, base: int, co64: bool) -> bytes:
             {"version": 0, "flags": 0, "sample_size": sizes[0], "sample_count": len(sizes), "entries": None}
         )
     else:
-        stsz = bx.STSZ.build(
-            {"version": 0, "flags": 0, "sample_size": 0, "sample_count": len(sizes), "entries": sizes}
-        )
+        stsz = bx.STSZ.build({"version": 0, "flags": 0, "sample_size": 0, "sample_count": len(sizes), "entries": sizes})
     parts.append(_box(b"stsz", stsz))
     absolute = [base + off for off in plan.chunk_offsets]
     table_type, table = (b"co64", bx.CO64) if co64 else (b"stco", bx.STCO)
@@ -537,9 +527,7 @@ def _trak(plan: _Plan, base: int, co64: bool) -> bytes:
     if spec.kind == "ttsi":
         media_header = _box(b"smhd", bx.SMHD.build({"version": 0, "flags": 0, "balance": 0, "reserved": 0}))
     else:
-        media_header = _box(
-            b"vmhd", bx.VMHD.build({"version": 0, "flags": 1, "graphicsmode": 0, "opcolor": [0, 0, 0]})
-        )
+        media_header = _box(b"vmhd", bx.VMHD.build({"version": 0, "flags": 1, "graphicsmode": 0, "opcolor": [0, 0, 0]}))
     dinf = _box(
         b"dinf",
         _box(
@@ -589,9 +577,7 @@ def _moov(plans: list[_Plan], base: int, co64: bool, user_data: Sequence[tuple[s
     )
     audio = next((_profile_level(p.spec) for p in plans if p.spec.kind == "ttsi"), 0xFF)  # 0xFF: none needed
     visual = next((_profile_level(p.spec) for p in plans if p.spec.kind == "fba"), 0xFF)
-    iod = InitialObjectDescriptor(
-        1, 0xFF, 0xFF, audio, visual, 0xFF, es_id_incs=tuple(p.spec.track_id for p in plans)
-    )
+    iod = InitialObjectDescriptor(1, 0xFF, 0xFF, audio, visual, 0xFF, es_id_incs=tuple(p.spec.track_id for p in plans))
     iods = _box(b"iods", bx.FULL_BOX.build({"version": 0, "flags": 0}), iod.to_bytes())
     udta = [_box(b"udta", *(_box(key.encode("latin-1"), value) for key, value in user_data))] if user_data else []
     return _box(b"moov", mvhd, iods, *(_trak(p, base, co64) for p in plans), *udta)
@@ -600,9 +586,7 @@ def _moov(plans: list[_Plan], base: int, co64: bool, user_data: Sequence[tuple[s
 def _layout(plans: list[_Plan]) -> list[bytes]:
     """Fill each plan's chunks and relative chunk offsets; return the mdat payload pieces in file order."""
     # The order of interleave(): by exact decoding time, then stream name (then track, then sample).
-    order = sorted(
-        (au.dts_seconds, p.spec.kind, t, i) for t, p in enumerate(plans) for i, au in enumerate(p.units)
-    )
+    order = sorted((au.dts_seconds, p.spec.kind, t, i) for t, p in enumerate(plans) for i, au in enumerate(p.units))
     pieces: list[bytes] = []
     position = 0
     last_track = -1
@@ -620,8 +604,9 @@ def _layout(plans: list[_Plan]) -> list[bytes]:
     return pieces
 
 
-def write_mp4(tracks: Sequence[TrackSpec], *, force_co64: bool = False,
-              user_data: Sequence[tuple[str, bytes]] = ()) -> bytes:
+def write_mp4(
+    tracks: Sequence[TrackSpec], *, force_co64: bool = False, user_data: Sequence[tuple[str, bytes]] = ()
+) -> bytes:
     """An MP4 file holding ``tracks`` (written in track_id order), deterministic to the byte.
 
     Args:
@@ -652,9 +637,7 @@ def write_mp4(tracks: Sequence[TrackSpec], *, force_co64: bool = False,
     )
     ftyp = _box(
         b"ftyp",
-        bx.FTYP.build(
-            {"major_brand": MAJOR_BRAND, "minor_version": 0, "compatible_brands": list(COMPATIBLE_BRANDS)}
-        ),
+        bx.FTYP.build({"major_brand": MAJOR_BRAND, "minor_version": 0, "compatible_brands": list(COMPATIBLE_BRANDS)}),
     )
     # The moov size depends only on stco-vs-co64, so: size it, choose, then build it with real offsets.
     co64 = force_co64
@@ -740,9 +723,7 @@ class _Reader:
             if kind == "uuid":
                 header += 16
             if size < header:
-                raise self.error(
-                    f"box '{kind}' declares {size} bytes, less than its {header}-byte header", pos, here
-                )
+                raise self.error(f"box '{kind}' declares {size} bytes, less than its {header}-byte header", pos, here)
             if size > end - pos:
                 where = "the file" if not path else f"'{path[-1]}'"
                 raise self.error(
@@ -784,13 +765,9 @@ class _Reader:
             return struct.parse_stream(stream), begin + stream.tell()
         except cs.ConstructError as e:
             detail = str(e).splitlines()[-1].strip() if str(e) else type(e).__name__
-            raise self.error(
-                f"malformed '{box.type}' box: {detail}", begin + stream.tell(), box.path
-            ) from None
+            raise self.error(f"malformed '{box.type}' box: {detail}", begin + stream.tell(), box.path) from None
 
-    def table(
-        self, struct: cs.Construct, box: _Box, per_entry: int, entry_bytes: int
-    ) -> tuple[int, list[int]]:
+    def table(self, struct: cs.Construct, box: _Box, per_entry: int, entry_bytes: int) -> tuple[int, list[int]]:
         """(version, flat values) of a FullBox table, its entry_count checked against the box first."""
         head, _ = self.parse(bx.TABLE_HEAD, box)
         room = box.end - box.body - 8
@@ -867,7 +844,7 @@ def read_mp4(data: bytes, source: str | None = None, *, require: Iterable[Stream
             children = r.children(udta.body, udta.end, udta.path)
         except InputError:
             children = []
-        user_data = [(child.type, r.data[child.body: child.end]) for child in children]
+        user_data = [(child.type, r.data[child.body : child.end]) for child in children]
     result = Mp4File(
         user_data=tuple(user_data),
         major_brand=_fourcc(ftyp.major_brand),
@@ -931,9 +908,7 @@ def _read_trak(r: _Reader, trak: _Box, mdats: list[tuple[int, int]]) -> Mp4Track
     es: ESDescriptor | None = None
     if pos >= 0:
         if pos > entry.end:
-            raise r.error(
-                f"sample entry '{entry.type}' is shorter than its fixed fields", entry.offset, entry.path
-            )
+            raise r.error(f"sample entry '{entry.type}' is shorter than its fixed fields", entry.offset, entry.path)
         esds = r.one(r.children(pos, entry.end, entry.path), "esds", entry, required=False)
         if esds is not None:
             _, start = r.parse(bx.FULL_BOX, esds)
@@ -941,9 +916,7 @@ def _read_trak(r: _Reader, trak: _Box, mdats: list[tuple[int, int]]) -> Mp4Track
 
     units = _read_samples(r, stbl, stbl_kids, mdats, len(entries))
     if es is None:
-        return IgnoredTrack(
-            tkhd.track_id, handler, entry.type, f"sample entry '{entry.type}' without an esds"
-        )
+        return IgnoredTrack(tkhd.track_id, handler, entry.type, f"sample entry '{entry.type}' without an esds")
     config = es.decoder_config
     kind, why = stream_kind(config.object_type_indication, config.stream_type, config.decoder_specific_info)
     if kind is None:
@@ -996,8 +969,7 @@ def _read_samples(
     else:
         if count * head.sample_size > len(data):
             raise r.error(
-                f"stsz declares {count} samples of {head.sample_size} bytes, more than the "
-                f"{len(data)}-byte file holds",
+                f"stsz declares {count} samples of {head.sample_size} bytes, more than the {len(data)}-byte file holds",
                 stsz.body + 4,
                 stsz.path,
             )
@@ -1049,9 +1021,7 @@ def _read_samples(
         raise r.error("expected exactly one of 'stco' and 'co64'", stbl.offset, stbl.path)
     chunk_box = stco if stco is not None else co64
     assert chunk_box is not None
-    _, chunk_offsets = r.table(
-        bx.STCO if stco is not None else bx.CO64, chunk_box, 1, 4 if stco is not None else 8
-    )
+    _, chunk_offsets = r.table(bx.STCO if stco is not None else bx.CO64, chunk_box, 1, 4 if stco is not None else 8)
 
     stsc = r.need(kids, "stsc", stbl)
     _, flat = r.table(bx.STSC, stsc, 3, 12)

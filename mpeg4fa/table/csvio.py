@@ -92,9 +92,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
     rows: list[list[int]] = []
 
     def error(message: str, line_no: int, column: int, line: str) -> InputError:
-        return InputError(
-            message, source=source, line=line_no, column=column, excerpt=line.replace("\t", " ")
-        )
+        return InputError(message, source=source, line=line_no, column=column, excerpt=line.replace("\t", " "))
 
     for line_no, raw in enumerate(text.split("\n"), 1):
         line = raw.removesuffix("\r")

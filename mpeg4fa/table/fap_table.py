@@ -9,9 +9,10 @@ exactly when their fps, masks and values are equal.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Iterable, Iterator, Mapping, Sequence, overload
+from typing import overload
 
 import numpy as np
 import numpy.typing as npt
@@ -20,17 +21,17 @@ from ..errors import UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, HIGH_LEVEL_FIELDS, NUM_FAPS, VISEME_FIELDS
 
 __all__ = [
-    "FapTable",
-    "FapFrame",
-    "FapValue",
     "FIELD_NAMES",
-    "NUM_FIELDS",
     "MAX_FRAMES",
-    "field_slice",
-    "field_fap",
-    "parse_fps",
-    "format_fps",
+    "NUM_FIELDS",
+    "FapFrame",
+    "FapTable",
+    "FapValue",
     "check_field_value",
+    "field_fap",
+    "field_slice",
+    "format_fps",
+    "parse_fps",
 ]
 
 NUM_FIELDS = 4 + 6 + (NUM_FAPS - 2)
@@ -77,7 +78,7 @@ _NTSC_BASES = (24, 30, 48, 60, 120)
 _FPS_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
 
 
-def parse_fps(text: str | int | float | Fraction) -> Fraction:
+def parse_fps(text: str | float | Fraction) -> Fraction:
     """An exact frame rate from ``25``, ``"30000/1001"``, ``"29.97"`` or a Fraction.
 
     Decimals within 0.005 of an NTSC rate n*1000/1001 (n = 24, 30, 48, 60, 120) are taken as that rate,
@@ -274,11 +275,11 @@ class FapTable:
             return FapTable(self._fps, self._mask[key], self._values[key])
         return self.frame(key)
 
-    def slice_time(self, start: Fraction | int | float, end: Fraction | int | float | None = None) -> FapTable:
+    def slice_time(self, start: Fraction | float, end: Fraction | float | None = None) -> FapTable:
         """The frames k with start <= k / fps < end (seconds); the result starts again at frame 0."""
         first = _ceil(Fraction(start) * self._fps)
         last = self.num_frames if end is None else _ceil(Fraction(end) * self._fps)
-        return self[max(first, 0): max(min(last, self.num_frames), 0)]
+        return self[max(first, 0) : max(min(last, self.num_frames), 0)]
 
     def used_faps(self) -> tuple[int, ...]:
         """The FAP numbers present in at least one frame."""

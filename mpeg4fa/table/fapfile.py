@@ -16,6 +16,7 @@ file is reported in :attr:`LoadedTable.notes`.
 
 from __future__ import annotations
 
+import itertools
 import re
 from array import array
 from fractions import Fraction
@@ -161,9 +162,7 @@ class _Reader:
         self.rounded = 0
         self.first_rounded: tuple[str, int] | None = None
 
-    def error(
-        self, message: str, line: int, column: int, text: str | None, hint: str | None = None
-    ) -> InputError:
+    def error(self, message: str, line: int, column: int, text: str | None, hint: str | None = None) -> InputError:
         excerpt = None if text is None else text.replace("\t", " ")
         return InputError(message, source=self.source, line=line, column=column, excerpt=excerpt, hint=hint)
 
@@ -212,8 +211,7 @@ class _Reader:
             self.comment_fps = parse_fps(match.group(1))
         except UsageError:
             raise self.error(
-                f"expected an exact frame rate such as 30000/1001 in the '# fps=' comment, "
-                f"found {match.group(1)!r}",
+                f"expected an exact frame rate such as 30000/1001 in the '# fps=' comment, found {match.group(1)!r}",
                 line_no,
                 column,
                 line,
@@ -236,15 +234,11 @@ class _Reader:
             raise self.error(f"{expected}, found 2 tokens", line_no, tokens[0][0], line)
         column, version = tokens[0]
         if _decimal(version) is None:
-            raise self.error(
-                f"expected a version number such as 2.1, found {version!r}", line_no, column, line
-            )
+            raise self.error(f"expected a version number such as 2.1, found {version!r}", line_no, column, line)
         column, frames = tokens[-1]
         count = _decimal(frames)
         if count is None or count < 0 or count.denominator != 1:
-            raise self.error(
-                f"expected the number of frames (an integer), found {frames!r}", line_no, column, line
-            )
+            raise self.error(f"expected the number of frames (an integer), found {frames!r}", line_no, column, line)
         self.header_frames = int(count)
         self.header_fps = tokens[-2]
         self.header_fps_line = (line_no, line)
@@ -283,9 +277,7 @@ class _Reader:
             self.fps = comment
             # Quiet when the header is the comment's rate rounded to 3 decimals, as the writer puts it.
             if comment != _try_fps(text) and raw != Fraction(_decimal_fps(comment)):
-                self.notes.append(
-                    f"frame rate {format_fps(comment)} from the '# fps=' comment (header says {text})"
-                )
+                self.notes.append(f"frame rate {format_fps(comment)} from the '# fps=' comment (header says {text})")
             return
         try:
             self.fps = parse_fps(text)
@@ -295,8 +287,7 @@ class _Reader:
             ) from None
         if comment is not None:
             self.notes.append(
-                f"'# fps={format_fps(comment)}' comment disagrees with the header frame rate {text}: "
-                "header used"
+                f"'# fps={format_fps(comment)}' comment disagrees with the header frame rate {text}: header used"
             )
         if raw is not None and raw != self.fps:
             self.notes.append(f"frame rate {text} taken as {format_fps(self.fps)}")
@@ -315,9 +306,7 @@ class _Reader:
         joined = "".join(tokens)
         if len(joined) != count or joined.strip("01"):
             bad = next(i for i, text in enumerate(tokens) if text not in ("0", "1"))
-            raise self.error(
-                f"expected a mask flag 0 or 1, found {tokens[bad]!r}", line_no, _column(line, bad), line
-            )
+            raise self.error(f"expected a mask flag 0 or 1, found {tokens[bad]!r}", line_no, _column(line, bad), line)
         flags = joined.encode("ascii").translate(_FLAG_BYTES)
         if count == 69:
             if flags[68]:
@@ -394,15 +383,11 @@ class _Reader:
 
     def record(self, flags: bytes, tokens: list[str], line_no: int, line: str) -> None:
         if len(self.numbers) >= MAX_FRAMES:
-            raise self.error(
-                f"expected at most {MAX_FRAMES} frames, found more", line_no, _column(line, 0), line
-            )
+            raise self.error(f"expected at most {MAX_FRAMES} frames, found more", line_no, _column(line, 0), line)
         text = tokens[0]
         number = _number(text)
         if number is None or number < 0:
-            raise self.error(
-                f"expected a frame number (0 or more), found {text!r}", line_no, _column(line, 0), line
-            )
+            raise self.error(f"expected a frame number (0 or more), found {text!r}", line_no, _column(line, 0), line)
         key = (flags, len(tokens) - 1)
         plan = self.plans.get(key)
         if plan is None:
@@ -447,14 +432,12 @@ class _Reader:
                 self.notes.append("frame numbers are 1-based")
             elif len(numbers) >= 2 and numbers[-1] > Fraction(3, 2) * len(numbers):
                 step = Fraction(1000) / fps
-                steps = sorted(Fraction(b - a) for a, b in zip(numbers, numbers[1:]))
+                steps = sorted(Fraction(b - a) for a, b in itertools.pairwise(numbers))
                 middle = len(steps) // 2
                 median = steps[middle] if len(steps) % 2 else (steps[middle - 1] + steps[middle]) / 2
                 if abs(median - step) <= step / 4:
                     mode = "ms"
-                    self.notes.append(
-                        "frame numbers are millisecond timestamps: frame = round(ms * fps / 1000)"
-                    )
+                    self.notes.append("frame numbers are millisecond timestamps: frame = round(ms * fps / 1000)")
         indices: list[int] = []
         for i, number in enumerate(numbers):
             line_no, text, line = self.number_at[i]
@@ -462,8 +445,7 @@ class _Reader:
                 index = _round_half_away(number * fps / 1000)
                 if indices and index <= indices[-1]:
                     raise self.error(
-                        f"expected a timestamp on a new frame, found {text} ms on frame {index} "
-                        "like the one before",
+                        f"expected a timestamp on a new frame, found {text} ms on frame {index} like the one before",
                         line_no,
                         _column(line, 0),
                         line,
@@ -519,20 +501,15 @@ class _Reader:
             rec_mask = np.frombuffer(bytes(self.masks), dtype=np.uint8).reshape(count, NUM_FAPS).astype(bool)
             rec_values = np.frombuffer(self.values.tobytes(), dtype=np.intc).reshape(count, NUM_FIELDS)
             # Each grid row takes the last record at or before it: frames missing from the file hold.
-            owner = (
-                np.searchsorted(np.array(indices, dtype=np.int64), np.arange(first, total), side="right") - 1
-            )
+            owner = np.searchsorted(np.array(indices, dtype=np.int64), np.arange(first, total), side="right") - 1
             mask[first:] = rec_mask[owner]
             values[first:] = rec_values[owner]
             if first:
-                self.notes.append(
-                    f"the first frame number is frame {first}: frames 0..{first - 1} have no FAPs"
-                )
+                self.notes.append(f"the first frame number is frame {first}: frames 0..{first - 1} have no FAPs")
             filled = total - first - count
             if filled:
                 self.notes.append(
-                    f"frame numbers jump: {_plural(filled, 'missing frame')} filled by holding "
-                    "the previous frame"
+                    f"frame numbers jump: {_plural(filled, 'missing frame')} filled by holding the previous frame"
                 )
         if self.header_frames is not None and self.header_frames != total:
             self.notes.append(f"header says {_plural(self.header_frames, 'frame')}, file has {total}")
@@ -577,7 +554,5 @@ def read_fap_text(
         UsageError: bad arguments.
     """
     if frame_numbers not in FRAME_NUMBER_MODES:
-        raise UsageError(
-            f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}"
-        )
+        raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
     return _Reader(text, source, parse_fps(default_fps), frame_numbers).run()

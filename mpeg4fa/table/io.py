@@ -22,14 +22,14 @@ from ..fileio import display_name, read_input_bytes, write_output_bytes
 from .fap_table import FapTable
 
 __all__ = [
-    "LoadedTable",
     "FORMATS",
+    "LoadedTable",
+    "decode_text",
     "format_for",
     "read_table",
     "read_table_bytes",
-    "write_table",
     "table_to_bytes",
-    "decode_text",
+    "write_table",
 ]
 
 FORMATS: tuple[str, ...] = ("fap", "csv", "json", "npz")
@@ -113,9 +113,7 @@ def read_table_bytes(
     """
     fmt = format_for("-", format)
     if frame_numbers not in FRAME_NUMBER_MODES:
-        raise UsageError(
-            f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}"
-        )
+        raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
     if frame_numbers != "auto" and fmt != "fap":
         raise UsageError("frame_numbers applies to .fap input only")
     # Imported here because the format modules import LoadedTable from this module.
@@ -169,9 +167,7 @@ def read_table(
     """Read a table from ``path`` (``-`` = stdin, then ``format`` is required)."""
     fmt = format_for(path, format)
     data = read_input_bytes(path)
-    return read_table_bytes(
-        data, fmt, display_name(path), default_fps=default_fps, frame_numbers=frame_numbers
-    )
+    return read_table_bytes(data, fmt, display_name(path), default_fps=default_fps, frame_numbers=frame_numbers)
 
 
 def write_table(

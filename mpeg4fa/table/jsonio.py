@@ -30,7 +30,7 @@ from ..face.tables import EXPRESSION_FIELDS, FAPS, NUM_FAPS, VISEME_FIELDS
 from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_slice, format_fps, parse_fps
 from .io import FpsLike, LoadedTable
 
-__all__ = ["read_json_text", "write_json_text", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "read_json_text", "write_json_text"]
 
 FORMAT_NAME = "mpeg4fa-fap-table"
 FORMAT_VERSION = 1
@@ -121,9 +121,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
     except (ValueError, RecursionError) as e:  # too many digits, too deeply nested
         raise fail("", f"expected JSON the reader can hold: {e}") from None
     if not isinstance(doc, dict):
-        raise fail(
-            "", f'expected an object {{"format": {json.dumps(FORMAT_NAME)}, ...}}, found {_shown(doc)}'
-        )
+        raise fail("", f'expected an object {{"format": {json.dumps(FORMAT_NAME)}, ...}}, found {_shown(doc)}')
     for key in doc:
         if key not in _TOP_KEYS:
             raise fail("", f"expected only the keys {', '.join(_TOP_KEYS)}, found {key!r}")
@@ -142,9 +140,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
         try:
             fps = parse_fps(raw)
         except (UsageError, OverflowError, ValueError) as e:  # float('inf') cannot become a Fraction
-            raise fail(
-                "fps", f'expected a frame rate such as "30000/1001" or 25, found {_shown(raw)} ({e})'
-            ) from None
+            raise fail("fps", f'expected a frame rate such as "30000/1001" or 25, found {_shown(raw)} ({e})') from None
     else:
         fps = parse_fps(default_fps)
         notes.append(f"no fps key: frame rate {format_fps(fps)} assumed")
@@ -171,14 +167,10 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
             if number in _SUBFIELDS:
                 names = _SUBFIELDS[number]
                 if not isinstance(value, dict):
-                    raise fail(
-                        path, f"expected an object with the fields {', '.join(names)}, found {_shown(value)}"
-                    )
+                    raise fail(path, f"expected an object with the fields {', '.join(names)}, found {_shown(value)}")
                 for sub in value:
                     if sub not in names:
-                        raise fail(
-                            path, f"expected only the fields {', '.join(names)}, found {json.dumps(sub)}"
-                        )
+                        raise fail(path, f"expected only the fields {', '.join(names)}, found {json.dumps(sub)}")
                 items = []
                 for sub in names:
                     if sub not in value:

@@ -106,9 +106,7 @@ def _read_member(
         size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
         header_end = f.tell()
         if info.file_size != header_end + size:
-            raise fail(
-                member, f"expected {header_end + size} bytes for shape {shape}, found {info.file_size}"
-            )
+            raise fail(member, f"expected {header_end + size} bytes for shape {shape}, found {info.file_size}")
         data = f.read(size + 1)  # reading to the end also makes zipfile check the CRC
         if len(data) != size:
             raise fail(member, f"expected {size} bytes of data, found {len(data)}")

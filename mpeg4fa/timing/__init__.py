@@ -16,6 +16,16 @@ from .timeline import (
 )
 
 __all__ = [
-    "MAX_DURATION_MS", "MAX_EVENTS", "TIMELINE_FORMAT", "TIMELINE_VERSION", "BookmarkTiming", "PhonemeTiming",
-    "SentenceTiming", "Timeline", "WordTiming", "read_timeline", "timeline_from_json", "timeline_to_json",
+    "MAX_DURATION_MS",
+    "MAX_EVENTS",
+    "TIMELINE_FORMAT",
+    "TIMELINE_VERSION",
+    "BookmarkTiming",
+    "PhonemeTiming",
+    "SentenceTiming",
+    "Timeline",
+    "WordTiming",
+    "read_timeline",
+    "timeline_from_json",
+    "timeline_to_json",
 ]

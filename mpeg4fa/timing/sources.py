@@ -24,7 +24,7 @@ from ..speech import (
 )
 from .timeline import Timeline, read_timeline
 
-__all__ = ["TimingSource", "EspeakSource", "ProsodySource", "TimelineFileSource", "check_bookmarks"]
+__all__ = ["EspeakSource", "ProsodySource", "TimelineFileSource", "TimingSource", "check_bookmarks"]
 
 
 @runtime_checkable
@@ -44,8 +44,15 @@ class TimingSource(Protocol):
 class EspeakSource:
     """espeak-ng: the timeline, and with :meth:`synthesize` the audio on the same sample clock."""
 
-    def __init__(self, *, voice: str = DEFAULT_VOICE, rate: int = DEFAULT_RATE, pitch: int = DEFAULT_PITCH,
-                 timeout_s: float = DEFAULT_TIMEOUT_S, progress: Progress | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        voice: str = DEFAULT_VOICE,
+        rate: int = DEFAULT_RATE,
+        pitch: int = DEFAULT_PITCH,
+        timeout_s: float = DEFAULT_TIMEOUT_S,
+        progress: Progress | None = None,
+    ) -> None:
         self.voice = voice
         self.rate = rate
         self.pitch = pitch
@@ -53,8 +60,9 @@ class EspeakSource:
         self.progress = progress
 
     def synthesize(self, script: Script) -> Synthesis:
-        return synthesize(script, voice=self.voice, rate=self.rate, pitch=self.pitch,
-                          timeout_s=self.timeout_s, progress=self.progress)
+        return synthesize(
+            script, voice=self.voice, rate=self.rate, pitch=self.pitch, timeout_s=self.timeout_s, progress=self.progress
+        )
 
     def timeline(self, script: Script) -> Timeline:
         return self.synthesize(script).timeline
@@ -69,8 +77,11 @@ class ProsodySource:
 
     def timeline(self, script: Script) -> Timeline:
         if self.transmitted is None:
-            raise InputError("the TTSI stream carries no prosody (Prosody_Enable = 0 or no durations): "
-                             "a speech engine must speak the text", source=self.source)
+            raise InputError(
+                "the TTSI stream carries no prosody (Prosody_Enable = 0 or no durations): "
+                "a speech engine must speak the text",
+                source=self.source,
+            )
         check_bookmarks(script, self.transmitted, self.source)
         return self.transmitted
 

@@ -9,25 +9,26 @@ version 1) is written by ``mpeg4fa speak`` and read by ``mpeg4fa animate --timin
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from ..errors import InputError
 from ..fileio import display_name, read_input_bytes
 
 __all__ = [
-    "PhonemeTiming",
-    "WordTiming",
-    "BookmarkTiming",
-    "SentenceTiming",
-    "Timeline",
-    "TIMELINE_FORMAT",
-    "TIMELINE_VERSION",
     "MAX_DURATION_MS",
     "MAX_EVENTS",
+    "TIMELINE_FORMAT",
+    "TIMELINE_VERSION",
+    "BookmarkTiming",
+    "PhonemeTiming",
+    "SentenceTiming",
+    "Timeline",
+    "WordTiming",
+    "read_timeline",
     "timeline_from_json",
     "timeline_to_json",
-    "read_timeline",
 ]
 
 TIMELINE_FORMAT = "mpeg4fa-timing"
@@ -113,16 +114,25 @@ def timeline_to_json(timeline: Timeline) -> str:
     head = {"format": TIMELINE_FORMAT, "version": TIMELINE_VERSION, "duration_ms": timeline.duration_ms}
     parts = [" " + dump(head)[1:-1]]
     parts.append(f' "engine": {dump(dict(timeline.engine))}')
-    parts.append(block("phonemes", [
-        {"symbol": p.symbol, "start_ms": p.start_ms, "duration_ms": p.duration_ms,
-         **({"mnemonic": p.mnemonic} if p.mnemonic is not None else {})}
-        for p in timeline.phonemes
-    ]))
-    parts.append(block("words", [{"text": w.text, "start_ms": w.start_ms, "end_ms": w.end_ms}
-                                 for w in timeline.words]))
+    parts.append(
+        block(
+            "phonemes",
+            [
+                {
+                    "symbol": p.symbol,
+                    "start_ms": p.start_ms,
+                    "duration_ms": p.duration_ms,
+                    **({"mnemonic": p.mnemonic} if p.mnemonic is not None else {}),
+                }
+                for p in timeline.phonemes
+            ],
+        )
+    )
+    parts.append(block("words", [{"text": w.text, "start_ms": w.start_ms, "end_ms": w.end_ms} for w in timeline.words]))
     parts.append(block("bookmarks", [{"index": b.index, "time_ms": b.time_ms} for b in timeline.bookmarks]))
-    parts.append(block("sentences", [{"index": s.index, "start_ms": s.start_ms, "end_ms": s.end_ms}
-                                     for s in timeline.sentences]))
+    parts.append(
+        block("sentences", [{"index": s.index, "start_ms": s.start_ms, "end_ms": s.end_ms} for s in timeline.sentences])
+    )
     return "{\n" + ",\n".join(parts) + "\n}\n"
 
 
@@ -206,10 +216,14 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
         if start + dur > duration:
             raise r.fail(path, f"ends at {start + dur} ms, after duration_ms {duration}")
         mnemonic = row.get("mnemonic")
-        phonemes.append(PhonemeTiming(
-            r.str(need(row, path, "symbol"), path + ".symbol"), start, dur,
-            None if mnemonic is None else r.str(mnemonic, path + ".mnemonic"),
-        ))
+        phonemes.append(
+            PhonemeTiming(
+                r.str(need(row, path, "symbol"), path + ".symbol"),
+                start,
+                dur,
+                None if mnemonic is None else r.str(mnemonic, path + ".mnemonic"),
+            )
+        )
         last = start
     words = []
     for path, row in items("words"):
@@ -229,10 +243,13 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
     sentences = []
     for path, row in items("sentences"):
         start = r.int(need(row, path, "start_ms"), path + ".start_ms", 0, duration)
-        sentences.append(SentenceTiming(
-            r.int(need(row, path, "index"), path + ".index", 0, MAX_EVENTS), start,
-            r.int(need(row, path, "end_ms"), path + ".end_ms", start, duration),
-        ))
+        sentences.append(
+            SentenceTiming(
+                r.int(need(row, path, "index"), path + ".index", 0, MAX_EVENTS),
+                start,
+                r.int(need(row, path, "end_ms"), path + ".end_ms", start, duration),
+            )
+        )
     return Timeline(duration, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), engine)
 
 

@@ -9,6 +9,7 @@ not what the FAP path decodes.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,7 +68,7 @@ def container_kind(data: bytes) -> str | None:
 
 
 def _check_order(units: tuple[AccessUnit, ...], what: str, source: str) -> None:
-    for a, b in zip(units, units[1:]):
+    for a, b in itertools.pairwise(units):
         if b.dts < a.dts:
             raise InputError(f"{what} access units out of order: dts {b.dts} after {a.dts}", source=source)
 
@@ -85,17 +86,24 @@ def demux(data: bytes, source: str = "<input>") -> Demuxed:
         raw_params = f.user_data_box(USER_DATA_KEY)
         fba, ttsi = found.get("fba"), found.get("ttsi")
         out = Demuxed(
-            "mp4", source,
-            fba.decoder_specific_info if fba else None, tuple(fba.access_units) if fba else (),
-            ttsi.decoder_specific_info if ttsi else None, tuple(ttsi.access_units) if ttsi else (),
+            "mp4",
+            source,
+            fba.decoder_specific_info if fba else None,
+            tuple(fba.access_units) if fba else (),
+            ttsi.decoder_specific_info if ttsi else None,
+            tuple(ttsi.access_units) if ttsi else (),
             VttsParams.from_bytes(raw_params, source) if raw_params is not None else None,
         )
     elif kind == "flexmux":
         header, units = read_flexmux(data, source)
         out = _from_flexmux(header, units, source)
     else:
-        raise InputError("not an MP4 file or an mpeg4fa FlexMux stream", source=source, bit=0,
-                         hint="raw .fba and .ttsi streams are read by their own decoders")
+        raise InputError(
+            "not an MP4 file or an mpeg4fa FlexMux stream",
+            source=source,
+            bit=0,
+            hint="raw .fba and .ttsi streams are read by their own decoders",
+        )
     if out.fba_config is None and out.ttsi_config is None:
         raise InputError("the container has neither a FAP (FBA) nor a TTSI stream", source=source)
     _check_order(out.fba_units, "FAP", source)
@@ -108,9 +116,12 @@ def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -
     raw_params = next((v for k, v in header.user_data if k == USER_DATA_KEY), None)
     fba, ttsi = by_kind.get("fba"), by_kind.get("ttsi")
     return Demuxed(
-        "flexmux", source,
-        fba.decoder_specific_info if fba else None, tuple(u for u in units if u.stream == "fba"),
-        ttsi.decoder_specific_info if ttsi else None, tuple(u for u in units if u.stream == "ttsi"),
+        "flexmux",
+        source,
+        fba.decoder_specific_info if fba else None,
+        tuple(u for u in units if u.stream == "fba"),
+        ttsi.decoder_specific_info if ttsi else None,
+        tuple(u for u in units if u.stream == "ttsi"),
         VttsParams.from_bytes(raw_params, source) if raw_params is not None else None,
     )
 
@@ -124,8 +135,13 @@ def fap_path(demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, r
     stream = demuxed.fba_stream
     if stream is None:
         raise InputError("the container has no FAP (FBA) stream: use the VTTS path", source=demuxed.source)
-    return decode(stream, source=f"{demuxed.source} (FAP stream)", unsent=unsent,  # type: ignore[arg-type]
-                  lr_copy=lr_copy, resync=resync)
+    return decode(
+        stream,
+        source=f"{demuxed.source} (FAP stream)",
+        unsent=unsent,  # type: ignore[arg-type]
+        lr_copy=lr_copy,
+        resync=resync,
+    )
 
 
 def _fit(table: FapTable, frames: int) -> FapTable:
@@ -141,8 +157,14 @@ def _fit(table: FapTable, frames: int) -> FapTable:
 
 
 def vtts_path(
-    demuxed: Demuxed, *, fap: DecodeResult | None = None, voice: str | None = None, speech: bool = True,
-    audio: bool = False, unsent: str = "hold", lr_copy: bool = False,
+    demuxed: Demuxed,
+    *,
+    fap: DecodeResult | None = None,
+    voice: str | None = None,
+    speech: bool = True,
+    audio: bool = False,
+    unsent: str = "hold",
+    lr_copy: bool = False,
 ) -> VttsResult:
     """Run the VTTS path: decode TTSI, time it, convert, and code it like the FAP stream.
 
@@ -167,8 +189,13 @@ def vtts_path(
     if fap is None and demuxed.fba_config is not None:
         fap = fap_path(demuxed, unsent=unsent, lr_copy=lr_copy)
     if fap is not None and fap.params.fps != options.fps:
-        options = ConverterOptions(fps=fap.params.fps, transition=options.transition, lam=options.lam,
-                                   coarticulation=options.coarticulation, visemes=options.visemes)
+        options = ConverterOptions(
+            fps=fap.params.fps,
+            transition=options.transition,
+            lam=options.lam,
+            coarticulation=options.coarticulation,
+            visemes=options.visemes,
+        )
     synthesis = None
     if ttsi.timeline is not None:
         timeline = ProsodySource(ttsi.timeline, demuxed.source).timeline(ttsi.script)
@@ -186,8 +213,10 @@ def vtts_path(
     table = raw
     if fap is not None:
         if raw.num_frames != fap.params.num_frames:
-            notes.append(f"the VTTS timing gives {raw.num_frames} frames, the FAP stream {fap.params.num_frames}: "
-                         "fitted to the FAP stream's grid")
+            notes.append(
+                f"the VTTS timing gives {raw.num_frames} frames, the FAP stream {fap.params.num_frames}: "
+                "fitted to the FAP stream's grid"
+            )
             raw = _fit(raw, fap.params.num_frames)
         table = reconstruct(raw, fap.params, unsent=unsent, lr_copy=lr_copy)  # type: ignore[arg-type]
     return VttsResult(table, raw, ttsi.script, timeline, ttsi, synthesis, tuple(notes))
@@ -196,4 +225,3 @@ def vtts_path(
 def _stream_rate(ttsi: DecodedTtsi) -> int | None:
     rates = [au.speech_rate for parts in ttsi.sentences for au in parts if au.speech_rate is not None]
     return speech_rate_wpm(rates[0]) if rates else None
-

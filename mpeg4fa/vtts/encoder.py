@@ -10,9 +10,10 @@ concatenating DSI + access units + the end code gives back the raw stream exactl
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
-from typing import BinaryIO, Callable
+from typing import BinaryIO
 
 from ..codecs.fba import EncodeResult, EncoderOptions, decode, encode_stream
 from ..codecs.ttsi import TtsiOptions, TtsiStream, encode_ttsi
@@ -25,8 +26,19 @@ from ..table.fap_table import FapTable
 from ..timing.timeline import Timeline
 from .params import USER_DATA_KEY, VttsParams
 
-__all__ = ["VttsOptions", "Encoded", "encode_script", "encode_table", "split_fba", "split_encoded", "join_fba",
-           "mp4_bytes", "write_flexmux_stream", "flexmux_bytes", "FBA_END_CODE"]
+__all__ = [
+    "FBA_END_CODE",
+    "Encoded",
+    "VttsOptions",
+    "encode_script",
+    "encode_table",
+    "flexmux_bytes",
+    "join_fba",
+    "mp4_bytes",
+    "split_encoded",
+    "split_fba",
+    "write_flexmux_stream",
+]
 
 FBA_OBJECT_START = b"\x00\x00\x01\xba"
 FBA_PLANE_START = b"\x00\x00\x01\xbb"
@@ -83,14 +95,13 @@ def split_fba(data: bytes, source: str = "<fba>") -> tuple[bytes, list[tuple[byt
         if not plane.has_start_code:
             raise UsageError("FBA carriage needs a plane start code on every plane (plane_start_codes='all')")
         at = plane.bit // 8 + 1  # the stuffing before a start code is 1..8 bits and ends on a byte boundary
-        if data[at: at + 4] != FBA_PLANE_START:
+        if data[at : at + 4] != FBA_PLANE_START:
             raise UsageError(f"no plane start code where plane {plane.plane} begins (byte {at})")
         starts.append(at)
     if not data.endswith(FBA_END_CODE):
         raise UsageError("the FBA stream does not end with visual_object_sequence_end_code")
     bounds = [first] + starts[1:] + [len(data) - len(FBA_END_CODE)]
-    units = [(data[bounds[i]: bounds[i + 1]], p.frame, p.skip + 1, p.is_intra)
-             for i, p in enumerate(result.planes)]
+    units = [(data[bounds[i] : bounds[i + 1]], p.frame, p.skip + 1, p.is_intra) for i, p in enumerate(result.planes)]
     return data[:first], units
 
 
@@ -113,7 +124,7 @@ def split_encoded(result: EncodeResult) -> tuple[bytes, list[tuple[bytes, int, i
     starts = []
     for index, bit in enumerate(result.plane_bits):
         at = bit // 8 + 1  # the stuffing before a start code is 1..8 bits and ends on a byte boundary
-        if data[at: at + 4] != FBA_PLANE_START:
+        if data[at : at + 4] != FBA_PLANE_START:
             raise UsageError(f"no plane start code where plane {index} begins (byte {at})")
         starts.append(at)
     if not data.endswith(FBA_END_CODE):
@@ -121,22 +132,26 @@ def split_encoded(result: EncodeResult) -> tuple[bytes, list[tuple[bytes, int, i
     first = data.find(FBA_OBJECT_START)
     bounds = [first] + starts[1:] + [len(data) - len(FBA_END_CODE)]
     frames = [*params.plane_frames, params.num_frames]
-    units = [(data[bounds[i]: bounds[i + 1]], frames[i], frames[i + 1] - frames[i], params.intra[i])
-             for i in range(len(starts))]
+    units = [
+        (data[bounds[i] : bounds[i + 1]], frames[i], frames[i + 1] - frames[i], params.intra[i])
+        for i in range(len(starts))
+    ]
     return data[:first], units
 
 
 def _fba_units(result: EncodeResult, fps: Fraction) -> tuple[bytes, tuple[AccessUnit, ...]]:
     config, parts = split_encoded(result)
     tick = Fraction(fps.denominator, fps.numerator)
-    units = tuple(AccessUnit("fba", frame, frame, frames, tick, intra, payload)
-                  for payload, frame, frames, intra in parts)
+    units = tuple(
+        AccessUnit("fba", frame, frame, frames, tick, intra, payload) for payload, frame, frames, intra in parts
+    )
     return config, units
 
 
 def _ttsi_units(stream: TtsiStream) -> tuple[AccessUnit, ...]:
-    return tuple(AccessUnit("ttsi", au.start_ms, au.start_ms, au.duration_ms, MS, True, au.payload)
-                 for au in stream.access_units)
+    return tuple(
+        AccessUnit("ttsi", au.start_ms, au.start_ms, au.duration_ms, MS, True, au.payload) for au in stream.access_units
+    )
 
 
 def encode_table(table: FapTable, fba: EncoderOptions | None = None) -> Encoded:
@@ -147,7 +162,9 @@ def encode_table(table: FapTable, fba: EncoderOptions | None = None) -> Encoded:
 
 
 def encode_script(
-    script: Script, options: VttsOptions | None = None, timeline: Timeline | None = None,
+    script: Script,
+    options: VttsOptions | None = None,
+    timeline: Timeline | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Encoded:
     """Speak (unless ``timeline`` is given), convert, and code both streams.
@@ -158,23 +175,34 @@ def encode_script(
     options = options or VttsOptions()
     synthesis = None
     if timeline is None:
-        synthesis = synthesize(script, voice=options.voice, rate=options.rate, pitch=options.pitch,
-                               progress=progress)
+        synthesis = synthesize(script, voice=options.voice, rate=options.rate, pitch=options.pitch, progress=progress)
         timeline = synthesis.timeline
     conversion = convert(script, timeline, options.converter)
     result = encode_stream(conversion.table, _carriage(options.fba))
     config, fba_units = _fba_units(result, options.converter.fps)
     ttsi = encode_ttsi(script, timeline, options.ttsi)
     params = VttsParams(options.converter, dict(timeline.engine))
-    return Encoded(options.converter.fps, result, config, fba_units, params, script, timeline, synthesis,
-                   conversion, ttsi, _ttsi_units(ttsi))
+    return Encoded(
+        options.converter.fps,
+        result,
+        config,
+        fba_units,
+        params,
+        script,
+        timeline,
+        synthesis,
+        conversion,
+        ttsi,
+        _ttsi_units(ttsi),
+    )
 
 
 def _tracks(encoded: Encoded, fba_entry: str = "mp4v", fap_stream: bool = True) -> list[TrackSpec]:
     tracks = []
     if encoded.ttsi is not None:
-        tracks.append(TrackSpec("ttsi", 1, encoded.ttsi.config_bytes, list(encoded.ttsi_units),
-                                language="und", sample_rate=22050))
+        tracks.append(
+            TrackSpec("ttsi", 1, encoded.ttsi.config_bytes, list(encoded.ttsi_units), language="und", sample_rate=22050)
+        )
     elif not fap_stream:
         raise UsageError("without its FAP stream the container would be empty: a FAP table has no TTSI stream")
     if fap_stream:
@@ -197,8 +225,10 @@ def mp4_bytes(encoded: Encoded, fba_entry: str = "mp4v", *, fap_stream: bool = T
 
 
 def _streams(encoded: Encoded, fap_stream: bool = True) -> list[FlexMuxStream]:
-    return [FlexMuxStream.for_units(t.kind, i + 1, t.decoder_specific_info, t.access_units)
-            for i, t in enumerate(_tracks(encoded, fap_stream=fap_stream))]
+    return [
+        FlexMuxStream.for_units(t.kind, i + 1, t.decoder_specific_info, t.access_units)
+        for i, t in enumerate(_tracks(encoded, fap_stream=fap_stream))
+    ]
 
 
 def write_flexmux_stream(encoded: Encoded, out: BinaryIO, *, fap_stream: bool = True) -> None:

@@ -10,15 +10,16 @@ the container: MP4 ``moov/udta/m4fa``, FlexMux user data ``m4fa`` (project decis
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Mapping
+from typing import Any
 
 from ..converter import Coarticulation, ConverterOptions, Transition
 from ..errors import InputError, Mpeg4faError
 from ..table.fap_table import format_fps, parse_fps
 
-__all__ = ["VttsParams", "USER_DATA_KEY", "PARAMS_FORMAT"]
+__all__ = ["PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
 
 USER_DATA_KEY = "m4fa"
 PARAMS_FORMAT = "mpeg4fa-vtts"
@@ -32,12 +33,16 @@ class VttsParams:
     def to_bytes(self) -> bytes:
         c = self.converter
         doc = {
-            "format": PARAMS_FORMAT, "version": 1,
+            "format": PARAMS_FORMAT,
+            "version": 1,
             "converter": {
-                "fps": format_fps(c.fps), "transition": c.transition.value,
+                "fps": format_fps(c.fps),
+                "transition": c.transition.value,
                 "lambda": None if c.lam is None else str(Fraction(c.lam)),
-                "anticipation_ms": c.coarticulation.anticipation_ms, "carryover_ms": c.coarticulation.carryover_ms,
-                "min_hold_ms": c.coarticulation.min_hold_ms, "weights": list(c.coarticulation.weights),
+                "anticipation_ms": c.coarticulation.anticipation_ms,
+                "carryover_ms": c.coarticulation.carryover_ms,
+                "min_hold_ms": c.coarticulation.min_hold_ms,
+                "weights": list(c.coarticulation.weights),
                 "visemes": c.visemes,
             },
             "speech": dict(sorted(self.speech.items())),
@@ -51,6 +56,7 @@ class VttsParams:
         Raises:
             InputError: not the expected JSON, or values out of range.
         """
+
         def fail(message: str) -> InputError:
             return InputError(f"m4fa parameters: {message}", source=source, path=["m4fa"])
 
@@ -66,11 +72,18 @@ class VttsParams:
             raise fail("'converter' and 'speech' must be objects")
         try:
             lam = conv.get("lambda")
-            coart = Coarticulation(int(conv["anticipation_ms"]), int(conv["carryover_ms"]), int(conv["min_hold_ms"]),
-                                   tuple(int(w) for w in conv["weights"]))
+            coart = Coarticulation(
+                int(conv["anticipation_ms"]),
+                int(conv["carryover_ms"]),
+                int(conv["min_hold_ms"]),
+                tuple(int(w) for w in conv["weights"]),
+            )
             options = ConverterOptions(
-                fps=parse_fps(str(conv["fps"])), transition=Transition(conv["transition"]),
-                lam=None if lam is None else Fraction(str(lam)), coarticulation=coart, visemes=bool(conv["visemes"]),
+                fps=parse_fps(str(conv["fps"])),
+                transition=Transition(conv["transition"]),
+                lam=None if lam is None else Fraction(str(lam)),
+                coarticulation=coart,
+                visemes=bool(conv["visemes"]),
             )
         except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError, Mpeg4faError) as e:  # (inf ms)
             raise fail(f"bad converter parameters ({type(e).__name__}: {e})") from None

@@ -21,8 +21,9 @@ from ..table.fapfile import fap_frame_lines, fap_header_lines
 __all__ = ["iter_fap_frames", "stream_fap_path"]
 
 
-def iter_fap_frames(stream: BinaryIO, source: str = "<stdin>", *, unsent: str = "hold",
-                    lr_copy: bool = False) -> Iterator[FapTable]:
+def iter_fap_frames(
+    stream: BinaryIO, source: str = "<stdin>", *, unsent: str = "hold", lr_copy: bool = False
+) -> Iterator[FapTable]:
     """Chunks of decoded frames (FAP path), one per FBA access unit, as the FlexMux input arrives.
 
     Raises:
@@ -35,8 +36,12 @@ def iter_fap_frames(stream: BinaryIO, source: str = "<stdin>", *, unsent: str = 
             kinds = {s.kind: s for s in event.streams}
             if "fba" not in kinds:
                 raise InputError("the FlexMux stream has no FAP (FBA) stream", source=source)
-            decoder = IncrementalDecoder(kinds["fba"].decoder_specific_info, unsent=unsent,  # type: ignore[arg-type]
-                                         lr_copy=lr_copy, source=f"{source} (FAP stream)")
+            decoder = IncrementalDecoder(
+                kinds["fba"].decoder_specific_info,
+                unsent=unsent,  # type: ignore[arg-type]
+                lr_copy=lr_copy,
+                source=f"{source} (FAP stream)",
+            )
             continue
         assert isinstance(event, AccessUnit)
         if event.stream != "fba":
@@ -47,8 +52,9 @@ def iter_fap_frames(stream: BinaryIO, source: str = "<stdin>", *, unsent: str = 
         index += 1
 
 
-def stream_fap_path(stream: BinaryIO, out: TextIO, target: str, source: str = "<stdin>",
-                    name: str | None = None) -> int:
+def stream_fap_path(
+    stream: BinaryIO, out: TextIO, target: str, source: str = "<stdin>", name: str | None = None
+) -> int:
     """Decode ``stream`` and write a .fap table to ``out`` frame by frame; returns the frame count."""
     if target != "fap":
         raise UsageError("streamed decoding writes .fap text")

@@ -20,11 +20,12 @@ SUITES = sorted((ROOT / "conformance" / "suites").glob("*.json"))
 def test_every_suite_passes(path: Path) -> None:
     outcomes = run_suite(load_suite(path))
     assert outcomes and all(o.result is Result.PASS for o in outcomes), [
-        (o.vector.name, o.result, o.message) for o in outcomes if o.result is not Result.PASS]
+        (o.vector.name, o.result, o.message) for o in outcomes if o.result is not Result.PASS
+    ]
 
 
 def test_vectors_with_prosody_decode_bit_exactly_with_the_speech_engine_off(monkeypatch: pytest.MonkeyPatch) -> None:
-    import mpeg4fa.vtts.decoder as decoder
+    from mpeg4fa.vtts import decoder
 
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("the speech engine was started")
@@ -45,12 +46,36 @@ def test_the_selfcheck_suite_fails(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_suites_cover_what_the_issue_asks() -> None:
     features = {f for path in SUITES for v in load_suite(path).vectors for f in v.features}
-    for needed in ("hermite", "linear", "exponential", "logistic", "interrupted transition", "reset",
-                   "two expressions", "viseme blend", "bilabial closure", "fap_mask_type 0", "fap_mask_type 2",
-                   "fap_mask_type 3", "fap_quant 0", "fap_quant 8", "intra period", "mask change", "skip frames",
-                   "time codes", "30000/1001 fps", "prosody", "prosody off", "silence sentences",
-                   "sentence > 4095 bytes", "non-ASCII text", "language fr", "language de", "language es",
-                   "FAP-only"):
+    for needed in (
+        "hermite",
+        "linear",
+        "exponential",
+        "logistic",
+        "interrupted transition",
+        "reset",
+        "two expressions",
+        "viseme blend",
+        "bilabial closure",
+        "fap_mask_type 0",
+        "fap_mask_type 2",
+        "fap_mask_type 3",
+        "fap_quant 0",
+        "fap_quant 8",
+        "intra period",
+        "mask change",
+        "skip frames",
+        "time codes",
+        "30000/1001 fps",
+        "prosody",
+        "prosody off",
+        "silence sentences",
+        "sentence > 4095 bytes",
+        "non-ASCII text",
+        "language fr",
+        "language de",
+        "language es",
+        "FAP-only",
+    ):
         assert needed in features, needed
 
 
@@ -63,8 +88,9 @@ def _generator(name: str):  # type: ignore[no-untyped-def]
     return {**module.VTTS, **module.FAP}[name]
 
 
-@pytest.mark.parametrize("name,suffix", [("transitions_hermite", ".mp4"), ("fap_masks_skips", ".fba"),
-                                         ("lip_shapes_flexmux", ".m4fx")])
+@pytest.mark.parametrize(
+    "name,suffix", [("transitions_hermite", ".mp4"), ("fap_masks_skips", ".fba"), ("lip_shapes_flexmux", ".m4fx")]
+)
 def test_vectors_are_reproducible(name: str, suffix: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     gen = _generator(name)
     monkeypatch.setattr(sys.modules["gen_vectors"], "TABLES", tmp_path)  # do not touch the committed tables

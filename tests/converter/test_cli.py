@@ -15,8 +15,17 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 def test_animate_with_timing_reproduces_figure_6(tmp_path: Path) -> None:
     out = tmp_path / "f6.json"
-    args = ["animate", str(EXAMPLES / "figure6.txt"), "--timing", str(EXAMPLES / "figure6.timing.json"),
-            "--fps", "100", "--no-visemes", "-o", str(out)]
+    args = [
+        "animate",
+        str(EXAMPLES / "figure6.txt"),
+        "--timing",
+        str(EXAMPLES / "figure6.timing.json"),
+        "--fps",
+        "100",
+        "--no-visemes",
+        "-o",
+        str(out),
+    ]
     assert main(args) == 0
     table = read_table(out).table
     joy = table.fap_values(2)[:, 1]
@@ -34,8 +43,23 @@ def test_animate_with_timing_reproduces_figure_6(tmp_path: Path) -> None:
 @pytest.mark.parametrize("transition", ["linear", "exponential", "logistic", "hermite"])
 def test_animate_transition_option(tmp_path: Path, transition: str) -> None:
     out = tmp_path / "t.json"
-    assert main(["animate", str(EXAMPLES / "figure6.txt"), "--timing", str(EXAMPLES / "figure6.timing.json"),
-                 "--transition", transition, "--fps", "100", "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(EXAMPLES / "figure6.txt"),
+                "--timing",
+                str(EXAMPLES / "figure6.timing.json"),
+                "--transition",
+                transition,
+                "--fps",
+                "100",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     frames = json.loads(out.read_text())["frames"]
     assert frames[105]["expression"]["expression_intensity1"] == 63
 
@@ -53,11 +77,37 @@ def test_animate_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
 
 def test_plot_writes_a_png(tmp_path: Path) -> None:
     out = tmp_path / "p.png"
-    assert main(["plot", str(EXAMPLES / "figure6.txt"), "--timing", str(EXAMPLES / "figure6.timing.json"),
-                 "--fap", "2", "--expression", "1", "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "plot",
+                str(EXAMPLES / "figure6.txt"),
+                "--timing",
+                str(EXAMPLES / "figure6.timing.json"),
+                "--fap",
+                "2",
+                "--expression",
+                "1",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert out.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
     table = tmp_path / "t.fap"
-    assert main(["animate", str(EXAMPLES / "figure6.txt"), "--timing", str(EXAMPLES / "figure6.timing.json"),
-                 "-o", str(table)]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(EXAMPLES / "figure6.txt"),
+                "--timing",
+                str(EXAMPLES / "figure6.timing.json"),
+                "-o",
+                str(table),
+            ]
+        )
+        == 0
+    )
     assert main(["plot", str(table), "-o", str(out)]) == 0
     assert main(["plot", str(table), "--fap", "48", "-o", str(out)]) == 2

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 
 import numpy as np
@@ -26,11 +27,32 @@ def _phonemes(*spec: tuple[str, int]) -> tuple[PhonemeTiming, ...]:
     return tuple(out)
 
 
-@pytest.mark.parametrize("name,visemes", [
-    ("", (0,)), ("p", (1,)), ("ˈaɪ", (10, 12)), ("oʊ", (13, 14)), ("ɔːɹ", (13, 9)), ("tʃ", (6,)), ("dʒ", (6,)),
-    ("pf", (1, 2)), ("ts", (4, 7)), ("œ̃", (13,)), ("ə-", (11,)), ("(en)", ()), ("h", (-1,)), ("ʃ", (6,)),
-    ("θ", (3,)), ("ŋ", (5,)), ("ɲ", (8,)), ("β", (1,)), ("ɾ", (4,)), ("y", (14,)), ("ɜː", (9,)),
-])
+@pytest.mark.parametrize(
+    "name,visemes",
+    [
+        ("", (0,)),
+        ("p", (1,)),
+        ("ˈaɪ", (10, 12)),
+        ("oʊ", (13, 14)),
+        ("ɔːɹ", (13, 9)),
+        ("tʃ", (6,)),
+        ("dʒ", (6,)),
+        ("pf", (1, 2)),
+        ("ts", (4, 7)),
+        ("œ̃", (13,)),
+        ("ə-", (11,)),
+        ("(en)", ()),
+        ("h", (-1,)),
+        ("ʃ", (6,)),
+        ("θ", (3,)),
+        ("ŋ", (5,)),
+        ("ɲ", (8,)),
+        ("β", (1,)),
+        ("ɾ", (4,)),
+        ("y", (14,)),
+        ("ɜː", (9,)),
+    ],
+)
 def test_phoneme_to_viseme_follows_table_1(name: str, visemes: tuple[int, ...]) -> None:
     assert phoneme_visemes(name) == (visemes, ())
 
@@ -50,12 +72,19 @@ def test_diphthong_splits_and_pause_is_viseme_0() -> None:
 
 def _no_coart():  # type: ignore[no-untyped-def]
     from mpeg4fa.converter import Coarticulation
+
     return Coarticulation(anticipation_ms=1, carryover_ms=1, min_hold_ms=0)
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.sampled_from(["p", "b", "m", "a", "i", "s", "t", "", "u"]), st.integers(1, 120)),
-                min_size=1, max_size=25), st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(10)]))
+@given(
+    st.lists(
+        st.tuples(st.sampled_from(["p", "b", "m", "a", "i", "s", "t", "", "u"]), st.integers(1, 120)),
+        min_size=1,
+        max_size=25,
+    ),
+    st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(10)]),
+)
 def test_every_bilabial_reaches_full_closure(spec: list[tuple[str, int]], fps: Fraction) -> None:
     phonemes = _phonemes(*spec)
     duration = phonemes[-1].end_ms
@@ -87,7 +116,7 @@ def test_blend_moves_smoothly_between_visemes() -> None:
         weights.append(w)
     middle = weights[25:55]
     assert max(middle) == 63 and min(middle) <= 1
-    assert all(abs(a - b) <= 12 for a, b in zip(middle, middle[1:]))  # no jumps inside the transition
+    assert all(abs(a - b) <= 12 for a, b in itertools.pairwise(middle))  # no jumps inside the transition
 
 
 def test_two_strongest_expressions_with_tie_rule() -> None:
@@ -114,7 +143,10 @@ def test_missing_bookmark_times_follow_the_documented_rule() -> None:
     times, notes = resolve_bookmark_times(script, timeline)
     assert times == [310, 600, 1000]
     assert [n.split(": ")[1] for n in notes] == [
-        "310 ms (start of the word it precedes)", "600 ms (end of its sentence)", "1000 ms (end of its sentence)"]
+        "310 ms (start of the word it precedes)",
+        "600 ms (end of its sentence)",
+        "1000 ms (end of its sentence)",
+    ]
     # words that do not line up with the script: end of speech
     times, _ = resolve_bookmark_times(script, Timeline(1200, (), words[:2]))
     assert times == [1200, 1200, 1200]
@@ -130,8 +162,11 @@ def test_timeline_must_fit_the_script() -> None:
 
 def test_frame_grid_and_mask() -> None:
     script = parse_script("a <FAP 48 1000 200> b")
-    table = convert(script, Timeline(1001, _phonemes(("a", 500), ("b", 501)), (), (BookmarkTiming(0, 100),)),
-                    ConverterOptions(fps=Fraction(30000, 1001))).table
+    table = convert(
+        script,
+        Timeline(1001, _phonemes(("a", 500), ("b", 501)), (), (BookmarkTiming(0, 100),)),
+        ConverterOptions(fps=Fraction(30000, 1001)),
+    ).table
     assert len(table) == 30  # frames k * 1001/30000 s < 1.001 s: k < 30 exactly
     assert table.used_faps() == (1, 48)
     assert table.mask[:, 0].all() and table.mask[:, 47].all()
@@ -148,29 +183,41 @@ def _timelines(draw):  # type: ignore[no-untyped-def]
     phonemes = _phonemes(*phon)
     end = phonemes[-1].end_ms if phonemes else 0
     duration = end + draw(st.integers(0, 300))
-    marks = draw(st.lists(st.tuples(st.sampled_from([2, 3, 31, 48]), st.integers(1, 6), st.integers(0, 60),
-                                    st.integers(0, 700)), max_size=10))
-    text = "w " + " ".join(
-        f"<FAP 2 {s} {a} {t}> w" if n == 2 else f"<FAP {n} {a * 10} {t}> w" for n, s, a, t in marks)
+    marks = draw(
+        st.lists(
+            st.tuples(st.sampled_from([2, 3, 31, 48]), st.integers(1, 6), st.integers(0, 60), st.integers(0, 700)),
+            max_size=10,
+        )
+    )
+    text = "w " + " ".join(f"<FAP 2 {s} {a} {t}> w" if n == 2 else f"<FAP {n} {a * 10} {t}> w" for n, s, a, t in marks)
     times = sorted(draw(st.lists(st.integers(0, duration), min_size=len(marks), max_size=len(marks))))
     marks_timed = tuple(BookmarkTiming(i, t) for i, t in enumerate(times))
     return parse_script(text), Timeline(duration, phonemes, (), marks_timed)
 
 
 @settings(max_examples=150, deadline=None)
-@given(_timelines(), st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(60)]),
-       st.sampled_from(list(Transition)), st.booleans())
+@given(
+    _timelines(),
+    st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(60)]),
+    st.sampled_from(list(Transition)),
+    st.booleans(),
+)
 def test_streaming_equals_batch(case, fps: Fraction, transition: Transition, visemes: bool) -> None:  # type: ignore[no-untyped-def]
     script, timeline = case
     options = ConverterOptions(fps=fps, transition=transition, visemes=visemes)
     batch = convert(script, timeline, options).table
     stream = StreamingConverter(script, options)
-    events = sorted([(p.start_ms, 0, i) for i, p in enumerate(timeline.phonemes)]
-                    + [(b.time_ms or 0, 1, b.index) for b in timeline.bookmarks])
+    events = sorted(
+        [(p.start_ms, 0, i) for i, p in enumerate(timeline.phonemes)]
+        + [(b.time_ms or 0, 1, b.index) for b in timeline.bookmarks]
+    )
     chunks = []
     for _, kind, i in events:
-        chunk = stream.push_phoneme(timeline.phonemes[i]) if kind == 0 else stream.push_bookmark(
-            i, timeline.bookmarks[i].time_ms or 0)
+        chunk = (
+            stream.push_phoneme(timeline.phonemes[i])
+            if kind == 0
+            else stream.push_bookmark(i, timeline.bookmarks[i].time_ms or 0)
+        )
         chunks.append(chunk)
     chunks.append(stream.finish(timeline.duration_ms))
     assert FapTable.concat(chunks) == batch

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 
 import numpy as np
@@ -62,7 +63,8 @@ def _reference_hermite(a_s: Fraction, g_s: Fraction, a: int, tau: Fraction) -> t
 
 
 _bookmarks = st.lists(
-    st.tuples(st.integers(0, 800), st.integers(0, 1500), st.integers(-500, 500)), min_size=1, max_size=8)
+    st.tuples(st.integers(0, 800), st.integers(0, 1500), st.integers(-500, 500)), min_size=1, max_size=8
+)
 
 
 def _track(spec: list[tuple[int, int, int]], transition: Transition = H) -> list[Segment]:
@@ -77,7 +79,7 @@ def _track(spec: list[tuple[int, int, int]], transition: Transition = H) -> list
 @given(_bookmarks)
 def test_value_and_slope_continuity_in_ms_at_every_interruption(spec: list[tuple[int, int, int]]) -> None:
     track = _track(spec)
-    for prev, seg in zip(track, track[1:]):
+    for prev, seg in itertools.pairwise(track):
         elapsed = seg.t0 - prev.t0
         if elapsed >= prev.duration:
             assert (seg.a_s, seg.g_s) == (prev.target * ONE, 0)
@@ -92,17 +94,18 @@ def test_value_and_slope_continuity_in_ms_at_every_interruption(spec: list[tuple
 
 @settings(max_examples=200, deadline=None)
 @given(_bookmarks, st.sampled_from(list(Transition)))
-def test_target_is_reached_exactly_at_t0_plus_t_and_held(spec: list[tuple[int, int, int]], transition: Transition
-                                                       ) -> None:
+def test_target_is_reached_exactly_at_t0_plus_t_and_held(
+    spec: list[tuple[int, int, int]], transition: Transition
+) -> None:
     track = _track(spec, transition)
     clock = TickClock(Fraction(1000))  # one frame per ms: every t0 + T is a frame
     end = track[-1].t0 + track[-1].duration + 5
-    values = track_values(track, clock, 0, end + 1, transition, Fraction(1), -10**6, 10**6)
+    values = track_values(track, clock, 0, end + 1, transition, Fraction(1), -(10**6), 10**6)
     for i, seg in enumerate(track):
         nxt = track[i + 1].t0 if i + 1 < len(track) else end + 1
         if seg.t0 + seg.duration < nxt:
             assert values[seg.t0 + seg.duration] == seg.target
-            assert (values[seg.t0 + seg.duration: nxt] == seg.target).all()
+            assert (values[seg.t0 + seg.duration : nxt] == seg.target).all()
         if seg.duration == 0 and seg.t0 < nxt:
             assert values[seg.t0] == seg.target  # T = 0 is a step
     assert (values[: track[0].t0] == 0).all()

@@ -12,7 +12,13 @@ from hypothesis import strategies as st
 from mpeg4fa.converter import Coarticulation
 from mpeg4fa.converter.convert import _viseme_rows_reference, viseme_rows
 from mpeg4fa.converter.visemes import (
-    PP, Dominance, TickClock, VisemeSegment, build_segments, closure_frame, visemes_of_phonemes,
+    PP,
+    Dominance,
+    TickClock,
+    VisemeSegment,
+    build_segments,
+    closure_frame,
+    visemes_of_phonemes,
 )
 from mpeg4fa.timing import PhonemeTiming
 
@@ -23,7 +29,10 @@ _SYMBOLS = ["", "p", "b", "m", "a", "aɪ", "h", "s", "ʃ", "u", "oʊ", "t", "f",
 @given(
     st.lists(st.tuples(st.sampled_from(_SYMBOLS), st.integers(0, 200)), max_size=60),
     st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(60), Fraction(10)]),
-    st.integers(1, 200), st.integers(1, 200), st.integers(0, 200), st.integers(0, 2**32 - 1),
+    st.integers(1, 200),
+    st.integers(1, 200),
+    st.integers(0, 200),
+    st.integers(0, 2**32 - 1),
 )
 def test_fast_viseme_rows_equal_the_reference(
     spec: list[tuple[str, int]], fps: Fraction, anticipation: int, carryover: int, hold: int, seed: int

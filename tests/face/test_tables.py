@@ -8,7 +8,16 @@ import pytest
 
 from mpeg4fa.cli import main
 from mpeg4fa.face import (
-    EXPRESSIONS, FAP_BY_BIFS_NAME, FAP_GROUP_SIZES, FAPS, FEATURE_POINTS, LR_PAIRS, VISEMES, Fapu, FapuKind, fap,
+    EXPRESSIONS,
+    FAP_BY_BIFS_NAME,
+    FAP_GROUP_SIZES,
+    FAPS,
+    FEATURE_POINTS,
+    LR_PAIRS,
+    VISEMES,
+    Fapu,
+    FapuKind,
+    fap,
 )
 
 
@@ -31,11 +40,17 @@ def test_group_sizes_match_fba_md_section_3() -> None:
         (68, "pull_r_ear", FapuKind.ENS, 1, 900, 300, 10, "10.4"),
     ],
 )
-def test_fap_rows(number: int, name: str, unit: FapuKind, qp: int, i_max: int, p_max: int, group: int,
-                  fp: str) -> None:
+def test_fap_rows(number: int, name: str, unit: FapuKind, qp: int, i_max: int, p_max: int, group: int, fp: str) -> None:
     info = fap(number)
     assert (info.name, info.unit, info.quant_step, info.i_max, info.p_max, info.group, info.feature_point) == (
-        name, unit, qp, i_max, p_max, group, fp)
+        name,
+        unit,
+        qp,
+        i_max,
+        p_max,
+        group,
+        fp,
+    )
     assert info.i_min == -i_max and info.p_min == -p_max
     assert fap(name) is info
 
@@ -68,7 +83,22 @@ def test_feature_points_are_84_in_groups() -> None:
 def test_visemes_follow_table_1() -> None:
     assert len(VISEMES) == 15
     assert [v.name for v in VISEMES] == [
-        "sil", "PP", "FF", "TH", "DD", "kk", "CH", "SS", "nn", "RR", "aa", "E", "ih", "oh", "ou"]
+        "sil",
+        "PP",
+        "FF",
+        "TH",
+        "DD",
+        "kk",
+        "CH",
+        "SS",
+        "nn",
+        "RR",
+        "aa",
+        "E",
+        "ih",
+        "oh",
+        "ou",
+    ]
     assert VISEMES[1].phonemes == ("p", "b", "m")
     assert VISEMES[6].phonemes == ("tS", "dZ", "S")
 
@@ -83,8 +113,16 @@ def test_expressions_and_pairs() -> None:
 
 
 def test_fapu_from_feature_points() -> None:
-    points = {"3.1": (0.0, 10.0), "3.3": (0.0, 9.0), "3.5": (3.0, 9.5), "3.6": (-3.0, 9.5),
-              "9.15": (0.0, 4.0), "2.2": (0.0, 2.0), "8.3": (2.5, 2.0), "8.4": (-2.5, 2.0)}
+    points = {
+        "3.1": (0.0, 10.0),
+        "3.3": (0.0, 9.0),
+        "3.5": (3.0, 9.5),
+        "3.6": (-3.0, 9.5),
+        "9.15": (0.0, 4.0),
+        "2.2": (0.0, 2.0),
+        "8.3": (2.5, 2.0),
+        "8.4": (-2.5, 2.0),
+    }
     fapu = Fapu.from_feature_points(points)
     assert (fapu.irisd0, fapu.es0, fapu.ens0, fapu.mns0, fapu.mw0) == (1.0, 6.0, 5.5, 2.0, 5.0)
     assert fapu.unit(FapuKind.MNS) == 2.0 / 1024
@@ -97,10 +135,19 @@ def test_tables_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == 68
     jaw = rows[2]
-    assert {k: jaw[k] for k in ("number", "name", "unit", "group", "quant_step", "i_min", "i_max", "p_min",
-                                "p_max")} == {
-        "number": 3, "name": "open_jaw", "unit": "MNS", "group": 2, "quant_step": 4, "i_min": -1080,
-        "i_max": 1080, "p_min": -360, "p_max": 360}
+    assert {
+        k: jaw[k] for k in ("number", "name", "unit", "group", "quant_step", "i_min", "i_max", "p_min", "p_max")
+    } == {
+        "number": 3,
+        "name": "open_jaw",
+        "unit": "MNS",
+        "group": 2,
+        "quant_step": 4,
+        "i_min": -1080,
+        "i_max": 1080,
+        "p_min": -360,
+        "p_max": 360,
+    }
     for table in ("fapu", "visemes", "expressions", "feature-points"):
         assert main(["tables", table]) == 0
     assert "bottom of the chin" in capsys.readouterr().out

@@ -33,10 +33,7 @@ def fba_tables(draw: st.DrawFn, max_frames: int = 12, limit: int = 1845) -> FapT
     density = draw(st.sampled_from((0.03, 0.2, 0.6, 1.0)))
     masks = [rng.random(68) < density for _ in range(draw(st.integers(1, 3)))]
     mask = np.array(
-        [
-            masks[min(int(rng.integers(0, len(masks) + 2)), len(masks) - 1)] if k else masks[0]
-            for k in range(n)
-        ]
+        [masks[min(int(rng.integers(0, len(masks) + 2)), len(masks) - 1)] if k else masks[0] for k in range(n)]
     )
     values = np.zeros((n, NUM_FIELDS), np.int64)
     row = np.zeros(NUM_FIELDS, np.int64)

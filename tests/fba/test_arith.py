@@ -7,7 +7,6 @@ import random
 from fractions import Fraction
 
 import pytest
-from .fba_exact_coder import as_fraction, exact_decode, exact_encode, unstuff
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,6 +14,8 @@ from mpeg4fa.bits import BitReader, BitWriter, EndOfStream
 from mpeg4fa.codecs.fba.arith import ArithDecoder, ArithEncoder, StuffingError, decode_segment, encode_segment
 from mpeg4fa.codecs.fba.constants import ZERO_RUN_LIMIT
 from mpeg4fa.codecs.fba.models import FenwickModel, Model, PlainModel
+
+from .fba_exact_coder import as_fraction, exact_decode, exact_encode, unstuff
 
 
 def _bits(value: int, count: int) -> list[int]:
@@ -77,9 +78,7 @@ def test_fast_decoder_matches_reference_decoder() -> None:
         ref = ArithDecoder(reader)
         pos = 0
         for adaptive, symbols in plan:
-            got, end = decode_segment(
-                data, len(data) * 8, pos, list(fast_models) if adaptive else list(sizes)
-            )
+            got, end = decode_segment(data, len(data) * 8, pos, list(fast_models) if adaptive else list(sizes))
             ref.reset()
             ref_got = []
             for n, model in zip(sizes, plain_models):
@@ -98,9 +97,7 @@ def test_fast_decoder_matches_reference_decoder() -> None:
     assert checked > 300
 
 
-def _steps(
-    sizes: list[int], symbols: list[int], adaptive: bool
-) -> tuple[list[tuple[int, int, int]], list[list[int]]]:
+def _steps(sizes: list[int], symbols: list[int], adaptive: bool) -> tuple[list[tuple[int, int, int]], list[list[int]]]:
     models = [PlainModel(n) for n in sizes]
     steps, tables = [], []
     for model, n, s in zip(models, sizes, symbols):
@@ -153,9 +150,7 @@ def test_against_exact_fraction_coder(items: list[tuple[int, int]], adaptive: bo
     ),
     st.integers(0, 7),
 )
-def test_round_trip_random_segments(
-    sizes: list[int], segments: list[tuple[bool, list[int]]], gap: int
-) -> None:
+def test_round_trip_random_segments(sizes: list[int], segments: list[tuple[bool, list[int]]], gap: int) -> None:
     enc = [FenwickModel(n) for n in sizes]
     dec = [FenwickModel(n) for n in sizes]
     w = BitWriter()
@@ -308,12 +303,8 @@ def test_trace_offsets_increase() -> None:
 
 
 @settings(max_examples=300, deadline=None)
-@given(
-    st.binary(min_size=4, max_size=80), st.lists(st.integers(1, 800), min_size=1, max_size=12), st.booleans()
-)
-def test_fast_decoder_matches_reference_on_arbitrary_bits(
-    data: bytes, sizes: list[int], adaptive: bool
-) -> None:
+@given(st.binary(min_size=4, max_size=80), st.lists(st.integers(1, 800), min_size=1, max_size=12), st.booleans())
+def test_fast_decoder_matches_reference_on_arbitrary_bits(data: bytes, sizes: list[int], adaptive: bool) -> None:
     """Any bits decode to the same symbols in the batched decoder and the bit-serial reference."""
     data = data + b"\xa5" * 40  # room for the reference to read all symbols and its look-ahead
     fast_models: list[Model] = [FenwickModel(n) for n in sizes] if adaptive else list(sizes)

@@ -36,9 +36,7 @@ def _stream(**options: object) -> bytes:
 
 def _element(data: bytes, name: str, nth: int = 0, path_part: str = "") -> tuple[int, int]:
     """(bit, nbits) of the ``nth`` element called ``name`` (whose path contains ``path_part``)."""
-    found = [
-        e for e in inspect(data).elements if e.name == name and path_part in e.path and e.nbits is not None
-    ]
+    found = [e for e in inspect(data).elements if e.name == name and path_part in e.path and e.nbits is not None]
     element = found[nth]
     assert element.nbits is not None
     return element.bit, element.nbits
@@ -92,9 +90,7 @@ def test_truncation_at_every_byte(options: dict[str, object]) -> None:
     st.booleans(),
     st.sampled_from(("none", "intra", "all")),
 )
-def test_damaged_streams_only_raise_input_errors(
-    edits: list[tuple[int, int]], resync: bool, starts: str
-) -> None:
+def test_damaged_streams_only_raise_input_errors(edits: list[tuple[int, int]], resync: bool, starts: str) -> None:
     data = bytearray(_stream(plane_start_codes=starts, intra_period=4))
     for where, value in edits:
         data[where % len(data)] = value
@@ -161,9 +157,7 @@ def test_start_code_emulation_is_prevented() -> None:
     # fba_object start code, then plane 0, then (stuffing + 0x000001BB) before plane 1.
     assert data.count(b"\x00\x00\x01\xbb") == 1
     bits = format(int.from_bytes(data, "big"), f"0{len(data) * 8}b")
-    assert (
-        bits[32:44] == "101111111111" and bits[44:48] == "0111" and bits[48:80] == format(0x000001BB, "032b")
-    )
+    assert bits[32:44] == "101111111111" and bits[44:48] == "0111" and bits[48:80] == format(0x000001BB, "032b")
     assert bits[80:112] == format(second[0], "032b")
     # Real streams: whatever the values, decoding gives back the table.
     rng = np.random.default_rng(5)
@@ -246,9 +240,7 @@ def test_p_plane_first() -> None:
 def test_select_out_of_range_through_prediction() -> None:
     # A P plane whose viseme_select1 delta takes it beyond 0..14 cannot come from a valid encoder.
     table = FapTable.from_frames(25, [{1: (14, 0, 0, 0)}, {1: (14, 0, 0, 0)}, {1: (14, 0, 0, 0)}])
-    data = encode(
-        table, EncoderOptions(fap_quant=0, skip_frames=False, header="none", plane_start_codes="none")
-    )
+    data = encode(table, EncoderOptions(fap_quant=0, skip_frames=False, header="none", plane_start_codes="none"))
     found = inspect(data)
     seg = next(e for e in found.elements if e.name == "viseme_segment" and "plane[1]" in e.path)
     assert seg.nbits is not None
@@ -266,9 +258,7 @@ def test_select_out_of_range_through_prediction() -> None:
 
 def test_arithmetic_stuffing_violation_has_a_path() -> None:
     table = FapTable.from_frames(25, [{3: -1860}] + [{3: -1860 + 0}] * 1)
-    data = encode(
-        table, EncoderOptions(fap_quant=0, header="none", plane_start_codes="none", skip_frames=False)
-    )
+    data = encode(table, EncoderOptions(fap_quant=0, header="none", plane_start_codes="none", skip_frames=False))
     # Force a violation: find a stuffed bit in the coded data by re-encoding a zero-heavy segment.
     from mpeg4fa.codecs.fba.arith import decode_segment, encode_segment
 
@@ -325,9 +315,7 @@ def test_resync_with_time_codes() -> None:
 
 def test_resync_with_start_codes_on_every_plane() -> None:
     table = _long_table()
-    data = encode(
-        table, EncoderOptions(fap_quant=0, intra_period=25, plane_start_codes="all", skip_frames=False)
-    )
+    data = encode(table, EncoderOptions(fap_quant=0, intra_period=25, plane_start_codes="all", skip_frames=False))
     bit, _ = _element(data, "marker_bit", path_part="fba_object_plane[25]")
     result = decode(_patch(data, bit, 1, 0), resync=True)
     assert [(r.first_frame, r.num_frames) for r in result.lost] == [(25, 25)]

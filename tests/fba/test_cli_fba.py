@@ -16,17 +16,13 @@ from mpeg4fa.table.io import read_table, write_table
 
 @pytest.fixture()
 def table_file(tmp_path: Path) -> Path:
-    table = FapTable.from_frames(
-        25, [{1: (3, 7, k % 64, 0), 3: 10 * k, 19: -k, 48: 50 * k} for k in range(30)]
-    )
+    table = FapTable.from_frames(25, [{1: (3, 7, k % 64, 0), 3: 10 * k, 19: -k, 48: 50 * k} for k in range(30)])
     path = tmp_path / "in.fap"
     write_table(table, path)
     return path
 
 
-def test_encode_decode_round_trip(
-    tmp_path: Path, table_file: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_encode_decode_round_trip(tmp_path: Path, table_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out.fba"
     assert main(["encode", str(table_file), "-o", str(out), "--fap-quant", "0", "--intra-period", "10"]) == 0
     assert "30 frame(s)" in capsys.readouterr().err
@@ -73,9 +69,7 @@ def test_encode_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     assert main(["encode", str(src), "-o", str(tmp_path / "x.fba"), "--fap-quant", "40"]) == 2
 
 
-def test_decode_errors_and_resync(
-    tmp_path: Path, table_file: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_decode_errors_and_resync(tmp_path: Path, table_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
     stream = tmp_path / "s.fba"
     assert (
         main(

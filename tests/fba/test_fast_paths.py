@@ -123,12 +123,12 @@ def test_every_truncation_and_bit_flip_of_one_stream() -> None:
     for seed in range(3):
         data = encode_stream(_vtts_like_table(seed), EncoderOptions(plane_start_codes="all")).data
         for cut in range(0, len(data) + 1, 3):
-            fast, ref = both(lambda: decoded(data[:cut], resync=True))
+            fast, ref = both(lambda data=data, cut=cut: decoded(data[:cut], resync=True))
             assert fast == ref
         for bit in range(0, len(data) * 8, 7):
             bad = bytearray(data)
             bad[bit >> 3] ^= 0x80 >> (bit & 7)
-            fast, ref = both(lambda: decoded(bytes(bad)))
+            fast, ref = both(lambda bad=bad: decoded(bytes(bad)))
             assert fast == ref
 
 
@@ -174,7 +174,12 @@ def test_apply_p_levels_matches_apply_levels() -> None:
         mask = [rng.random() < 0.4 for _ in range(68)]
         layout = layout_for(mask, rng.choice([0, 1, 2, 7]))
         recon = [rng.randrange(-5, 6) for _ in range(76)]
-        recon[0], recon[1], recon[4], recon[6] = rng.randrange(15), rng.randrange(15), rng.randrange(7), rng.randrange(7)
+        recon[0], recon[1], recon[4], recon[6] = (
+            rng.randrange(15),
+            rng.randrange(15),
+            rng.randrange(7),
+            rng.randrange(7),
+        )
         viseme = [rng.randrange(-16, 17) for _ in layout.viseme_cols]
         expression = [rng.randrange(-8, 9) for _ in layout.expression_cols]
         faps = [rng.choice([rng.randrange(-3, 4), 2**31 // max(s, 1)]) for s in layout.low_steps]

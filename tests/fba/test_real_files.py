@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from .fba_roundtrip_support import half_steps
 
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode
 from mpeg4fa.codecs.fba.quant import max_level
 from mpeg4fa.errors import InputError
 from mpeg4fa.table.io import read_table
+
+from .fba_roundtrip_support import half_steps
 
 HERE = Path(__file__).resolve().parent.parent / "data" / "fap"
 FILES = sorted(HERE.glob("*.fap"))

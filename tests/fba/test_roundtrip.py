@@ -6,13 +6,14 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-from .fba_roundtrip_support import half_steps
-from .fba_strategies import encoder_options, fba_tables
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode, encode_stream, reconstruct
 from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable, field_fap
+
+from .fba_roundtrip_support import half_steps
+from .fba_strategies import encoder_options, fba_tables
 
 SETTINGS = settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

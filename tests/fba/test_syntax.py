@@ -44,11 +44,7 @@ def test_minimal_stream_bit_for_bit() -> None:
         "1 01"  # is_intra, fba_object_mask = FAPs
         " 1 00011001 0000 0"  # is_frame_rate, frame_rate 25, seconds 0, frequency_offset 0
         " 0 0"  # is_time_code, skip_frames
-        " 00001 "
-        + groups
-        + " 0 0 1111 "
-        + " ".join([ranges] * 4)
-        + " 01"  # ... the empty-range segment flush
+        " 00001 " + groups + " 0 0 1111 " + " ".join([ranges] * 4) + " 01"  # ... the empty-range segment flush
     )
     bits = plane.replace(" ", "")
     stuffing = 8 - len(bits) % 8

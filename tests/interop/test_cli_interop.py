@@ -17,21 +17,58 @@ from .support import DATA, HELLO
 
 def test_import_writes_a_timeline_animate_reads(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     timing = tmp_path / "hello.timing.json"
-    assert main(["import", "polly", str(DATA / "hello.polly.marks"), "--script", str(HELLO), "-o", str(timing),
-                 "--audio-duration-ms", "1700"]) == 0
+    assert (
+        main(
+            [
+                "import",
+                "polly",
+                str(DATA / "hello.polly.marks"),
+                "--script",
+                str(HELLO),
+                "-o",
+                str(timing),
+                "--audio-duration-ms",
+                "1700",
+            ]
+        )
+        == 0
+    )
     timeline = read_timeline(str(timing))
     assert timeline.duration_ms == 1700 and [b.time_ms for b in timeline.bookmarks] == [330, 1100]
     via_file = tmp_path / "a.json"
     direct = tmp_path / "b.json"
     assert main(["animate", str(HELLO), "--timing", str(timing), "-o", str(via_file)]) == 0
-    assert main(["animate", str(HELLO), "--timing", str(DATA / "hello.polly.marks"), "--timing-format", "polly",
-                 "--audio-duration-ms", "1700", "-o", str(direct)]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(HELLO),
+                "--timing",
+                str(DATA / "hello.polly.marks"),
+                "--timing-format",
+                "polly",
+                "--audio-duration-ms",
+                "1700",
+                "-o",
+                str(direct),
+            ]
+        )
+        == 0
+    )
     assert read_table(via_file).table == read_table(direct).table
 
 
-@pytest.mark.parametrize("fmt,name", [("azure", "hello.azure.json"), ("mbrola", "hello.pho"),
-                                      ("marytts", "hello.marytts.txt"), ("festival", "hello.festival.segs"),
-                                      ("rhubarb", "hello.rhubarb.tsv"), ("rhubarb", "hello.rhubarb.json")])
+@pytest.mark.parametrize(
+    "fmt,name",
+    [
+        ("azure", "hello.azure.json"),
+        ("mbrola", "hello.pho"),
+        ("marytts", "hello.marytts.txt"),
+        ("festival", "hello.festival.segs"),
+        ("rhubarb", "hello.rhubarb.tsv"),
+        ("rhubarb", "hello.rhubarb.json"),
+    ],
+)
 def test_import_every_format(tmp_path: Path, fmt: str, name: str, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "t.json"
     assert main(["import", fmt, str(DATA / name), "-o", str(out)]) == 0
@@ -51,8 +88,22 @@ def test_import_errors_and_usage(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(["import", "klingon", str(bad), "-o", str(out)]) == 2
     assert main(["import", "polly", str(bad), "-o", str(out), "--tail-ms", "-4"]) == 2
     assert "tail" in capsys.readouterr().err
-    assert main(["import", "polly", str(DATA / "hello.polly.marks"), "--script", str(DATA / "hello.txt"),
-                 "--audio-duration-ms", "10", "-o", str(out)]) == 1
+    assert (
+        main(
+            [
+                "import",
+                "polly",
+                str(DATA / "hello.polly.marks"),
+                "--script",
+                str(DATA / "hello.txt"),
+                "--audio-duration-ms",
+                "10",
+                "-o",
+                str(out),
+            ]
+        )
+        == 1
+    )
 
 
 def test_import_refuses_marks_the_script_does_not_have(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -64,8 +115,21 @@ def test_import_refuses_marks_the_script_does_not_have(tmp_path: Path, capsys: p
 
 def test_convert_expand_dialect_and_weights(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     table_path = tmp_path / "hello.json"
-    assert main(["animate", str(HELLO), "--timing", str(DATA / "hello.polly.marks"), "--timing-format", "polly",
-                 "-o", str(table_path)]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(HELLO),
+                "--timing",
+                str(DATA / "hello.polly.marks"),
+                "--timing-format",
+                "polly",
+                "-o",
+                str(table_path),
+            ]
+        )
+        == 0
+    )
     table = read_table(table_path).table
     expanded = tmp_path / "x.fap"
     assert main(["convert", str(table_path), "-o", str(expanded), "--expand-visemes", "--expand-expressions"]) == 0

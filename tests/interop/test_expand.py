@@ -79,9 +79,22 @@ def test_expansions_compose_in_the_cli_order() -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 14), st.integers(0, 14), st.integers(0, 63), st.integers(0, 6),
-                          st.integers(0, 63), st.integers(0, 6), st.integers(0, 63),
-                          st.integers(-(2**31), 2**31 - 1)), min_size=1, max_size=6))
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(0, 14),
+            st.integers(0, 14),
+            st.integers(0, 63),
+            st.integers(0, 6),
+            st.integers(0, 63),
+            st.integers(0, 6),
+            st.integers(0, 63),
+            st.integers(-(2**31), 2**31 - 1),
+        ),
+        min_size=1,
+        max_size=6,
+    )
+)
 def test_expanded_values_are_always_legal(rows: list[tuple[int, ...]]) -> None:
     table = _table([{1: (a, b, c, 0), 2: (d, e, f, g, 0, 0), 16: h} for a, b, c, d, e, f, g, h in rows])
     out = expand_expressions(expand_visemes(table))

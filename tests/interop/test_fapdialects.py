@@ -20,9 +20,13 @@ def _table(frames: list[dict[int, int | tuple[int, ...]]], fps: int | Fraction =
     return FapTable.from_frames(fps, frames)
 
 
-SIMPLE = _table([{1: (10, 0, 63, 0), 2: (1, 63, 0, 0, 0, 0), 3: 200, 31: -50},
-                 {1: (4, 0, 63, 0), 2: (6, 63, 0, 0, 0, 0), 3: 150, 31: -50},
-                 {}])
+SIMPLE = _table(
+    [
+        {1: (10, 0, 63, 0), 2: (1, 63, 0, 0, 0, 0), 3: 200, 31: -50},
+        {1: (4, 0, 63, 0), 2: (6, 63, 0, 0, 0, 0), 3: 150, 31: -50},
+        {},
+    ]
+)
 
 
 def test_standard_is_the_canonical_writer() -> None:
@@ -85,8 +89,10 @@ def test_converter_output_through_every_dialect() -> None:
     table = animate(script, load("polly", "hello.polly.marks", script), 25)
     assert read_fap_text(write_fap_dialect(table, "xface")).table == table
     greta = read_fap_text(write_fap_dialect(table, "greta")).table
-    assert greta.num_frames == table.num_frames and (greta.column("raise_l_i_eyebrow")
-                                                     == table.column("raise_l_i_eyebrow")).all()
+    assert (
+        greta.num_frames == table.num_frames
+        and (greta.column("raise_l_i_eyebrow") == table.column("raise_l_i_eyebrow")).all()
+    )
 
 
 def test_unknown_dialect() -> None:
@@ -96,18 +102,27 @@ def test_unknown_dialect() -> None:
         dialect_losses(SIMPLE, "visage")
 
 
-_FRAME = st.fixed_dictionaries({}, optional={
-    1: st.tuples(st.integers(0, 14), st.just(0), st.just(63), st.just(0)),
-    2: st.tuples(st.integers(1, 6), st.just(63), st.just(0), st.just(0), st.just(0), st.just(0)),
-    3: st.integers(0, 4320), 48: st.integers(-316200, 316200), 60: st.integers(-1200, 1200),
-})
+_FRAME = st.fixed_dictionaries(
+    {},
+    optional={
+        1: st.tuples(st.integers(0, 14), st.just(0), st.just(63), st.just(0)),
+        2: st.tuples(st.integers(1, 6), st.just(63), st.just(0), st.just(0), st.just(0), st.just(0)),
+        3: st.integers(0, 4320),
+        48: st.integers(-316200, 316200),
+        60: st.integers(-1200, 1200),
+    },
+)
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(_FRAME, max_size=6), st.sampled_from(FAP_DIALECTS),
-       st.sampled_from([Fraction(25), Fraction(10), Fraction(30000, 1001), Fraction(25, 2)]))
-def test_representable_tables_round_trip(frames: list[dict[int, int | tuple[int, ...]]], dialect: str,
-                                         fps: Fraction) -> None:
+@given(
+    st.lists(_FRAME, max_size=6),
+    st.sampled_from(FAP_DIALECTS),
+    st.sampled_from([Fraction(25), Fraction(10), Fraction(30000, 1001), Fraction(25, 2)]),
+)
+def test_representable_tables_round_trip(
+    frames: list[dict[int, int | tuple[int, ...]]], dialect: str, fps: Fraction
+) -> None:
     table = _table(frames, fps)
     if dialect == "greta" and fps.denominator != 1:
         return  # Greta's header holds integer rates only

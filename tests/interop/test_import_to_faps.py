@@ -56,7 +56,7 @@ def test_polly_marks_start_transitions_at_the_marks() -> None:
     assert (brow[:k0] == 0).all()
     joy = table.column("expression_intensity1")
     k1 = marks["b1"] // 10
-    assert (joy[:k1 + 1] == 0).all() and joy[k1 + 10] > 0 and joy[k1 + 20] == 63
+    assert (joy[: k1 + 1] == 0).all() and joy[k1 + 10] > 0 and joy[k1 + 20] == 63
 
 
 def test_the_ssml_marks_are_the_names_the_importer_pairs() -> None:
@@ -107,8 +107,14 @@ def test_rhubarb_shapes_drive_fap1() -> None:
 
 def test_a_short_polly_p_still_closes_the_lips() -> None:
     # the converter's bilabial closure applies to imported visemes unchanged
-    marks = "\n".join(json.dumps({"time": t, "type": "viseme", "value": v}) for t, v in
-                      [(0, "a"), (200, "p"), (230, "a"), (450, "sil")])
-    table = animate(parse_script("x"), import_timing("polly", marks), 100,
-                    coarticulation=Coarticulation(anticipation_ms=80, carryover_ms=60, min_hold_ms=0))
+    marks = "\n".join(
+        json.dumps({"time": t, "type": "viseme", "value": v})
+        for t, v in [(0, "a"), (200, "p"), (230, "a"), (450, "sil")]
+    )
+    table = animate(
+        parse_script("x"),
+        import_timing("polly", marks),
+        100,
+        coarticulation=Coarticulation(anticipation_ms=80, carryover_ms=60, min_hold_ms=0),
+    )
     assert 1 in table.column("viseme_select1")[20:24].tolist()

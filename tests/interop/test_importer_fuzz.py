@@ -18,8 +18,9 @@ SCRIPT = parse_script("One <FAP 31 10 0>two <FAP 2 1 40 100>three.")
 
 def check(format: str, text: str | bytes, with_script: bool = False) -> None:
     try:
-        result = import_timing(format, text, source="<fuzz>", script=SCRIPT if with_script else None,
-                               options=ImportOptions())
+        result = import_timing(
+            format, text, source="<fuzz>", script=SCRIPT if with_script else None, options=ImportOptions()
+        )
     except InputError as e:
         assert e.source == "<fuzz>"
         str(e)  # the report itself must not fail
@@ -44,14 +45,52 @@ def test_arbitrary_bytes(format: str, data: bytes) -> None:
 
 
 _VALUES = st.one_of(
-    st.integers(-5, 3_000_000_000_000), st.sampled_from([0, 1, 6, 90, 2**64, -(2**70)]),
-    st.floats(allow_nan=False, allow_infinity=False), st.booleans(), st.none(),
-    st.sampled_from(["p", "a", "sil", "b0", "b1", "b7", "x", "viseme", "word", "ssml", "sentence",
-                     "VisemeReceived", "BookmarkReached", "A", "X", "Z", ""]),
-    st.lists(st.integers(0, 3), max_size=2), st.dictionaries(st.sampled_from(["a"]), st.integers(), max_size=1),
+    st.integers(-5, 3_000_000_000_000),
+    st.sampled_from([0, 1, 6, 90, 2**64, -(2**70)]),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.booleans(),
+    st.none(),
+    st.sampled_from(
+        [
+            "p",
+            "a",
+            "sil",
+            "b0",
+            "b1",
+            "b7",
+            "x",
+            "viseme",
+            "word",
+            "ssml",
+            "sentence",
+            "VisemeReceived",
+            "BookmarkReached",
+            "A",
+            "X",
+            "Z",
+            "",
+        ]
+    ),
+    st.lists(st.integers(0, 3), max_size=2),
+    st.dictionaries(st.sampled_from(["a"]), st.integers(), max_size=1),
 )
-_KEYS = st.sampled_from(["time", "type", "value", "start", "end", "AudioOffset", "audioOffset", "VisemeId",
-                         "visemeId", "Text", "Type", "Animation", "event"])
+_KEYS = st.sampled_from(
+    [
+        "time",
+        "type",
+        "value",
+        "start",
+        "end",
+        "AudioOffset",
+        "audioOffset",
+        "VisemeId",
+        "visemeId",
+        "Text",
+        "Type",
+        "Animation",
+        "event",
+    ]
+)
 _RECORD = st.dictionaries(_KEYS, _VALUES, max_size=6)
 
 
@@ -70,8 +109,10 @@ _CUE = st.dictionaries(st.sampled_from(["start", "end", "value"]), _VALUES, max_
 
 
 @settings(max_examples=150, deadline=None)
-@given(cues=st.lists(_CUE, max_size=6), meta=st.one_of(st.none(), st.dictionaries(
-    st.sampled_from(["duration", "soundFile"]), _VALUES, max_size=2)))
+@given(
+    cues=st.lists(_CUE, max_size=6),
+    meta=st.one_of(st.none(), st.dictionaries(st.sampled_from(["duration", "soundFile"]), _VALUES, max_size=2)),
+)
 def test_rhubarb_json_shaped(cues: list[dict[str, object]], meta: dict[str, object] | None) -> None:
     doc: dict[str, object] = {"mouthCues": cues}
     if meta is not None:
@@ -79,9 +120,37 @@ def test_rhubarb_json_shaped(cues: list[dict[str, object]], meta: dict[str, obje
     check("rhubarb", json.dumps(doc))
 
 
-_TOKENS = st.sampled_from(["_", "a", "@U", "tS", "pau", "hh", "aa1", "X", "A", "B", "#", ";", ";;",
-                           "0", "0.06", "10", "50", "125", "100", "101", "-3", "1e5", ".5", "120.5", "x",
-                           "\t", " "])
+_TOKENS = st.sampled_from(
+    [
+        "_",
+        "a",
+        "@U",
+        "tS",
+        "pau",
+        "hh",
+        "aa1",
+        "X",
+        "A",
+        "B",
+        "#",
+        ";",
+        ";;",
+        "0",
+        "0.06",
+        "10",
+        "50",
+        "125",
+        "100",
+        "101",
+        "-3",
+        "1e5",
+        ".5",
+        "120.5",
+        "x",
+        "\t",
+        " ",
+    ]
+)
 _LINE = st.lists(_TOKENS, max_size=6).map(" ".join)
 
 

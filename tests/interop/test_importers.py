@@ -36,7 +36,12 @@ def test_polly_sample_gives_visemes_words_sentences_and_bookmarks() -> None:
     assert [p.mnemonic for p in t.phonemes][:4] == ["k", "E", "t", "o"]
     # words end at the next word or at the next silence viseme
     assert [(w.text, w.start_ms, w.end_ms) for w in t.words] == [
-        ("Hello", 6, 330), ("big", 330, 520), ("world", 520, 860), ("Good", 1106, 1320), ("bye", 1320, 1600)]
+        ("Hello", 6, 330),
+        ("big", 330, 520),
+        ("world", 520, 860),
+        ("Good", 1106, 1320),
+        ("bye", 1320, 1600),
+    ]
     assert [(s.index, s.start_ms, s.end_ms) for s in t.sentences] == [(0, 0, 1100), (1, 1100, 1800)]
     assert t.bookmarks == (BookmarkTiming(0, 330), BookmarkTiming(1, 1100))
     assert any("start times only" in n for n in result.notes)
@@ -60,8 +65,10 @@ def test_polly_json_array_form_and_the_timeline_round_trip() -> None:
 
 def test_polly_marks_pairing_rules() -> None:
     script = parse_script("One <FAP 31 10 0>two <FAP 31 20 0>three <FAP 31 0 0>four.")
-    marks = ('{"time":0,"type":"ssml","value":"intro"}\n{"time":100,"type":"ssml","value":"b0"}\n'
-             '{"time":300,"type":"ssml","value":"b2"}\n')
+    marks = (
+        '{"time":0,"type":"ssml","value":"intro"}\n{"time":100,"type":"ssml","value":"b0"}\n'
+        '{"time":300,"type":"ssml","value":"b2"}\n'
+    )
     result = import_timing("polly", marks, script=script)
     assert result.timeline.bookmarks == (BookmarkTiming(0, 100), BookmarkTiming(1, None), BookmarkTiming(2, 300))
     assert any("not named b<N> ignored: 'intro'" in n for n in result.notes)
@@ -77,25 +84,31 @@ def test_polly_marks_pairing_rules() -> None:
 
 
 def test_polly_unknown_letters_are_dropped_with_a_note() -> None:
-    result = import_timing("polly", '{"time":0,"type":"viseme","value":"p"}\n{"time":50,"type":"viseme","value":"Q"}\n'
-                                    '{"time":100,"type":"viseme","value":"a"}')
+    result = import_timing(
+        "polly",
+        '{"time":0,"type":"viseme","value":"p"}\n{"time":50,"type":"viseme","value":"Q"}\n'
+        '{"time":100,"type":"viseme","value":"a"}',
+    )
     assert _phones(result.timeline.phonemes) == [("p", 0, 100), ("ɑ", 100, 200)]
     assert any("'Q' x1" in n for n in result.notes)
 
 
-@pytest.mark.parametrize("line,column,text", [
-    ('{"time":"6","type":"viseme","value":"p"}', 9, "expected a time in integer ms"),
-    ('{"time":6.5,"type":"viseme","value":"p"}', 9, "expected a time in integer ms"),
-    ('{"time":-1,"type":"viseme","value":"p"}', 9, "in 0.."),
-    ('{"time":6,"type":"phoneme","value":"p"}', 18, "expected a speech-mark type"),
-    ('{"time":6,"type":"viseme"}', 1, "missing key 'value'"),
-    ('{"time":6,"type":"word","start":9,"end":3,"value":"x"}', 41, "expected end >= start"),
-    ('{"time":6,"type":"word","start":true,"end":3,"value":"x"}', 33, "expected a text offset"),
-    ('[1, 2]', 1, "expected a speech-mark object"),
-    ('{"time":6,"time":7,"type":"viseme","value":"p"}', None, "duplicate key"),
-    ('{"time":6,"type":"viseme","value":"p"', 38, "not JSON"),
-    ('{"time":NaN,"type":"viseme","value":"p"}', None, "not acceptable JSON"),
-])
+@pytest.mark.parametrize(
+    "line,column,text",
+    [
+        ('{"time":"6","type":"viseme","value":"p"}', 9, "expected a time in integer ms"),
+        ('{"time":6.5,"type":"viseme","value":"p"}', 9, "expected a time in integer ms"),
+        ('{"time":-1,"type":"viseme","value":"p"}', 9, "in 0.."),
+        ('{"time":6,"type":"phoneme","value":"p"}', 18, "expected a speech-mark type"),
+        ('{"time":6,"type":"viseme"}', 1, "missing key 'value'"),
+        ('{"time":6,"type":"word","start":9,"end":3,"value":"x"}', 41, "expected end >= start"),
+        ('{"time":6,"type":"word","start":true,"end":3,"value":"x"}', 33, "expected a text offset"),
+        ("[1, 2]", 1, "expected a speech-mark object"),
+        ('{"time":6,"time":7,"type":"viseme","value":"p"}', None, "duplicate key"),
+        ('{"time":6,"type":"viseme","value":"p"', 38, "not JSON"),
+        ('{"time":NaN,"type":"viseme","value":"p"}', None, "not acceptable JSON"),
+    ],
+)
 def test_polly_errors_point_at_the_line_and_value(line: str, column: int | None, text: str) -> None:
     e = _error("polly", '{"time":0,"type":"viseme","value":"sil"}\n' + line)
     assert e.line == 2 and e.column == column and text in e.message
@@ -131,35 +144,45 @@ def test_azure_sample_ticks_ids_and_bookmarks() -> None:
     assert not any("Animation" in n for n in result.notes)  # an empty Animation is no payload
 
 
-@pytest.mark.parametrize("events", [
-    '[{"AudioOffset": 5000, "VisemeId": 21}, {"AudioOffset": 1000000, "VisemeId": 2}]',
-    '[{"audioOffset": 5000, "visemeId": 21}, {"audioOffset": 1000000, "visemeId": 2}]',
-    '{"audio_offset": 5000, "viseme_id": 21, "type": "viseme"}\n{"audio_offset": 1000000, "viseme_id": 2}',
-    '[{"Type": "visemereceived", "AudioOffset": 5000, "VisemeId": 21}, '
-    '{"event": "VisemeReceived", "AudioOffset": 1000000, "VisemeId": 2}]',
-])
+@pytest.mark.parametrize(
+    "events",
+    [
+        '[{"AudioOffset": 5000, "VisemeId": 21}, {"AudioOffset": 1000000, "VisemeId": 2}]',
+        '[{"audioOffset": 5000, "visemeId": 21}, {"audioOffset": 1000000, "visemeId": 2}]',
+        '{"audio_offset": 5000, "viseme_id": 21, "type": "viseme"}\n{"audio_offset": 1000000, "viseme_id": 2}',
+        (
+            '[{"Type": "visemereceived", "AudioOffset": 5000, "VisemeId": 21}, '
+            '{"event": "VisemeReceived", "AudioOffset": 1000000, "VisemeId": 2}]'
+        ),
+    ],
+)
 def test_azure_accepts_every_sdk_spelling(events: str) -> None:
     t = import_timing("azure", events, options=ImportOptions(duration_ms=150)).timeline
     assert _phones(t.phonemes) == [("p", 1, 99), ("ɑ", 100, 50)]  # 5000 ticks = 0.5 ms rounds half up to 1
 
 
 def test_azure_notes_animation_and_other_events() -> None:
-    events = ('[{"Type": "VisemeReceived", "AudioOffset": 0, "VisemeId": 0, "Animation": "{\\"FrameIndex\\":0}"},'
-              ' {"Type": "WordBoundary", "AudioOffset": 10, "Text": "x"}]')
+    events = (
+        '[{"Type": "VisemeReceived", "AudioOffset": 0, "VisemeId": 0, "Animation": "{\\"FrameIndex\\":0}"},'
+        ' {"Type": "WordBoundary", "AudioOffset": 10, "Text": "x"}]'
+    )
     notes = import_timing("azure", events).notes
     assert any("1 Animation payload(s)" in n for n in notes) and any("WordBoundary x1" in n for n in notes)
 
 
-@pytest.mark.parametrize("events,path", [
-    ('[{"AudioOffset": 0, "VisemeId": 22}]', "$[0].VisemeId"),
-    ('[{"AudioOffset": -5, "VisemeId": 2}]', "$[0].AudioOffset"),
-    ('[{"VisemeId": 2}]', "$[0]: missing key 'AudioOffset'"),
-    ('[{"AudioOffset": 0}]', "$[0]: cannot tell the event type"),
-    ('[{"Type": "BookmarkReached", "AudioOffset": 0, "Text": 7}]', "$[0].Text"),
-    ('[{"AudioOffset": 9000, "VisemeId": 1}, {"AudioOffset": 10, "VisemeId": 2}]', "$[1].AudioOffset"),
-    ('[3]', "$[0]: expected an event object"),
-    ('[{"Type": 3, "AudioOffset": 0}]', "$[0].Type"),
-])
+@pytest.mark.parametrize(
+    "events,path",
+    [
+        ('[{"AudioOffset": 0, "VisemeId": 22}]', "$[0].VisemeId"),
+        ('[{"AudioOffset": -5, "VisemeId": 2}]', "$[0].AudioOffset"),
+        ('[{"VisemeId": 2}]', "$[0]: missing key 'AudioOffset'"),
+        ('[{"AudioOffset": 0}]', "$[0]: cannot tell the event type"),
+        ('[{"Type": "BookmarkReached", "AudioOffset": 0, "Text": 7}]', "$[0].Text"),
+        ('[{"AudioOffset": 9000, "VisemeId": 1}, {"AudioOffset": 10, "VisemeId": 2}]', "$[1].AudioOffset"),
+        ("[3]", "$[0]: expected an event object"),
+        ('[{"Type": 3, "AudioOffset": 0}]', "$[0].Type"),
+    ],
+)
 def test_azure_errors_name_the_json_path(events: str, path: str) -> None:
     assert _error("azure", events).message.startswith(path)
 
@@ -170,8 +193,7 @@ def test_azure_errors_name_the_json_path(events: str, path: str) -> None:
 def test_mbrola_sample_comments_tabs_blank_lines_decimal_pitch() -> None:
     result = load("mbrola", "hello.pho", hello_script())
     t = result.timeline
-    assert _phones(t.phonemes)[:5] == [("", 0, 60), ("h", 60, 55), ("ə", 115, 60), ("l", 175, 70),
-                                       ("əʊ", 245, 140)]
+    assert _phones(t.phonemes)[:5] == [("", 0, 60), ("h", 60, 55), ("ə", 115, 60), ("l", 175, 70), ("əʊ", 245, 140)]
     assert t.phonemes[-1] == PhonemeTiming("", 885, 200, "_") and t.duration_ms == 1085
     assert [p.mnemonic for p in t.phonemes if p.mnemonic == "3:"] == ["3:"]
     assert any("no words or marks" in n for n in result.notes)
@@ -182,15 +204,18 @@ def test_mbrola_decimal_durations_do_not_drift() -> None:
     assert _phones(t.phonemes) == [("a", 0, 33), ("b", 33, 34), ("c", 67, 33)] and t.duration_ms == 100
 
 
-@pytest.mark.parametrize("line,column,text", [
-    ("a", 2, "expected a duration in ms"),
-    ("a x", 3, "expected a duration in ms (a number >= 0)"),
-    ("a -5", 3, "expected a duration"),
-    ("a 50 10", 8, "expected a pitch value (Hz) after the position"),
-    ("a 50 101 120", 6, "expected a position 0..100"),
-    ("a\t50\t50\t0", 9, "expected a pitch in Hz"),
-    ("a 50 50 1e3", 9, "expected a pitch in Hz"),
-])
+@pytest.mark.parametrize(
+    "line,column,text",
+    [
+        ("a", 2, "expected a duration in ms"),
+        ("a x", 3, "expected a duration in ms (a number >= 0)"),
+        ("a -5", 3, "expected a duration"),
+        ("a 50 10", 8, "expected a pitch value (Hz) after the position"),
+        ("a 50 101 120", 6, "expected a position 0..100"),
+        ("a\t50\t50\t0", 9, "expected a pitch in Hz"),
+        ("a 50 50 1e3", 9, "expected a pitch in Hz"),
+    ],
+)
 def test_mbrola_errors(line: str, column: int, text: str) -> None:
     e = _error("mbrola", "; header\n_ 10\n" + line)
     assert (e.line, e.column) == (3, column) and text in e.message
@@ -210,7 +235,7 @@ def test_marytts_and_festival_samples_agree() -> None:
     festival = load("festival", "hello.festival.segs").timeline
     assert [p.symbol for p in mary.phonemes] == ["", "h", "ə", "l", "əʊ", "b", "ɪ", "ɡ", "w", "ɚ", "l", "d", ""]
     assert [p.symbol for p in festival.phonemes][:5] == ["", "h", "ə", "l", "oʊ"]
-    assert _phones(mary.phonemes) [:2] == _phones(festival.phonemes)[:2] == [("", 0, 60), ("h", 60, 55)]
+    assert _phones(mary.phonemes)[:2] == _phones(festival.phonemes)[:2] == [("", 0, 60), ("h", 60, 55)]
     assert mary.duration_ms == festival.duration_ms == 1085
 
 
@@ -230,14 +255,17 @@ def test_marytts_phantom_pause_note_and_drop() -> None:
     assert dropped.timeline.duration_ms == 400 and any("dropped 1 pause(s)" in n for n in dropped.notes)
 
 
-@pytest.mark.parametrize("line,column,text", [
-    ("0.1 125", None, None),  # two fields: end and label (no colour): accepted
-    ("0.1 x p", 5, "expected a number (the label colour)"),
-    ("x 125 p", 1, "expected an end time in seconds"),
-    ("0.05 125 p", 1, "expected end times in order"),
-    ("0.1 125 p q", 11, "2 or 3 fields"),
-    ("0.1", 4, "2 or 3 fields"),
-])
+@pytest.mark.parametrize(
+    "line,column,text",
+    [
+        ("0.1 125", None, None),  # two fields: end and label (no colour): accepted
+        ("0.1 x p", 5, "expected a number (the label colour)"),
+        ("x 125 p", 1, "expected an end time in seconds"),
+        ("0.05 125 p", 1, "expected end times in order"),
+        ("0.1 125 p q", 11, "2 or 3 fields"),
+        ("0.1", 4, "2 or 3 fields"),
+    ],
+)
 def test_label_file_errors(line: str, column: int | None, text: str | None) -> None:
     source = "#\n0.08 125 _\n" + line + "\n"
     if text is None:
@@ -260,35 +288,46 @@ def test_rhubarb_tsv_and_json_samples() -> None:
 
 
 def test_rhubarb_json_gap_and_metadata_optional() -> None:
-    t = import_timing("rhubarb", '{"mouthCues": [{"start": 0, "end": 0.1, "value": "A"}, '
-                                 '{"start": 0.25, "end": 0.3, "value": "D"}]}').timeline
+    t = import_timing(
+        "rhubarb", '{"mouthCues": [{"start": 0, "end": 0.1, "value": "A"}, {"start": 0.25, "end": 0.3, "value": "D"}]}'
+    ).timeline
     assert _phones(t.phonemes) == [("p", 0, 100), ("ɑ", 250, 50)] and t.duration_ms == 300
 
 
-@pytest.mark.parametrize("doc,path", [
-    ('{"mouthCues": [{"start": 0.2, "end": 0.1, "value": "A"}]}', "$.mouthCues[0].end"),
-    ('{"mouthCues": [{"start": 0, "end": 0.1, "value": "Z"}]}', "$.mouthCues[0].value"),
-    ('{"mouthCues": [{"start": 0, "end": 0.2, "value": "A"}, {"start": 0.1, "end": 0.3, "value": "B"}]}',
-     "$.mouthCues[1].start"),
-    ('{"mouthCues": [{"start": "0", "end": 0.2, "value": "A"}]}', "$.mouthCues[0].start"),
-    ('{"mouthCues": [{"start": 1e-999999999, "end": 1e99999, "value": "A"}]}', "$.mouthCues[0].end"),
-    ('{"metadata": {"duration": 0.1}, "mouthCues": [{"start": 0, "end": 0.2, "value": "A"}]}',
-     "$.metadata.duration"),
-    ('{"metadata": [], "mouthCues": []}', "$.metadata"),
-    ('{"mouthCues": {}}', "$.mouthCues"),
-    ('{"cues": []}', "$: missing key 'mouthCues'"),
-])
+@pytest.mark.parametrize(
+    "doc,path",
+    [
+        ('{"mouthCues": [{"start": 0.2, "end": 0.1, "value": "A"}]}', "$.mouthCues[0].end"),
+        ('{"mouthCues": [{"start": 0, "end": 0.1, "value": "Z"}]}', "$.mouthCues[0].value"),
+        (
+            '{"mouthCues": [{"start": 0, "end": 0.2, "value": "A"}, {"start": 0.1, "end": 0.3, "value": "B"}]}',
+            "$.mouthCues[1].start",
+        ),
+        ('{"mouthCues": [{"start": "0", "end": 0.2, "value": "A"}]}', "$.mouthCues[0].start"),
+        ('{"mouthCues": [{"start": 1e-999999999, "end": 1e99999, "value": "A"}]}', "$.mouthCues[0].end"),
+        (
+            '{"metadata": {"duration": 0.1}, "mouthCues": [{"start": 0, "end": 0.2, "value": "A"}]}',
+            "$.metadata.duration",
+        ),
+        ('{"metadata": [], "mouthCues": []}', "$.metadata"),
+        ('{"mouthCues": {}}', "$.mouthCues"),
+        ('{"cues": []}', "$: missing key 'mouthCues'"),
+    ],
+)
 def test_rhubarb_json_errors(doc: str, path: str) -> None:
     assert _error("rhubarb", doc).message.startswith(path)
 
 
-@pytest.mark.parametrize("text,line,column,message", [
-    ("0.00\tX\n0.10\tZ\n", 2, 6, "expected a mouth shape"),
-    ("0.00\tX\n0.10\n", 2, 5, "2 fields"),
-    ("0.00\tX\n-1\tA\n", 2, 1, "expected a start time"),
-    ("0.20\tX\n0.10\tA\n", 2, 1, "in time order"),
-    ("\n\n", 1, 1, "found none"),
-])
+@pytest.mark.parametrize(
+    "text,line,column,message",
+    [
+        ("0.00\tX\n0.10\tZ\n", 2, 6, "expected a mouth shape"),
+        ("0.00\tX\n0.10\n", 2, 5, "2 fields"),
+        ("0.00\tX\n-1\tA\n", 2, 1, "expected a start time"),
+        ("0.20\tX\n0.10\tA\n", 2, 1, "in time order"),
+        ("\n\n", 1, 1, "found none"),
+    ],
+)
 def test_rhubarb_tsv_errors(text: str, line: int, column: int | None, message: str) -> None:
     e = _error("rhubarb", text)
     assert (e.line, e.column) == (line, column) and message in e.message

@@ -19,9 +19,22 @@ from mpeg4fa.interop.visemesets import VISEME_SETS, WEIGHT_SETS, viseme_weights,
 from mpeg4fa.table.fap_table import FapTable
 
 
-@pytest.mark.parametrize("name", ["oculus.csv", "sapi.csv", "polly.csv", "rhubarb.csv", "mpeg4_to_sets.csv",
-                                  "sampa.csv", "arpabet.csv", "viseme_faps.csv", "expression_faps.csv",
-                                  "arkit.csv", "arkit_shapes.csv"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "oculus.csv",
+        "sapi.csv",
+        "polly.csv",
+        "rhubarb.csv",
+        "mpeg4_to_sets.csv",
+        "sampa.csv",
+        "arpabet.csv",
+        "viseme_faps.csv",
+        "expression_faps.csv",
+        "arkit.csv",
+        "arkit_shapes.csv",
+    ],
+)
 def test_every_table_cites_its_source(name: str) -> None:
     assert len(citation(name)) > 60
 
@@ -63,7 +76,9 @@ def test_sapi_table_is_microsofts() -> None:
 
 
 def test_polly_table_has_the_en_us_letters() -> None:
-    assert set("p t S T f k i r s u @ a e E o O sil".split()) <= set(VISEME_SETS["polly"].ids)
+    assert {"p", "t", "S", "T", "f", "k", "i", "r", "s", "u", "@", "a", "e", "E", "o", "O", "sil"} <= set(
+        VISEME_SETS["polly"].ids
+    )
 
 
 def test_phone_sets_cover_the_converter_table() -> None:
@@ -94,8 +109,10 @@ def test_weights_follow_the_blend() -> None:
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 14), st.integers(0, 14), st.integers(0, 63)), min_size=1, max_size=8),
-       st.sampled_from(list(VISEME_SETS)))
+@given(
+    st.lists(st.tuples(st.integers(0, 14), st.integers(0, 14), st.integers(0, 63)), min_size=1, max_size=8),
+    st.sampled_from(list(VISEME_SETS)),
+)
 def test_weights_sum_to_one_in_every_set(rows: list[tuple[int, int, int]], set_name: str) -> None:
     table = _table([{1: (a, b, c, 0)} for a, b, c in rows])
     _, w = viseme_weights(table, set_name)
@@ -117,9 +134,21 @@ def test_weights_csv_is_exact_and_deterministic() -> None:
 
 def test_arkit_shapes_and_terms() -> None:
     assert len(ARKIT_SHAPES) == 52 and len(set(ARKIT_SHAPES)) == 52
-    assert {"jawOpen", "mouthClose", "mouthFunnel", "mouthPucker", "mouthSmileLeft", "mouthSmileRight",
-            "mouthFrownLeft", "mouthFrownRight", "browInnerUp", "browDownLeft", "browDownRight", "eyeBlinkLeft",
-            "eyeBlinkRight"} <= set(ARKIT_SHAPES)
+    assert {
+        "jawOpen",
+        "mouthClose",
+        "mouthFunnel",
+        "mouthPucker",
+        "mouthSmileLeft",
+        "mouthSmileRight",
+        "mouthFrownLeft",
+        "mouthFrownRight",
+        "browInnerUp",
+        "browDownLeft",
+        "browDownRight",
+        "eyeBlinkLeft",
+        "eyeBlinkRight",
+    } <= set(ARKIT_SHAPES)
     assert ARKIT_TERMS[(3, "jawOpen")] == 1024
 
 
@@ -129,16 +158,18 @@ def _arkit(frames: list[dict[int, int | tuple[int, ...]]]) -> dict[str, list[flo
 
 
 def test_arkit_from_visemes_expressions_and_low_level_faps() -> None:
-    w = _arkit([
-        {1: (10, 0, 63, 0)},                      # aa
-        {1: (14, 10, 63, 0)},                     # ou
-        {1: (1, 0, 63, 0)},                       # PP
-        {2: (1, 63, 0, 0, 0, 0)},                 # joy
-        {2: (6, 63, 0, 0, 0, 0)},                 # surprise
-        {3: 512, 19: 1024, 20: 2048, 31: 400, 32: 400},   # low-level
-        {3: 1024, 1: (10, 0, 63, 0)},             # clamped at 1
-        {12: -300, 59: -300},                     # corner down: frown
-    ])
+    w = _arkit(
+        [
+            {1: (10, 0, 63, 0)},  # aa
+            {1: (14, 10, 63, 0)},  # ou
+            {1: (1, 0, 63, 0)},  # PP
+            {2: (1, 63, 0, 0, 0, 0)},  # joy
+            {2: (6, 63, 0, 0, 0, 0)},  # surprise
+            {3: 512, 19: 1024, 20: 2048, 31: 400, 32: 400},  # low-level
+            {3: 1024, 1: (10, 0, 63, 0)},  # clamped at 1
+            {12: -300, 59: -300},  # corner down: frown
+        ]
+    )
     assert w["jawOpen"][0] == pytest.approx(0.5)
     assert w["mouthPucker"][1] == pytest.approx(0.8) and w["mouthFunnel"][1] == pytest.approx(0.3)
     assert w["mouthPressLeft"][2] == pytest.approx(0.4) and w["jawOpen"][2] == 0
@@ -148,7 +179,7 @@ def test_arkit_from_visemes_expressions_and_low_level_faps() -> None:
     assert w["browInnerUp"][5] == pytest.approx(1.0)
     assert w["jawOpen"][6] == 1
     assert w["mouthFrownLeft"][7] == pytest.approx(1.0) and w["mouthSmileLeft"][7] == 0
-    names, num, den = arkit_numerators(_table([{48: 9000}]))
+    _names, num, _den = arkit_numerators(_table([{48: 9000}]))
     assert not num.any()  # head rotation has no blend shape
 
 
@@ -160,8 +191,17 @@ def test_arkit_blend_and_intensity_scale_linearly() -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.dictionaries(st.sampled_from([3, 4, 5, 6, 12, 19, 23, 25, 31, 35, 39, 41, 61, 63]),
-                                st.integers(-(2**31), 2**31 - 1), max_size=6), min_size=1, max_size=5))
+@given(
+    st.lists(
+        st.dictionaries(
+            st.sampled_from([3, 4, 5, 6, 12, 19, 23, 25, 31, 35, 39, 41, 61, 63]),
+            st.integers(-(2**31), 2**31 - 1),
+            max_size=6,
+        ),
+        min_size=1,
+        max_size=5,
+    )
+)
 def test_arkit_weights_stay_in_0_1_for_any_values(frames: list[dict[int, int]]) -> None:
     _, w = viseme_weights(_table(frames), "arkit")  # type: ignore[arg-type]
     assert ((w >= 0) & (w <= 1)).all()

@@ -66,12 +66,15 @@ def test_sheets(tmp_path: Path) -> None:
     assert main(["render", str(SCRIPT), "--sheet", "visemes", "-o", str(out)]) == EXIT_USAGE
 
 
-@pytest.mark.parametrize("extra", [
-    ["-o", "x.bmp"],                           # unknown picture kind
-    ["--frame", "99", "-o", "x.png"],          # no such frame
-    ["--size", "8", "-o", "x.png"],            # too small
-    ["--path", "fap", "-o", "x.png"],          # --path for a table
-])
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["-o", "x.bmp"],  # unknown picture kind
+        ["--frame", "99", "-o", "x.png"],  # no such frame
+        ["--size", "8", "-o", "x.png"],  # too small
+        ["--path", "fap", "-o", "x.png"],  # --path for a table
+    ],
+)
 def test_usage_errors(table_file: Path, tmp_path: Path, extra: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     extra = [str(tmp_path / e) if e.startswith("x.") else e for e in extra]
     assert main(["render", str(table_file), *extra, "-q"]) == EXIT_USAGE
@@ -82,8 +85,9 @@ def test_no_input(tmp_path: Path) -> None:
     assert main(["render", "-o", str(tmp_path / "x.png")]) == EXIT_USAGE
 
 
-def test_mp4_needs_ffmpeg(table_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_mp4_needs_ffmpeg(
+    table_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     monkeypatch.setattr(shutil, "which", lambda name, *a, **k: None)
     assert main(["render", str(table_file), "-o", str(tmp_path / "x.mp4")]) == EXIT_USAGE
     assert "needs ffmpeg" in capsys.readouterr().err

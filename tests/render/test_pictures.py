@@ -24,15 +24,16 @@ from mpeg4fa.table.fap_table import FapTable
 def _chunks(png: bytes) -> list[bytes]:
     out, at = [], 8
     while at < len(png):
-        (length,) = struct.unpack(">I", png[at:at + 4])
-        out.append(png[at + 4:at + 8])
+        (length,) = struct.unpack(">I", png[at : at + 4])
+        out.append(png[at + 4 : at + 8])
         at += 12 + length
     return out
 
 
 def _table(frames: int = 12) -> FapTable:
-    return FapTable.from_frames(25, [{3: 40 * k, 19: 80 * k, 2: (1, min(63, 6 * k), 0, 0, 0, 0)}
-                                     for k in range(frames)])
+    return FapTable.from_frames(
+        25, [{3: 40 * k, 19: 80 * k, 2: (1, min(63, 6 * k), 0, 0, 0, 0)} for k in range(frames)]
+    )
 
 
 def test_the_same_frame_gives_the_same_bytes() -> None:

@@ -27,7 +27,7 @@ HEADROOM = 512 << 20  # bytes of address space allowed beyond the interpreter's 
 
 
 def _patch(data: bytes, offset: int, raw: bytes) -> bytes:
-    return data[:offset] + raw + data[offset + len(raw):]
+    return data[:offset] + raw + data[offset + len(raw) :]
 
 
 def _box(data: bytes, fourcc: str, k: int = 0) -> int:
@@ -47,7 +47,7 @@ def _mp4(fourcc: str, field: int, value: int, k: int = 0, width: int = 4) -> Cal
 def _largesize() -> bytes:
     data = seeds("mp4")[0]
     at = _box(data, "mdat")
-    return data[:at] + struct.pack(">I4sQ", 1, b"mdat", 1 << 62) + data[at + 8:]
+    return data[:at] + struct.pack(">I4sQ", 1, b"mdat", 1 << 62) + data[at + 8 :]
 
 
 def _ttsi(offset_from_unit: int | None, value: int, width: int = 4) -> Callable[[], bytes]:
@@ -73,7 +73,8 @@ def _npz_shape() -> bytes:
                 width = 76 if info.filename == "values.npy" else 68
                 dtype = "<i4" if width == 76 else "|b1"
                 np.lib.format.write_array_header_1_0(
-                    buf, {"descr": dtype, "fortran_order": False, "shape": (1 << 40, width)})
+                    buf, {"descr": dtype, "fortran_order": False, "shape": (1 << 40, width)}
+                )
                 body = buf.getvalue()
             z.writestr(info.filename, body, compress_type=zipfile.ZIP_DEFLATED)
     return out.getvalue()
@@ -122,29 +123,45 @@ CASES: dict[str, tuple[str, Callable[[], bytes]]] = {
     "ttsi duration_ms 2^32-1": ("ttsi", _ttsi(-4, 0xFFFFFFFF)),
     "flexmux packet length 255, no bytes": ("flexmux", _flexmux_last_packet),
     "fba skip count MAX_FRAMES": ("fba", _skip_count),
-    "fba resync on a time code 16 h later": ("fba_resync", _regression(
-        "fba_resync", "bcd043c90cc694526b084d08053eec32266d73d7")),
+    "fba resync on a time code 16 h later": (
+        "fba_resync",
+        _regression("fba_resync", "bcd043c90cc694526b084d08053eec32266d73d7"),
+    ),
     "fap header frame count 2^31": ("fap", lambda: b"2.1 x 25 2147483648\n"),
     "fap frame number 2^31": ("fap", lambda: b"2.1 x 25 1\n" + b"0 " * 67 + b"1\n2147483647 5\n"),
-    "fap frame number in ms, 10^12": ("fap", lambda: b"2.1 x 25 2\n" + b"0 " * 67 + b"1\n0 5\n" + b"0 " * 67
-                                      + b"1\n1000000000000 5\n"),
+    "fap frame number in ms, 10^12": (
+        "fap",
+        lambda: b"2.1 x 25 2\n" + b"0 " * 67 + b"1\n0 5\n" + b"0 " * 67 + b"1\n1000000000000 5\n",
+    ),
     "csv frame number 2^31": ("csv", lambda: seeds("csv")[1].split(b"\n1,")[0] + b"\n2147483647" + b"," * 76 + b"\n"),
-    "json num_frames 10^12": ("json", lambda: b'{"format": "mpeg4fa-fap-table", "version": 1, "fps": "25", '
-                              b'"num_frames": 1000000000000, "frames": []}'),
-    "json fps 10^300": ("json", lambda: b'{"format": "mpeg4fa-fap-table", "version": 1, "fps": "1e300", '
-                        b'"num_frames": 0, "frames": []}'),
+    "json num_frames 10^12": (
+        "json",
+        lambda: (
+            b'{"format": "mpeg4fa-fap-table", "version": 1, "fps": "25", "num_frames": 1000000000000, "frames": []}'
+        ),
+    ),
+    "json fps 10^300": (
+        "json",
+        lambda: b'{"format": "mpeg4fa-fap-table", "version": 1, "fps": "1e300", "num_frames": 0, "frames": []}',
+    ),
     "npz shape 2^40 rows": ("npz", _npz_shape),
-    "timeline duration 10^15 ms": ("timeline", lambda: b'{"format": "mpeg4fa-timing", "version": 1, '
-                                   b'"duration_ms": 1000000000000000}'),
+    "timeline duration 10^15 ms": (
+        "timeline",
+        lambda: b'{"format": "mpeg4fa-timing", "version": 1, "duration_ms": 1000000000000000}',
+    ),
     "timeline nested 10^5 deep": ("timeline", lambda: b"[" * 100_000),
     "script pause 10^30 ms": ("script", lambda: b"Hi <PAUSE 1000000000000000000000000000000>."),
     "script transition 10^30 ms": ("script", lambda: b"Hi <FAP 2 1 40 1000000000000000000000000000000>."),
     "script 10^5 digits": ("script", lambda: b"<FAP 3 " + b"9" * 100_000 + b" 10>"),
-    "timeline 10^5 digits": ("timeline", lambda: b'{"format": "mpeg4fa-timing", "version": 1, "duration_ms": '
-                             + b"9" * 100_000 + b"}"),
+    "timeline 10^5 digits": (
+        "timeline",
+        lambda: b'{"format": "mpeg4fa-timing", "version": 1, "duration_ms": ' + b"9" * 100_000 + b"}",
+    ),
     "params 10^5 digits": ("params", lambda: b'{"format": "mpeg4fa-vtts", "version": ' + b"9" * 100_000 + b"}"),
-    "params anticipation 1e400 ms": ("params", lambda: seeds("params")[0].replace(
-        b'"anticipation_ms":', b'"anticipation_ms":1e400,"x":')),
+    "params anticipation 1e400 ms": (
+        "params",
+        lambda: seeds("params")[0].replace(b'"anticipation_ms":', b'"anticipation_ms":1e400,"x":'),
+    ),
     "params nested 10^5 deep": ("params", lambda: b"[" * 100_000),
 }
 
@@ -162,8 +179,19 @@ def main() -> int:
         seconds = time.perf_counter() - t0
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-        print(json.dumps({"case": name, "reader": reader, "outcome": outcome, "seconds": round(seconds, 3),
-                          "peak": peak, "error": f"{type(exc).__name__}: {exc}"[:300] if exc else None}), flush=True)
+        print(
+            json.dumps(
+                {
+                    "case": name,
+                    "reader": reader,
+                    "outcome": outcome,
+                    "seconds": round(seconds, 3),
+                    "peak": peak,
+                    "error": f"{type(exc).__name__}: {exc}"[:300] if exc else None,
+                }
+            ),
+            flush=True,
+        )
     return 0
 
 

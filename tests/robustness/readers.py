@@ -43,8 +43,19 @@ from mpeg4fa.vtts.params import VttsParams
 from mpeg4fa.vtts.streaming import stream_fap_path
 
 __all__ = [
-    "READERS", "Hang", "Reader", "length_fields", "located", "on_alarm", "positioned", "run_one", "seeds",
-    "small_script", "small_table", "small_timeline", "vectors",
+    "READERS",
+    "Hang",
+    "Reader",
+    "length_fields",
+    "located",
+    "on_alarm",
+    "positioned",
+    "run_one",
+    "seeds",
+    "small_script",
+    "small_table",
+    "small_timeline",
+    "vectors",
 ]
 
 SOURCE = "<fuzz>"
@@ -96,16 +107,25 @@ def small_timeline(script: Script | None = None) -> Timeline:
         BookmarkTiming(b.index, word_start.get(b.word, clock) if b.word is not None else clock)
         for b in script.bookmarks
     )
-    return Timeline(clock + 80, tuple(phonemes), tuple(words), bookmarks, tuple(sentences),
-                    {"name": "hand-made", "version": "1", "voice": "en"})
+    return Timeline(
+        clock + 80,
+        tuple(phonemes),
+        tuple(words),
+        bookmarks,
+        tuple(sentences),
+        {"name": "hand-made", "version": "1", "voice": "en"},
+    )
 
 
 def small_table(frames: int = 12) -> FapTable:
     return FapTable.from_frames(
         25,
-        [{1: (k % 15, (k + 3) % 15, (5 * k) % 64, 0), 3: (7 * k) % 300, 19: k % 50, 48: 10 * k - 40}
-         if k % 4 else {2: (1, 30, 2, 5, 0, 0), 3: 2 * k, 31: 100 - k}
-         for k in range(frames)],
+        [
+            {1: (k % 15, (k + 3) % 15, (5 * k) % 64, 0), 3: (7 * k) % 300, 19: k % 50, 48: 10 * k - 40}
+            if k % 4
+            else {2: (1, 30, 2, 5, 0, 0), 3: 2 * k, 31: 100 - k}
+            for k in range(frames)
+        ],
     )
 
 
@@ -127,8 +147,10 @@ def fba_seeds() -> list[bytes]:
     table = small_table()
     return [
         encode_stream(table, EncoderOptions(fap_quant=1, intra_period=4, time_codes=True)).data,
-        encode_stream(table, EncoderOptions(fap_quant=0, header="vo", plane_start_codes="all",
-                                            partial_mask_type=2, ranges="default")).data,
+        encode_stream(
+            table,
+            EncoderOptions(fap_quant=0, header="vo", plane_start_codes="all", partial_mask_type=2, ranges="default"),
+        ).data,
         encode_stream(table, EncoderOptions(fap_quant=3, header="none", plane_start_codes="none")).data,
     ]
 
@@ -252,27 +274,44 @@ def _table(fmt: str) -> Callable[[bytes], object]:
 # interop tests' files are added as vectors when the checkout has them).
 IMPORT_SCRIPT = "Hello <FAP 31 200 0>big world. <FAP 2 1 63 0>Good bye."
 IMPORT_SEEDS: dict[str, list[bytes]] = {
-    "polly": [(b'{"time":0,"type":"sentence","start":0,"end":16,"value":"Hello big world."}\n'
-               b'{"time":6,"type":"word","start":0,"end":5,"value":"Hello"}\n{"time":6,"type":"viseme","value":"k"}\n'
-               b'{"time":60,"type":"viseme","value":"E"}\n{"time":330,"type":"ssml","start":6,"end":20,"value":"b0"}\n'
-               b'{"time":330,"type":"word","start":6,"end":9,"value":"big"}\n{"time":330,"type":"viseme","value":"p"}\n'
-               b'{"time":600,"type":"ssml","start":21,"end":30,"value":"b1"}\n'
-               b'{"time":700,"type":"viseme","value":"sil"}\n')],
-    "azure": [(b'[{"Type": "VisemeReceived", "AudioOffset": 500000, "VisemeId": 0},\n'
-               b' {"Type": "VisemeReceived", "AudioOffset": 600000, "VisemeId": 12},\n'
-               b' {"Type": "BookmarkReached", "AudioOffset": 3300000, "Text": "b0"},\n'
-               b' {"Type": "VisemeReceived", "AudioOffset": 3400000, "VisemeId": 21},\n'
-               b' {"Type": "BookmarkReached", "AudioOffset": 6000000, "Text": "b1"},\n'
-               b' {"Type": "VisemeReceived", "AudioOffset": 9000000, "VisemeId": 0}]\n')],
-    "mbrola": [(b"; test\n_\t60\nh\t55\t50 120\n@\t60\t0 125.5 100 130\nl\t70\n@U\t140\n#\nb\t65\nI\t70\n"
-                b"_\t200 ; end\n")],
+    "polly": [
+        (
+            b'{"time":0,"type":"sentence","start":0,"end":16,"value":"Hello big world."}\n'
+            b'{"time":6,"type":"word","start":0,"end":5,"value":"Hello"}\n{"time":6,"type":"viseme","value":"k"}\n'
+            b'{"time":60,"type":"viseme","value":"E"}\n{"time":330,"type":"ssml","start":6,"end":20,"value":"b0"}\n'
+            b'{"time":330,"type":"word","start":6,"end":9,"value":"big"}\n{"time":330,"type":"viseme","value":"p"}\n'
+            b'{"time":600,"type":"ssml","start":21,"end":30,"value":"b1"}\n'
+            b'{"time":700,"type":"viseme","value":"sil"}\n'
+        )
+    ],
+    "azure": [
+        (
+            b'[{"Type": "VisemeReceived", "AudioOffset": 500000, "VisemeId": 0},\n'
+            b' {"Type": "VisemeReceived", "AudioOffset": 600000, "VisemeId": 12},\n'
+            b' {"Type": "BookmarkReached", "AudioOffset": 3300000, "Text": "b0"},\n'
+            b' {"Type": "VisemeReceived", "AudioOffset": 3400000, "VisemeId": 21},\n'
+            b' {"Type": "BookmarkReached", "AudioOffset": 6000000, "Text": "b1"},\n'
+            b' {"Type": "VisemeReceived", "AudioOffset": 9000000, "VisemeId": 0}]\n'
+        )
+    ],
+    "mbrola": [
+        (b"; test\n_\t60\nh\t55\t50 120\n@\t60\t0 125.5 100 130\nl\t70\n@U\t140\n#\nb\t65\nI\t70\n_\t200 ; end\n")
+    ],
     "marytts": [b"#\n0.06 125 _\n0.115 125 h\n0.175 125 @\n0.245 125 l\n0.385 125 @U\n0.45 125 b\n1.085 125 _\n"],
-    "festival": [(b"separator ;\nnfields 1\n#\n    0.0600 125 pau\n    0.1150 125 hh\n    0.1750 125 ax\n"
-                  b"    0.3850 125 ow\n    1.0850 125 pau\n")],
-    "rhubarb": [b"0.00\tX\n0.06\tB\n0.18\tC\n0.25\tH\n0.39\tA\n0.89\tX\n",
-                (b'{"metadata": {"soundFile": "a.wav", "duration": 1.10}, "mouthCues": [\n'
-                 b' {"start": 0.00, "end": 0.06, "value": "X"}, {"start": 0.06, "end": 0.18, "value": "B"},\n'
-                 b' {"start": 0.18, "end": 1.10, "value": "G"}]}\n')],
+    "festival": [
+        (
+            b"separator ;\nnfields 1\n#\n    0.0600 125 pau\n    0.1150 125 hh\n    0.1750 125 ax\n"
+            b"    0.3850 125 ow\n    1.0850 125 pau\n"
+        )
+    ],
+    "rhubarb": [
+        b"0.00\tX\n0.06\tB\n0.18\tC\n0.25\tH\n0.39\tA\n0.89\tX\n",
+        (
+            b'{"metadata": {"soundFile": "a.wav", "duration": 1.10}, "mouthCues": [\n'
+            b' {"start": 0.00, "end": 0.06, "value": "X"}, {"start": 0.06, "end": 0.18, "value": "B"},\n'
+            b' {"start": 0.18, "end": 1.10, "value": "G"}]}\n'
+        ),
+    ],
 }
 
 
@@ -298,30 +337,40 @@ def _has_importers() -> bool:
     return True
 
 
-READERS: dict[str, Reader] = {r.name: r for r in [
-    Reader("fba", lambda d: decode(d, source=SOURCE), fba_seeds, "bits"),
-    Reader("fba_resync", lambda d: decode(d, source=SOURCE, resync=True, unsent="drop", lr_copy=True),
-           fba_seeds, "bits"),
-    Reader("fba_incremental", read_fba_incremental, lambda: fba_seeds()[1:2], "bits"),  # start code on every plane
-    Reader("fba_inspect", lambda d: inspect(d, SOURCE, resync=True), fba_seeds, "bits"),
-    Reader("ttsi", read_ttsi, ttsi_seeds, "bits"),
-    Reader("ttsi_inspect", lambda d: inspect_ttsi(d, SOURCE), ttsi_seeds, "bits"),
-    Reader("mp4", lambda d: read_mp4(d, SOURCE), mp4_seeds, "bits"),
-    Reader("flexmux", lambda d: read_flexmux(d, SOURCE), flexmux_seeds, "bits"),
-    Reader("flexmux_iter", read_flexmux_events, flexmux_seeds, "bits"),
-    Reader("flexmux_stream", read_flexmux_stream, flexmux_seeds, "bits"),
-    Reader("vtts", read_vtts, container_seeds, "bits"),
-    Reader("inspect", read_inspect, lambda: [*container_seeds(), *fba_seeds()[:1], *ttsi_seeds()[:1]], "bits"),
-    Reader("fap", _table("fap"), table_seeds("fap"), "text"),
-    Reader("csv", _table("csv"), table_seeds("csv"), "text"),
-    Reader("json", _table("json"), table_seeds("json"), "text"),
-    Reader("npz", _table("npz"), table_seeds("npz"), "bits"),
-    Reader("script", lambda d: parse_script_bytes(d, SOURCE), script_seeds, "text"),
-    Reader("timeline", read_timeline_bytes, timeline_seeds, "text"),
-    Reader("params", lambda d: VttsParams.from_bytes(d, SOURCE), params_seeds, "text"),
-    *([Reader(f"import_{fmt}", _importer(fmt), _importer_seeds(fmt), "text") for fmt in IMPORT_SEEDS]
-      if _has_importers() else []),
-]}
+READERS: dict[str, Reader] = {
+    r.name: r
+    for r in [
+        Reader("fba", lambda d: decode(d, source=SOURCE), fba_seeds, "bits"),
+        Reader(
+            "fba_resync",
+            lambda d: decode(d, source=SOURCE, resync=True, unsent="drop", lr_copy=True),
+            fba_seeds,
+            "bits",
+        ),
+        Reader("fba_incremental", read_fba_incremental, lambda: fba_seeds()[1:2], "bits"),  # start code on every plane
+        Reader("fba_inspect", lambda d: inspect(d, SOURCE, resync=True), fba_seeds, "bits"),
+        Reader("ttsi", read_ttsi, ttsi_seeds, "bits"),
+        Reader("ttsi_inspect", lambda d: inspect_ttsi(d, SOURCE), ttsi_seeds, "bits"),
+        Reader("mp4", lambda d: read_mp4(d, SOURCE), mp4_seeds, "bits"),
+        Reader("flexmux", lambda d: read_flexmux(d, SOURCE), flexmux_seeds, "bits"),
+        Reader("flexmux_iter", read_flexmux_events, flexmux_seeds, "bits"),
+        Reader("flexmux_stream", read_flexmux_stream, flexmux_seeds, "bits"),
+        Reader("vtts", read_vtts, container_seeds, "bits"),
+        Reader("inspect", read_inspect, lambda: [*container_seeds(), *fba_seeds()[:1], *ttsi_seeds()[:1]], "bits"),
+        Reader("fap", _table("fap"), table_seeds("fap"), "text"),
+        Reader("csv", _table("csv"), table_seeds("csv"), "text"),
+        Reader("json", _table("json"), table_seeds("json"), "text"),
+        Reader("npz", _table("npz"), table_seeds("npz"), "bits"),
+        Reader("script", lambda d: parse_script_bytes(d, SOURCE), script_seeds, "text"),
+        Reader("timeline", read_timeline_bytes, timeline_seeds, "text"),
+        Reader("params", lambda d: VttsParams.from_bytes(d, SOURCE), params_seeds, "text"),
+        *(
+            [Reader(f"import_{fmt}", _importer(fmt), _importer_seeds(fmt), "text") for fmt in IMPORT_SEEDS]
+            if _has_importers()
+            else []
+        ),
+    ]
+}
 
 
 def seeds(name: str) -> list[bytes]:
@@ -331,13 +380,26 @@ def seeds(name: str) -> list[bytes]:
 # -- the conformance vectors (when the checkout has them) ----------------------------------------------------
 CONFORMANCE = Path(__file__).resolve().parents[2] / "conformance"
 _VECTOR_KINDS = {
-    "fba": (".fba",), "fba_resync": (".fba",), "fba_inspect": (".fba",), "mp4": (".mp4",),
-    "flexmux": (".m4fx",), "flexmux_iter": (".m4fx",), "flexmux_stream": (".m4fx",), "vtts": (".mp4", ".m4fx"),
-    "fap": (".fap",), "script": (".txt",),  # (inspect renders everything twice: too slow for big vectors)
+    "fba": (".fba",),
+    "fba_resync": (".fba",),
+    "fba_inspect": (".fba",),
+    "mp4": (".mp4",),
+    "flexmux": (".m4fx",),
+    "flexmux_iter": (".m4fx",),
+    "flexmux_stream": (".m4fx",),
+    "vtts": (".mp4", ".m4fx"),
+    "fap": (".fap",),
+    "script": (".txt",),  # (inspect renders everything twice: too slow for big vectors)
 }
 _INTEROP = Path(__file__).resolve().parents[1] / "data" / "interop"
-_INTEROP_KINDS = {"import_polly": ".marks", "import_azure": ".azure.json", "import_mbrola": ".pho",
-                  "import_marytts": ".marytts.txt", "import_festival": ".segs", "import_rhubarb": ".rhubarb."}
+_INTEROP_KINDS = {
+    "import_polly": ".marks",
+    "import_azure": ".azure.json",
+    "import_mbrola": ".pho",
+    "import_marytts": ".marytts.txt",
+    "import_festival": ".segs",
+    "import_rhubarb": ".rhubarb.",
+}
 
 
 def vectors(name: str) -> list[tuple[str, bytes]]:
@@ -345,10 +407,14 @@ def vectors(name: str) -> list[tuple[str, bytes]]:
     suffixes = _VECTOR_KINDS.get(name, ())
     found = []
     if name in _INTEROP_KINDS and _INTEROP.is_dir():
-        found += [(f"interop/{p.name}", p.read_bytes()) for p in sorted(_INTEROP.iterdir())
-                  if _INTEROP_KINDS[name] in p.name or (name == "import_azure" and p.name.startswith("azure_"))
-                  or (name == "import_polly" and p.name.startswith("polly_"))
-                  or (name == "import_rhubarb" and p.name.startswith("rhubarb_"))]
+        found += [
+            (f"interop/{p.name}", p.read_bytes())
+            for p in sorted(_INTEROP.iterdir())
+            if _INTEROP_KINDS[name] in p.name
+            or (name == "import_azure" and p.name.startswith("azure_"))
+            or (name == "import_polly" and p.name.startswith("polly_"))
+            or (name == "import_rhubarb" and p.name.startswith("rhubarb_"))
+        ]
     for folder in ("vectors", "tables", "scripts"):
         for path in sorted((CONFORMANCE / folder).glob("*")) if (CONFORMANCE / folder).is_dir() else []:
             if path.suffix in suffixes:
@@ -449,8 +515,13 @@ def _npz_fields(data: bytes) -> list[tuple[int, int]]:
 def length_fields(name: str, data: bytes) -> list[tuple[int, int]]:
     """(byte offset, width) of the length and count fields of a valid input of reader ``name``."""
     finders: dict[str, Callable[[bytes], list[tuple[int, int]]]] = {
-        "mp4": _mp4_fields, "ttsi": _ttsi_fields, "ttsi_inspect": _ttsi_fields, "flexmux": _flexmux_fields,
-        "flexmux_iter": _flexmux_fields, "flexmux_stream": _flexmux_fields, "npz": _npz_fields,
+        "mp4": _mp4_fields,
+        "ttsi": _ttsi_fields,
+        "ttsi_inspect": _ttsi_fields,
+        "flexmux": _flexmux_fields,
+        "flexmux_iter": _flexmux_fields,
+        "flexmux_stream": _flexmux_fields,
+        "npz": _npz_fields,
     }
     finder: Callable[[bytes], list[tuple[int, int]]] | None = finders.get(name)
     if name in ("vtts", "inspect"):

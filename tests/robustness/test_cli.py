@@ -96,10 +96,12 @@ def _check_outputs(tmp_path: Path, output: str | None) -> None:
     assert {p.name for p in tmp_path.iterdir()} == expected  # no temporary file left
 
 
-@pytest.mark.parametrize(("command", "output"), COMMANDS, ids=[c.split(" {d}/")[0] + " " + c.split("/")[1].split()[0]
-                                                                 for c, _ in COMMANDS])
-def test_bad_input_in_process(tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str,
-                              output: str | None) -> None:
+@pytest.mark.parametrize(
+    ("command", "output"), COMMANDS, ids=[c.split(" {d}/")[0] + " " + c.split("/")[1].split()[0] for c, _ in COMMANDS]
+)
+def test_bad_input_in_process(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str, output: str | None
+) -> None:
     _prepare(tmp_path, output)
     assert main(command.format(d=tmp_path).split()) == 1
     _check_report(capsys.readouterr().err)
@@ -109,16 +111,26 @@ def test_bad_input_in_process(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 @pytest.mark.parametrize(("command", "output"), COMMANDS[::4])
 def test_bad_input_in_a_subprocess(tmp_path: Path, command: str, output: str | None) -> None:
     _prepare(tmp_path, output)
-    run = subprocess.run([sys.executable, "-m", "mpeg4fa", *command.format(d=tmp_path).split()],
-                         capture_output=True, text=True, timeout=120, check=False)
+    run = subprocess.run(
+        [sys.executable, "-m", "mpeg4fa", *command.format(d=tmp_path).split()],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert run.returncode == 1, run.stderr
     _check_report(run.stderr)
     _check_outputs(tmp_path, output)
 
 
 def test_bad_input_on_stdin(tmp_path: Path) -> None:
-    run = subprocess.run([sys.executable, "-m", "mpeg4fa", "decode", "-", "-o", "-"], input=seeds("mp4")[0][:500],
-                         capture_output=True, timeout=120, check=False)
+    run = subprocess.run(
+        [sys.executable, "-m", "mpeg4fa", "decode", "-", "-o", "-"],
+        input=seeds("mp4")[0][:500],
+        capture_output=True,
+        timeout=120,
+        check=False,
+    )
     assert run.returncode == 1 and run.stdout == b""
     _check_report(run.stderr.decode())
 
@@ -188,4 +200,3 @@ def test_output_folder_that_cannot_be_written(tmp_path: Path, capsys: pytest.Cap
     assert main(["convert", str(tmp_path / "good.fap"), "-o", str(target)]) == 1
     _check_report(capsys.readouterr().err)
     assert not target.parent.exists()
-

@@ -25,9 +25,14 @@ def test_a_damaged_time_code_cannot_make_hours_of_lost_frames() -> None:
     assert any("time code" in w and "ignored" in w for w in result.warnings)
 
 
-@pytest.mark.parametrize(("text", "column"), [("Hi <FAP 3 " + "9" * 4400 + " 10>.", 11),
-                                              ("<PAUSE " + "1" * 5000 + ">", 8),
-                                              ("a <FAP 2 (" + "1" * 19 + ") 3 10> b", 10)])
+@pytest.mark.parametrize(
+    ("text", "column"),
+    [
+        ("Hi <FAP 3 " + "9" * 4400 + " 10>.", 11),
+        ("<PAUSE " + "1" * 5000 + ">", 8),
+        ("a <FAP 2 (" + "1" * 19 + ") 3 10> b", 10),
+    ],
+)
 def test_script_numbers_longer_than_18_digits(text: str, column: int) -> None:
     with pytest.raises(ScriptError, match="at most 18 digits") as info:
         parse_script(text)
@@ -48,9 +53,14 @@ def test_timeline_with_an_integer_too_long_for_int() -> None:
 PARAMS = VttsParams().to_bytes()
 
 
-@pytest.mark.parametrize("doc", [b'{"format": "mpeg4fa-vtts", "version": ' + b"9" * 4400 + b"}",
-                                 PARAMS.replace(b'"anticipation_ms":', b'"anticipation_ms":1e400,"x":'),
-                                 PARAMS.replace(b'"weights":[', b'"weights":[Infinity,')])
+@pytest.mark.parametrize(
+    "doc",
+    [
+        b'{"format": "mpeg4fa-vtts", "version": ' + b"9" * 4400 + b"}",
+        PARAMS.replace(b'"anticipation_ms":', b'"anticipation_ms":1e400,"x":'),
+        PARAMS.replace(b'"weights":[', b'"weights":[Infinity,'),
+    ],
+)
 def test_params_with_huge_numbers(doc: bytes) -> None:
     with pytest.raises(InputError, match="m4fa parameters") as info:
         VttsParams.from_bytes(doc, "f.mp4")
@@ -59,6 +69,5 @@ def test_params_with_huge_numbers(doc: bytes) -> None:
 
 def test_importer_json_with_an_exponent_past_decimal_range() -> None:
     with pytest.raises(InputError, match="exponent is out of range") as info:
-        import_timing("polly", b'{"time": 1e9999999999999999999, "type": "viseme", "value": "p"}\n',
-                      source="x.marks")
+        import_timing("polly", b'{"time": 1e9999999999999999999, "type": "viseme", "value": "p"}\n', source="x.marks")
     assert (info.value.source, info.value.line) == ("x.marks", 1)

@@ -36,8 +36,9 @@ def test_runs_are_deterministic_for_a_count_budget(tmp_path: Path) -> None:
     fuzz = _fuzz_module()
     a = fuzz.fuzz(["script", "timeline"], count=300, seed=7, corpus=None)
     b = fuzz.fuzz(["script", "timeline"], count=300, seed=7, corpus=None)
-    assert [(c.inputs, c.ok, c.rejected) for c in a.counts.values()] == \
-        [(c.inputs, c.ok, c.rejected) for c in b.counts.values()]
+    assert [(c.inputs, c.ok, c.rejected) for c in a.counts.values()] == [
+        (c.inputs, c.ok, c.rejected) for c in b.counts.values()
+    ]
 
 
 def test_findings_are_saved_with_their_traceback(tmp_path: Path) -> None:
@@ -55,9 +56,25 @@ def test_findings_are_saved_with_their_traceback(tmp_path: Path) -> None:
 
 
 def test_command_line_from_a_fresh_checkout(tmp_path: Path) -> None:
-    run = subprocess.run([sys.executable, str(ROOT / "tools" / "fuzz.py"), "--count", "200", "--reader", "fba",
-                          "--reader", "script", "--corpus", str(tmp_path)], capture_output=True, text=True,
-                         timeout=120, cwd=tmp_path, check=False)
+    run = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "tools" / "fuzz.py"),
+            "--count",
+            "200",
+            "--reader",
+            "fba",
+            "--reader",
+            "script",
+            "--corpus",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+        check=False,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     assert "no findings" in run.stdout
     lines = {line.split()[0]: line.split() for line in run.stdout.splitlines() if line.strip()}

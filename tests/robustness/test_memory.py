@@ -29,8 +29,14 @@ ACCEPTED = {
 
 @pytest.fixture(scope="module")
 def results() -> dict[str, dict[str, object]]:
-    run = subprocess.run([sys.executable, "-m", "tests.robustness.memory_probe"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300, check=False)
+    run = subprocess.run(
+        [sys.executable, "-m", "tests.robustness.memory_probe"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert run.returncode == 0, run.stderr
     rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
     return {str(r["case"]): r for r in rows}

@@ -69,11 +69,11 @@ def mutated(draw: st.DrawFn, name: str) -> bytes:
         elif kind == "insert":
             data[at:at] = draw(st.binary(min_size=1, max_size=16))
         elif kind == "delete":
-            del data[at: at + draw(st.integers(1, 16))]
+            del data[at : at + draw(st.integers(1, 16))]
         else:
             width = draw(st.sampled_from([1, 2, 4]))
             value = draw(st.sampled_from(BOUNDARY)) & ((1 << (8 * width)) - 1)
-            data[at: at + width] = value.to_bytes(width, draw(st.sampled_from(["big", "little"])))
+            data[at : at + width] = value.to_bytes(width, draw(st.sampled_from(["big", "little"])))
     return bytes(data)
 
 
@@ -100,5 +100,5 @@ def test_boundary_values_in_every_length_field(name: str) -> None:
         for offset, width in length_fields(name, seed)[::step]:
             for value in BOUNDARY:
                 damaged = bytearray(seed)
-                damaged[offset: offset + width] = (value & ((1 << (8 * width)) - 1)).to_bytes(width, "big")
+                damaged[offset : offset + width] = (value & ((1 << (8 * width)) - 1)).to_bytes(width, "big")
                 check(name, bytes(damaged))

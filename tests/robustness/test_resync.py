@@ -23,16 +23,18 @@ def _table() -> FapTable:
 
 def _damage(data: bytes, plane: int) -> tuple[bytes, int]:
     """``data`` with the first marker bit of ``plane`` cleared, and that bit's offset."""
-    bit = next(e.bit for e in inspect(data).elements
-               if e.name == "marker_bit" and f"fba_object_plane[{plane}]" in e.path)
+    bit = next(
+        e.bit for e in inspect(data).elements if e.name == "marker_bit" and f"fba_object_plane[{plane}]" in e.path
+    )
     damaged = bytearray(data)
     damaged[bit // 8] &= ~(0x80 >> (bit % 8))
     return bytes(damaged), bit
 
 
 def _lost(stderr: str) -> list[tuple[int, int]]:
-    return [(int(first), int(n)) for n, first in re.findall(r"lost (?:at least )?(\d+) frame\(s\) from frame (\d+)",
-                                                            stderr)]
+    return [
+        (int(first), int(n)) for n, first in re.findall(r"lost (?:at least )?(\d+) frame\(s\) from frame (\d+)", stderr)
+    ]
 
 
 def _check(out: Path, good: FapTable, lost: list[tuple[int, int]]) -> None:
@@ -41,13 +43,14 @@ def _check(out: Path, good: FapTable, lost: list[tuple[int, int]]) -> None:
     [(first, count)] = lost
     assert first == PERIOD and count == PERIOD  # the damaged I plane and the P planes that lean on it
     assert table[:first] == good[:first]
-    assert table[first + count:] == good[first + count:]  # from the next I plane on: exact
-    assert (table.values[first: first + count] == good.values[first - 1]).all()  # lost frames hold the last good
+    assert table[first + count :] == good[first + count :]  # from the next I plane on: exact
+    assert (table.values[first : first + count] == good.values[first - 1]).all()  # lost frames hold the last good
 
 
 def test_raw_stream(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    data = encode_stream(_table(), EncoderOptions(fap_quant=0, intra_period=PERIOD, skip_frames=False,
-                                                  plane_start_codes="all")).data
+    data = encode_stream(
+        _table(), EncoderOptions(fap_quant=0, intra_period=PERIOD, skip_frames=False, plane_start_codes="all")
+    ).data
     good = decode(data).table
     damaged, bit = _damage(data, PERIOD)
     (tmp_path / "damaged.fba").write_bytes(damaged)

@@ -30,8 +30,10 @@ MARKUP = [
     b"<?xml version='1.0'?> hi",
     b"<![CDATA[x]]>",
 ]
-ESCAPED = ('Say \\<speak> and \\<audio src="x.wav"/> then \\<voice name="de">, &amp; &lt; &#60; '
-           '<FAP 2 1 40 200>then \\<mark name="b0"/> and \\<break time="3s"/> done.')
+ESCAPED = (
+    'Say \\<speak> and \\<audio src="x.wav"/> then \\<voice name="de">, &amp; &lt; &#60; '
+    '<FAP 2 1 40 200>then \\<mark name="b0"/> and \\<break time="3s"/> done.'
+)
 
 
 def _ttsi_only_mp4(text: bytes) -> bytes:

@@ -65,9 +65,9 @@ def test_damaged_vectors(name: str, data: st.DataObject) -> None:
         elif kind == "insert":
             raw[at:at] = data.draw(st.binary(min_size=1, max_size=8))
         elif kind == "delete":
-            del raw[at: at + data.draw(st.integers(1, 8))]
+            del raw[at : at + data.draw(st.integers(1, 8))]
         else:
             width = data.draw(st.sampled_from([1, 2, 4]))
             value = data.draw(st.sampled_from(BOUNDARY)) & ((1 << (8 * width)) - 1)
-            raw[at: at + width] = value.to_bytes(width, "big")
+            raw[at : at + width] = value.to_bytes(width, "big")
     check(name, bytes(raw))

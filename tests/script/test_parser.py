@@ -24,10 +24,10 @@ def test_both_expression_spellings_give_one_canonical_form() -> None:
 
 
 def test_positions_words_and_sentences() -> None:
-    script = parse_script("Hello <FAP 2 1 40 500> world, this is a test.<FAP 2 1 0 300>\n"
-                          "Dr. Smith <FAP 48 1000 400>nods.  Fine!")
-    assert [s.normalized_text for s in script.sentences] == [
-        "Hello world, this is a test.", "Dr. Smith nods.", "Fine!"]
+    script = parse_script(
+        "Hello <FAP 2 1 40 500> world, this is a test.<FAP 2 1 0 300>\nDr. Smith <FAP 48 1000 400>nods.  Fine!"
+    )
+    assert [s.normalized_text for s in script.sentences] == ["Hello world, this is a test.", "Dr. Smith nods.", "Fine!"]
     assert [w.text for w in script.words][:6] == ["Hello", "world", "this", "is", "a", "test"]
     b0, b1, b2 = script.bookmarks
     assert (b0.index, b0.sentence, b0.word, b0.offset, b0.line, b0.column) == (0, 0, 1, 6, 1, 7)
@@ -184,7 +184,13 @@ def test_check_cli(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # typ
 def test_pause_sentences() -> None:
     script = parse_script("One. <FAP 2 1 3 4><PAUSE 500> Two <PAUSE 300>three.<PAUSE 200>")
     assert [(s.normalized_text, s.pause_ms) for s in script.sentences] == [
-        ("One.", None), ("", 500), ("Two", None), ("", 300), ("three.", None), ("", 200)]
+        ("One.", None),
+        ("", 500),
+        ("Two", None),
+        ("", 300),
+        ("three.", None),
+        ("", 200),
+    ]
     # a bookmark never lands in a pause: this one opens the next text sentence
     assert script.bookmarks[0].sentence == 2 and script.bookmarks[0].word == 1
     assert script.canonical_text() == "One. <PAUSE 500><FAP 2 1 3 4> Two <PAUSE 300>three.<PAUSE 200>"

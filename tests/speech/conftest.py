@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import pytest
 
@@ -20,7 +20,7 @@ def _processes() -> dict[int, tuple[int, int, str]]:
                 stat = f.read().decode("utf-8", "replace")
         except OSError:
             continue
-        fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) "
+        fields = stat[stat.rindex(")") + 2 :].split()  # after "pid (comm) "
         found[int(entry)] = (int(fields[1]), int(fields[2]), fields[0])
     return found
 
@@ -36,8 +36,11 @@ def leftover_processes() -> Callable[[set[int]], list[int]]:
         me = os.getpid()
         deadline = time.monotonic() + 3
         while True:
-            left = [pid for pid, (ppid, pgid, state) in _processes().items()
-                    if state != "Z" and pid != me and (ppid == me or pgid in groups)]
+            left = [
+                pid
+                for pid, (ppid, pgid, state) in _processes().items()
+                if state != "Z" and pid != me and (ppid == me or pgid in groups)
+            ]
             if not left or time.monotonic() > deadline:
                 return left
             time.sleep(0.05)

@@ -21,7 +21,7 @@ SCRIPT = (
 
 
 def mpeg4fa(*args: str) -> subprocess.CompletedProcess[bytes]:
-    return subprocess.run([sys.executable, "-m", "mpeg4fa", *args], capture_output=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "mpeg4fa", *args], capture_output=True, timeout=120, check=False)
 
 
 def test_two_fresh_processes_give_identical_bytes(tmp_path: Path) -> None:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import io
+import itertools
 import wave
-from typing import Callable
+from collections.abc import Callable
 
 import pytest
 
@@ -53,7 +54,7 @@ def test_timeline_duration_is_the_wav_duration(spoken: Synthesis) -> None:
 def test_phonemes_tile_the_timeline(spoken: Synthesis) -> None:
     phonemes = spoken.timeline.phonemes
     assert phonemes[0].start_ms == 0
-    for before, after in zip(phonemes, phonemes[1:]):
+    for before, after in itertools.pairwise(phonemes):
         assert after.start_ms == before.end_ms
     assert phonemes[-1].end_ms == spoken.timeline.duration_ms
     for p in phonemes:
@@ -69,14 +70,14 @@ def test_sentences_follow_each_other_on_one_clock(main_script: Script, spoken: S
     sentences = spoken.timeline.sentences
     assert [s.index for s in sentences] == list(range(len(main_script.sentences))) == [0, 1, 2, 3]
     assert sentences[0].start_ms == 0
-    for before, after in zip(sentences, sentences[1:]):
+    for before, after in itertools.pairwise(sentences):
         assert after.start_ms == before.end_ms > before.start_ms
 
 
 def test_words_are_the_script_words_in_order(main_script: Script, spoken: Synthesis) -> None:
     words = spoken.timeline.words
     assert [w.text for w in words] == [w.text for w in main_script.words]
-    for before, after in zip(words, words[1:]):
+    for before, after in itertools.pairwise(words):
         assert before.start_ms < before.end_ms <= after.start_ms
 
 
@@ -181,7 +182,7 @@ def test_long_sentences_and_odd_tokens_keep_every_word() -> None:
     result = synthesize(script)
     words = result.timeline.words
     assert len(words) == len(script.words)
-    for before, after in zip(words, words[1:]):
+    for before, after in itertools.pairwise(words):
         assert before.start_ms < before.end_ms <= after.start_ms, (before, after)
 
 
@@ -197,8 +198,13 @@ def test_the_engine_is_recorded_in_the_timeline(spoken: Synthesis) -> None:
     info = engine_info()
     assert info.name == "espeak-ng" and info.version.startswith("1.52")
     assert dict(spoken.timeline.engine) == {
-        "name": "espeak-ng", "version": info.version, "voice": "en-us", "rate": "175", "pitch": "50",
-        "sample_rate": "22050", "espeakng_loader": info.loader_version,
+        "name": "espeak-ng",
+        "version": info.version,
+        "voice": "en-us",
+        "rate": "175",
+        "pitch": "50",
+        "sample_rate": "22050",
+        "espeakng_loader": info.loader_version,
     }
 
 
@@ -226,8 +232,7 @@ def test_a_variant_voice_is_deterministic_too() -> None:
 def test_bad_options_are_usage_errors(main_script: Script) -> None:
     with pytest.raises(UsageError, match="no voice 'xx-nope'"):
         synthesize(main_script, voice="xx-nope")
-    for options in ({"rate": 10}, {"pitch": 101}, {"voice": ""}, {"voice": "a\nb"}, {"timeout_s": 0},
-                    {"workers": 0}):
+    for options in ({"rate": 10}, {"pitch": 101}, {"voice": ""}, {"voice": "a\nb"}, {"timeout_s": 0}, {"workers": 0}):
         with pytest.raises(UsageError):
             synthesize(main_script, **options)
 
@@ -246,7 +251,7 @@ def test_a_sentence_sounds_the_same_alone(main_script: Script, spoken: Synthesis
     alone = synthesize(parse_sentence_texts([sentence.marked_text()]))
     start = 2 * sum(spoken.sentence_samples[:2])
     assert len(alone.pcm) == 2 * spoken.sentence_samples[2]
-    assert spoken.pcm[start:start + len(alone.pcm)] == alone.pcm
+    assert spoken.pcm[start : start + len(alone.pcm)] == alone.pcm
     span = spoken.timeline.sentences[2]
     assert [p.symbol for p in alone.timeline.phonemes if p.symbol] == [
         p.symbol for p in spoken.timeline.phonemes if p.symbol and span.start_ms <= p.start_ms < span.end_ms
@@ -266,8 +271,7 @@ def test_progress_reports_each_sentence_in_order(main_script: Script) -> None:
     assert seen == [(k, 4) for k in range(1, 5)]
 
 
-def test_an_interrupt_stops_cleanly(main_script: Script,
-                                   leftover_processes: Callable[[set[int]], list[int]]) -> None:
+def test_an_interrupt_stops_cleanly(main_script: Script, leftover_processes: Callable[[set[int]], list[int]]) -> None:
     def stop(done: int, total: int) -> None:
         raise KeyboardInterrupt  # as Ctrl-C would, while the next sentences are being synthesised
 
@@ -279,6 +283,7 @@ def test_an_interrupt_stops_cleanly(main_script: Script,
 
 def test_speech_error_is_an_mpeg4fa_error() -> None:
     from mpeg4fa.errors import Mpeg4faError
+
     assert issubclass(SpeechError, Mpeg4faError)
 
 
@@ -287,9 +292,9 @@ def test_pause_sentence_is_exact_silence() -> None:
     from mpeg4fa.speech import synthesize as _synthesize
 
     syn = _synthesize(_parse("Hello there. <PAUSE 500> Again."))
-    one, pause, two = syn.timeline.sentences
+    _one, pause, _two = syn.timeline.sentences
     assert pause.end_ms - pause.start_ms == 500
     assert [(p.symbol, p.duration_ms) for p in syn.timeline.phonemes if p.start_ms == pause.start_ms] == [("", 500)]
     first, count = pause.start_ms * syn.sample_rate // 1000, 500 * syn.sample_rate // 1000
-    assert syn.pcm[2 * first: 2 * (first + count)] == bytes(2 * count)
+    assert syn.pcm[2 * first : 2 * (first + count)] == bytes(2 * count)
     assert all(p.duration_ms > 0 for p in syn.timeline.phonemes)

@@ -8,8 +8,8 @@ import signal
 import subprocess
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import pytest
 
@@ -27,8 +27,14 @@ def still_works() -> None:
 
 
 def test_garbage_request_is_refused() -> None:
-    for payload in (b"garbage", b"\xff\xfe", b"", marshal.dumps([1, 2]), marshal.dumps({"op": "synth"}),
-                    marshal.dumps({"op": "format c:"})):
+    for payload in (
+        b"garbage",
+        b"\xff\xfe",
+        b"",
+        marshal.dumps([1, 2]),
+        marshal.dumps({"op": "synth"}),
+        marshal.dumps({"op": "format c:"}),
+    ):
         with pytest.raises(SpeechError, match="refused the job"):
             engine._Workers(30).run(payload)
     still_works()
@@ -101,12 +107,13 @@ def test_one_failure_stops_the_other_sentences(leftover_processes: Callable[[set
 def test_worker_does_not_import_the_package() -> None:
     # Start-up stays cheap: no mpeg4fa, no numpy in the worker.
     worker = Path(engine.__file__).with_name("worker.py")
-    probe = ("import runpy, sys; sys.argv = [sys.argv[0]]; "
-             "sys.stdin = open('/dev/null'); "
-             f"runpy.run_path({str(worker)!r}, run_name='not_main'); "
-             "print(sorted(m for m in sys.modules if m.startswith(('mpeg4fa', 'numpy'))))")
-    out = subprocess.run([sys.executable, "-I", "-S", "-c", probe], capture_output=True, text=True,
-                         check=True)
+    probe = (
+        "import runpy, sys; sys.argv = [sys.argv[0]]; "
+        "sys.stdin = open('/dev/null'); "
+        f"runpy.run_path({str(worker)!r}, run_name='not_main'); "
+        "print(sorted(m for m in sys.modules if m.startswith(('mpeg4fa', 'numpy'))))"
+    )
+    out = subprocess.run([sys.executable, "-I", "-S", "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
 

@@ -68,10 +68,7 @@ def test_mp4_es_descriptor_bytes() -> None:
 def _long(tag: int, body: bytes) -> bytes:
     """A descriptor with its size in the 4-byte form (0x80 0x80 0x80 n) that many muxers write."""
     size = len(body)
-    return (
-        bytes([tag, 0x80 | size >> 21, 0x80 | (size >> 14) & 0x7F, 0x80 | (size >> 7) & 0x7F, size & 0x7F])
-        + body
-    )
+    return bytes([tag, 0x80 | size >> 21, 0x80 | (size >> 14) & 0x7F, 0x80 | (size >> 7) & 0x7F, size & 0x7F]) + body
 
 
 def test_long_form_sizes_are_read() -> None:
@@ -173,9 +170,7 @@ def test_truncated_es_descriptor_is_always_an_input_error() -> None:
     es = ESDescriptor(
         0,
         DecoderConfigDescriptor(0x40, 5, TTSI_DSI),
-        SLConfigDescriptor(
-            0, True, True, True, time_stamp_resolution=1000, time_stamp_length=32, au_seq_num_length=8
-        ),
+        SLConfigDescriptor(0, True, True, True, time_stamp_resolution=1000, time_stamp_length=32, au_seq_num_length=8),
     )
     data = es.to_bytes()
     for cut in range(len(data)):

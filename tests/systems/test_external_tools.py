@@ -72,9 +72,7 @@ def test_mediainfo_recognises_both_tracks(sample: tuple[Path, bytes, bytes]) -> 
     assert vot and vot[0].endswith("- FBA")  # "visual_object_type: 4 (0x4) - (4 bits) - FBA"
     profile = [line.rstrip() for line in details if "profile_and_level_indication:" in line]
     assert profile and profile[0].endswith("Simple Face Animation@L1")
-    assert any(
-        "visualProfileLevelIndication:" in line and "Simple Face Animation@L1" in line for line in details
-    )
+    assert any("visualProfileLevelIndication:" in line and "Simple Face Animation@L1" in line for line in details)
     assert sum("fba_object_plane_start" in line for line in details) > 0  # it sees the planes' start codes
 
 

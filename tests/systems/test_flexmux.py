@@ -286,9 +286,7 @@ def test_lost_unit_is_noticed_by_its_sequence_number() -> None:
     fba = fba_units(5)
     streams = _streams([], fba)[1:]
     err = _error(_crafted(streams, [(fba[0], 7), (fba[1], 8), (fba[2], 10)]))
-    assert (
-        "sequence number 10 on index 2, expected 9" in err.message and err.hint == "an access unit was lost"
-    )
+    assert "sequence number 10 on index 2, expected 9" in err.message and err.hint == "an access unit was lost"
     assert read_flexmux(_crafted(streams, [(fba[0], 255), (fba[1], 0)]))[1][1].dts == 1001  # wraps mod 256
 
 
@@ -361,8 +359,9 @@ def test_user_data_messages_reach_the_header() -> None:
     from .support import fba_units, ttsi_units, two_tracks
 
     tracks = two_tracks(ttsi_units([400, 700, 300]), fba_units(20))
-    streams = [FlexMuxStream.for_units(t.kind, i + 1, t.decoder_specific_info, t.access_units)
-               for i, t in enumerate(tracks)]
+    streams = [
+        FlexMuxStream.for_units(t.kind, i + 1, t.decoder_specific_info, t.access_units) for i, t in enumerate(tracks)
+    ]
     aus = interleave([t.access_units for t in tracks])
     data = write_flexmux(streams, aus, user_data=[("m4fa", b"{}")])
     header = read_flexmux(data)[0]

@@ -132,9 +132,7 @@ def test_hypothesis_round_trip(ttsi: list[AccessUnit], fba: list[AccessUnit], co
 
 def test_composition_offsets_signed_and_unsigned() -> None:
     later = [AccessUnit("fba", k, k + 2, 1, NTSC_FRAME, True, b"p") for k in range(5)]
-    earlier = [
-        AccessUnit("fba", k, max(0, k - 1) if k != 1 else 0, 1, NTSC_FRAME, True, b"p") for k in range(5)
-    ]
+    earlier = [AccessUnit("fba", k, max(0, k - 1) if k != 1 else 0, 1, NTSC_FRAME, True, b"p") for k in range(5)]
     for units, version in ((later, 0), (earlier, 1)):
         data = write_mp4([TrackSpec("fba", 1, FBA_DSI, units)])
         f = read_mp4(data)
@@ -226,9 +224,7 @@ def test_declared_sizes_past_their_parent() -> None:
     err = _error(_patch(data, stsz.offset, ">I", 4000))
     assert err.path == ("moov", "trak[1]", "mdia", "minf", "stbl", "stsz")
     assert err.byte == stsz.offset and "remain in 'stbl'" in err.message
-    assert str(err).startswith(
-        f"f.mp4: bit {stsz.offset * 8} (byte {stsz.offset}, bit 0): moov -> trak[1] -> mdia"
-    )
+    assert str(err).startswith(f"f.mp4: bit {stsz.offset * 8} (byte {stsz.offset}, bit 0): moov -> trak[1] -> mdia")
     err = _error(_patch(data, stsz.offset, ">I", 4))
     assert "less than its 8-byte header" in err.message
     mdat = _box(f, "mdat")
@@ -259,10 +255,7 @@ def test_sample_tables_that_disagree() -> None:
     stts, stsc, stco, stss = (_box(f, stbl + name) for name in ("stts", "stsc", "stco", "stss"))
     first_count = struct.unpack_from(">I", data, stts.offset + 16)[0]
     err = _error(_patch(data, stts.offset + 16, ">I", first_count + 1))
-    assert (
-        "stts describes 106 samples but stsz has 105" in err.message
-        and err.hint == "the sample tables disagree"
-    )
+    assert "stts describes 106 samples but stsz has 105" in err.message and err.hint == "the sample tables disagree"
     err = _error(_patch(data, stsc.offset + 20, ">I", 7))
     assert "stsc and stco place" in err.message
     ttsi_stsc = _box(f, "trak[0] -> mdia -> minf -> stbl -> stsc")  # one run: 3 chunks of 1 sentence
@@ -293,9 +286,7 @@ def test_missing_boxes_and_tracks() -> None:
     err = _error(data[: stsz.offset + 4] + b"xxxx" + data[stsz.offset + 8 :])
     assert "'stbl' has no 'stsz' box" in err.message and err.path[-1] == "stbl"
     mvhd = _box(f, "mvhd")
-    assert (
-        "'moov' has no 'mvhd'" in _error(data[: mvhd.offset + 4] + b"xxxx" + data[mvhd.offset + 8 :]).message
-    )
+    assert "'moov' has no 'mvhd'" in _error(data[: mvhd.offset + 4] + b"xxxx" + data[mvhd.offset + 8 :]).message
     only_ttsi = read_mp4(write_mp4([TrackSpec("ttsi", 1, TTSI_DSI, ttsi_units([10]))]), "t.mp4")
     with pytest.raises(InputError, match="no FBA track") as info:
         only_ttsi.track("fba")

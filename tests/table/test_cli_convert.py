@@ -91,9 +91,7 @@ def test_errors(
     assert not list(tmp_path.iterdir())  # nothing written
 
 
-def test_bad_input_reports_position_and_writes_nothing(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_bad_input_reports_position_and_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = tmp_path / "bad.fap"
     bad.write_text("2.1 x 25 1\n" + "0 " * 67 + "2\n0\n")
     out = tmp_path / "out.csv"

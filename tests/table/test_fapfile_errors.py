@@ -176,12 +176,10 @@ def test_frame_number_beyond_max_frames_is_refused_before_allocating() -> None:
 
 
 def test_max_frames_boundary(monkeypatch: pytest.MonkeyPatch) -> None:
-    import mpeg4fa.table.fapfile as fapfile
+    from mpeg4fa.table import fapfile
 
     monkeypatch.setattr(fapfile, "MAX_FRAMES", 5)
-    assert (
-        read_fap_text(fap("2.1 x 25 1", flags(3), "4 10")).table.num_frames == 5
-    )  # gap-filled up to the cap
+    assert read_fap_text(fap("2.1 x 25 1", flags(3), "4 10")).table.num_frames == 5  # gap-filled up to the cap
     e = error_of(fap("2.1 x 25 1", flags(3), "5 10"))
     assert where(e) == (3, 1, "expected at most 5 frames, found frame number 5 (frame 5)")
     many = ["2.1 x 25 6"] + [line for k in range(6) for line in (flags(3), f"{k} 1")]
@@ -200,9 +198,7 @@ def test_missing_values_line() -> None:
 
 def test_empty_and_comment_only_files() -> None:
     assert error_of("").message == "expected a .fap header or a mask line, found an empty file"
-    assert (
-        error_of("# nothing\n\n  \n").message == "expected a .fap header or a mask line, found an empty file"
-    )
+    assert error_of("# nothing\n\n  \n").message == "expected a .fap header or a mask line, found an empty file"
 
 
 def test_header_errors() -> None:
@@ -227,13 +223,9 @@ def test_header_errors() -> None:
         "expected a header '<version> <name> <fps> <frames>', a single number or a mask line, found 'hello'",
     )
     e = error_of(fap("2.1 x 0 1", flags(3), "0 10"))
-    assert (e.line, e.column) == (1, 7) and e.message.startswith(
-        "expected a frame rate in (0, 1000], found '0'"
-    )
+    assert (e.line, e.column) == (1, 7) and e.message.startswith("expected a frame rate in (0, 1000], found '0'")
     e = error_of(fap("# fps=abc", "2.1 x 25 1", flags(3), "0 10"))
-    assert (e.line, e.column) == (1, 1) and e.message.startswith(
-        "expected an exact frame rate such as 30000/1001"
-    )
+    assert (e.line, e.column) == (1, 1) and e.message.startswith("expected an exact frame rate such as 30000/1001")
 
 
 def test_invalid_utf8() -> None:

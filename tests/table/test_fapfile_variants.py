@@ -16,8 +16,7 @@ from mpeg4fa.table.io import read_table, read_table_bytes
 DATA = Path(__file__).resolve().parent.parent / "data" / "fap"
 
 VIS1 = (
-    "FAP 1 given as a single value in {}: taken as viseme_select1, with viseme_select2=0, viseme_blend=63, "
-    "viseme_def=0"
+    "FAP 1 given as a single value in {}: taken as viseme_select1, with viseme_select2=0, viseme_blend=63, viseme_def=0"
 )
 EXP1 = (
     "FAP 2 given as a single value in {}: taken as expression_select1, with expression_intensity1=63 "
@@ -155,9 +154,7 @@ def test_fps_comment_disagreeing_with_header() -> None:
     text = (DATA / "fps_decimal.fap").read_text().replace("29.97", "30", 1)
     loaded = read_fap_text("# fps=30000/1001\n" + text)
     assert loaded.table.fps == 30
-    assert loaded.notes == (
-        "'# fps=30000/1001' comment disagrees with the header frame rate 30: header used",
-    )
+    assert loaded.notes == ("'# fps=30000/1001' comment disagrees with the header frame rate 30: header used",)
 
 
 def test_fps_comment_wins_with_note() -> None:
@@ -168,12 +165,7 @@ def test_fps_comment_wins_with_note() -> None:
 
 
 def test_leading_gap_frames_have_no_faps() -> None:
-    text = (
-        (DATA / "header_count.fap")
-        .read_text()
-        .replace("\n0 10\n", "\n3 10\n")
-        .replace("\n1 20\n", "\n4 20\n")
-    )
+    text = (DATA / "header_count.fap").read_text().replace("\n0 10\n", "\n3 10\n").replace("\n1 20\n", "\n4 20\n")
     loaded = read_fap_text(text)
     assert loaded.table == FapTable.from_frames(25, [{}, {}, {}, {3: 10}, {3: 20}])
     assert loaded.notes == (

@@ -58,12 +58,8 @@ CSV_EXPECTED = (
 
 
 def test_csv_layout() -> None:
-    assert CSV_HEADER.startswith(
-        "frame,viseme_select1,viseme_select2,viseme_blend,viseme_def,expression_select1,"
-    )
-    assert CSV_HEADER.endswith(
-        ",init_face,expression_def,open_jaw,lower_t_midlip," + CSV_HEADER.split(",", 13)[-1]
-    )
+    assert CSV_HEADER.startswith("frame,viseme_select1,viseme_select2,viseme_blend,viseme_def,expression_select1,")
+    assert CSV_HEADER.endswith(",init_face,expression_def,open_jaw,lower_t_midlip," + CSV_HEADER.split(",", 13)[-1])
     assert CSV_HEADER.endswith(",pull_l_ear,pull_r_ear")
     assert table_to_bytes(TABLE, "csv").decode() == CSV_EXPECTED
 
@@ -153,15 +149,11 @@ def test_json_layout() -> None:
 
 def test_json_read() -> None:
     assert read(JSON_EXPECTED, "json").table == TABLE
-    compact = json.dumps(
-        {"format": "mpeg4fa-fap-table", "version": 1, "num_frames": 1, "frames": [{"open_jaw": 5}]}
-    )
+    compact = json.dumps({"format": "mpeg4fa-fap-table", "version": 1, "num_frames": 1, "frames": [{"open_jaw": 5}]})
     loaded = read(compact, "json")
     assert loaded.table == FapTable.from_frames(25, [{3: 5}])
     assert loaded.notes == ("no fps key: frame rate 25 assumed",)
-    assert read(compact.replace('"version"', '"fps": 29.97, "version"'), "json").table.fps == Fraction(
-        30000, 1001
-    )
+    assert read(compact.replace('"version"', '"fps": 29.97, "version"'), "json").table.fps == Fraction(30000, 1001)
 
 
 def doc(frames: list[object], **top: object) -> str:
@@ -185,23 +177,25 @@ def doc(frames: list[object], **top: object) -> str:
         (doc([{"open_jaws": 1}]), 'frames[0]: expected a FAP name such as open_jaw, found "open_jaws"'),
         (
             doc([{"viseme": 3}]),
-            "frames[0].viseme: expected an object with the fields viseme_select1, viseme_select2, "
-            "viseme_blend, viseme_def, found 3",
+            (
+                "frames[0].viseme: expected an object with the fields viseme_select1, viseme_select2, "
+                "viseme_blend, viseme_def, found 3"
+            ),
         ),
         (
             doc([{"viseme": {"viseme_select1": 3}}]),
             "frames[0].viseme: expected a field 'viseme_select2', found none",
         ),
         (
-            doc(
-                [{"viseme": {"viseme_select1": 15, "viseme_select2": 0, "viseme_blend": 0, "viseme_def": 0}}]
-            ),
+            doc([{"viseme": {"viseme_select1": 15, "viseme_select2": 0, "viseme_blend": 0, "viseme_def": 0}}]),
             "frames[0].viseme.viseme_select1: expected a legal value: viseme_select1 must be in 0..14, found 15",
         ),
         (
             doc([{"expression": {"expression_select1": 1, "bogus": 2}}]),
-            "frames[0].expression: expected only the fields expression_select1, expression_intensity1, "
-            'expression_select2, expression_intensity2, init_face, expression_def, found "bogus"',
+            (
+                "frames[0].expression: expected only the fields expression_select1, expression_intensity1, "
+                'expression_select2, expression_intensity2, init_face, expression_def, found "bogus"'
+            ),
         ),
         (doc([{}], num_frames=2), "frames: expected 2 frames (num_frames), found 1"),
         (
@@ -212,8 +206,10 @@ def doc(frames: list[object], **top: object) -> str:
         (doc([], version=2), "version: expected 1, found 2"),
         (
             doc([], fps="0"),
-            'fps: expected a frame rate such as "30000/1001" or 25, found "0" '
-            "(frame rate must be in (0, 1000] fps, got 0)",
+            (
+                'fps: expected a frame rate such as "30000/1001" or 25, found "0" '
+                "(frame rate must be in (0, 1000] fps, got 0)"
+            ),
         ),
         (doc([], extra=1), "expected only the keys format, version, fps, num_frames, frames, found 'extra'"),
         (doc(["x"]), 'frames[0]: expected an object of FAP values, found "x"'),
@@ -233,9 +229,9 @@ def test_json_syntax_error_position() -> None:
 
 def test_json_resource_limits() -> None:
     assert error_of("[" * 100000, "json").message.startswith("expected JSON the reader can hold")
-    assert error_of(
-        doc([{"open_jaw": 0}]).replace(": 0}", ": " + "9" * 5000 + "}"), "json"
-    ).message.startswith("expected JSON the reader can hold")
+    assert error_of(doc([{"open_jaw": 0}]).replace(": 0}", ": " + "9" * 5000 + "}"), "json").message.startswith(
+        "expected JSON the reader can hold"
+    )
 
 
 # -- NPZ -----------------------------------------------------------------------------------------------
@@ -312,8 +308,10 @@ def crafted_member(header: bytes, payload: bytes = b"") -> bytes:
         (savez(values=None), "expected a member values.npy, found none"),
         (
             savez(extra=1),
-            "extra.npy: expected only the members format.npy, version.npy, fps_num.npy, fps_den.npy, "
-            "mask.npy, values.npy",
+            (
+                "extra.npy: expected only the members format.npy, version.npy, fps_num.npy, fps_den.npy, "
+                "mask.npy, values.npy"
+            ),
         ),
         (savez(mask=np.zeros((1, 68), np.int8)), "mask.npy: unexpected dtype |i1"),
         (

@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 
 import pytest
-from .fap_strategies import fap_tables
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.errors import InputError
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import FORMATS, read_table_bytes, table_to_bytes
+
+from .fap_strategies import fap_tables
 
 
 def read_or_input_error(data: bytes, fmt: str) -> None:

@@ -6,12 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from .fap_strategies import FPS_CHOICES, fap_tables
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import FORMATS, read_table, read_table_bytes, table_to_bytes, write_table
+
+from .fap_strategies import FPS_CHOICES, fap_tables
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

@@ -13,8 +13,14 @@ from mpeg4fa.codecs.ttsi import TtsiOptions, decode_ttsi, encode_ttsi, pack_lang
 from mpeg4fa.codecs.ttsi.inspect import inspect_ttsi
 from mpeg4fa.codecs.ttsi.rawfile import read_ttsi_file, write_ttsi_file
 from mpeg4fa.codecs.ttsi.syntax import (
-    AudioSpecificConfig, PhonemeProsody, TtsSentence, TtsSequence, read_audio_specific_config, read_tts_sentence,
-    write_audio_specific_config, write_tts_sentence,
+    AudioSpecificConfig,
+    PhonemeProsody,
+    TtsSentence,
+    TtsSequence,
+    read_audio_specific_config,
+    read_tts_sentence,
+    write_audio_specific_config,
+    write_tts_sentence,
 )
 from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError
 from mpeg4fa.script import Script, parse_script
@@ -49,7 +55,8 @@ def _sentences(draw, seq: TtsSequence):  # type: ignore[no-untyped-def]
     if draw(st.booleans()):
         return TtsSentence(draw(st.integers(0, 1023)), silence=True, silence_duration=draw(st.integers(0, 4095)))
     s = TtsSentence(
-        draw(st.integers(0, 1023)), text=draw(st.binary(max_size=60)),
+        draw(st.integers(0, 1023)),
+        text=draw(st.binary(max_size=60)),
         gender=draw(st.integers(0, 1)) if seq.gender_enable else None,
         age=draw(st.integers(0, 7)) if seq.age_enable else None,
         speech_rate=draw(st.integers(0, 15)) if (seq.speech_rate_enable and not seq.video_enable) else None,
@@ -57,17 +64,28 @@ def _sentences(draw, seq: TtsSequence):  # type: ignore[no-untyped-def]
     if seq.prosody_enable:
         dur, f0, energy = draw(st.booleans()), draw(st.booleans()), draw(st.booleans())
         n = draw(st.integers(0, 6))
-        phonemes = tuple(PhonemeProsody(
-            draw(st.integers(0, 4095)) if dur else None,
-            tuple(draw(st.lists(st.tuples(st.integers(0, 255), st.integers(0, 4095)), max_size=3))) if f0 else (),
-            (draw(st.integers(0, 255)), 1, 2) if energy else None) for _ in range(n))
-        s = replace(s, dur_enable=dur, f0_contour_enable=f0, energy_contour_enable=energy,
-                    phoneme_symbols=draw(st.binary(max_size=30)), phonemes=phonemes)
+        phonemes = tuple(
+            PhonemeProsody(
+                draw(st.integers(0, 4095)) if dur else None,
+                tuple(draw(st.lists(st.tuples(st.integers(0, 255), st.integers(0, 4095)), max_size=3))) if f0 else (),
+                (draw(st.integers(0, 255)), 1, 2) if energy else None,
+            )
+            for _ in range(n)
+        )
+        s = replace(
+            s,
+            dur_enable=dur,
+            f0_contour_enable=f0,
+            energy_contour_enable=energy,
+            phoneme_symbols=draw(st.binary(max_size=30)),
+            phonemes=phonemes,
+        )
     if seq.video_enable:
         s = replace(s, sentence_duration=draw(st.integers(0, 65535)), position_in_sentence=7, offset=1023)
     if seq.lip_shape_enable:
-        s = replace(s, lip_shapes=tuple(draw(st.lists(st.tuples(st.integers(0, 65535), st.integers(0, 14)),
-                                                        max_size=4))))
+        s = replace(
+            s, lip_shapes=tuple(draw(st.lists(st.tuples(st.integers(0, 65535), st.integers(0, 14)), max_size=4)))
+        )
     return s
 
 
@@ -103,14 +121,17 @@ def _timeline(script: Script, seed: int = 7) -> Timeline:
     for b in script.bookmarks:
         sentence = next(x for x in sentences if x.index == b.sentence)
         marks.append(BookmarkTiming(b.index, words[b.word].start_ms if b.word is not None else sentence.end_ms))
-    return Timeline(t, tuple(phonemes), tuple(words), tuple(marks), tuple(sentences),
-                    {"name": "test", "voice": "de"})
+    return Timeline(t, tuple(phonemes), tuple(words), tuple(marks), tuple(sentences), {"name": "test", "voice": "de"})
 
 
-_pieces = st.lists(st.one_of(
-    st.text(alphabet="abcxyzéß", min_size=1, max_size=7),
-    st.sampled_from([". ", "! ", "\\<", "<FAP 2 3 40 100>", "<FAP 31 -20 0>", "<PAUSE 700>", "<PAUSE 5000>"])),
-    min_size=1, max_size=25)
+_pieces = st.lists(
+    st.one_of(
+        st.text(alphabet="abcxyzéß", min_size=1, max_size=7),
+        st.sampled_from([". ", "! ", "\\<", "<FAP 2 3 40 100>", "<FAP 31 -20 0>", "<PAUSE 700>", "<PAUSE 5000>"]),
+    ),
+    min_size=1,
+    max_size=25,
+)
 
 
 def _structure(script: Script) -> list[tuple[str, int | None, list[tuple[str, int | None]]]]:
@@ -119,8 +140,9 @@ def _structure(script: Script) -> list[tuple[str, int | None, list[tuple[str, in
 
 @settings(max_examples=150, deadline=None)
 @given(_pieces, st.booleans(), st.booleans(), st.sampled_from([None, 0, 1]), st.sampled_from([None, 5]))
-def test_scripts_round_trip_and_prosody_is_exact(pieces: list[str], prosody: bool, lips: bool, gender: int | None,
-                                                 rate: int | None) -> None:
+def test_scripts_round_trip_and_prosody_is_exact(
+    pieces: list[str], prosody: bool, lips: bool, gender: int | None, rate: int | None
+) -> None:
     script = parse_script(" ".join(pieces))
     timeline = _timeline(script)
     options = TtsiOptions(prosody=prosody, lip_shapes=lips, gender=gender, speech_rate=rate)
@@ -223,8 +245,14 @@ def test_arbitrary_payloads_raise_only_input_error(payload: bytes) -> None:
 def test_untrusted_text_never_becomes_markup() -> None:
     seq = TtsSequence(language_code=pack_language("eng"))
     config = write_audio_specific_config(AudioSpecificConfig(seq))
-    for evil in (b'<voice name="x">hi', b'<audio src="secret.wav"/>', b"<mark name=\"b0\"/>", b"a\x01b",
-                 b"\xff\xfe", b"<FAP 1 1 1>"):
+    for evil in (
+        b'<voice name="x">hi',
+        b'<audio src="secret.wav"/>',
+        b'<mark name="b0"/>',
+        b"a\x01b",
+        b"\xff\xfe",
+        b"<FAP 1 1 1>",
+    ):
         with pytest.raises(InputError):
             decode_ttsi(config, [write_tts_sentence(seq, TtsSentence(0, text=evil))])
     # escaped, the same characters are plain text

@@ -165,8 +165,9 @@ def test_flexmux_pipe_streams_frames_before_the_input_ends(tmp_path: Path) -> No
     data = tmp_path / "h.m4fx"
     assert main(["encode", str(HELLO), "-o", str(data), "-q"]) == 0
     payload = data.read_bytes()
-    proc = subprocess.Popen([*CLI, "decode", "-", "-o", "-", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            cwd=ROOT)
+    proc = subprocess.Popen(
+        [*CLI, "decode", "-", "-o", "-", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=ROOT
+    )
     assert proc.stdin is not None and proc.stdout is not None
     half = len(payload) // 2
     proc.stdin.write(payload[:half])
@@ -204,8 +205,9 @@ def test_bad_containers_fail_cleanly_and_leave_no_output(hello: Path, tmp_path: 
     assert not out.exists() and not list(tmp_path.glob(".out.fap*"))
     fap_only = tmp_path / "t.mp4"
     table = tmp_path / "t.fap"
-    table.write_text("2.1 x 25 2\n" + ("1 " + "0 " * 67).strip() + "\n0 3 0 63 0\n"
-                     + ("1 " + "0 " * 67).strip() + "\n1 4 0 63 0\n")
+    table.write_text(
+        "2.1 x 25 2\n" + ("1 " + "0 " * 67).strip() + "\n0 3 0 63 0\n" + ("1 " + "0 " * 67).strip() + "\n1 4 0 63 0\n"
+    )
     assert main(["encode", str(table), "-o", str(fap_only), "-q"]) == 0
     assert main(["decode", str(fap_only), "--path", "vtts", "-o", str(out)]) == 1
     assert main(["decode", str(fap_only), "-o", str(out)]) == 0
@@ -231,8 +233,11 @@ def test_ffmpeg_copies_both_tracks_with_the_mp4s_entry(tmp_path: Path) -> None:
     assert main(["encode", str(HELLO), "--fba-sample-entry", "mp4s", "-o", str(out), "-q"]) == 0
     demuxed = demux(out.read_bytes())
     for index, units in ((0, demuxed.ttsi_units), (1, demuxed.fba_units)):
-        copied = subprocess.run(["ffmpeg", "-v", "error", "-i", str(out), "-map", f"0:{index}", "-c", "copy",
-                                 "-f", "data", "-"], check=True, capture_output=True).stdout
+        copied = subprocess.run(
+            ["ffmpeg", "-v", "error", "-i", str(out), "-map", f"0:{index}", "-c", "copy", "-f", "data", "-"],
+            check=True,
+            capture_output=True,
+        ).stdout
         assert copied == b"".join(u.payload for u in units)
     assert fap_path(demuxed).table == vtts_path(demuxed, speech=False).table
 
@@ -243,8 +248,22 @@ def test_decode_writes_viseme_weights_expanded_faps_and_dialects(hello: Path, tm
     lines = weights.read_text().splitlines()
     assert lines[0].startswith("frame,time_s,") and len(lines) == 1 + 354
     expanded = tmp_path / "e.fap"
-    assert main(["decode", str(hello), "--path", "vtts", "--expand-visemes", "--expand-expressions",
-                 "-o", str(expanded), "-q"]) == 0
+    assert (
+        main(
+            [
+                "decode",
+                str(hello),
+                "--path",
+                "vtts",
+                "--expand-visemes",
+                "--expand-expressions",
+                "-o",
+                str(expanded),
+                "-q",
+            ]
+        )
+        == 0
+    )
     table = read_table(expanded).table
     assert 1 not in table.used_faps() and 2 not in table.used_faps() and 3 in table.used_faps()
     greta = tmp_path / "g.fap"

@@ -163,9 +163,7 @@ class ArithDecoder:
         self.bit = int(self.source.read_flag())
         if self.zerorun == ZERO_RUN_LIMIT:
             if not self.bit:
-                raise StuffingError(
-                    "expected a stuffed '1' after 22 zeros, found '0'", bit=self.source.tell() - 1
-                )
+                raise StuffingError("expected a stuffed '1' after 22 zeros, found '0'", bit=self.source.tell() - 1)
             self.bit = int(self.source.read_flag())
             self.zerorun = 0 if self.bit else 1
             return
@@ -280,8 +278,7 @@ def encode_segment(models: Sequence[Model], symbols: Sequence[int]) -> tuple[int
         if low >= Q1 and high < Q3:
             k3 = 15 - (~low & 0x7FFF).bit_length()  # leading 1s of low below its top bit ...
             zeros = 15 - (high & 0x7FFF).bit_length()  # ... and leading 0s of high below its top bit
-            if zeros < k3:
-                k3 = zeros
+            k3 = min(k3, zeros)
             pending += k3
             low = (low & Q2) | ((low << k3) & 0x7FFF)
             high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1 << k3) - 1)
@@ -412,17 +409,14 @@ def decode_segment(
         if low >= Q1 and high < Q3:  # the straddle case, as in encode_segment
             k3 = 15 - (~low & 0x7FFF).bit_length()
             zeros = 15 - (high & 0x7FFF).bit_length()
-            if zeros < k3:
-                k3 = zeros
+            k3 = min(k3, zeros)
             low = (low & Q2) | ((low << k3) & 0x7FFF)
             high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1 << k3) - 1)
         else:
             k3 = 0
         count = k1 + k3
         if count:
-            if (
-                zerorun + count <= ZERO_RUN_LIMIT and count <= buffered
-            ):  # no stuffing possible: from the cache
+            if zerorun + count <= ZERO_RUN_LIMIT and count <= buffered:  # no stuffing possible: from the cache
                 buffered -= count
                 bits = (cache >> buffered) & ((1 << count) - 1)
                 p += count
@@ -440,9 +434,7 @@ def decode_segment(
                     nread += count
                     zerorun = (bits & -bits).bit_length() - 1 if bits else zerorun + count
                 else:
-                    bits, p, nread, zerorun = _read_slow(
-                        data, nbits, p, nread, zerorun, count, stuffed, missing
-                    )
+                    bits, p, nread, zerorun = _read_slow(data, nbits, p, nread, zerorun, count, stuffed, missing)
                     buffered = 0  # the cache no longer starts at p
             if k1:
                 code = ((code << k1) & TOP) | (bits >> k3)
@@ -453,12 +445,8 @@ def decode_segment(
     data_bits = nread - LOOKAHEAD_BITS
     end = pos + data_bits + (bisect_left(stuffed, data_bits) if stuffed else 0)
     if end > nbits:
-        raise EndOfStream(
-            f"arithmetic-coded segment runs {end - nbits} bit(s) past the end of the stream", bit=nbits
-        )
+        raise EndOfStream(f"arithmetic-coded segment runs {end - nbits} bit(s) past the end of the stream", bit=nbits)
     for index, where in missing:
         if index < data_bits:
-            raise StuffingError(
-                "expected a stuffed '1' after 22 zeros of arithmetic-coded data, found '0'", bit=where
-            )
+            raise StuffingError("expected a stuffed '1' after 22 zeros of arithmetic-coded data, found '0'", bit=where)
     return out, end

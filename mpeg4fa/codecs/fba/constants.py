@@ -129,9 +129,7 @@ ZERO_RUN_LIMIT = 22  # a '1' is stuffed after this many consecutive 0 bits [VE] 
 LOOKAHEAD_BITS = 14  # decoder reads 16 ahead, the flush writes 2 [VB] adjust_bits
 
 # -- high-level FAPs (fba.md s4) ----------------------------------------------------------------------
-HIGH_LEVEL_SYMBOL_FIELDS: tuple[int, ...] = tuple(
-    i for i, f in enumerate(HIGH_LEVEL_FIELDS) if f.symbol is not None
-)
+HIGH_LEVEL_SYMBOL_FIELDS: tuple[int, ...] = tuple(i for i, f in enumerate(HIGH_LEVEL_FIELDS) if f.symbol is not None)
 """Table columns (0..9) of the 7 arithmetic-coded high-level fields, in symbol order k = 0..6."""
 HIGH_LEVEL_DEF_FIELDS: tuple[int, ...] = tuple(i for i, f in enumerate(HIGH_LEVEL_FIELDS) if f.symbol is None)
 """Table columns of the 1-bit fields: viseme_def (3), init_face (8), expression_def (9)."""

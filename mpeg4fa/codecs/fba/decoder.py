@@ -26,6 +26,7 @@ from ...bits import BitReader
 from ...errors import InputError, UnsupportedError, UsageError
 from ...face.tables import LR_PAIRS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice
+from .arith import decode_segment
 from .constants import (
     FACE_ANIMATION_PROFILES,
     FAP_PARAMSET_MASK,
@@ -35,7 +36,6 @@ from .constants import (
     VISUAL_OBJECT_SEQUENCE_START_CODE,
     VISUAL_OBJECT_START_CODE,
 )
-from .arith import decode_segment
 from .layout import INT32, ReconstructionError, apply_levels
 from .params import LostRange, StreamParams
 from .syntax import (
@@ -148,9 +148,7 @@ def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:
     return np.array(distinct, dtype=bool)[index]
 
 
-def frames_from_planes(
-    fps: Fraction, rows: _Rows, num_frames: int, unsent: Unsent, lr_copy: bool
-) -> FapTable:
+def frames_from_planes(fps: Fraction, rows: _Rows, num_frames: int, unsent: Unsent, lr_copy: bool) -> FapTable:
     """Expand per-plane states to the frame grid, applying the unsent-FAP policy."""
     if unsent not in ("hold", "drop"):
         raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
@@ -225,9 +223,7 @@ class _Decoder:
             visual_object_sequence_start(io, self.header)
             plc = self.header.profile_and_level_indication
             if plc not in FACE_ANIMATION_PROFILES:
-                self.warnings.append(
-                    f"profile_and_level_indication 0x{plc:02X} is not a face animation profile"
-                )
+                self.warnings.append(f"profile_and_level_indication 0x{plc:02X} is not a face animation profile")
             visual_object(io, self.header)
         elif first == VISUAL_OBJECT_START_CODE:
             self.header.style = "vo"
@@ -246,9 +242,7 @@ class _Decoder:
         io.path.append("fba_object")
         code = io.u("fba_object_start_code", 32)
         if code != FBA_OBJECT_START_CODE:
-            raise io.error(
-                f"expected fba_object_start_code 0x000001BA, found 0x{code:08X}", bit=bits.tell() - 32
-            )
+            raise io.error(f"expected fba_object_start_code 0x000001BA, found 0x{code:08X}", bit=bits.tell() - 32)
         self._planes()
         io.path.pop()
 
@@ -382,13 +376,21 @@ class _Decoder:
             try:
                 apply_levels(layout, False, vis, expr, (viseme_def, init_face, expression_def), levels, recon)
             except ReconstructionError as e:
-                raise InputError(f"{e} (frame {self.next_frame})", source=bits.source, bit=start,
-                                 path=[*io.path, f"fba_object_plane[{index}]"]) from None
+                raise InputError(
+                    f"{e} (frame {self.next_frame})",
+                    source=bits.source,
+                    bit=start,
+                    path=[*io.path, f"fba_object_plane[{index}]"],
+                ) from None
         frame = self.next_frame
         self.next_frame = frame + skip + 1
         if self.next_frame > MAX_FRAMES:
-            raise InputError(f"the stream codes more than {MAX_FRAMES} frames", source=bits.source, bit=start,
-                             path=["fba_object", f"fba_object_plane[{index}]"])
+            raise InputError(
+                f"the stream codes more than {MAX_FRAMES} frames",
+                source=bits.source,
+                bit=start,
+                path=["fba_object", f"fba_object_plane[{index}]"],
+            )
         self.rows.add(frame, skip + 1, layout.mask, recon)
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
         return True
@@ -518,8 +520,7 @@ class _Decoder:
             return
         if got in _KNOWN_CODES:
             raise io.error(
-                f"{_KNOWN_CODES[got]} 0x{got:08X} after an fba_object: one FBA object per stream is "
-                f"supported",
+                f"{_KNOWN_CODES[got]} 0x{got:08X} after an fba_object: one FBA object per stream is supported",
                 bit=self.bits.tell() - 32,
                 cls=UnsupportedError,
             )
@@ -598,8 +599,10 @@ class _Decoder:
             # (a skip count costs 4 bits per 15 frames, a plane at least 6 bits), so that a damaged one
             # cannot make a few bytes decode to hours of frames.
             if by_time > count + 4 * (end - start):
-                self.warnings.append(f"time code {time_code} after bit {start} implies {by_time} lost frames, "
-                                     f"more than {end - start} lost bits can code: ignored")
+                self.warnings.append(
+                    f"time code {time_code} after bit {start} implies {by_time} lost frames, "
+                    f"more than {end - start} lost bits can code: ignored"
+                )
             else:
                 count = max(count, by_time)
         self.lost.append(LostRange(first, count, False, start, end, str(error)))
@@ -621,8 +624,12 @@ class _Decoder:
         self.rows.frames[-1] = frame
         self.next_frame = frame + info.skip + 1
         if self.next_frame > MAX_FRAMES:
-            raise InputError(f"the stream codes more than {MAX_FRAMES} frames", source=self.bits.source,
-                             bit=info.bit, path=["fba_object", f"fba_object_plane[{info.plane}]"])
+            raise InputError(
+                f"the stream codes more than {MAX_FRAMES} frames",
+                source=self.bits.source,
+                bit=info.bit,
+                path=["fba_object", f"fba_object_plane[{info.plane}]"],
+            )
 
     def _fill_loss(self, first: int, count: int) -> None:
         """Lost frames repeat the last good frame (or are empty before any)."""
@@ -669,9 +676,7 @@ class _Decoder:
             if not self.lost or _valid_pattern(self.infos)
             else _loose_params(rate, num_frames, self)
         )
-        return DecodeResult(
-            table, params, self.header, tuple(self.infos), tuple(self.lost), tuple(self.warnings)
-        )
+        return DecodeResult(table, params, self.header, tuple(self.infos), tuple(self.lost), tuple(self.warnings))
 
 
 def _valid_pattern(infos: Sequence[PlaneInfo]) -> bool:
@@ -725,9 +730,7 @@ def decode_table(
     return decode(data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source).table
 
 
-def reconstruct(
-    table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False
-) -> FapTable:
+def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False) -> FapTable:
     """The table a decoder gets from ``table`` coded with the plane pattern ``params`` (no bits involved).
 
     Equal to ``decode(encode(table, params.encoder_options(), pattern=params), ...).table`` with the same
@@ -751,8 +754,15 @@ class IncrementalDecoder:
     :func:`decode` would give them for the whole stream.
     """
 
-    def __init__(self, config: bytes, *, unsent: Unsent = "hold", lr_copy: bool = False,
-                 fps: Fraction | None = None, source: str = "<fba>") -> None:
+    def __init__(
+        self,
+        config: bytes,
+        *,
+        unsent: Unsent = "hold",
+        lr_copy: bool = False,
+        fps: Fraction | None = None,
+        source: str = "<fba>",
+    ) -> None:
         self.source = source
         self.unsent: Unsent = unsent
         self.lr_copy = lr_copy
@@ -775,11 +785,19 @@ class IncrementalDecoder:
             dec.header.style = "vo"
             visual_object(dec.io, dec.header)
         elif config:
-            raise InputError("the FAP stream's decoder configuration is not a VOS / VO header", source=self.source,
-                             bit=0, path=["DecoderSpecificInfo"])
+            raise InputError(
+                "the FAP stream's decoder configuration is not a VOS / VO header",
+                source=self.source,
+                bit=0,
+                path=["DecoderSpecificInfo"],
+            )
         if dec.bits.remaining() >= 8:
-            raise InputError("bytes after the VOS / VO headers in the decoder configuration", source=self.source,
-                             bit=dec.bits.tell(), path=["DecoderSpecificInfo"])
+            raise InputError(
+                "bytes after the VOS / VO headers in the decoder configuration",
+                source=self.source,
+                bit=dec.bits.tell(),
+                path=["DecoderSpecificInfo"],
+            )
 
     @property
     def fps(self) -> Fraction | None:
@@ -803,20 +821,31 @@ class IncrementalDecoder:
             self._started = True
         plane_code = dec.io.next_bytealigned_code()
         if plane_code != FBA_OBJECT_PLANE_START_CODE:
-            raise InputError("an access unit must hold one plane behind its plane start code",
-                             source=dec.bits.source, bit=dec.bits.tell(), path=["fba_object_plane"])
+            raise InputError(
+                "an access unit must hold one plane behind its plane start code",
+                source=dec.bits.source,
+                bit=dec.bits.tell(),
+                path=["fba_object_plane"],
+            )
         dec._next_plane(True)
         dec.infos_dropped += len(dec.infos)  # memory stays flat however long the stream
         dec.infos.clear()
         pos = dec.bits.tell()
         if dec.bits.nbits - pos > 8:
-            raise InputError(f"{(dec.bits.nbits - pos) // 8} byte(s) after the plane in one access unit",
-                             source=dec.bits.source, bit=pos, path=["fba_object_plane"])
-        self._carry, self._carry_bit = data[pos >> 3:], pos & 7
+            raise InputError(
+                f"{(dec.bits.nbits - pos) // 8} byte(s) after the plane in one access unit",
+                source=dec.bits.source,
+                bit=pos,
+                path=["fba_object_plane"],
+            )
+        self._carry, self._carry_bit = data[pos >> 3 :], pos & 7
         rate = self.fps
         if rate is None:
-            raise InputError("the FAP stream's first plane sends no frame rate", source=self.source,
-                             hint="give the frame rate (--fps)")
+            raise InputError(
+                "the FAP stream's first plane sends no frame rate",
+                source=self.source,
+                hint="give the frame rate (--fps)",
+            )
         rows = _Rows()
         if self._last is not None:
             rows.add(0, 0, *self._last)  # the state before this plane: no frames of its own

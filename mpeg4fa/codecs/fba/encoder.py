@@ -19,6 +19,7 @@ from ...bits import BitWriter
 from ...errors import InputError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, FapTable, field_fap
+from .arith import encode_segment
 from .constants import (
     DEFAULT_RANGE_CODES,
     FAP_PARAMSET_MASK,
@@ -29,7 +30,6 @@ from .constants import (
     START_CODE_PREFIX,
     VISUAL_OBJECT_SEQUENCE_END_CODE,
 )
-from .arith import encode_segment
 from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, layout_for
 from .params import EncoderOptions, StreamParams
 from .quant import code_for_range, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
@@ -282,7 +282,13 @@ def _holds(layout: Layout, levels: _Levels, x: list[int], recon: list[int]) -> b
 
 
 def _plane(
-    k: int, intra: bool, layout: Layout, levels: _Levels, x: list[int], recon: list[int], fast: bool = False,
+    k: int,
+    intra: bool,
+    layout: Layout,
+    levels: _Levels,
+    x: list[int],
+    recon: list[int],
+    fast: bool = False,
     states: array[int] | None = None,
 ) -> PlannedPlane:
     viseme, expression, faps = levels
@@ -434,9 +440,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     payloads: list[tuple[int, int]] = []
     symbols = 0
     for index, pp in enumerate(planes):
-        time_code = (
-            time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
-        )
+        time_code = time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
         payload = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
         if payload is None:
             plane = _syntax_plane(index, pp, fps_fields, time_code, codes.get(index), options)
@@ -446,8 +450,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         payloads.append(payload)
         symbols += len(pp.faps) + len(pp.viseme) + len(pp.expression)
     starts = [
-        options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra)
-        for p in planes
+        options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra) for p in planes
     ]
     boundaries: list[int] = []
     data = _assemble(payloads, starts, options, boundaries)
@@ -460,12 +463,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         header=options.header,
         plane_start_codes=tuple(starts),
         time_codes=options.time_codes,
-        profile_and_level_indication=options.profile_and_level_indication
-        if options.header == "vos"
-        else None,
-        partial_mask_type=options.partial_mask_type
-        if any(_has_partial_group(p.layout.mask) for p in planes)
-        else 1,
+        profile_and_level_indication=options.profile_and_level_indication if options.header == "vos" else None,
+        partial_mask_type=options.partial_mask_type if any(_has_partial_group(p.layout.mask) for p in planes) else 1,
     )
     return EncodeResult(data, params, len(planes), sum(p.is_intra for p in planes), symbols, tuple(boundaries))
 
@@ -502,9 +501,7 @@ def _assemble(
     while True:
         out = BitWriter()
         io = SyntaxWriter(out)
-        header = StreamHeader(
-            style=options.header, profile_and_level_indication=options.profile_and_level_indication
-        )
+        header = StreamHeader(style=options.header, profile_and_level_indication=options.profile_and_level_indication)
         if options.header == "vos":
             visual_object_sequence_start(io, header)
         if options.header in ("vos", "vo"):
@@ -521,9 +518,7 @@ def _assemble(
         next_start_code(io)
         io.u("visual_object_sequence_end_code", 32, VISUAL_OBJECT_SEQUENCE_END_CODE)
         data = out.getvalue()
-        emulated = [
-            i for i, pos in enumerate(boundaries) if not starts[i] and _looks_like_start_code(data, pos)
-        ]
+        emulated = [i for i, pos in enumerate(boundaries) if not starts[i] and _looks_like_start_code(data, pos)]
         if not emulated:
             if plane_bits is not None:
                 plane_bits[:] = boundaries

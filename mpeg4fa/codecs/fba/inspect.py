@@ -43,9 +43,7 @@ def inspect(data: bytes, source: str = "<bytes>", *, resync: bool = False) -> In
 def _value_text(element: SyntaxElement) -> str:
     value = element.value
     if isinstance(value, int) and (
-        element.name.endswith("start_code")
-        or element.name.endswith("end_code")
-        or element.name == "start_code"
+        element.name.endswith("start_code") or element.name.endswith("end_code") or element.name == "start_code"
     ):
         return f"0x{value:08X}"
     if isinstance(value, int) and element.name == "stuffing" and element.nbits:

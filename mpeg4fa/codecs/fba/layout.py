@@ -108,8 +108,7 @@ def apply_levels(
             bounds = _SELECT_RANGES.get(col)
             if bounds is not None and not bounds[0] <= value <= bounds[1]:
                 raise ReconstructionError(
-                    f"{HIGH_LEVEL_FIELDS[col].name} reconstructs to {value}, "
-                    f"outside {bounds[0]}..{bounds[1]}",
+                    f"{HIGH_LEVEL_FIELDS[col].name} reconstructs to {value}, outside {bounds[0]}..{bounds[1]}",
                     col,
                 )
             recon[col] = value

@@ -114,7 +114,7 @@ class FenwickModel:
     ``tree`` is exact once :meth:`flush` has run; any other symbol flushes first and becomes ``hit``.
     """
 
-    __slots__ = ("n", "total", "freq", "tree", "steps", "hit", "hit_below", "pend")
+    __slots__ = ("freq", "hit", "hit_below", "n", "pend", "steps", "total", "tree")
 
     def __init__(self, n: int) -> None:
         if n < 1:

@@ -221,9 +221,7 @@ def visual_object_sequence_start(io: SyntaxIO, header: StreamHeader) -> None:
     io.path.append("visual_object_sequence")
     code = io.u("visual_object_sequence_start_code", 32, VISUAL_OBJECT_SEQUENCE_START_CODE)
     if code != VISUAL_OBJECT_SEQUENCE_START_CODE:
-        raise io.error(
-            f"expected visual_object_sequence_start_code 0x000001B0, found 0x{code:08X}", bit=io.tell() - 32
-        )
+        raise io.error(f"expected visual_object_sequence_start_code 0x000001B0, found 0x{code:08X}", bit=io.tell() - 32)
     header.profile_and_level_indication = io.u(
         "profile_and_level_indication", 8, header.profile_and_level_indication or 0
     )
@@ -240,12 +238,8 @@ def visual_object(io: SyntaxIO, header: StreamHeader) -> None:
     io.path.append("visual_object")
     code = io.u("visual_object_start_code", 32, VISUAL_OBJECT_START_CODE)
     if code != VISUAL_OBJECT_START_CODE:
-        raise io.error(
-            f"expected visual_object_start_code 0x000001B5, found 0x{code:08X}", bit=io.tell() - 32
-        )
-    header.is_visual_object_identifier = io.flag(
-        "is_visual_object_identifier", header.is_visual_object_identifier
-    )
+        raise io.error(f"expected visual_object_start_code 0x000001B5, found 0x{code:08X}", bit=io.tell() - 32)
+    header.is_visual_object_identifier = io.flag("is_visual_object_identifier", header.is_visual_object_identifier)
     if header.is_visual_object_identifier:
         header.visual_object_verid = io.u("visual_object_verid", 4, header.visual_object_verid)
         header.visual_object_priority = io.u("visual_object_priority", 3, header.visual_object_priority)
@@ -529,9 +523,7 @@ def fba_object_plane_data(io: SyntaxIO, st: CodingState, plane: FbaPlane) -> Non
         decode_ifap(io, st, plane)
     else:
         if not st.intra_seen:
-            raise io.error(
-                "a P plane before any I plane: nothing to predict from", bit=plane.bit, name="is_intra"
-            )
+            raise io.error("a P plane before any I plane: nothing to predict from", bit=plane.bit, name="is_intra")
         plane.fap_quant = st.fap_quant
         plane.fap_mask = list(st.mask)
         decode_pfap(io, st, plane)
@@ -582,9 +574,7 @@ def decode_viseme(io: SyntaxIO, st: CodingState, plane: FbaPlane) -> None:
     io.path.append("decode_viseme")
     models, mins = st.viseme_i if plane.is_intra else st.viseme_p
     symbols = [q - m for q, m in zip(plane.viseme, mins)] if io.writing else None
-    got = io.segment(
-        "viseme_segment", models, symbols, ("viseme_select1", "viseme_select2", "viseme_blend"), mins
-    )
+    got = io.segment("viseme_segment", models, symbols, ("viseme_select1", "viseme_select2", "viseme_blend"), mins)
     plane.viseme = [s + m for s, m in zip(got, mins)]
     plane.viseme_def = io.u("viseme_def", 1, plane.viseme_def)
     io.path.pop()

@@ -6,7 +6,21 @@ from .language import language_of_voice, pack_language, unpack_language, voice_o
 from .syntax import AudioSpecificConfig, TtsSentence, TtsSequence
 
 __all__ = [
-    "PROSODY_ENGINE", "DecodedTtsi", "TtsiDecoder", "decode_ttsi", "TtsiAccessUnit", "TtsiOptions", "TtsiStream",
-    "encode_ttsi", "speech_rate_code", "speech_rate_wpm", "language_of_voice", "pack_language",
-    "unpack_language", "voice_of_language", "AudioSpecificConfig", "TtsSentence", "TtsSequence",
+    "PROSODY_ENGINE",
+    "AudioSpecificConfig",
+    "DecodedTtsi",
+    "TtsSentence",
+    "TtsSequence",
+    "TtsiAccessUnit",
+    "TtsiDecoder",
+    "TtsiOptions",
+    "TtsiStream",
+    "decode_ttsi",
+    "encode_ttsi",
+    "language_of_voice",
+    "pack_language",
+    "speech_rate_code",
+    "speech_rate_wpm",
+    "unpack_language",
+    "voice_of_language",
 ]

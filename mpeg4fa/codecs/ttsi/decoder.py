@@ -8,8 +8,8 @@ bookmarks are markup and everything else stays text.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from ...errors import InputError, ScriptError
 from ...script import Script, parse_sentence_texts
@@ -18,7 +18,7 @@ from .language import unpack_language
 from .prosody import parse_symbols
 from .syntax import AudioSpecificConfig, TtsSentence, read_audio_specific_config, read_tts_sentence
 
-__all__ = ["DecodedTtsi", "TtsiDecoder", "decode_ttsi", "PROSODY_ENGINE"]
+__all__ = ["PROSODY_ENGINE", "DecodedTtsi", "TtsiDecoder", "decode_ttsi"]
 
 PROSODY_ENGINE = {"name": "ttsi-prosody"}
 """The ``engine`` of a timeline rebuilt from transmitted prosody."""
@@ -47,9 +47,12 @@ class TtsiDecoder:
         self.sequence = self.config.tts_sequence
         language = unpack_language(self.sequence.language_code)
         if language is None:
-            raise InputError(f"Language_Code 0x{self.sequence.language_code:05x} is not three letters a-z",
-                             source=source, path=["AudioSpecificConfig", "TTS_Sequence", "Language_Code"],
-                             hint="mpeg4fa packs ISO 639-2 as three 6-bit letters (spec_notes.md)")
+            raise InputError(
+                f"Language_Code 0x{self.sequence.language_code:05x} is not three letters a-z",
+                source=source,
+                path=["AudioSpecificConfig", "TTS_Sequence", "Language_Code"],
+                hint="mpeg4fa packs ISO 639-2 as three 6-bit letters (spec_notes.md)",
+            )
         self.language = language or "und"
         self.groups: list[list[TtsSentence]] = []
         self.count = 0
@@ -59,16 +62,22 @@ class TtsiDecoder:
         sentence = read_tts_sentence(payload, self.sequence, where)
         if self.groups and self.groups[-1][0].tts_sentence_id == sentence.tts_sentence_id:
             if self.groups[-1][0].silence != sentence.silence:
-                raise InputError("a sentence continues with a different kind (silence / text)", source=where,
-                                 path=["TTS_Sentence", "Silence"])
+                raise InputError(
+                    "a sentence continues with a different kind (silence / text)",
+                    source=where,
+                    path=["TTS_Sentence", "Silence"],
+                )
             self.groups[-1].append(sentence)
         else:
             if self.groups:
                 expected = (self.groups[-1][0].tts_sentence_id + 1) % 1024
                 if sentence.tts_sentence_id != expected:
-                    raise InputError(f"TTS_Sentence_ID {sentence.tts_sentence_id} follows "
-                                     f"{self.groups[-1][0].tts_sentence_id}: a sentence is missing or out of order",
-                                     source=where, path=["TTS_Sentence", "TTS_Sentence_ID"])
+                    raise InputError(
+                        f"TTS_Sentence_ID {sentence.tts_sentence_id} follows "
+                        f"{self.groups[-1][0].tts_sentence_id}: a sentence is missing or out of order",
+                        source=where,
+                        path=["TTS_Sentence", "TTS_Sentence_ID"],
+                    )
             self.groups.append([sentence])
         self.count += 1
 
@@ -78,16 +87,22 @@ class TtsiDecoder:
             if parts[0].silence:
                 total = sum(p.silence_duration for p in parts)
                 if total == 0:
-                    raise InputError(f"sentence {k} is a silence of 0 ms", source=self.source,
-                                     path=["TTS_Sentence", "Silence_Duration"])
+                    raise InputError(
+                        f"sentence {k} is a silence of 0 ms",
+                        source=self.source,
+                        path=["TTS_Sentence", "Silence_Duration"],
+                    )
                 items.append(total)
                 continue
             raw = b"".join(p.text for p in parts)
             try:
                 items.append(raw.decode("utf-8"))
             except UnicodeDecodeError as e:
-                raise InputError(f"TTS_Text of sentence {k} is not UTF-8 (byte {e.start} of its text)",
-                                 source=self.source, path=["TTS_Sentence", "TTS_Text"]) from None
+                raise InputError(
+                    f"TTS_Text of sentence {k} is not UTF-8 (byte {e.start} of its text)",
+                    source=self.source,
+                    path=["TTS_Sentence", "TTS_Text"],
+                ) from None
         try:
             script = parse_sentence_texts(items, self.source)
         except ScriptError as e:
@@ -114,28 +129,35 @@ class TtsiDecoder:
             spans: list[tuple[int, int]] = []
             for j, part in enumerate(parts):
                 path = ["TTS_Sentence", "prosody"]
-                prosody = parse_symbols(part.phoneme_symbols, len(part.phonemes), f"{self.source} sentence {k}",
-                                        path)
+                prosody = parse_symbols(part.phoneme_symbols, len(part.phonemes), f"{self.source} sentence {k}", path)
                 for symbol, p in zip(prosody.symbols, part.phonemes):
                     phonemes.append(PhonemeTiming(symbol, clock, p.duration or 0))
                     clock += p.duration or 0
                 marks += prosody.bookmarks_ms
                 spans += prosody.words_ms
             if len(marks) != len(sentence.bookmarks):
-                raise InputError(f"sentence {k} has {len(sentence.bookmarks)} bookmark(s) but its prosody times "
-                                 f"{len(marks)}", source=self.source, path=["TTS_Sentence", "prosody"])
+                raise InputError(
+                    f"sentence {k} has {len(sentence.bookmarks)} bookmark(s) but its prosody times {len(marks)}",
+                    source=self.source,
+                    path=["TTS_Sentence", "prosody"],
+                )
             if spans and len(spans) != len(sentence.words):
-                raise InputError(f"sentence {k} has {len(sentence.words)} word(s) but its prosody times "
-                                 f"{len(spans)}", source=self.source, path=["TTS_Sentence", "prosody"])
+                raise InputError(
+                    f"sentence {k} has {len(sentence.words)} word(s) but its prosody times {len(spans)}",
+                    source=self.source,
+                    path=["TTS_Sentence", "prosody"],
+                )
             length = clock - start
             if any(t > length for t in marks) or any(b > length for _, b in spans):
-                raise InputError(f"sentence {k}: a bookmark or word time is past its {length} ms",
-                                 source=self.source, path=["TTS_Sentence", "prosody"])
+                raise InputError(
+                    f"sentence {k}: a bookmark or word time is past its {length} ms",
+                    source=self.source,
+                    path=["TTS_Sentence", "prosody"],
+                )
             bookmarks += [BookmarkTiming(b.index, start + t) for b, t in zip(sentence.bookmarks, marks)]
             words += [WordTiming(w.text, start + a, start + b) for w, (a, b) in zip(sentence.words, spans)]
             sentences.append(SentenceTiming(k, start, clock))
-        return Timeline(clock, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences),
-                        dict(PROSODY_ENGINE))
+        return Timeline(clock, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), dict(PROSODY_ENGINE))
 
 
 def decode_ttsi(config: bytes, payloads: Iterable[bytes], source: str = "<ttsi>") -> DecodedTtsi:

@@ -12,8 +12,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 from ...errors import UsageError
 from ...script import Script, Sentence
@@ -21,13 +21,29 @@ from ...timing.timeline import PhonemeTiming, Timeline
 from .language import language_of_voice, pack_language
 from .prosody import ProsodyPart, format_symbols
 from .syntax import (
-    MAX_LIP_SHAPES, MAX_PHONEME_DURATION, MAX_PHONEME_SYMBOL_BYTES, MAX_PHONEMES, MAX_SILENCE_DURATION,
-    MAX_TEXT_BYTES, AudioSpecificConfig, PhonemeProsody, TtsSentence, TtsSequence, write_audio_specific_config,
+    MAX_LIP_SHAPES,
+    MAX_PHONEME_DURATION,
+    MAX_PHONEME_SYMBOL_BYTES,
+    MAX_PHONEMES,
+    MAX_SILENCE_DURATION,
+    MAX_TEXT_BYTES,
+    AudioSpecificConfig,
+    PhonemeProsody,
+    TtsSentence,
+    TtsSequence,
+    write_audio_specific_config,
     write_tts_sentence,
 )
 
-__all__ = ["TtsiOptions", "TtsiAccessUnit", "TtsiStream", "encode_ttsi", "speech_rate_code", "speech_rate_wpm",
-           "split_marked_text"]
+__all__ = [
+    "TtsiAccessUnit",
+    "TtsiOptions",
+    "TtsiStream",
+    "encode_ttsi",
+    "speech_rate_code",
+    "speech_rate_wpm",
+    "split_marked_text",
+]
 
 
 @dataclass(frozen=True)
@@ -150,8 +166,15 @@ def _lip_shapes(phonemes: Sequence[PhonemeTiming], start: int) -> list[tuple[int
 
 
 def _pack(
-    sentence_id: int, text_parts: list[str], symbols: list[str], durations: list[int], marks: list[int],
-    words: list[tuple[int, int]], shapes: list[tuple[int, int]], prosody: bool, fields: dict[str, int | None],
+    sentence_id: int,
+    text_parts: list[str],
+    symbols: list[str],
+    durations: list[int],
+    marks: list[int],
+    words: list[tuple[int, int]],
+    shapes: list[tuple[int, int]],
+    prosody: bool,
+    fields: dict[str, int | None],
 ) -> list[TtsSentence]:
     """Distribute one sentence over as many TTS_Sentences as the field widths need."""
     out: list[TtsSentence] = []
@@ -163,7 +186,7 @@ def _pack(
         if prosody:
             budget = MAX_PHONEME_SYMBOL_BYTES - len("| |")
             tokens = (
-                [len((s or "_").encode("utf-8")) for s in symbols[i_ph: i_ph + MAX_PHONEMES]],
+                [len((s or "_").encode("utf-8")) for s in symbols[i_ph : i_ph + MAX_PHONEMES]],
                 [len(str(t)) for t in marks[i_bm:]],
                 [len(f"{a}-{b}") for a, b in words[i_wd:]],
             )
@@ -172,15 +195,22 @@ def _pack(
                 while take[kind] < len(sizes) and sizes[take[kind]] + 1 <= budget:
                     budget -= sizes[take[kind]] + 1
                     take[kind] += 1
-            chunk = ProsodyPart(tuple(symbols[i_ph: i_ph + take[0]]), tuple(marks[i_bm: i_bm + take[1]]),
-                                tuple(words[i_wd: i_wd + take[2]]))
+            chunk = ProsodyPart(
+                tuple(symbols[i_ph : i_ph + take[0]]),
+                tuple(marks[i_bm : i_bm + take[1]]),
+                tuple(words[i_wd : i_wd + take[2]]),
+            )
             part = TtsSentence(
-                sentence_id, text=text, dur_enable=True, phoneme_symbols=format_symbols(chunk),
-                phonemes=tuple(PhonemeProsody(d) for d in durations[i_ph: i_ph + take[0]]), **fields,  # type: ignore[arg-type]
+                sentence_id,
+                text=text,
+                dur_enable=True,
+                phoneme_symbols=format_symbols(chunk),
+                phonemes=tuple(PhonemeProsody(d) for d in durations[i_ph : i_ph + take[0]]),
+                **fields,  # type: ignore[arg-type]
             )
             i_ph, i_bm, i_wd = i_ph + take[0], i_bm + take[1], i_wd + take[2]
         if shapes:
-            chunk_shapes = tuple(shapes[i_ls: i_ls + MAX_LIP_SHAPES])
+            chunk_shapes = tuple(shapes[i_ls : i_ls + MAX_LIP_SHAPES])
             part = replace(part, lip_shapes=chunk_shapes)
             i_ls += len(chunk_shapes)
         out.append(part)
@@ -204,9 +234,12 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
     voice = timeline.engine.get("voice", "") if timeline else ""
     language = options.language or (language_of_voice(voice) if voice else "und")
     seq = TtsSequence(
-        tts_sequence_id=options.sequence_id, language_code=pack_language(language),
-        gender_enable=options.gender is not None, age_enable=options.age is not None,
-        speech_rate_enable=options.speech_rate is not None, prosody_enable=options.prosody,
+        tts_sequence_id=options.sequence_id,
+        language_code=pack_language(language),
+        gender_enable=options.gender is not None,
+        age_enable=options.age is not None,
+        speech_rate_enable=options.speech_rate is not None,
+        prosody_enable=options.prosody,
         lip_shape_enable=options.lip_shapes,
     )
     asc = AudioSpecificConfig(seq, sampling_frequency_index=options.sample_rate_index)
@@ -239,8 +272,16 @@ def _silence_parts(sid: int, pause_ms: int) -> list[TtsSentence]:
 
 
 def _text_parts(
-    sid: int, script: Script, sentence: Sentence, phonemes: list[PhonemeTiming], start: int, end: int,
-    times: list[int], aligned: bool, timeline: Timeline | None, options: TtsiOptions,
+    sid: int,
+    script: Script,
+    sentence: Sentence,
+    phonemes: list[PhonemeTiming],
+    start: int,
+    end: int,
+    times: list[int],
+    aligned: bool,
+    timeline: Timeline | None,
+    options: TtsiOptions,
     fields: dict[str, int | None],
 ) -> list[TtsSentence]:
     text_parts = split_marked_text(sentence.marked_text())
@@ -249,11 +290,15 @@ def _text_parts(
         clock = start
         for p in phonemes:
             if p.start_ms != clock:
-                raise UsageError(f"sentence {sentence.index}: phonemes must tile the sentence for TTSI prosody "
-                                 f"(a phoneme starts at {p.start_ms} ms, expected {clock} ms)")
+                raise UsageError(
+                    f"sentence {sentence.index}: phonemes must tile the sentence for TTSI prosody "
+                    f"(a phoneme starts at {p.start_ms} ms, expected {clock} ms)"
+                )
             if p.duration_ms > MAX_PHONEME_DURATION:
-                raise UsageError(f"sentence {sentence.index}: a phoneme of {p.duration_ms} ms is longer than "
-                                 f"Dur_each_Phoneme's {MAX_PHONEME_DURATION} ms; encode without prosody")
+                raise UsageError(
+                    f"sentence {sentence.index}: a phoneme of {p.duration_ms} ms is longer than "
+                    f"Dur_each_Phoneme's {MAX_PHONEME_DURATION} ms; encode without prosody"
+                )
             symbols.append(p.symbol)
             durations.append(p.duration_ms)
             clock += p.duration_ms
@@ -261,8 +306,10 @@ def _text_parts(
             raise UsageError(f"sentence {sentence.index}: phonemes end at {clock} ms, the sentence at {end} ms")
         marks = [times[b.index] - start for b in sentence.bookmarks]
         if aligned:
-            words = [(timeline.words[w.index].start_ms - start, timeline.words[w.index].end_ms - start)
-                     for w in sentence.words]
+            words = [
+                (timeline.words[w.index].start_ms - start, timeline.words[w.index].end_ms - start)
+                for w in sentence.words
+            ]
         if any(t < 0 for t in marks) or any(a < 0 for a, _ in words):
             raise UsageError(f"sentence {sentence.index}: a bookmark or word lies before its sentence")
     if options.lip_shapes and timeline is not None:

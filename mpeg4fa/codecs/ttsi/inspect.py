@@ -12,8 +12,9 @@ __all__ = ["inspect_ttsi"]
 
 
 def _shift(elements: list[SyntaxElement], byte_offset: int, prefix: str) -> list[SyntaxElement]:
-    return [replace(e, bit=e.bit + 8 * byte_offset, path=f"{prefix} -> {e.path}" if e.path else prefix)
-            for e in elements]
+    return [
+        replace(e, bit=e.bit + 8 * byte_offset, path=f"{prefix} -> {e.path}" if e.path else prefix) for e in elements
+    ]
 
 
 def inspect_ttsi(data: bytes, source: str = "<ttsi>") -> list[SyntaxElement]:
@@ -23,17 +24,22 @@ def inspect_ttsi(data: bytes, source: str = "<ttsi>") -> list[SyntaxElement]:
         InputError: as :func:`read_ttsi_file` and the syntax readers.
     """
     raw = read_ttsi_file(data, source)
-    out = [SyntaxElement(0, 32, "ttsi_file", "magic", "TTSI"), SyntaxElement(32, 8, "ttsi_file", "version", 1),
-           SyntaxElement(40, 16, "ttsi_file", "config_length", len(raw.config))]
+    out = [
+        SyntaxElement(0, 32, "ttsi_file", "magic", "TTSI"),
+        SyntaxElement(32, 8, "ttsi_file", "version", 1),
+        SyntaxElement(40, 16, "ttsi_file", "config_length", len(raw.config)),
+    ]
     trace: list[SyntaxElement] = []
     asc = read_audio_specific_config(raw.config, source, trace)
     out += _shift(trace, HEADER_SIZE, "ttsi_file")
     for k, (au, offset) in enumerate(zip(raw.access_units, raw.au_offsets)):
         record = offset - RECORD_HEADER
         prefix = f"access_unit[{k}]"
-        out += [SyntaxElement(8 * record, 32, prefix, "payload_length", len(au.payload)),
-                SyntaxElement(8 * record + 32, 32, prefix, "start_ms", au.start_ms),
-                SyntaxElement(8 * record + 64, 32, prefix, "duration_ms", au.duration_ms)]
+        out += [
+            SyntaxElement(8 * record, 32, prefix, "payload_length", len(au.payload)),
+            SyntaxElement(8 * record + 32, 32, prefix, "start_ms", au.start_ms),
+            SyntaxElement(8 * record + 64, 32, prefix, "duration_ms", au.duration_ms),
+        ]
         trace = []
         read_tts_sentence(au.payload, asc.tts_sequence, f"{source} {prefix}", trace)
         out += _shift(trace, offset, prefix)

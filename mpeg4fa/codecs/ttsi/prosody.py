@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from ...errors import InputError, UsageError
 
-__all__ = ["ProsodyPart", "format_symbols", "parse_symbols", "PAUSE_TOKEN", "SEPARATOR"]
+__all__ = ["PAUSE_TOKEN", "SEPARATOR", "ProsodyPart", "format_symbols", "parse_symbols"]
 
 PAUSE_TOKEN = "_"
 SEPARATOR = "|"
@@ -59,6 +59,7 @@ def parse_symbols(data: bytes, count: int, source: str, path: list[str]) -> Pros
         InputError: not UTF-8, not three sections, a phoneme count that differs from Number_of_Phonemes,
             malformed times.
     """
+
     def fail(message: str) -> InputError:
         return InputError(message, source=source, path=[*path, "Phoneme_Symbols"])
 
@@ -70,7 +71,7 @@ def parse_symbols(data: bytes, count: int, source: str, path: list[str]) -> Pros
     seps = [i for i, t in enumerate(tokens) if t == SEPARATOR]
     if len(seps) != 2:
         raise fail(f"expected 'phonemes | bookmarks | words', found {len(seps)} separator(s)")
-    phon, marks, words = tokens[: seps[0]], tokens[seps[0] + 1: seps[1]], tokens[seps[1] + 1:]
+    phon, marks, words = tokens[: seps[0]], tokens[seps[0] + 1 : seps[1]], tokens[seps[1] + 1 :]
     if len(phon) != count:
         raise fail(f"Number_of_Phonemes is {count} but Phoneme_Symbols lists {len(phon)}")
     if any(t == "" for t in phon):

@@ -20,7 +20,7 @@ from ...errors import InputError
 from .encoder import TtsiAccessUnit, TtsiStream
 from .syntax import read_audio_specific_config
 
-__all__ = ["MAGIC", "MAX_AU_BYTES", "RawTtsi", "write_ttsi_file", "read_ttsi_file", "HEADER_SIZE", "RECORD_HEADER"]
+__all__ = ["HEADER_SIZE", "MAGIC", "MAX_AU_BYTES", "RECORD_HEADER", "RawTtsi", "read_ttsi_file", "write_ttsi_file"]
 
 MAGIC = b"TTSI"
 MAX_AU_BYTES = 1 << 20
@@ -40,8 +40,9 @@ class RawTtsi:
 def write_ttsi_file(stream: TtsiStream) -> bytes:
     out = [_HEADER.build({"config_length": len(stream.config_bytes)}), stream.config_bytes]
     for au in stream.access_units:
-        out.append(_RECORD.build({"payload_length": len(au.payload), "start_ms": au.start_ms,
-                                  "duration_ms": au.duration_ms}))
+        out.append(
+            _RECORD.build({"payload_length": len(au.payload), "start_ms": au.start_ms, "duration_ms": au.duration_ms})
+        )
         out.append(au.payload)
     return b"".join(out)
 
@@ -53,6 +54,7 @@ def read_ttsi_file(data: bytes, source: str = "<ttsi>") -> RawTtsi:
         InputError: wrong magic or version, a length past the end of the file, an oversized access unit,
             start times going back, a malformed AudioSpecificConfig.
     """
+
     def fail(message: str, offset: int, path: str) -> InputError:
         return InputError(message, source=source, bit=8 * offset, path=["ttsi_file", path])
 
@@ -65,7 +67,7 @@ def read_ttsi_file(data: bytes, source: str = "<ttsi>") -> RawTtsi:
     pos = HEADER_SIZE
     if pos + head.config_length > len(data):
         raise fail(f"config_length {head.config_length} runs past the end of the file", 5, "config_length")
-    config = data[pos: pos + head.config_length]
+    config = data[pos : pos + head.config_length]
     read_audio_specific_config(config, f"{source} (AudioSpecificConfig at byte {pos})")
     pos += head.config_length
     units: list[TtsiAccessUnit] = []
@@ -74,21 +76,33 @@ def read_ttsi_file(data: bytes, source: str = "<ttsi>") -> RawTtsi:
     while pos < len(data):
         k = len(units)
         if pos + RECORD_HEADER > len(data):
-            raise fail(f"access unit {k}: expected a {RECORD_HEADER}-byte record header, found "
-                       f"{len(data) - pos}", pos, f"access_unit[{k}]")
-        rec = _RECORD.parse(data[pos: pos + RECORD_HEADER])
+            raise fail(
+                f"access unit {k}: expected a {RECORD_HEADER}-byte record header, found {len(data) - pos}",
+                pos,
+                f"access_unit[{k}]",
+            )
+        rec = _RECORD.parse(data[pos : pos + RECORD_HEADER])
         if rec.payload_length > MAX_AU_BYTES:
-            raise fail(f"access unit {k}: payload_length {rec.payload_length} exceeds {MAX_AU_BYTES}", pos,
-                       f"access_unit[{k}] -> payload_length")
+            raise fail(
+                f"access unit {k}: payload_length {rec.payload_length} exceeds {MAX_AU_BYTES}",
+                pos,
+                f"access_unit[{k}] -> payload_length",
+            )
         if pos + RECORD_HEADER + rec.payload_length > len(data):
-            raise fail(f"access unit {k}: payload_length {rec.payload_length} runs past the end of the file",
-                       pos, f"access_unit[{k}] -> payload_length")
+            raise fail(
+                f"access unit {k}: payload_length {rec.payload_length} runs past the end of the file",
+                pos,
+                f"access_unit[{k}] -> payload_length",
+            )
         if rec.start_ms < last:
-            raise fail(f"access unit {k} starts at {rec.start_ms} ms, before the previous one ({last} ms)",
-                       pos + 4, f"access_unit[{k}] -> start_ms")
+            raise fail(
+                f"access unit {k} starts at {rec.start_ms} ms, before the previous one ({last} ms)",
+                pos + 4,
+                f"access_unit[{k}] -> start_ms",
+            )
         last = rec.start_ms
         start = pos + RECORD_HEADER
-        units.append(TtsiAccessUnit(data[start: start + rec.payload_length], rec.start_ms, rec.duration_ms, -1))
+        units.append(TtsiAccessUnit(data[start : start + rec.payload_length], rec.start_ms, rec.duration_ms, -1))
         offsets.append(start)
         pos = start + rec.payload_length
     return RawTtsi(config, tuple(units), tuple(offsets))

@@ -18,25 +18,25 @@ from ...bits.syntax_io import SyntaxElement, SyntaxIO, SyntaxReader, SyntaxWrite
 from ...errors import InputError, UnsupportedError
 
 __all__ = [
-    "TTSI_OBJECT_TYPE",
+    "MAX_LIP_SHAPES",
+    "MAX_PHONEMES",
+    "MAX_PHONEME_DURATION",
+    "MAX_PHONEME_SYMBOL_BYTES",
+    "MAX_SILENCE_DURATION",
+    "MAX_TEXT_BYTES",
     "SAMPLING_FREQUENCIES",
-    "TtsSequence",
+    "TTSI_OBJECT_TYPE",
     "AudioSpecificConfig",
     "PhonemeProsody",
     "TtsSentence",
+    "TtsSequence",
     "audio_specific_config",
-    "tts_sequence",
-    "tts_sentence",
     "read_audio_specific_config",
-    "write_audio_specific_config",
     "read_tts_sentence",
+    "tts_sentence",
+    "tts_sequence",
+    "write_audio_specific_config",
     "write_tts_sentence",
-    "MAX_TEXT_BYTES",
-    "MAX_PHONEMES",
-    "MAX_PHONEME_SYMBOL_BYTES",
-    "MAX_PHONEME_DURATION",
-    "MAX_SILENCE_DURATION",
-    "MAX_LIP_SHAPES",
 ]
 
 TTSI_OBJECT_TYPE = 12
@@ -114,18 +114,21 @@ class TtsSentence:
 def audio_specific_config(io: SyntaxIO, asc: AudioSpecificConfig) -> AudioSpecificConfig:
     """(14496-3 s1.6.2.1 AudioSpecificConfig(); ttsi.md s1.1) Only the TTSI branch is supported."""
     io.path.append("AudioSpecificConfig")
-    aot = io.u("audioObjectType", 5, asc.audio_object_type if asc.audio_object_type < 31 else 31)
+    aot = io.u("audioObjectType", 5, min(31, asc.audio_object_type))
     if aot == 31:
         aot = 32 + io.u("audioObjectTypeExt", 6, asc.audio_object_type - 32)
     sfi = io.u("samplingFrequencyIndex", 4, asc.sampling_frequency_index)
     freq = io.u("samplingFrequency", 24, asc.sampling_frequency or 0) if sfi == 15 else None
     if sfi in (13, 14):
-        raise io.error(f"samplingFrequencyIndex {sfi} is reserved", bit=io.tell() - 4,
-                       name="samplingFrequencyIndex")
+        raise io.error(f"samplingFrequencyIndex {sfi} is reserved", bit=io.tell() - 4, name="samplingFrequencyIndex")
     ch = io.u("channelConfiguration", 4, asc.channel_configuration)
     if aot != TTSI_OBJECT_TYPE:
-        raise io.error(f"audioObjectType {aot} is not TTSI ({TTSI_OBJECT_TYPE})", bit=0, name="audioObjectType",
-                       cls=UnsupportedError)
+        raise io.error(
+            f"audioObjectType {aot} is not TTSI ({TTSI_OBJECT_TYPE})",
+            bit=0,
+            name="audioObjectType",
+            cls=UnsupportedError,
+        )
     io.path.append("TTSSpecificConfig")
     seq = tts_sequence(io, asc.tts_sequence)
     io.path.pop()
@@ -155,8 +158,9 @@ def tts_sequence(io: SyntaxIO, seq: TtsSequence) -> TtsSequence:
 def _need(io: SyntaxIO, count: int, bits_each: int, name: str) -> None:
     """Refuse a declared count whose data cannot be there, before anything is allocated for it."""
     if isinstance(io, SyntaxReader) and count * bits_each > io.bits.remaining():
-        raise io.error(f"{name} = {count} needs {count * bits_each} bits, only {io.bits.remaining()} are left",
-                       name=name)
+        raise io.error(
+            f"{name} = {count} needs {count * bits_each} bits, only {io.bits.remaining()} are left", name=name
+        )
 
 
 def tts_sentence(io: SyntaxIO, seq: TtsSequence, s: TtsSentence) -> TtsSentence:
@@ -202,23 +206,39 @@ def _tts_sentence_tail(io: SyntaxIO, seq: TtsSequence, s: TtsSentence, head: Tts
                 num = io.u("Num_F0", 5, len(given.f0))
                 for j in range(num):
                     point = given.f0[j] if io.writing else (0, 0)
-                    contour.append((io.u("F0_Contour_each_Phoneme", 8, point[0]),
-                                    io.u("F0_Contour_each_Phoneme_Time", 12, point[1])))
+                    contour.append(
+                        (
+                            io.u("F0_Contour_each_Phoneme", 8, point[0]),
+                            io.u("F0_Contour_each_Phoneme_Time", 12, point[1]),
+                        )
+                    )
             levels = None
             if energy:
                 e = given.energy or (0, 0, 0)
-                levels = (io.u("Energy_Contour_each_Phoneme", 8, e[0]), io.u("Energy_Contour_each_Phoneme", 8, e[1]),
-                          io.u("Energy_Contour_each_Phoneme", 8, e[2]))
+                levels = (
+                    io.u("Energy_Contour_each_Phoneme", 8, e[0]),
+                    io.u("Energy_Contour_each_Phoneme", 8, e[1]),
+                    io.u("Energy_Contour_each_Phoneme", 8, e[2]),
+                )
             io.path.pop()
             phonemes.append(PhonemeProsody(duration, tuple(contour), levels))
         io.path.pop()
-        out = replace(out, dur_enable=dur, f0_contour_enable=f0, energy_contour_enable=energy,
-                      phoneme_symbols=symbols, phonemes=tuple(phonemes))
+        out = replace(
+            out,
+            dur_enable=dur,
+            f0_contour_enable=f0,
+            energy_contour_enable=energy,
+            phoneme_symbols=symbols,
+            phonemes=tuple(phonemes),
+        )
     if seq.video_enable:
         io.path.append("video")
-        out = replace(out, sentence_duration=io.u("Sentence_Duration", 16, s.sentence_duration or 0),
-                      position_in_sentence=io.u("Position_in_Sentence", 16, s.position_in_sentence or 0),
-                      offset=io.u("Offset", 10, s.offset or 0))
+        out = replace(
+            out,
+            sentence_duration=io.u("Sentence_Duration", 16, s.sentence_duration or 0),
+            position_in_sentence=io.u("Position_in_Sentence", 16, s.position_in_sentence or 0),
+            offset=io.u("Offset", 10, s.offset or 0),
+        )
         io.path.pop()
     if seq.lip_shape_enable:
         io.path.append("lip_shape")
@@ -239,8 +259,9 @@ def write_audio_specific_config(asc: AudioSpecificConfig) -> bytes:
     return w.getvalue()
 
 
-def read_audio_specific_config(data: bytes, source: str = "<ttsi config>",
-                               trace: list[SyntaxElement] | None = None) -> AudioSpecificConfig:
+def read_audio_specific_config(
+    data: bytes, source: str = "<ttsi config>", trace: list[SyntaxElement] | None = None
+) -> AudioSpecificConfig:
     """Parse the decoder configuration.
 
     Raises:
@@ -249,8 +270,12 @@ def read_audio_specific_config(data: bytes, source: str = "<ttsi config>",
     reader = SyntaxReader(BitReader(data, source), trace)
     asc = audio_specific_config(reader, AudioSpecificConfig())
     if reader.bits.remaining():
-        raise InputError(f"{reader.bits.remaining() // 8} byte(s) after the AudioSpecificConfig",
-                         source=source, bit=reader.tell(), path=["AudioSpecificConfig"])
+        raise InputError(
+            f"{reader.bits.remaining() // 8} byte(s) after the AudioSpecificConfig",
+            source=source,
+            bit=reader.tell(),
+            path=["AudioSpecificConfig"],
+        )
     return asc
 
 
@@ -260,8 +285,9 @@ def write_tts_sentence(seq: TtsSequence, sentence: TtsSentence) -> bytes:
     return w.getvalue()
 
 
-def read_tts_sentence(data: bytes, seq: TtsSequence, source: str = "<ttsi>",
-                      trace: list[SyntaxElement] | None = None) -> TtsSentence:
+def read_tts_sentence(
+    data: bytes, seq: TtsSequence, source: str = "<ttsi>", trace: list[SyntaxElement] | None = None
+) -> TtsSentence:
     """Parse one access unit.
 
     Raises:
@@ -270,6 +296,10 @@ def read_tts_sentence(data: bytes, seq: TtsSequence, source: str = "<ttsi>",
     reader = SyntaxReader(BitReader(data, source), trace)
     sentence = tts_sentence(reader, seq, TtsSentence())
     if reader.bits.remaining():
-        raise InputError(f"{reader.bits.remaining() // 8} byte(s) after the TTS_Sentence",
-                         source=source, bit=reader.tell(), path=["TTS_Sentence"])
+        raise InputError(
+            f"{reader.bits.remaining() // 8} byte(s) after the TTS_Sentence",
+            source=source,
+            bit=reader.tell(),
+            path=["TTS_Sentence"],
+        )
     return sentence

@@ -13,7 +13,7 @@ times), ``rhubarb`` (TSV or JSON mouth cues).
 from __future__ import annotations
 
 import os
-from typing import Callable
+from collections.abc import Callable
 
 from ...errors import UsageError
 from ...fileio import display_name, read_input_bytes
@@ -26,8 +26,14 @@ from .polly import import_polly
 from .rhubarb import import_rhubarb
 
 __all__ = [
-    "DEFAULT_TAIL_MS", "ImportOptions", "ImportResult", "IMPORTERS", "IMPORT_FORMATS", "import_timing",
-    "read_timing", "Importer",
+    "DEFAULT_TAIL_MS",
+    "IMPORTERS",
+    "IMPORT_FORMATS",
+    "ImportOptions",
+    "ImportResult",
+    "Importer",
+    "import_timing",
+    "read_timing",
 ]
 
 Importer = Callable[[str, str, "Script | None", ImportOptions], ImportResult]

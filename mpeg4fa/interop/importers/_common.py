@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from decimal import ROUND_HALF_UP, Decimal, InvalidOperation, localcontext
 from fractions import Fraction
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
 from ...errors import InputError, UsageError
 from ...script import Script
@@ -19,10 +20,27 @@ from ...timing.timeline import MAX_DURATION_MS, MAX_EVENTS, BookmarkTiming, Phon
 from ..phonesets import PHONE_SETS
 
 __all__ = [
-    "DEFAULT_TAIL_MS", "MAX_TAIL_MS", "ImportOptions", "ImportResult", "Spot", "TextSpot", "JsonSpot",
-    "Mark", "split_lines", "tokens", "decimal_token", "seconds_to_ms", "load_json", "json_records",
-    "json_int", "json_str", "json_seconds_ms", "pair_marks", "resolve_duration", "phonemes_from_starts",
+    "DEFAULT_TAIL_MS",
+    "MAX_TAIL_MS",
+    "ImportOptions",
+    "ImportResult",
+    "JsonSpot",
+    "Mark",
+    "Spot",
+    "TextSpot",
     "check_count",
+    "decimal_token",
+    "json_int",
+    "json_records",
+    "json_seconds_ms",
+    "json_str",
+    "load_json",
+    "pair_marks",
+    "phonemes_from_starts",
+    "resolve_duration",
+    "seconds_to_ms",
+    "split_lines",
+    "tokens",
 ]
 
 DEFAULT_TAIL_MS = 200
@@ -100,8 +118,14 @@ class TextSpot(Spot):
 
     def error(self, message: str, key: str | None = None, hint: str | None = None) -> InputError:
         excerpt = _excerpt(self.text)
-        return InputError(message, source=self.source, line=self.line,
-                          column=self.column if excerpt is not None else None, excerpt=excerpt, hint=hint)
+        return InputError(
+            message,
+            source=self.source,
+            line=self.line,
+            column=self.column if excerpt is not None else None,
+            excerpt=excerpt,
+            hint=hint,
+        )
 
 
 @dataclass(frozen=True)
@@ -126,8 +150,14 @@ class JsonSpot(Spot):
             found = re.search(r'"' + re.escape(key) + r'"\s*:\s*', self.text)
             column = found.end() + 1 if found else 1
         excerpt = _excerpt(self.text)
-        return InputError(f"{where}: {message}", source=self.source, line=self.line,
-                          column=column if excerpt is not None else None, excerpt=excerpt, hint=hint)
+        return InputError(
+            f"{where}: {message}",
+            source=self.source,
+            line=self.line,
+            column=column if excerpt is not None else None,
+            excerpt=excerpt,
+            hint=hint,
+        )
 
 
 # -- text ------------------------------------------------------------------------------------------
@@ -193,8 +223,13 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
         at = e.lineno if line is None else line
         lines = text.split("\n")
         excerpt = _excerpt(lines[e.lineno - 1]) if e.lineno <= len(lines) else None
-        raise InputError(f"not JSON: {e.msg}", source=source, line=at,
-                         column=e.colno if excerpt is not None else None, excerpt=excerpt) from None
+        raise InputError(
+            f"not JSON: {e.msg}",
+            source=source,
+            line=at,
+            column=e.colno if excerpt is not None else None,
+            excerpt=excerpt,
+        ) from None
     except _Duplicate as e:
         raise InputError(f"duplicate key {e.key!r} in a JSON object", source=source, line=line) from None
     except RecursionError:
@@ -202,8 +237,7 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
     except ValueError as e:  # NaN/Infinity, integers too long for Python's int
         raise InputError(f"not acceptable JSON: {e}", source=source, line=line) from None
     except ArithmeticError:  # decimal.InvalidOperation: an exponent past Decimal's 10**18
-        raise InputError("not acceptable JSON: a number's exponent is out of range", source=source,
-                         line=line) from None
+        raise InputError("not acceptable JSON: a number's exponent is out of range", source=source, line=line) from None
 
 
 def json_records(text: str, source: str, what: str) -> list[tuple[JsonSpot, Any]]:
@@ -240,8 +274,16 @@ def _type_name(value: Any) -> str:
     return "an object" if isinstance(value, dict) else "an array" if isinstance(value, list) else type(value).__name__
 
 
-def json_int(obj: Mapping[str, Any], key: str, spot: JsonSpot, low: int, high: int, *,
-             required: bool = True, what: str = "an integer") -> int | None:
+def json_int(
+    obj: Mapping[str, Any],
+    key: str,
+    spot: JsonSpot,
+    low: int,
+    high: int,
+    *,
+    required: bool = True,
+    what: str = "an integer",
+) -> int | None:
     if key not in obj:
         if required:
             raise spot.error(f"missing key {key!r}")
@@ -318,12 +360,15 @@ def pair_marks(marks: Sequence[Mark], script: Script | None) -> tuple[tuple[Book
         index = int(match.group(1))
         if count is not None and index >= count:
             raise mark.spot.error(
-                f"mark {mark.name!r} names bookmark {index}, but the script has {count} bookmark(s)", mark.name_key,
+                f"mark {mark.name!r} names bookmark {index}, but the script has {count} bookmark(s)",
+                mark.name_key,
                 hint="mark names are b0, b1, ...: the script's bookmarks in order from 0; "
-                "pair the file with the script it was made from")
+                "pair the file with the script it was made from",
+            )
         if index in found:
-            raise mark.spot.error(f"mark {mark.name!r} appears twice (first at {found[index].time_ms} ms)",
-                                  mark.name_key)
+            raise mark.spot.error(
+                f"mark {mark.name!r} appears twice (first at {found[index].time_ms} ms)", mark.name_key
+            )
         found[index] = mark
     previous: Mark | None = None
     for index in sorted(found):
@@ -331,7 +376,9 @@ def pair_marks(marks: Sequence[Mark], script: Script | None) -> tuple[tuple[Book
         if previous is not None and mark.time_ms < previous.time_ms:
             raise mark.spot.error(
                 f"mark {mark.name!r} at {mark.time_ms} ms comes before {previous.name!r} at {previous.time_ms} ms",
-                mark.time_key, hint="bookmarks follow script order, so their marks cannot go back in time")
+                mark.time_key,
+                hint="bookmarks follow script order, so their marks cannot go back in time",
+            )
         previous = mark
     notes: list[str] = []
     if ignored:
@@ -342,31 +389,40 @@ def pair_marks(marks: Sequence[Mark], script: Script | None) -> tuple[tuple[Book
     missing = [i for i in range(count) if i not in found]
     if missing:
         shown = ", ".join(map(str, missing[:10])) + (", ..." if len(missing) > 10 else "")
-        notes.append(f"{len(missing)} bookmark(s) without a mark in the file ({shown}): the converter places "
-                     "them at their word when the words match the script, else at the end of speech")
+        notes.append(
+            f"{len(missing)} bookmark(s) without a mark in the file ({shown}): the converter places "
+            "them at their word when the words match the script, else at the end of speech"
+        )
     return tuple(BookmarkTiming(i, found[i].time_ms if i in found else None) for i in range(count)), notes
 
 
 # -- durations --------------------------------------------------------------------------------------
 
 
-def resolve_duration(last_ms: int, options: ImportOptions, source: str, *, has_end: bool,
-                     what: str) -> tuple[int, list[str]]:
+def resolve_duration(
+    last_ms: int, options: ImportOptions, source: str, *, has_end: bool, what: str
+) -> tuple[int, list[str]]:
     """The timeline's duration: the given audio duration, else ``last_ms`` (+ the tail when the file has
     start times only)."""
     if options.duration_ms is not None:
         if options.duration_ms < last_ms:
-            raise InputError(f"the audio duration {options.duration_ms} ms is before the file's last time "
-                             f"{last_ms} ms", source=source,
-                             hint="the audio duration must cover every event of the file")
+            raise InputError(
+                f"the audio duration {options.duration_ms} ms is before the file's last time {last_ms} ms",
+                source=source,
+                hint="the audio duration must cover every event of the file",
+            )
         return options.duration_ms, []
     if has_end:
         return last_ms, []
     duration = last_ms + options.tail_ms
     if duration > MAX_DURATION_MS:
         raise InputError(f"the file's events reach {last_ms} ms; the limit is {MAX_DURATION_MS} ms", source=source)
-    return duration, [f"{what}: start times only, so the last event lasts {options.tail_ms} ms (duration "
-                      f"{duration} ms); give the audio's duration for an exact end"]
+    return duration, [
+        (
+            f"{what}: start times only, so the last event lasts {options.tail_ms} ms (duration "
+            f"{duration} ms); give the audio's duration for an exact end"
+        )
+    ]
 
 
 def phonemes_from_starts(events: Sequence[tuple[int, str, str]], end_ms: int) -> tuple[PhonemeTiming, ...]:

@@ -18,17 +18,26 @@ next one, the last one until the end: the given audio duration, else the last ev
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, Timeline
 from ..visemesets import VISEME_SETS
 from ._common import (
-    ImportOptions, ImportResult, JsonSpot, Mark, json_int, json_records, json_str, pair_marks,
-    phonemes_from_starts, resolve_duration,
+    ImportOptions,
+    ImportResult,
+    JsonSpot,
+    Mark,
+    json_int,
+    json_records,
+    json_str,
+    pair_marks,
+    phonemes_from_starts,
+    resolve_duration,
 )
 
-__all__ = ["import_azure", "TICKS_PER_MS"]
+__all__ = ["TICKS_PER_MS", "import_azure"]
 
 TICKS_PER_MS = 10_000
 _SAPI = VISEME_SETS["sapi"]
@@ -62,8 +71,9 @@ def import_azure(text: str, source: str, script: Script | None, options: ImportO
         offset_key = _key(record, _OFFSET_KEYS)
         if offset_key is None:
             raise spot.error("missing key 'AudioOffset' (ticks of 100 ns)")
-        ticks = json_int(record, offset_key, spot, 0, MAX_DURATION_MS * TICKS_PER_MS,
-                         what="an offset in ticks of 100 ns")
+        ticks = json_int(
+            record, offset_key, spot, 0, MAX_DURATION_MS * TICKS_PER_MS, what="an offset in ticks of 100 ns"
+        )
         assert ticks is not None
         ms = (ticks + TICKS_PER_MS // 2) // TICKS_PER_MS
         last = max(last, ms)
@@ -74,8 +84,9 @@ def import_azure(text: str, source: str, script: Script | None, options: ImportO
             viseme = json_int(record, viseme_key, spot, 0, len(_SAPI.ids) - 1, what="a viseme id")
             assert viseme is not None
             if visemes and ms < visemes[-1][0]:
-                raise spot.error(f"expected viseme events in time order, found {ms} ms after "
-                                 f"{visemes[-1][0]} ms", offset_key)
+                raise spot.error(
+                    f"expected viseme events in time order, found {ms} ms after {visemes[-1][0]} ms", offset_key
+                )
             ident = str(viseme)
             visemes.append((ms, _SAPI.ipa[ident], ident))
             animation_key = _key(record, _ANIMATION_KEYS)
@@ -97,8 +108,14 @@ def import_azure(text: str, source: str, script: Script | None, options: ImportO
         notes.append("no VisemeReceived events: FAP 1 stays neutral")
     bookmarks, more = pair_marks(marks, script)
     notes += more
-    timeline = Timeline(duration, phonemes_from_starts(visemes, duration), (), bookmarks, (),
-                        {"name": "azure-speech", "imported_from": "azure viseme/bookmark events"})
+    timeline = Timeline(
+        duration,
+        phonemes_from_starts(visemes, duration),
+        (),
+        bookmarks,
+        (),
+        {"name": "azure-speech", "imported_from": "azure viseme/bookmark events"},
+    )
     return ImportResult(timeline, tuple(notes))
 
 
@@ -112,5 +129,6 @@ def _kind(record: Mapping[str, Any], spot: JsonSpot) -> str | None:
         return "viseme"
     if _key(record, _TEXT_KEYS) is not None:
         return "bookmark"
-    raise spot.error("cannot tell the event type: expected a 'Type' key, or VisemeId (VisemeReceived) "
-                     "or Text (BookmarkReached)")
+    raise spot.error(
+        "cannot tell the event type: expected a 'Type' key, or VisemeId (VisemeReceived) or Text (BookmarkReached)"
+    )

@@ -30,11 +30,18 @@ from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, PhonemeTiming, Timeline
 from ..phonesets import to_ipa
 from ._common import (
-    ImportOptions, ImportResult, TextSpot, check_count, decimal_token, resolve_duration, seconds_to_ms,
-    split_lines, tokens,
+    ImportOptions,
+    ImportResult,
+    TextSpot,
+    check_count,
+    decimal_token,
+    resolve_duration,
+    seconds_to_ms,
+    split_lines,
+    tokens,
 )
 
-__all__ = ["import_mbrola", "import_marytts", "import_festival", "LONG_PAUSE_MS"]
+__all__ = ["LONG_PAUSE_MS", "import_festival", "import_marytts", "import_mbrola"]
 
 LONG_PAUSE_MS = 1500
 """A pause this long in a label file gets a note (the MaryTTS phantom pause is ~2 s)."""
@@ -45,13 +52,22 @@ _Phone = tuple[str, str, int, int]
 
 def _no_marks(script: Script | None, what: str) -> list[str]:
     if script is not None and script.bookmarks:
-        return [f"{what} carries no words or marks: the script's {len(script.bookmarks)} bookmark(s) take the "
-                "end of speech"]
+        return [
+            f"{what} carries no words or marks: the script's {len(script.bookmarks)} bookmark(s) take the end of speech"
+        ]
     return []
 
 
-def _finish(phones: list[_Phone], phone_set: str, source: str, script: Script | None, options: ImportOptions,
-            what: str, engine: str, notes: list[str]) -> ImportResult:
+def _finish(
+    phones: list[_Phone],
+    phone_set: str,
+    source: str,
+    script: Script | None,
+    options: ImportOptions,
+    what: str,
+    engine: str,
+    notes: list[str],
+) -> ImportResult:
     unknown: set[str] = set()
     out: list[PhonemeTiming] = []
     for name, ipa, start, end in phones:
@@ -85,30 +101,35 @@ def import_mbrola(text: str, source: str, script: Script | None, options: Import
             continue
         if len(toks) < 2:
             raise TextSpot(source, number, len(line.rstrip(" \t")) + 1, raw).error(
-                f"expected a duration in ms after the phoneme {toks[0][1]!r}")
+                f"expected a duration in ms after the phoneme {toks[0][1]!r}"
+            )
         column, text_ = toks[1]
         duration = decimal_token(text_)
         if duration is None or duration < 0:
             raise TextSpot(source, number, column, raw).error(
-                f"expected a duration in ms (a number >= 0), found {text_!r}")
+                f"expected a duration in ms (a number >= 0), found {text_!r}"
+            )
         pairs = toks[2:]
         if len(pairs) % 2:
             raise TextSpot(source, number, len(line.rstrip(" \t")) + 1, raw).error(
                 f"expected a pitch value (Hz) after the position {pairs[-1][1]!r}",
-                hint="pitch targets come in pairs: position (% of the duration) and pitch (Hz)")
+                hint="pitch targets come in pairs: position (% of the duration) and pitch (Hz)",
+            )
         for i in range(0, len(pairs), 2):
             (pcol, ptext), (fcol, ftext) = pairs[i], pairs[i + 1]
             position = decimal_token(ptext)
             if position is None or not 0 <= position <= 100:
                 raise TextSpot(source, number, pcol, raw).error(
-                    f"expected a position 0..100 (% of the duration), found {ptext!r}")
+                    f"expected a position 0..100 (% of the duration), found {ptext!r}"
+                )
             pitch = decimal_token(ftext)
             if pitch is None or pitch <= 0:
                 raise TextSpot(source, number, fcol, raw).error(f"expected a pitch in Hz (> 0), found {ftext!r}")
         total += duration
         if total > MAX_DURATION_MS:
             raise TextSpot(source, number, column, raw).error(
-                f"expected at most {MAX_DURATION_MS} ms in total, found more")
+                f"expected at most {MAX_DURATION_MS} ms in total, found more"
+            )
         end = int(total + Fraction(1, 2))
         name = toks[0][1]
         check_count(len(phones) + 1, TextSpot(source, number, 1, raw), "phonemes")
@@ -119,8 +140,9 @@ def import_mbrola(text: str, source: str, script: Script | None, options: Import
     return _finish(phones, phone_set, source, script, options, "MBROLA .pho", "mbrola", [])
 
 
-def _labels(text: str, source: str, phone_set: str, options: ImportOptions,
-            what: str) -> tuple[list[_Phone], list[str]]:
+def _labels(
+    text: str, source: str, phone_set: str, options: ImportOptions, what: str
+) -> tuple[list[_Phone], list[str]]:
     lines = list(split_lines(text))
     first = next((i + 1 for i, (_, line) in enumerate(lines) if line.strip(" \t") == "#"), 0)
     phones: list[_Phone] = []
@@ -134,19 +156,23 @@ def _labels(text: str, source: str, phone_set: str, options: ImportOptions,
         if len(fields) not in (2, 3):
             at = fields[3][0] if len(fields) > 3 else (toks[0][0] if not fields else len(line.rstrip(" \t")) + 1)
             raise TextSpot(source, number, at, line).error(
-                f"expected '<end seconds> [colour] <phone>' (2 or 3 fields), found {len(fields)}")
+                f"expected '<end seconds> [colour] <phone>' (2 or 3 fields), found {len(fields)}"
+            )
         column, end_text = fields[0]
         seconds = decimal_token(end_text)
         if seconds is None or seconds < 0 or seconds * 1000 > MAX_DURATION_MS:
             raise TextSpot(source, number, column, line).error(
-                f"expected an end time in seconds (0 or more), found {end_text!r}")
+                f"expected an end time in seconds (0 or more), found {end_text!r}"
+            )
         if len(fields) == 3 and decimal_token(fields[1][1]) is None:
             raise TextSpot(source, number, fields[1][0], line).error(
-                f"expected a number (the label colour) before the phone, found {fields[1][1]!r}")
+                f"expected a number (the label colour) before the phone, found {fields[1][1]!r}"
+            )
         end = seconds_to_ms(seconds)
         if end < previous:
             raise TextSpot(source, number, column, line).error(
-                f"expected end times in order, found {end} ms after {previous} ms")
+                f"expected end times in order, found {end} ms after {previous} ms"
+            )
         name = fields[-1][1]
         check_count(len(phones) + 1, TextSpot(source, number, 1, line), "phones")
         phones.append((name, _ipa(name, phone_set), previous, end))
@@ -161,8 +187,12 @@ def _drop_pauses(phones: list[_Phone], options: ImportOptions, what: str) -> tup
     if limit is None:
         longest = max((end - start for _, ipa, start, end in phones if ipa == ""), default=0)
         if longest >= LONG_PAUSE_MS:
-            return phones, [f"{what} has a pause of {longest} ms: if the audio has no such pause (MaryTTS >= 5.2), "
-                            "drop it with the drop-pauses-over option"]
+            return phones, [
+                (
+                    f"{what} has a pause of {longest} ms: if the audio has no such pause (MaryTTS >= 5.2), "
+                    "drop it with the drop-pauses-over option"
+                )
+            ]
         return phones, []
     out: list[_Phone] = []
     shift = dropped = 0

@@ -25,11 +25,19 @@ from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, SentenceTiming, Timeline, WordTiming
 from ..visemesets import VISEME_SETS
 from ._common import (
-    ImportOptions, ImportResult, JsonSpot, Mark, json_int, json_records, json_str, pair_marks,
-    phonemes_from_starts, resolve_duration,
+    ImportOptions,
+    ImportResult,
+    JsonSpot,
+    Mark,
+    json_int,
+    json_records,
+    json_str,
+    pair_marks,
+    phonemes_from_starts,
+    resolve_duration,
 )
 
-__all__ = ["import_polly", "POLLY_TYPES"]
+__all__ = ["POLLY_TYPES", "import_polly"]
 
 POLLY_TYPES = ("sentence", "word", "viseme", "ssml")
 _LETTERS = VISEME_SETS["polly"]
@@ -40,7 +48,7 @@ def import_polly(text: str, source: str, script: Script | None, options: ImportO
     last_time = 0
     for spot, record in json_records(text, source, "speech marks"):
         if not isinstance(record, dict):
-            raise spot.error("expected a speech-mark object {\"time\", \"type\", \"value\", ...}")
+            raise spot.error('expected a speech-mark object {"time", "type", "value", ...}')
         time = json_int(record, "time", spot, 0, MAX_DURATION_MS, what="a time in integer ms")
         kind = json_str(record, "type", spot)
         assert time is not None and kind is not None
@@ -84,10 +92,13 @@ def import_polly(text: str, source: str, script: Script | None, options: ImportO
     notes += more
     unplaced = any(b.time_ms is None for b in bookmarks)
     if script is not None and unplaced and len(words) != len(script.words):
-        notes.append(f"the file has {len(words)} word mark(s), the script {len(script.words)} word(s): "
-                     "bookmarks without a mark cannot be placed by their word")
-    timeline = Timeline(duration, phonemes, words, bookmarks, sentences,
-                        {"name": "amazon-polly", "imported_from": "polly speech marks"})
+        notes.append(
+            f"the file has {len(words)} word mark(s), the script {len(script.words)} word(s): "
+            "bookmarks without a mark cannot be placed by their word"
+        )
+    timeline = Timeline(
+        duration, phonemes, words, bookmarks, sentences, {"name": "amazon-polly", "imported_from": "polly speech marks"}
+    )
     return ImportResult(timeline, tuple(notes))
 
 
@@ -104,16 +115,21 @@ def _words(marks: list[tuple[int, str, Any]], silences: list[int], duration: int
     return tuple(out)
 
 
-def _sentences(marks: list[tuple[int, str, Any]], script: Script | None,
-               duration: int) -> tuple[tuple[SentenceTiming, ...], list[str]]:
+def _sentences(
+    marks: list[tuple[int, str, Any]], script: Script | None, duration: int
+) -> tuple[tuple[SentenceTiming, ...], list[str]]:
     indices = list(range(len(marks)))
     if script is not None:
         spoken = [s.index for s in script.sentences if s.pause_ms is None]
         if len(spoken) != len(marks):
             if not marks:
                 return (), []
-            return (), [f"the file has {len(marks)} sentence mark(s), the script {len(spoken)} sentence(s): "
-                        "sentence times left out"]
+            return (), [
+                (
+                    f"the file has {len(marks)} sentence mark(s), the script {len(spoken)} sentence(s): "
+                    "sentence times left out"
+                )
+            ]
         indices = spoken
     out = []
     for i, (time, _, _) in enumerate(marks):

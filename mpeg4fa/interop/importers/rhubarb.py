@@ -19,8 +19,20 @@ from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, PhonemeTiming, Timeline
 from ..visemesets import VISEME_SETS
 from ._common import (
-    ImportOptions, ImportResult, JsonSpot, TextSpot, check_count, decimal_token, json_seconds_ms, json_str,
-    load_json, phonemes_from_starts, resolve_duration, seconds_to_ms, split_lines, tokens,
+    ImportOptions,
+    ImportResult,
+    JsonSpot,
+    TextSpot,
+    check_count,
+    decimal_token,
+    json_seconds_ms,
+    json_str,
+    load_json,
+    phonemes_from_starts,
+    resolve_duration,
+    seconds_to_ms,
+    split_lines,
+    tokens,
 )
 
 __all__ = ["import_rhubarb"]
@@ -35,8 +47,10 @@ def import_rhubarb(text: str, source: str, script: Script | None, options: Impor
     else:
         timeline, notes = _tsv(text, source, options)
     if script is not None and script.bookmarks:
-        notes.append(f"Rhubarb cues carry no words or marks: the script's {len(script.bookmarks)} bookmark(s) "
-                     "take the end of speech")
+        notes.append(
+            f"Rhubarb cues carry no words or marks: the script's {len(script.bookmarks)} bookmark(s) "
+            "take the end of speech"
+        )
     return ImportResult(timeline, tuple(notes))
 
 
@@ -54,7 +68,8 @@ def _tsv(text: str, source: str, options: ImportOptions) -> tuple[Timeline, list
         if len(toks) != 2:
             at = toks[2][0] if len(toks) > 2 else len(line.rstrip(" \t")) + 1
             raise TextSpot(source, number, at, line).error(
-                f"expected '<seconds> <shape>' (2 fields), found {len(toks)} field(s)")
+                f"expected '<seconds> <shape>' (2 fields), found {len(toks)} field(s)"
+            )
         seconds = decimal_token(toks[0][1])
         if seconds is None or seconds < 0 or seconds * 1000 > MAX_DURATION_MS:
             raise spot.error(f"expected a start time in seconds (0 or more), found {toks[0][1]!r}")
@@ -96,7 +111,7 @@ def _json(text: str, source: str, options: ImportOptions) -> tuple[Timeline, lis
     for i, cue in enumerate(raw):
         spot = cues_spot.child(i)
         if not isinstance(cue, dict):
-            raise spot.error("expected a cue object {\"start\", \"end\", \"value\"}")
+            raise spot.error('expected a cue object {"start", "end", "value"}')
         start = json_seconds_ms(cue, "start", spot)
         end = json_seconds_ms(cue, "end", spot)
         shape = json_str(cue, "value", spot)
@@ -104,8 +119,11 @@ def _json(text: str, source: str, options: ImportOptions) -> tuple[Timeline, lis
         if end < start:
             raise spot.error(f"expected end >= start ({start} ms), found {end} ms", "end")
         if start < end_last:
-            raise spot.error(f"expected cues in order without overlap, found a start at {start} ms before the "
-                             f"previous end {end_last} ms", "start")
+            raise spot.error(
+                f"expected cues in order without overlap, found a start at {start} ms before the "
+                f"previous end {end_last} ms",
+                "start",
+            )
         if shape not in _SHAPES.ipa:
             raise spot.error(_shape_error(shape), "value")
         phonemes.append(PhonemeTiming(_SHAPES.ipa[shape], start, end - start, shape))
@@ -114,7 +132,8 @@ def _json(text: str, source: str, options: ImportOptions) -> tuple[Timeline, lis
     if options.duration_ms is None and meta_duration is not None:
         if meta_duration < end_last:
             raise root.child("metadata").error(
-                f"expected a duration >= the last cue's end ({end_last} ms), found {meta_duration} ms", "duration")
+                f"expected a duration >= the last cue's end ({end_last} ms), found {meta_duration} ms", "duration"
+            )
         duration = meta_duration
     else:
         duration, notes = resolve_duration(end_last, options, source, has_end=True, what="Rhubarb JSON")
