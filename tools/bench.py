@@ -40,7 +40,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ParamSpec, TypeVar
 
 ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT / "bench" / "corpus"
@@ -84,6 +84,7 @@ from mpeg4fa.vtts.encoder import VttsOptions, encode_script, flexmux_bytes, mp4_
 from mpeg4fa.vtts.streaming import stream_fap_path
 
 T = TypeVar("T")
+P = ParamSpec("P")
 VOICES = {"en": "en-us", "de": "de", "fr": "fr"}
 FPS = 25
 DENSE_SECONDS = 300
@@ -419,23 +420,26 @@ def child_scale(factor: int, work: Path) -> dict[str, Any]:
     media = factor * sum(tl.duration_ms for tl in timelines) / 1000
     stages: dict[str, float] = {}
 
-    def stage(name: str, fn: Callable[[], T]) -> T:
+    def stage(name: str, fn: Callable[P, T], *args: P.args, **kwargs: P.kwargs) -> T:
+        """``fn(*args, **kwargs)``, its CPU time added to the stage's: the arguments are bound here, not
+        looked up by a closure when it runs (the loop below rebinds and deletes them)."""
         c0 = cpu_seconds()
-        out = fn()
+        out = fn(*args, **kwargs)
         stages[name] = stages.get(name, 0.0) + cpu_seconds() - c0
         return out
 
+    def receive(mp4: bytes) -> object:
+        return vtts_path(demux(mp4), speech=False)
+
     for index, (item, timeline_1x) in enumerate(zip(items, timelines)):
         script, timeline = repeat(item, timeline_1x, factor)
-        encoded = stage(
-            "encode (convert, FAP + TTSI streams)",
-            lambda: encode_script(script, VttsOptions(voice=item.voice), timeline=timeline),
-        )
-        mp4 = stage("mp4 mux", lambda: mp4_bytes(encoded))
-        demuxed = stage("mp4 demux", lambda: demux(mp4))
-        stage("FAP path decode", lambda: fap_path(demuxed))
+        options = VttsOptions(voice=item.voice)
+        encoded = stage("encode (convert, FAP + TTSI streams)", encode_script, script, options, timeline=timeline)
+        mp4 = stage("mp4 mux", mp4_bytes, encoded)
+        demuxed = stage("mp4 demux", demux, mp4)
+        stage("FAP path decode", fap_path, demuxed)
         tts_only = mp4_bytes(encoded, fap_stream=False)  # what the paper transmits (made outside the timing)
-        stage("VTTS receiver decode", lambda: vtts_path(demux(tts_only), speech=False))
+        stage("VTTS receiver decode", receive, tts_only)
         if index == longest:  # the streaming input for the memory test (not timed)
             with open(work / f"stream_{factor}x.m4fx", "wb") as out:
                 write_flexmux_stream(encoded, out)
