@@ -31,7 +31,7 @@ from .fap_table import (
     format_fps,
     parse_fps,
 )
-from .io import FpsLike, LoadedTable
+from .loaded import FpsLike, LoadedTable
 
 __all__ = ["read_csv_text", "write_csv_text"]
 

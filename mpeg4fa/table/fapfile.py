@@ -35,7 +35,7 @@ from .fap_table import (
     format_fps,
     parse_fps,
 )
-from .io import FRAME_NUMBER_MODES, FpsLike, LoadedTable
+from .loaded import FRAME_NUMBER_MODES, FpsLike, LoadedTable
 
 __all__ = ["read_fap_text", "write_fap_text"]
 

@@ -14,15 +14,20 @@ caller can show the user what was guessed.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-from fractions import Fraction
 
 from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
+from .csvio import read_csv_text, write_csv_text
 from .fap_table import FapTable
+from .fapfile import read_fap_text, write_fap_text
+from .jsonio import read_json_text, write_json_text
+from .loaded import FRAME_NUMBER_MODES, FpsLike, LoadedTable
+from .npzio import read_npz_bytes, write_npz_bytes
 
 __all__ = [
     "FORMATS",
+    "FRAME_NUMBER_MODES",
+    "FpsLike",
     "LoadedTable",
     "decode_text",
     "format_for",
@@ -33,18 +38,6 @@ __all__ = [
 ]
 
 FORMATS: tuple[str, ...] = ("fap", "csv", "json", "npz")
-FRAME_NUMBER_MODES: tuple[str, ...] = ("auto", "index0", "index1", "ms")
-
-FpsLike = Fraction | int | str
-
-
-@dataclass(frozen=True)
-class LoadedTable:
-    """A table read from a file, with the reader's interpretations and the .fap header name (if any)."""
-
-    table: FapTable
-    notes: tuple[str, ...] = ()
-    name: str | None = None
 
 
 def format_for(path: str | os.PathLike[str], format: str | None) -> str:
@@ -116,22 +109,13 @@ def read_table_bytes(
         raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
     if frame_numbers != "auto" and fmt != "fap":
         raise UsageError("frame_numbers applies to .fap input only")
-    # Imported here because the format modules import LoadedTable from this module.
     if fmt == "npz":
-        from .npzio import read_npz_bytes
-
         return read_npz_bytes(data, source)
     text = decode_text(data, source)
     if fmt == "fap":
-        from .fapfile import read_fap_text
-
         return read_fap_text(text, source, default_fps=default_fps, frame_numbers=frame_numbers)
     if fmt == "csv":
-        from .csvio import read_csv_text
-
         return read_csv_text(text, source, default_fps=default_fps)
-    from .jsonio import read_json_text
-
     return read_json_text(text, source, default_fps=default_fps)
 
 
@@ -139,20 +123,12 @@ def table_to_bytes(table: FapTable, format: str, name: str | None = None) -> byt
     """The file contents of ``table`` in ``format``; ``name`` goes into the .fap header only."""
     fmt = format_for("-", format)
     if fmt == "npz":
-        from .npzio import write_npz_bytes
-
         return write_npz_bytes(table)
     if fmt == "fap":
-        from .fapfile import write_fap_text
-
         text = write_fap_text(table, name if name is not None else "mpeg4fa")
     elif fmt == "csv":
-        from .csvio import write_csv_text
-
         text = write_csv_text(table)
     else:
-        from .jsonio import write_json_text
-
         text = write_json_text(table)
     return text.encode("utf-8")
 

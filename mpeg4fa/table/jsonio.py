@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, NUM_FAPS, VISEME_FIELDS
 from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_slice, format_fps, parse_fps
-from .io import FpsLike, LoadedTable
+from .loaded import FpsLike, LoadedTable
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "read_json_text", "write_json_text"]
 

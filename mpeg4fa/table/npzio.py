@@ -25,7 +25,7 @@ import numpy.typing as npt
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
 from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_fap, parse_fps
-from .io import LoadedTable
+from .loaded import LoadedTable
 
 __all__ = ["read_npz_bytes", "write_npz_bytes"]
 
