@@ -90,10 +90,10 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=3, help="rounds (each revision once per round)")
     parser.add_argument("--json", type=Path, help="write every run and the medians here")
     args = parser.parse_args()
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
-    from bench import load_corpus
+    sys.path[:0] = [str(ROOT)]
     from mpeg4fa.speech import synthesize
     from mpeg4fa.timing import timeline_to_json
+    from tools.bench.__main__ import load_corpus
 
     with tempfile.TemporaryDirectory() as tmp:
         timelines = Path(tmp) / "timelines"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """``make bench``: how fast and how compact mpeg4fa is, measured on the committed benchmark corpus.
 
-    .venv/bin/python tools/bench.py [--runs 5] [--quick] [--json bench/results.json] [--no-json]
+    .venv/bin/python -m tools.bench [--runs 5] [--quick] [--json bench/results.json] [--no-json]
 
 The corpus (bench/corpus/): nine scripts of prose in English, German and French (about 11.5 minutes of
 speech, a bookmark group every 7 to 11 words: expressions and low-level FAPs, see mark.py), and the
@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ParamSpec, TypeVar
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CORPUS = ROOT / "bench" / "corpus"
 RESULTS = ROOT / "bench" / "results.json"
 REFERENCE = ROOT / "bench" / "reference.json"
@@ -532,7 +532,7 @@ def child_stream(path: Path, trace: bool) -> dict[str, Any]:
 
 def run_child(*args: str) -> dict[str, Any]:
     done = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--child", *args], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "tools.bench", "--child", *args], cwd=ROOT, capture_output=True, text=True, check=False
     )
     if done.returncode:
         raise RuntimeError(f"bench child {args} failed:\n{done.stderr}")

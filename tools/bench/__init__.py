@@ -1,0 +1,1 @@
+"""``make bench`` (``python -m tools.bench``): the benchmark of mpeg4fa, see ``__main__``."""
