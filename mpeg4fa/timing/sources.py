@@ -1,6 +1,8 @@
 """Where a timeline comes from: one interface, several sources.
 
-1. :class:`EspeakSource`: espeak-ng synthesises the script (``mpeg4fa.speech``) and gives the audio too.
+1. :class:`~mpeg4fa.speech.sources.EspeakSource`: espeak-ng synthesises the script and gives the audio
+   too; it lives in ``mpeg4fa.speech``, above this package (speech makes timelines, so timing cannot
+   import it).
 2. :class:`ProsodySource`: transmitted prosody, the phoneme symbols and durations (and bookmark and word
    times) a TTSI stream carries (``mpeg4fa.codecs.ttsi``): exact, no synthesis.
 3. :class:`TimelineFileSource`: a timeline JSON file written earlier (``mpeg4fa speak -o``) or by
@@ -13,18 +15,9 @@ from typing import Protocol, runtime_checkable
 
 from ..errors import InputError
 from ..script import Script
-from ..speech import (
-    DEFAULT_PITCH,
-    DEFAULT_RATE,
-    DEFAULT_TIMEOUT_S,
-    DEFAULT_VOICE,
-    Progress,
-    Synthesis,
-    synthesize,
-)
 from .timeline import Timeline, read_timeline
 
-__all__ = ["EspeakSource", "ProsodySource", "TimelineFileSource", "TimingSource", "check_bookmarks"]
+__all__ = ["ProsodySource", "TimelineFileSource", "TimingSource", "check_bookmarks"]
 
 
 @runtime_checkable
@@ -39,33 +32,6 @@ class TimingSource(Protocol):
             SpeechError: a synthesiser failed.
         """
         ...
-
-
-class EspeakSource:
-    """espeak-ng: the timeline, and with :meth:`synthesize` the audio on the same sample clock."""
-
-    def __init__(
-        self,
-        *,
-        voice: str = DEFAULT_VOICE,
-        rate: int = DEFAULT_RATE,
-        pitch: int = DEFAULT_PITCH,
-        timeout_s: float = DEFAULT_TIMEOUT_S,
-        progress: Progress | None = None,
-    ) -> None:
-        self.voice = voice
-        self.rate = rate
-        self.pitch = pitch
-        self.timeout_s = timeout_s
-        self.progress = progress
-
-    def synthesize(self, script: Script) -> Synthesis:
-        return synthesize(
-            script, voice=self.voice, rate=self.rate, pitch=self.pitch, timeout_s=self.timeout_s, progress=self.progress
-        )
-
-    def timeline(self, script: Script) -> Timeline:
-        return self.synthesize(script).timeline
 
 
 class ProsodySource:

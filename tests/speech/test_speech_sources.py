@@ -8,8 +8,9 @@ import pytest
 
 from mpeg4fa.errors import InputError
 from mpeg4fa.script import parse_script
+from mpeg4fa.speech.sources import EspeakSource
 from mpeg4fa.timing import timeline_to_json
-from mpeg4fa.timing.sources import EspeakSource, TimelineFileSource, TimingSource, check_bookmarks
+from mpeg4fa.timing.sources import TimelineFileSource, TimingSource, check_bookmarks
 
 SCRIPT = parse_script("Hello <FAP 3 10 100>there. <FAP 4 10 100>Bye now.<FAP 5 10 100>")
 
