@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError, UsageError
 from mpeg4fa.systems import AccessUnit, BoxInfo, Mp4File, TrackSpec, read_mp4, write_mp4
-from mpeg4fa.systems import mp4 as mp4_module
+from mpeg4fa.systems.mp4 import reader as mp4_module
 
 from .support import (
     FBA_DSI,

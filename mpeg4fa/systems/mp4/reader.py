@@ -32,10 +32,9 @@ from fractions import Fraction
 
 import construct as cs
 
-from ..errors import InputError, UnsupportedError, UsageError
-from . import _boxes as bx
-from .access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave
-from .descriptors import (
+from ...errors import InputError, UnsupportedError, UsageError
+from ..access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave
+from ..descriptors import (
     OTI_MPEG4_AUDIO,
     OTI_MPEG4_VISUAL,
     STREAM_TYPE_AUDIO,
@@ -50,6 +49,7 @@ from .descriptors import (
     parse_initial_object_descriptor,
     stream_kind,
 )
+from . import _boxes as bx
 
 __all__ = [
     "COMPATIBLE_BRANDS",

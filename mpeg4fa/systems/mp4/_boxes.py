@@ -2,7 +2,7 @@
 
 Each ``Struct`` is a box *body* (what follows the 8- or 16-byte box header).  Clause numbers are those of
 ISO/IEC 14496-12 (4th edition numbering, not checked against the normative text) and ISO/IEC 14496-14.
-Only :mod:`.mp4` uses these; construct's ``Container``s never leave that module.
+Only the :mod:`mpeg4fa.systems.mp4` package uses these; construct's ``Container``s never leave it.
 """
 
 from __future__ import annotations
