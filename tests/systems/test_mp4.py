@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError, UsageError
 from mpeg4fa.systems import AccessUnit, BoxInfo, Mp4File, TrackSpec, read_mp4, write_mp4
-from mpeg4fa.systems.mp4 import reader as mp4_module
+from mpeg4fa.systems.mp4 import writer as mp4_writer
 
 from .support import (
     FBA_DSI,
@@ -143,7 +143,7 @@ def test_composition_offsets_signed_and_unsigned() -> None:
 
 def test_large_file_paths_co64_largesize_and_version_1(monkeypatch: pytest.MonkeyPatch) -> None:
     # Pretend 2^32 is 50000: the writer must switch to co64, a 64-bit mdat size and version-1 mdhd.
-    monkeypatch.setattr(mp4_module, "_U32", 50000)
+    monkeypatch.setattr(mp4_writer, "_U32", 50000)
     fba = [AccessUnit("fba", k, k, 1, NTSC_FRAME, True, bytes([k]) * 600) for k in range(100)]
     data = write_mp4([TrackSpec("fba", 1, FBA_DSI, fba)])
     f = read_mp4(data)
