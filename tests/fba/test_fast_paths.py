@@ -1,7 +1,7 @@
 """The codec's fast paths against the plain reference implementations they replace.
 
 P planes are quantised, written and read without the generic syntax machinery (encoder.FAST_P_PLANES,
-decoder.FAST_P_PLANES), and the adaptive models skip their Fenwick tree while a symbol repeats.  Every
+stream_decoder.FAST_P_PLANES), and the adaptive models skip their Fenwick tree while a symbol repeats.  Every
 output must equal the reference's bit for bit, errors included (message, bit offset, syntax path).
 """
 
@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 
 from mpeg4fa.bits import BitWriter
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream, reconstruct
-from mpeg4fa.codecs.fba import decoder as fba_decoder
 from mpeg4fa.codecs.fba import encoder as fba_encoder
+from mpeg4fa.codecs.fba import stream_decoder as fba_decoder
 from mpeg4fa.codecs.fba.arith import ArithEncoder, decode_segment, encode_segment
 from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
