@@ -93,7 +93,7 @@ def main() -> int:
     sys.path[:0] = [str(ROOT)]
     from mpeg4fa.speech import synthesize
     from mpeg4fa.timing import timeline_to_json
-    from tools.bench.__main__ import load_corpus
+    from tools.bench.corpus import load_corpus
 
     with tempfile.TemporaryDirectory() as tmp:
         timelines = Path(tmp) / "timelines"
