@@ -1,15 +1,38 @@
-"""FBA elementary stream -> FapTable: the decoder's public names (the decoder is in :mod:`.stream_decoder`)."""
+"""FBA elementary stream -> FapTable (fba.md s1, s5-s8).
 
-from .stream_decoder import (
-    DecodeResult,
-    IncrementalDecoder,
-    PlaneInfo,
-    Unsent,
-    decode,
-    decode_table,
-    frames_from_planes,
-    reconstruct,
+The stream may start with a visual object sequence header (0x000001B0), a visual object header
+(0x000001B5), or directly with the fba_object start code (0x000001BA, as Visage writes it).  Planes may or
+may not carry plane start codes.  The decoded table has one row per frame: plane ``i`` codes frame
+``plane_frames[i]``, and the frames it skips repeat it.
+
+FAPs not sent in a frame (fba.md s8): ``unsent="hold"`` (the default) keeps the last value of every FAP sent
+before, as a player's state does; ``"drop"`` gives exactly the FAPs each plane sends (what an encoder's
+input must equal for a lossless round trip).  ``lr_copy=True`` first gives an unsent FAP the value of its
+sent left/right partner ([VF] interpolateLR).
+
+Here are the entry points: :func:`decode`, :func:`decode_table`, :func:`reconstruct` and the streaming
+:class:`IncrementalDecoder`.  The stream decoder itself is :mod:`.stream_decoder` (its P-plane fast path
+:mod:`.fast_planes`), the per-plane records and the frame grid :mod:`.planes`.
+"""
+
+from __future__ import annotations
+
+from array import array
+from fractions import Fraction
+
+from ...bits import BitReader
+from ...errors import InputError
+from ...table.fap_table import FapTable
+from .constants import (
+    FBA_OBJECT_PLANE_START_CODE,
+    FBA_OBJECT_START_CODE,
+    VISUAL_OBJECT_SEQUENCE_START_CODE,
+    VISUAL_OBJECT_START_CODE,
 )
+from .params import StreamParams
+from .planes import PlaneInfo, Rows, Unsent, frames_from_planes
+from .stream_decoder import DecodeResult, StreamDecoder
+from .syntax import SyntaxElement, SyntaxReader, visual_object, visual_object_sequence_start
 
 __all__ = [
     "DecodeResult",
@@ -21,3 +44,172 @@ __all__ = [
     "frames_from_planes",
     "reconstruct",
 ]
+
+
+def decode(
+    data: bytes,
+    *,
+    unsent: Unsent = "hold",
+    lr_copy: bool = False,
+    resync: bool = False,
+    fps: Fraction | None = None,
+    source: str = "<bytes>",
+    trace: list[SyntaxElement] | None = None,
+) -> DecodeResult:
+    """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.
+
+    Args:
+        unsent: "hold" (default) keeps FAPs not sent at their last value; "drop" leaves them out.
+        lr_copy: copy a sent FAP's value to its unsent left/right partner first.
+        resync: on bad data, continue at the next I plane that has a start code; the frames lost are in
+            ``result.lost`` (filled with the last good frame) and ``result.warnings``.
+        fps: the frame rate to assume if the stream never sends one.
+        trace: a list that receives every syntax element read (see :mod:`.inspect`).
+
+    Raises:
+        InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated).
+        UnsupportedError: DCT coding, body animation planes, a second FBA object, a frame-rate change.
+    """
+    dec = StreamDecoder(data, source, resync, trace)
+    dec.run()
+    return dec.result(fps, unsent, lr_copy)
+
+
+def decode_table(
+    data: bytes,
+    *,
+    unsent: Unsent = "hold",
+    lr_copy: bool = False,
+    resync: bool = False,
+    fps: Fraction | None = None,
+    source: str = "<bytes>",
+) -> FapTable:
+    """Just the table of :func:`decode`."""
+    return decode(data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source).table
+
+
+def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False) -> FapTable:
+    """The table a decoder gets from ``table`` coded with the plane pattern ``params`` (no bits involved).
+
+    Equal to ``decode(encode(table, params.encoder_options(), pattern=params), ...).table`` with the same
+    ``unsent`` and ``lr_copy``.
+    """
+    from .encoder import plan
+
+    states: array[int] = array("q")
+    planned = plan(table, params.encoder_options(), params, states)
+    rows = Rows([p.frame for p in planned], [p.skip + 1 for p in planned], [p.layout.mask for p in planned], states)
+    return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy)
+
+
+class IncrementalDecoder:
+    """Decode a carried FAP stream access unit by access unit (streaming).
+
+    The decoder configuration holds the VOS and VO headers; the first access unit starts with the
+    fba_object start code, and every unit holds one plane behind its plane start code, followed by the
+    next_start_code() stuffing of the next one (vtts/encoder.py, "FAP stream carriage").  :meth:`push`
+    returns the frames a plane completes at once (the plane's frame and the frames it skips), exactly as
+    :func:`decode` would give them for the whole stream.
+    """
+
+    def __init__(
+        self,
+        config: bytes,
+        *,
+        unsent: Unsent = "hold",
+        lr_copy: bool = False,
+        fps: Fraction | None = None,
+        source: str = "<fba>",
+    ) -> None:
+        self.source = source
+        self.unsent: Unsent = unsent
+        self.lr_copy = lr_copy
+        self._dec = StreamDecoder(config, f"{source} (decoder configuration)", False, None)
+        self._header(config)
+        self._carry = b""
+        self._carry_bit = 0
+        self._started = False
+        self._fps = fps
+        self._last: tuple[tuple[bool, ...], list[int]] | None = None  # the previous output frame's state
+
+    def _header(self, config: bytes) -> None:
+        dec = self._dec
+        first = dec.bits.peek_u(32)
+        if first == VISUAL_OBJECT_SEQUENCE_START_CODE:
+            dec.header.style = "vos"
+            visual_object_sequence_start(dec.io, dec.header)
+            visual_object(dec.io, dec.header)
+        elif first == VISUAL_OBJECT_START_CODE:
+            dec.header.style = "vo"
+            visual_object(dec.io, dec.header)
+        elif config:
+            raise InputError(
+                "the FAP stream's decoder configuration is not a VOS / VO header",
+                source=self.source,
+                bit=0,
+                path=["DecoderSpecificInfo"],
+            )
+        if dec.bits.remaining() >= 8:
+            raise InputError(
+                "bytes after the VOS / VO headers in the decoder configuration",
+                source=self.source,
+                bit=dec.bits.tell(),
+                path=["DecoderSpecificInfo"],
+            )
+
+    @property
+    def fps(self) -> Fraction | None:
+        return self._dec.fps or self._fps
+
+    def push(self, payload: bytes, index: int) -> FapTable:
+        """Decode access unit ``index``; returns the frames it completes (possibly none).
+
+        Raises:
+            InputError: malformed data (bit offsets relative to this access unit).
+        """
+        dec = self._dec
+        data = self._carry + payload
+        dec.bits = BitReader(data, f"{self.source} access unit {index}")
+        dec.io = SyntaxReader(dec.bits, None)
+        dec.bits.seek(self._carry_bit)
+        if not self._started:
+            code = dec.io.u("fba_object_start_code", 32)
+            if code != FBA_OBJECT_START_CODE:
+                raise dec.io.error(f"expected fba_object_start_code 0x000001BA, found 0x{code:08X}", bit=0)
+            self._started = True
+        plane_code = dec.io.next_bytealigned_code()
+        if plane_code != FBA_OBJECT_PLANE_START_CODE:
+            raise InputError(
+                "an access unit must hold one plane behind its plane start code",
+                source=dec.bits.source,
+                bit=dec.bits.tell(),
+                path=["fba_object_plane"],
+            )
+        dec.next_plane(True)
+        dec.infos_dropped += len(dec.infos)  # memory stays flat however long the stream
+        dec.infos.clear()
+        pos = dec.bits.tell()
+        if dec.bits.nbits - pos > 8:
+            raise InputError(
+                f"{(dec.bits.nbits - pos) // 8} byte(s) after the plane in one access unit",
+                source=dec.bits.source,
+                bit=pos,
+                path=["fba_object_plane"],
+            )
+        self._carry, self._carry_bit = data[pos >> 3 :], pos & 7
+        rate = self.fps
+        if rate is None:
+            raise InputError(
+                "the FAP stream's first plane sends no frame rate",
+                source=self.source,
+                hint="give the frame rate (--fps)",
+            )
+        rows = Rows()
+        if self._last is not None:
+            rows.add(0, 0, *self._last)  # the state before this plane: no frames of its own
+        rows.add(dec.rows.frames[-1], dec.rows.counts[-1], dec.rows.masks[-1], dec.rows.state(-1))
+        table = frames_from_planes(rate, rows, dec.rows.counts[-1], self.unsent, self.lr_copy)
+        if table.num_frames:
+            self._last = (tuple(bool(x) for x in table.mask[-1]), [int(x) for x in table.values[-1]])
+        dec.rows.keep_last()
+        return table

@@ -1,14 +1,10 @@
-"""FBA elementary stream -> FapTable (fba.md s1, s5-s8).
+"""The decoder of an FBA elementary stream, plane by plane (fba.md s1, s5-s8): :class:`StreamDecoder`.
 
 The stream may start with a visual object sequence header (0x000001B0), a visual object header
 (0x000001B5), or directly with the fba_object start code (0x000001BA, as Visage writes it).  Planes may or
-may not carry plane start codes.  The decoded table has one row per frame: plane ``i`` codes frame
-``plane_frames[i]``, and the frames it skips repeat it.
-
-FAPs not sent in a frame (fba.md s8): ``unsent="hold"`` (the default) keeps the last value of every FAP sent
-before, as a player's state does; ``"drop"`` gives exactly the FAPs each plane sends (what an encoder's
-input must equal for a lossless round trip).  ``lr_copy=True`` first gives an unsent FAP the value of its
-sent left/right partner ([VF] interpolateLR).
+may not carry plane start codes.  P planes go through the fast path (:mod:`.fast_planes`) unless
+:data:`FAST_P_PLANES` is False; with ``resync`` a bad plane is skipped up to the next I plane with a start
+code.  :mod:`.decoder` holds the public entry points.
 """
 
 from __future__ import annotations
@@ -16,28 +12,26 @@ from __future__ import annotations
 import math
 from array import array
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Literal, NamedTuple, NoReturn
-
-import numpy as np
+from typing import Any
 
 from ...bits import BitReader
-from ...errors import InputError, UnsupportedError, UsageError
-from ...face.tables import LR_PAIRS, NUM_FAPS
-from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice
-from .arith import decode_segment
+from ...errors import InputError, UnsupportedError
+from ...face.tables import NUM_FAPS
+from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable
 from .constants import (
     FACE_ANIMATION_PROFILES,
-    FAP_PARAMSET_MASK,
     FBA_OBJECT_PLANE_START_CODE,
     FBA_OBJECT_START_CODE,
     VISUAL_OBJECT_SEQUENCE_END_CODE,
     VISUAL_OBJECT_SEQUENCE_START_CODE,
     VISUAL_OBJECT_START_CODE,
 )
-from .layout import INT32, ReconstructionError, apply_levels
+from .fast_planes import FastPPlanes
+from .layout import ReconstructionError, apply_levels
 from .params import LostRange, StreamParams
+from .planes import PlaneInfo, Rows, Unsent, frames_from_planes
 from .syntax import (
     CodingState,
     FbaPlane,
@@ -51,39 +45,14 @@ from .syntax import (
 )
 from .temporal import fps_from_fields, time_code_seconds
 
-__all__ = [
-    "DecodeResult",
-    "PlaneInfo",
-    "Unsent",
-    "decode",
-    "decode_table",
-    "frames_from_planes",
-    "reconstruct",
-]
+__all__ = ["FAST_P_PLANES", "DecodeResult", "StreamDecoder"]
 
-Unsent = Literal["hold", "drop"]
-_FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)))
-_CLAMPED = (2, 5, 7)  # viseme_blend, expression_intensity1/2: dequantised levels may pass 0..63
 _KNOWN_CODES = {
     VISUAL_OBJECT_SEQUENCE_END_CODE: "visual_object_sequence_end_code",
     VISUAL_OBJECT_SEQUENCE_START_CODE: "visual_object_sequence_start_code",
     VISUAL_OBJECT_START_CODE: "visual_object_start_code",
     FBA_OBJECT_START_CODE: "fba_object_start_code",
 }
-
-
-class PlaneInfo(NamedTuple):
-    """One decoded plane: where it is, what it codes (a NamedTuple: one is made per frame)."""
-
-    plane: int  # its number in the stream
-    frame: int
-    bit: int
-    end: int
-    is_intra: bool
-    fap_quant: int
-    skip: int
-    has_start_code: bool
-    time_code: tuple[int, int, int] | None
 
 
 @dataclass(frozen=True)
@@ -102,99 +71,14 @@ class DecodeResult:
         return sum(r.num_frames for r in self.lost)
 
 
-@dataclass(slots=True)
-class _Rows:
-    """Per plane: its frame, the frames it covers, the FAPs it sends and the state after it.
-
-    The states are one flat int64 array, NUM_FIELDS values a plane, rather than a list per plane: a long
-    stream then holds 8 bytes a value instead of a list and an int object each, which kept the decoder's
-    time per plane growing with the stream's length (bench: "10x input").
-    """
-
-    frames: list[int] = field(default_factory=list)
-    counts: list[int] = field(default_factory=list)
-    masks: list[tuple[bool, ...]] = field(default_factory=list)
-    values: array[int] = field(default_factory=lambda: array("q"))
-
-    def add(self, frame: int, count: int, mask: tuple[bool, ...], state: list[int]) -> None:
-        self.frames.append(frame)
-        self.counts.append(count)
-        self.masks.append(mask)
-        self.values.fromlist(state)  # twice as fast as extend()
-
-    def state(self, index: int) -> list[int]:
-        """The decoder state after plane ``index`` (negative counts from the end)."""
-        start = (index % len(self.frames)) * NUM_FIELDS
-        return self.values[start : start + NUM_FIELDS].tolist()
-
-    def keep_last(self) -> None:
-        """Forget every plane but the last (streaming: memory stays flat)."""
-        del self.frames[:-1], self.counts[:-1], self.masks[:-1], self.values[:-NUM_FIELDS]
-
-
-def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:
-    """np.array(masks, bool), converting each distinct tuple object once (a run of planes shares one)."""
-    first: dict[int, int] = {}
-    distinct: list[tuple[bool, ...]] = []
-    index = []
-    for m in masks:
-        j = first.get(id(m))
-        if j is None:
-            j = first[id(m)] = len(distinct)
-            distinct.append(m)
-        index.append(j)
-    if not distinct:
-        return np.zeros((0, NUM_FAPS), bool)
-    return np.array(distinct, dtype=bool)[index]
-
-
-def frames_from_planes(fps: Fraction, rows: _Rows, num_frames: int, unsent: Unsent, lr_copy: bool) -> FapTable:
-    """Expand per-plane states to the frame grid, applying the unsent-FAP policy."""
-    if unsent not in ("hold", "drop"):
-        raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
-    if not rows.values:
-        return FapTable.empty(fps, num_frames)
-    vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()
-    sent = _stack_masks(rows.masks)
-    vals[:, _CLAMPED] = np.clip(vals[:, _CLAMPED], 0, 63)
-    if lr_copy:
-        got = sent.copy()
-        for left, right in LR_PAIRS:
-            lc, rc = field_slice(left).start, field_slice(right).start
-            to_right = sent[:, left - 1] & ~sent[:, right - 1]
-            to_left = sent[:, right - 1] & ~sent[:, left - 1]
-            vals[to_right, rc] = vals[to_right, lc]
-            vals[to_left, lc] = vals[to_left, rc]
-            got[:, right - 1] |= to_right
-            got[:, left - 1] |= to_left
-        sent = got
-    if unsent == "hold":
-        # Forward-fill each column from the last plane that sent (or copied) it.
-        cols = sent[:, _FIELD_FAP - 1]
-        index = np.where(cols, np.arange(len(vals))[:, None], -1)
-        index = np.maximum.accumulate(index, axis=0)
-        held = index >= 0
-        vals = np.where(held, vals[np.maximum(index, 0), np.arange(NUM_FIELDS)[None, :]], 0)
-        sent = np.logical_or.accumulate(sent, axis=0)
-    counts = np.array(rows.counts)
-    return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
-
-
 FAST_P_PLANES = True
-"""Decode P planes through :meth:`_Decoder._fast_p_plane` (False: the generic syntax path, the reference)."""
+"""Decode P planes through :meth:`~.fast_planes.FastPPlanes._fast_p_plane` (False: the generic syntax path,
+the reference)."""
 
 
-class _EndOfPlane(Exception):
-    """A 1-bit field of a P plane lies past the end of the data (the fast path's signal)."""
+class StreamDecoder(FastPPlanes):
+    """The state of one stream's decoding: header, coding state, reconstructed values and per-plane rows."""
 
-
-def _peek(data: bytes, pos: int, count: int) -> int:
-    """``count`` bits from bit ``pos`` (which the caller has checked are there)."""
-    last = (pos + count + 7) >> 3
-    return (int.from_bytes(data[pos >> 3 : last], "big") >> ((last << 3) - pos - count)) & ((1 << count) - 1)
-
-
-class _Decoder:
     def __init__(self, data: bytes, source: str, resync: bool, trace: list[SyntaxElement] | None) -> None:
         self.bits = BitReader(data, source)
         self.io = SyntaxReader(self.bits, trace)
@@ -202,7 +86,7 @@ class _Decoder:
         self.header = StreamHeader()
         self.st = CodingState()
         self.recon = [0] * NUM_FIELDS
-        self.rows = _Rows()
+        self.rows = Rows()
         self.infos: list[PlaneInfo] = []
         self.infos_dropped = 0  # planes before infos[0] (a streaming decoder keeps no history)
         self.lost: list[LostRange] = []
@@ -263,7 +147,7 @@ class _Decoder:
                     self.warnings.append("the stream ends without visual_object_sequence_end_code")
                     return
             try:
-                self._next_plane(code == FBA_OBJECT_PLANE_START_CODE)
+                self.next_plane(code == FBA_OBJECT_PLANE_START_CODE)
             except UnsupportedError:
                 raise
             except InputError as e:
@@ -272,161 +156,10 @@ class _Decoder:
                 if not self._resynchronise(boundary, e):
                     return
 
-    def _next_plane(self, start_code_seen: bool) -> None:
+    def next_plane(self, start_code_seen: bool) -> None:
         """Decode the plane at the current position (the caller has looked for its start code)."""
         if not (FAST_P_PLANES and self._fast_p_plane(start_code_seen)):
             self._plane(FbaPlane(index=self.infos_dropped + len(self.infos), start_code_seen=start_code_seen))
-
-    def _fast_p_plane(self, start_code_seen: bool) -> bool:
-        """A P plane, decoded without the generic syntax machinery; False (nothing read) if it is not one.
-
-        The same steps as :meth:`_plane` for a P plane, in the same order, with the same results and errors:
-        the header is parsed first and anything unusual in it (an I plane, a BAP or reserved mask, bad
-        stuffing, too few bits) hands the plane to the reference path before any state has changed; errors
-        in the segments and after them are raised with the reference's messages, bit offsets and paths.
-        """
-        st, bits, io = self.st, self.bits, self.io
-        if io.trace is not None or not st.intra_seen:
-            return False
-        data, nbits = bits.data, bits.nbits
-        start = pos = bits.tell()
-        if start_code_seen:
-            count = 8 - (pos & 7)
-            if pos + count + 36 > nbits or _peek(data, pos, count) != (1 << (count - 1)) - 1:
-                return False
-            pos += count + 32  # the start code itself was seen by the caller, as in the reference
-        elif pos + 4 > nbits:
-            return False
-        head = _peek(data, pos, 4)  # is_intra, fba_object_mask (2), skip_frames
-        if head & 0b1110 != FAP_PARAMSET_MASK << 1:
-            return False
-        pos += 4
-        skip = 0
-        if head & 1:
-            while True:
-                if pos + 4 > nbits:
-                    return False
-                chunk = _peek(data, pos, 4)
-                pos += 4
-                skip += chunk
-                if chunk != 15:
-                    break
-                if skip > MAX_FRAMES:
-                    return False
-        index = self.infos_dropped + len(self.infos)
-        layout = st.layout
-        recon = self.recon
-        run = self._fast_run
-        if run is None or run[0] is not st.low_p_min:
-            run = self._fast_tables()
-        vis: list[int] = []  # the viseme and expression symbols
-        expr: list[int] = []
-        viseme_def = init_face = expression_def = 0
-        segment: tuple[str, str] | None = None  # where an error happens: (structure, element) in the reference
-        at = pos
-        try:
-            if layout.viseme_cols:
-                segment = ("decode_viseme", "viseme_segment")
-                vis, pos = decode_segment(data, nbits, pos, st.viseme_p[0])
-                segment, at = ("decode_viseme", "viseme_def"), pos
-                if pos >= nbits:
-                    raise _EndOfPlane
-                viseme_def = (data[pos >> 3] >> (7 - (pos & 7))) & 1
-                pos += 1
-            if layout.expression_cols:
-                segment, at = ("decode_expression", "expression_segment"), pos
-                expr, pos = decode_segment(data, nbits, pos, st.expression_p[0])
-                segment, at = ("decode_expression", "init_face"), pos
-                if pos + 2 > nbits:
-                    if pos < nbits:
-                        at = pos + 1
-                        segment = ("decode_expression", "expression_def")
-                    raise _EndOfPlane
-                pair = _peek(data, pos, 2)
-                init_face, expression_def = pair >> 1, pair & 1
-                pos += 2
-            segment, at = None, pos
-            got, pos = decode_segment(data, nbits, pos, st.low_p_models)
-        except (InputError, _EndOfPlane) as e:
-            self._fast_error(e, index, segment, at)
-        bits.seek(pos)
-        # apply_levels for a P plane, inlined for the common case (every check passes); else the reference.
-        ok = True
-        high = [recon[col] + s * mult + base for (col, mult, base, _), s in zip(run[1], vis + expr)]
-        for (_, _, _, bounds), value in zip(run[1], high):
-            if bounds is not None and not bounds[0] <= value <= bounds[1]:
-                ok = False
-        low = [recon[col] + s * mult + base for (col, mult, base), s in zip(run[2], got)]
-        if low and (min(low) < INT32[0] or max(low) > INT32[1]):
-            ok = False
-        if ok:
-            for (col, _, _, _), value in zip(run[1], high):
-                recon[col] = value
-            if layout.viseme_cols:
-                recon[3] = viseme_def
-            if layout.expression_cols:
-                recon[8] = init_face
-                recon[9] = expression_def
-            for col, value in zip(layout.low_cols, low):
-                recon[col] = value
-        else:
-            vis = [s + m for s, m in zip(vis, st.viseme_p[1])]
-            expr = [s + m for s, m in zip(expr, st.expression_p[1])]
-            levels = [s + m for s, m in zip(got, st.low_p_min)]
-            try:
-                apply_levels(layout, False, vis, expr, (viseme_def, init_face, expression_def), levels, recon)
-            except ReconstructionError as e:
-                raise InputError(
-                    f"{e} (frame {self.next_frame})",
-                    source=bits.source,
-                    bit=start,
-                    path=[*io.path, f"fba_object_plane[{index}]"],
-                ) from None
-        frame = self.next_frame
-        self.next_frame = frame + skip + 1
-        if self.next_frame > MAX_FRAMES:
-            raise InputError(
-                f"the stream codes more than {MAX_FRAMES} frames",
-                source=bits.source,
-                bit=start,
-                path=["fba_object", f"fba_object_plane[{index}]"],
-            )
-        self.rows.add(frame, skip + 1, layout.mask, recon)
-        self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
-        return True
-
-    def _fast_tables(self) -> tuple[object, list[list[Any]], list[list[int]]]:
-        """Per run of P planes: (column, multiplier, level offset x multiplier[, select bounds]) per symbol.
-
-        A symbol s of a column with range minimum m and step k reconstructs to recon + (s + m) k; keyed on
-        the CodingState's P minima, which every I plane replaces.
-        """
-        st = self.st
-        layout = st.layout
-        mins = [*st.viseme_p[1], *st.expression_p[1]] if layout.viseme_cols else list(st.expression_p[1])
-        # Lists, not tuples: tuples of a few items are kept on Python's free lists when released, which a
-        # long stream would fill at every I plane.
-        high = [[col, mult, m * mult, bounds] for (col, mult, bounds), m in zip(layout.p_high, mins)]
-        low = [[col, mult, m * mult] for col, mult, m in zip(layout.low_cols, layout.low_mults, st.low_p_min)]
-        self._fast_run = (st.low_p_min, high, low)
-        return self._fast_run
-
-    def _fast_error(self, error: Exception, index: int, where: tuple[str, str] | None, at: int) -> NoReturn:
-        """Raise what the reference syntax raises for an error of the fast P-plane path at bit ``at``."""
-        io = self.io
-        depth = len(io.path)
-        io.path += [f"fba_object_plane[{index}]", "fba_object_plane_data", "decode_pfap"]
-        if where is not None:
-            io.path.append(where[0])
-        name = "fap_segment" if where is None else where[1]
-        self.bits.seek(at)
-        try:
-            if isinstance(error, InputError):
-                raise io.error(error.message, bit=error.bit, name=name, cls=type(error)) from None
-            io.u(name, 1)  # past the end: the reference's EndOfStream
-            raise AssertionError("unreachable: a bit past the end was read")
-        finally:
-            del io.path[depth:]
 
     def _plane(self, plane: FbaPlane) -> None:
         io = self.io
@@ -683,175 +416,6 @@ def _valid_pattern(infos: Sequence[PlaneInfo]) -> bool:
     return bool(infos) and infos[0].frame == 0 and infos[0].is_intra
 
 
-def _loose_params(rate: Fraction, num_frames: int, dec: _Decoder) -> StreamParams:
+def _loose_params(rate: Fraction, num_frames: int, dec: StreamDecoder) -> StreamParams:
     # After a loss at the very start the first plane is not at frame 0: report the surviving planes only.
     return StreamParams(rate, num_frames, (), (), (), header=dec.header.style)  # type: ignore[arg-type]
-
-
-def decode(
-    data: bytes,
-    *,
-    unsent: Unsent = "hold",
-    lr_copy: bool = False,
-    resync: bool = False,
-    fps: Fraction | None = None,
-    source: str = "<bytes>",
-    trace: list[SyntaxElement] | None = None,
-) -> DecodeResult:
-    """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.
-
-    Args:
-        unsent: "hold" (default) keeps FAPs not sent at their last value; "drop" leaves them out.
-        lr_copy: copy a sent FAP's value to its unsent left/right partner first.
-        resync: on bad data, continue at the next I plane that has a start code; the frames lost are in
-            ``result.lost`` (filled with the last good frame) and ``result.warnings``.
-        fps: the frame rate to assume if the stream never sends one.
-        trace: a list that receives every syntax element read (see :mod:`.inspect`).
-
-    Raises:
-        InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated).
-        UnsupportedError: DCT coding, body animation planes, a second FBA object, a frame-rate change.
-    """
-    dec = _Decoder(data, source, resync, trace)
-    dec.run()
-    return dec.result(fps, unsent, lr_copy)
-
-
-def decode_table(
-    data: bytes,
-    *,
-    unsent: Unsent = "hold",
-    lr_copy: bool = False,
-    resync: bool = False,
-    fps: Fraction | None = None,
-    source: str = "<bytes>",
-) -> FapTable:
-    """Just the table of :func:`decode`."""
-    return decode(data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source).table
-
-
-def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False) -> FapTable:
-    """The table a decoder gets from ``table`` coded with the plane pattern ``params`` (no bits involved).
-
-    Equal to ``decode(encode(table, params.encoder_options(), pattern=params), ...).table`` with the same
-    ``unsent`` and ``lr_copy``.
-    """
-    from .encoder import plan
-
-    states: array[int] = array("q")
-    planned = plan(table, params.encoder_options(), params, states)
-    rows = _Rows([p.frame for p in planned], [p.skip + 1 for p in planned], [p.layout.mask for p in planned], states)
-    return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy)
-
-
-class IncrementalDecoder:
-    """Decode a carried FAP stream access unit by access unit (streaming).
-
-    The decoder configuration holds the VOS and VO headers; the first access unit starts with the
-    fba_object start code, and every unit holds one plane behind its plane start code, followed by the
-    next_start_code() stuffing of the next one (vtts/encoder.py, "FAP stream carriage").  :meth:`push`
-    returns the frames a plane completes at once (the plane's frame and the frames it skips), exactly as
-    :func:`decode` would give them for the whole stream.
-    """
-
-    def __init__(
-        self,
-        config: bytes,
-        *,
-        unsent: Unsent = "hold",
-        lr_copy: bool = False,
-        fps: Fraction | None = None,
-        source: str = "<fba>",
-    ) -> None:
-        self.source = source
-        self.unsent: Unsent = unsent
-        self.lr_copy = lr_copy
-        self._dec = _Decoder(config, f"{source} (decoder configuration)", False, None)
-        self._header(config)
-        self._carry = b""
-        self._carry_bit = 0
-        self._started = False
-        self._fps = fps
-        self._last: tuple[tuple[bool, ...], list[int]] | None = None  # the previous output frame's state
-
-    def _header(self, config: bytes) -> None:
-        dec = self._dec
-        first = dec.bits.peek_u(32)
-        if first == VISUAL_OBJECT_SEQUENCE_START_CODE:
-            dec.header.style = "vos"
-            visual_object_sequence_start(dec.io, dec.header)
-            visual_object(dec.io, dec.header)
-        elif first == VISUAL_OBJECT_START_CODE:
-            dec.header.style = "vo"
-            visual_object(dec.io, dec.header)
-        elif config:
-            raise InputError(
-                "the FAP stream's decoder configuration is not a VOS / VO header",
-                source=self.source,
-                bit=0,
-                path=["DecoderSpecificInfo"],
-            )
-        if dec.bits.remaining() >= 8:
-            raise InputError(
-                "bytes after the VOS / VO headers in the decoder configuration",
-                source=self.source,
-                bit=dec.bits.tell(),
-                path=["DecoderSpecificInfo"],
-            )
-
-    @property
-    def fps(self) -> Fraction | None:
-        return self._dec.fps or self._fps
-
-    def push(self, payload: bytes, index: int) -> FapTable:
-        """Decode access unit ``index``; returns the frames it completes (possibly none).
-
-        Raises:
-            InputError: malformed data (bit offsets relative to this access unit).
-        """
-        dec = self._dec
-        data = self._carry + payload
-        dec.bits = BitReader(data, f"{self.source} access unit {index}")
-        dec.io = SyntaxReader(dec.bits, None)
-        dec.bits.seek(self._carry_bit)
-        if not self._started:
-            code = dec.io.u("fba_object_start_code", 32)
-            if code != FBA_OBJECT_START_CODE:
-                raise dec.io.error(f"expected fba_object_start_code 0x000001BA, found 0x{code:08X}", bit=0)
-            self._started = True
-        plane_code = dec.io.next_bytealigned_code()
-        if plane_code != FBA_OBJECT_PLANE_START_CODE:
-            raise InputError(
-                "an access unit must hold one plane behind its plane start code",
-                source=dec.bits.source,
-                bit=dec.bits.tell(),
-                path=["fba_object_plane"],
-            )
-        dec._next_plane(True)
-        dec.infos_dropped += len(dec.infos)  # memory stays flat however long the stream
-        dec.infos.clear()
-        pos = dec.bits.tell()
-        if dec.bits.nbits - pos > 8:
-            raise InputError(
-                f"{(dec.bits.nbits - pos) // 8} byte(s) after the plane in one access unit",
-                source=dec.bits.source,
-                bit=pos,
-                path=["fba_object_plane"],
-            )
-        self._carry, self._carry_bit = data[pos >> 3 :], pos & 7
-        rate = self.fps
-        if rate is None:
-            raise InputError(
-                "the FAP stream's first plane sends no frame rate",
-                source=self.source,
-                hint="give the frame rate (--fps)",
-            )
-        rows = _Rows()
-        if self._last is not None:
-            rows.add(0, 0, *self._last)  # the state before this plane: no frames of its own
-        rows.add(dec.rows.frames[-1], dec.rows.counts[-1], dec.rows.masks[-1], dec.rows.state(-1))
-        table = frames_from_planes(rate, rows, dec.rows.counts[-1], self.unsent, self.lr_copy)
-        if table.num_frames:
-            self._last = (tuple(bool(x) for x in table.mask[-1]), [int(x) for x in table.values[-1]])
-        dec.rows.keep_last()
-        return table

@@ -1,0 +1,122 @@
+"""What the FBA decoder keeps per plane, and the frame grid made from it (fba.md s8).
+
+:class:`PlaneInfo` describes one decoded plane; :class:`Rows` holds, per plane, its frame, the frames it
+covers, the FAPs it sends and the decoder state after it.  :func:`frames_from_planes` expands the rows to
+one row per frame: plane ``i`` codes frame ``plane_frames[i]``, and the frames it skips repeat it.
+
+FAPs not sent in a frame: ``unsent="hold"`` (the default) keeps the last value of every FAP sent before, as
+a player's state does; ``"drop"`` gives exactly the FAPs each plane sends (what an encoder's input must
+equal for a lossless round trip).  ``lr_copy=True`` first gives an unsent FAP the value of its sent
+left/right partner ([VF] interpolateLR).
+"""
+
+from __future__ import annotations
+
+from array import array
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from ...errors import UsageError
+from ...face.tables import LR_PAIRS, NUM_FAPS
+from ...table.fap_table import NUM_FIELDS, FapTable, field_slice
+
+__all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes"]
+
+Unsent = Literal["hold", "drop"]
+_FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)))
+_CLAMPED = (2, 5, 7)  # viseme_blend, expression_intensity1/2: dequantised levels may pass 0..63
+
+
+class PlaneInfo(NamedTuple):
+    """One decoded plane: where it is, what it codes (a NamedTuple: one is made per frame)."""
+
+    plane: int  # its number in the stream
+    frame: int
+    bit: int
+    end: int
+    is_intra: bool
+    fap_quant: int
+    skip: int
+    has_start_code: bool
+    time_code: tuple[int, int, int] | None
+
+
+@dataclass(slots=True)
+class Rows:
+    """Per plane: its frame, the frames it covers, the FAPs it sends and the state after it.
+
+    The states are one flat int64 array, NUM_FIELDS values a plane, rather than a list per plane: a long
+    stream then holds 8 bytes a value instead of a list and an int object each, which kept the decoder's
+    time per plane growing with the stream's length (bench: "10x input").
+    """
+
+    frames: list[int] = field(default_factory=list)
+    counts: list[int] = field(default_factory=list)
+    masks: list[tuple[bool, ...]] = field(default_factory=list)
+    values: array[int] = field(default_factory=lambda: array("q"))
+
+    def add(self, frame: int, count: int, mask: tuple[bool, ...], state: list[int]) -> None:
+        self.frames.append(frame)
+        self.counts.append(count)
+        self.masks.append(mask)
+        self.values.fromlist(state)  # twice as fast as extend()
+
+    def state(self, index: int) -> list[int]:
+        """The decoder state after plane ``index`` (negative counts from the end)."""
+        start = (index % len(self.frames)) * NUM_FIELDS
+        return self.values[start : start + NUM_FIELDS].tolist()
+
+    def keep_last(self) -> None:
+        """Forget every plane but the last (streaming: memory stays flat)."""
+        del self.frames[:-1], self.counts[:-1], self.masks[:-1], self.values[:-NUM_FIELDS]
+
+
+def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:
+    """np.array(masks, bool), converting each distinct tuple object once (a run of planes shares one)."""
+    first: dict[int, int] = {}
+    distinct: list[tuple[bool, ...]] = []
+    index = []
+    for m in masks:
+        j = first.get(id(m))
+        if j is None:
+            j = first[id(m)] = len(distinct)
+            distinct.append(m)
+        index.append(j)
+    if not distinct:
+        return np.zeros((0, NUM_FAPS), bool)
+    return np.array(distinct, dtype=bool)[index]
+
+
+def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsent, lr_copy: bool) -> FapTable:
+    """Expand per-plane states to the frame grid, applying the unsent-FAP policy."""
+    if unsent not in ("hold", "drop"):
+        raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
+    if not rows.values:
+        return FapTable.empty(fps, num_frames)
+    vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()
+    sent = _stack_masks(rows.masks)
+    vals[:, _CLAMPED] = np.clip(vals[:, _CLAMPED], 0, 63)
+    if lr_copy:
+        got = sent.copy()
+        for left, right in LR_PAIRS:
+            lc, rc = field_slice(left).start, field_slice(right).start
+            to_right = sent[:, left - 1] & ~sent[:, right - 1]
+            to_left = sent[:, right - 1] & ~sent[:, left - 1]
+            vals[to_right, rc] = vals[to_right, lc]
+            vals[to_left, lc] = vals[to_left, rc]
+            got[:, right - 1] |= to_right
+            got[:, left - 1] |= to_left
+        sent = got
+    if unsent == "hold":
+        # Forward-fill each column from the last plane that sent (or copied) it.
+        cols = sent[:, _FIELD_FAP - 1]
+        index = np.where(cols, np.arange(len(vals))[:, None], -1)
+        index = np.maximum.accumulate(index, axis=0)
+        held = index >= 0
+        vals = np.where(held, vals[np.maximum(index, 0), np.arange(NUM_FIELDS)[None, :]], 0)
+        sent = np.logical_or.accumulate(sent, axis=0)
+    counts = np.array(rows.counts)
+    return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
