@@ -11,7 +11,7 @@ from ..interop.cli_support import add_import_args, import_for_cli, timing_format
 from ..script import read_script
 from ..table.io import write_table
 from ..timing import read_timeline
-from .options import add_converter_args, converter_options
+from .options import add_script_args, converter_options
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,9 +55,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--audio", help="also write the speech as a WAV file (when the script is spoken)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
-    from ..speech.cli_support import add_speech_args
-
-    add_speech_args(p)
-    add_converter_args(p)
+    add_script_args(p)
     add_import_args(p)
     p.set_defaults(run=run)

@@ -14,6 +14,7 @@ from ..interop.cli_support import (
 )
 from ..table.fap_table import parse_fps
 from ..table.io import FORMATS, FRAME_NUMBER_MODES, format_for, read_table, write_table
+from .options import add_input_output
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,8 +46,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "always writes one canonical form."
         ),
     )
-    p.add_argument("input", metavar="IN", help="input file, or - for stdin")
-    p.add_argument("-o", "--output", metavar="OUT", required=True, help="output file, or - for stdout")
+    add_input_output(p, "input file, or - for stdin", "output file, or - for stdout")
     p.add_argument("--from", dest="from_format", choices=FORMATS, help="input format (default: from IN's extension)")
     p.add_argument("--to", dest="to_format", choices=FORMATS, help="output format (default: from OUT's extension)")
     p.add_argument("--fps", metavar="F", help="frame rate for inputs that give none (default 25), e.g. 30000/1001")

@@ -21,6 +21,7 @@ from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, format_for, write_table
+from .options import add_input_output
 
 if TYPE_CHECKING:
     from ..vtts.decoder import Demuxed
@@ -188,8 +189,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("input", metavar="IN", help="MP4, FlexMux, .fba or .ttsi; - for stdin")
-    p.add_argument("-o", "--output", metavar="OUT", required=True, help="table file, or - for stdout")
+    add_input_output(p, "MP4, FlexMux, .fba or .ttsi; - for stdin", "table file, or - for stdout")
     p.add_argument("--to", dest="to_format", choices=FORMATS, help="table format (default: from OUT's extension)")
     p.add_argument("--format", choices=KINDS, help="input kind (default: from IN's first bytes)")
     p.add_argument("--path", choices=("fap", "vtts"), default="fap", help="which decoding path (default fap)")

@@ -26,7 +26,7 @@ from ..script import read_script
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, read_table
 from ..timing import read_timeline
-from .options import add_converter_args, converter_options
+from .options import add_input_output, add_script_args, converter_options
 
 CONTAINERS = {".mp4": "mp4", ".m4fx": "flexmux", ".fba": "fba", ".ttsi": "ttsi"}
 TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
@@ -167,8 +167,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "  mpeg4fa encode table.fap --fap-quant 0 -o table.fba",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("input", metavar="IN", help="script, or FAP table (.fap .csv .json .npz); - = stdin")
-    p.add_argument("-o", "--output", metavar="OUT", required=True, help="output (.mp4 .m4fx .fba .ttsi), - = stdout")
+    add_input_output(
+        p, "script, or FAP table (.fap .csv .json .npz); - = stdin", "output (.mp4 .m4fx .fba .ttsi), - = stdout"
+    )
     p.add_argument("--container", choices=sorted(set(CONTAINERS.values())), help="output kind (default: extension)")
     p.add_argument("--from", dest="from_format", choices=FORMATS, help="IN is a table in this format")
     p.add_argument("--timing", help="timeline JSON for a script, instead of speaking it")
@@ -185,10 +186,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="MP4 sample entry of the FAP track: mp4v (mediainfo decodes the FBA object; default) or "
         "mp4s (ffmpeg copies it with -f data)",
     )
-    from ..speech.cli_support import add_speech_args
-
-    add_speech_args(p)
-    add_converter_args(p)
+    add_script_args(p)
     g = p.add_argument_group("FAP stream (FBA)")
     g.add_argument(
         "--fap-quant",

@@ -16,7 +16,7 @@ from ..errors import UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, read_table
-from .options import add_converter_args, converter_options
+from .options import add_input_output, add_script_args, converter_options
 
 OUTPUTS = ("png", "apng", "gif", "mp4")
 TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
@@ -205,11 +205,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "  mpeg4fa render --sheet visemes -o visemes.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "input", metavar="IN", nargs="?", help="FAP table, MP4 / FlexMux / .fba stream, or script; - = stdin"
-    )
-    p.add_argument(
-        "-o", "--output", metavar="OUT", required=True, help=".png, .apng, .gif or .mp4 (- = stdout with --to)"
+    add_input_output(
+        p,
+        "FAP table, MP4 / FlexMux / .fba stream, or script; - = stdin",
+        ".png, .apng, .gif or .mp4 (- = stdout with --to)",
+        optional_input=True,
     )
     p.add_argument("--to", choices=OUTPUTS, help="picture kind (default: from OUT's extension)")
     p.add_argument(
@@ -238,8 +238,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--mute", action="store_true", help="for .mp4: no sound track")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or notes on stderr")
-    from ..speech.cli_support import add_speech_args
-
-    add_speech_args(p)
-    add_converter_args(p)
+    add_script_args(p)
     p.set_defaults(run=run, voice=None)

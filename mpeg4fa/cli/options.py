@@ -1,4 +1,6 @@
-"""Command-line options shared by the commands that run the converter (animate, plot, encode, ...)."""
+"""Command-line options shared by several commands: the input and output files (encode, decode, convert,
+render), the converter's options (animate, plot, encode, render) and, with espeak-ng's, the options of the
+commands that speak a script and convert it (animate, encode, render)."""
 
 from __future__ import annotations
 
@@ -7,7 +9,16 @@ from fractions import Fraction
 
 from ..converter import Coarticulation, ConverterOptions, Transition
 from ..errors import UsageError
+from ..speech.cli_support import add_speech_args
 from ..table.fap_table import parse_fps
+
+
+def add_input_output(
+    p: argparse.ArgumentParser, input_help: str, output_help: str, *, optional_input: bool = False
+) -> None:
+    """IN and ``-o OUT``: the file a command reads and the one it must write (the helps say what ``-`` is)."""
+    p.add_argument("input", metavar="IN", nargs="?" if optional_input else None, help=input_help)
+    p.add_argument("-o", "--output", metavar="OUT", required=True, help=output_help)
 
 
 def add_converter_args(p: argparse.ArgumentParser) -> None:
@@ -47,3 +58,10 @@ def converter_options(args: argparse.Namespace) -> ConverterOptions:
         coarticulation=coart,
         visemes=not args.no_visemes,
     )
+
+
+def add_script_args(p: argparse.ArgumentParser) -> None:
+    """The options of a command that speaks a script and converts it: the groups "speech (espeak-ng)" and
+    "converter"."""
+    add_speech_args(p)
+    add_converter_args(p)
