@@ -44,6 +44,18 @@ def input_kind(data: bytes, source: str, forced: str | None) -> str:
     return kind
 
 
+def add_kind_arg(p: argparse.ArgumentParser) -> None:
+    """``--format``: what IN is, when its first bytes should not decide (decode, inspect)."""
+    p.add_argument("--format", choices=KINDS, help="input kind (default: from IN's first bytes)")
+
+
+def read_stream(args: argparse.Namespace) -> tuple[bytes, str, str]:
+    """IN's bytes, its name for messages and its kind (``--format``, else its first bytes)."""
+    data = read_input_bytes(args.input)
+    source = display_name(args.input)
+    return data, source, input_kind(data, source, args.format)
+
+
 def _fba_notes(result: DecodeResult) -> list[str]:
     notes = list(result.warnings)
     for lost in result.lost:
@@ -164,9 +176,7 @@ def run(args: argparse.Namespace) -> int:
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
             return _stream_flexmux(args, target)
-    data = read_input_bytes(args.input)
-    source = display_name(args.input)
-    kind = input_kind(data, source, args.format)
+    data, source, kind = read_stream(args)
     table, notes = DECODERS[kind](data, source, args)
     if not args.quiet:
         for note in notes:
@@ -191,7 +201,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_input_output(p, "MP4, FlexMux, .fba or .ttsi; - for stdin", "table file, or - for stdout")
     p.add_argument("--to", dest="to_format", choices=FORMATS, help="table format (default: from OUT's extension)")
-    p.add_argument("--format", choices=KINDS, help="input kind (default: from IN's first bytes)")
+    add_kind_arg(p)
     p.add_argument("--path", choices=("fap", "vtts"), default="fap", help="which decoding path (default fap)")
     p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")

@@ -17,8 +17,7 @@ from typing import Any
 from ..bits.syntax_io import SyntaxElement
 from ..codecs.fba import elements_to_json, format_elements, inspect
 from ..errors import InputError, UsageError
-from ..fileio import display_name, read_input_bytes
-from .cmd_decode import KINDS, input_kind
+from .cmd_decode import add_kind_arg, read_stream
 
 Inspector = Callable[[bytes, str, argparse.Namespace], tuple[str, str | None]]  # (listing, the error)
 
@@ -148,9 +147,7 @@ INSPECTORS: dict[str, Inspector] = {
 def run(args: argparse.Namespace) -> int:
     if args.offset < 0:
         raise UsageError("--offset must be >= 0")
-    data = read_input_bytes(args.input)
-    source = display_name(args.input)
-    kind = input_kind(data, source, args.format)
+    data, source, kind = read_stream(args)
     text, error = INSPECTORS[kind](data, source, args)
     sys.stdout.write(text)
     if error is not None:  # the listing ends with it too; stderr has it as every command reports errors
@@ -169,6 +166,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("input", metavar="IN", help=".mp4, FlexMux, .fba or .ttsi; - for stdin")
     p.add_argument("--json", action="store_true", help="machine-readable listing")
     p.add_argument("--offset", type=int, default=0, metavar="N", help="start at the element holding bit N")
-    p.add_argument("--format", choices=KINDS, help="input kind (default: from IN's first bytes)")
+    add_kind_arg(p)
     p.add_argument("--resync", action="store_true", help="(.fba) continue past bad data at the next I plane")
     p.set_defaults(run=run)
