@@ -17,6 +17,12 @@ from . import commands
 __all__ = ["EXIT_INPUT", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_MISMATCH = 0, 1, 2, 3
+# The exit code of an Mpeg4faError: that of the first class it is an instance of, else EXIT_INPUT.
+_EXIT_CODES: tuple[tuple[type[Mpeg4faError], int], ...] = (
+    (InputError, EXIT_INPUT),
+    (UsageError, EXIT_USAGE),
+    (ConformanceMismatch, EXIT_MISMATCH),
+)
 
 EPILOG = """\
 examples:
@@ -58,18 +64,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         return int(args.run(args))
-    except InputError as e:
-        print(f"mpeg4fa: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except UsageError as e:
-        print(f"mpeg4fa: {e}", file=sys.stderr)
-        return EXIT_USAGE
-    except ConformanceMismatch as e:
-        print(f"mpeg4fa: {e}", file=sys.stderr)
-        return EXIT_MISMATCH
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)
-        return EXIT_INPUT
+        return next((code for kind, code in _EXIT_CODES if isinstance(e, kind)), EXIT_INPUT)
     except KeyboardInterrupt:
         print("mpeg4fa: interrupted", file=sys.stderr)
         return 130
