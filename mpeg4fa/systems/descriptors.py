@@ -17,6 +17,7 @@ SLConfigDescriptor are hand code on :class:`~mpeg4fa.bits.BitReader`.  Every par
 from __future__ import annotations
 
 import io
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import construct as cs
@@ -149,6 +150,14 @@ def _read_header(data: bytes, pos: int, end: int, ctx: ParseContext) -> tuple[in
     if size > end - cur:
         raise ctx.error(f"declared size {size} is larger than the {end - cur} byte(s) left", pos, name)
     return tag, cur, cur + size
+
+
+def _children(data: bytes, pos: int, end: int, ctx: ParseContext) -> Iterator[tuple[int, int, int, int]]:
+    """(tag, offset, body_start, body_end) of each descriptor in ``data[pos:end]``, each checked to end by ``end``."""
+    while pos < end:
+        tag, body, stop = _read_header(data, pos, end, ctx)
+        yield tag, pos, body, stop
+        pos = stop
 
 
 def _parse_struct(
@@ -374,13 +383,12 @@ def _parse_decoder_config(data: bytes, start: int, end: int, ctx: ParseContext) 
     name = "DecoderConfigDescriptor"
     fixed, used = _parse_struct(_DECODER_CONFIG, data, start, end, ctx.inside(name), name)
     dsi = b""
-    pos = start + used
-    while pos < end:  # DecoderSpecificInfo [0..1], then profileLevelIndicationIndexDescriptors (skipped)
-        tag, body, pos = _read_header(data, pos, end, ctx.inside(name))
+    # DecoderSpecificInfo [0..1], then profileLevelIndicationIndexDescriptors (skipped)
+    for tag, _, body, stop in _children(data, start + used, end, ctx.inside(name)):
         if tag == TAG_DECODER_SPECIFIC_INFO:
             if dsi:
                 raise ctx.error("more than one DecoderSpecificInfo", body, name)
-            dsi = data[body:pos]
+            dsi = data[body:stop]
     return DecoderConfigDescriptor(
         fixed.object_type_indication,
         fixed.bits.stream_type,
@@ -404,16 +412,14 @@ def parse_es_descriptor(data: bytes, pos: int, end: int, ctx: ParseContext) -> t
         raise ctx.error(f"expected an ES_Descriptor (tag 0x03), found tag 0x{tag:02x}", pos)
     inner = ctx.inside("ES_Descriptor")
     head, used = _parse_struct(_ES_HEAD, data, start, stop, inner, "ES_Descriptor")
-    cur = start + used
     decoder_config: DecoderConfigDescriptor | None = None
     sl_config: SLConfigDescriptor | None = None
-    while cur < stop:
-        child_tag, body, cur = _read_header(data, cur, stop, inner)
+    for child_tag, _, body, child_end in _children(data, start + used, stop, inner):
         if child_tag == TAG_DECODER_CONFIG and decoder_config is None:
-            decoder_config = _parse_decoder_config(data, body, cur, inner)
+            decoder_config = _parse_decoder_config(data, body, child_end, inner)
         elif child_tag == TAG_SL_CONFIG and sl_config is None:
             sl_config = SLConfigDescriptor.parse_body(
-                data[body:cur],
+                data[body:child_end],
                 ParseContext(inner.base + body, inner.source, (*inner.path, "SLConfigDescriptor")),
             )
         # other descriptors (IPI, IPMP, language, QoS, ...) are allowed and skipped
@@ -512,16 +518,13 @@ def parse_initial_object_descriptor(data: bytes, pos: int, end: int, ctx: ParseC
     name = _TAG_NAMES[tag]
     inner = ctx.inside(name)
     head, used = _parse_struct(_IOD_HEAD, data, start, stop, inner, name)
-    cur = start + used
     incs: list[int] = []
     descriptors: list[ESDescriptor] = []
-    while cur < stop:
-        child = cur
-        child_tag, body, cur = _read_header(data, cur, stop, inner)
+    for child_tag, child, body, child_end in _children(data, start + used, stop, inner):
         if child_tag == TAG_ES_ID_INC:
-            if cur - body != 4:
-                raise inner.error(f"ES_ID_Inc must hold 4 bytes, found {cur - body}", child, "ES_ID_Inc")
-            incs.append(int.from_bytes(data[body:cur], "big"))
+            if child_end - body != 4:
+                raise inner.error(f"ES_ID_Inc must hold 4 bytes, found {child_end - body}", child, "ES_ID_Inc")
+            incs.append(int.from_bytes(data[body:child_end], "big"))
         elif child_tag == TAG_ES:
             descriptors.append(parse_es_descriptor(data, child, stop, inner)[0])
     p = bytes(head.profiles or bytes([0xFF] * 5))

@@ -347,6 +347,22 @@ def _read_trak(r: _Reader, trak: _Box, mdats: list[tuple[int, int]]) -> Mp4Track
     )
 
 
+def _per_sample(r: _Reader, box: _Box, runs: list[int], count: int) -> list[int]:
+    """The (sample_count, value) runs of an ``stts`` or ``ctts`` table as one value per sample.
+
+    The runs must describe exactly the ``count`` samples of ``stsz``.
+    """
+    total = sum(runs[0::2])
+    if total != count:
+        raise r.error(
+            f"{box.type} describes {total} samples but stsz has {count}",
+            box.body + 4,
+            box.path,
+            hint="the sample tables disagree",
+        )
+    return [value for n, value in zip(runs[0::2], runs[1::2]) for _ in range(n)]
+
+
 def _read_samples(
     r: _Reader,
     stbl: _Box,
@@ -382,31 +398,13 @@ def _read_samples(
         sizes = [head.sample_size] * count
 
     stts = r.need(kids, "stts", stbl)
-    _, flat = r.table(STTS, stts, 2, 8)
-    total = sum(flat[0::2])
-    if total != count:
-        raise r.error(
-            f"stts describes {total} samples but stsz has {count}",
-            stts.body + 4,
-            stts.path,
-            hint="the sample tables disagree",
-        )
-    durations = [delta for n, delta in zip(flat[0::2], flat[1::2]) for _ in range(n)]
+    durations = _per_sample(r, stts, r.table(STTS, stts, 2, 8)[1], count)
 
     offsets = [0] * count
     ctts = r.one(kids, "ctts", stbl, required=False)
     if ctts is not None:
         head_c, _ = r.parse(TABLE_HEAD, ctts)
-        _, flat = r.table(CTTS_V1 if head_c.version == 1 else CTTS_V0, ctts, 2, 8)
-        total = sum(flat[0::2])
-        if total != count:
-            raise r.error(
-                f"ctts describes {total} samples but stsz has {count}",
-                ctts.body + 4,
-                ctts.path,
-                hint="the sample tables disagree",
-            )
-        offsets = [off for n, off in zip(flat[0::2], flat[1::2]) for _ in range(n)]
+        offsets = _per_sample(r, ctts, r.table(CTTS_V1 if head_c.version == 1 else CTTS_V0, ctts, 2, 8)[1], count)
 
     sync: set[int] | None = None
     stss = r.one(kids, "stss", stbl, required=False)
