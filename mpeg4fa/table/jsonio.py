@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, NUM_FAPS, VISEME_FIELDS
+from ..strictjson import DuplicateKey, unique_keys
 from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_slice, format_fps, parse_fps
 from .loaded import FpsLike, LoadedTable
 
@@ -68,21 +69,6 @@ def write_json_text(table: FapTable) -> str:
     return "{\n" + "\n".join(head) + "\n" + body + "\n}\n"
 
 
-class _DuplicateKey(Exception):
-    def __init__(self, key: str) -> None:
-        super().__init__(key)
-        self.key = key
-
-
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    result: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in result:
-            raise _DuplicateKey(key)
-        result[key] = value
-    return result
-
-
 def _shown(value: Any) -> str:
     try:
         text = json.dumps(value)
@@ -107,7 +93,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
         return InputError(f"{path}: {message}" if path else message, source=source)
 
     try:
-        doc = json.loads(text, object_pairs_hook=_no_duplicates)
+        doc = json.loads(text, object_pairs_hook=unique_keys)
     except json.JSONDecodeError as e:
         raise InputError(
             f"expected JSON: {e.msg}",
@@ -116,7 +102,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
             column=e.colno,
             excerpt=_line_of(text, e.lineno),
         ) from None
-    except _DuplicateKey as e:
+    except DuplicateKey as e:
         raise fail("", f"expected each key once in an object, found {e.key!r} twice") from None
     except (ValueError, RecursionError) as e:  # too many digits, too deeply nested
         raise fail("", f"expected JSON the reader can hold: {e}") from None

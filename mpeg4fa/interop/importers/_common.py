@@ -16,6 +16,7 @@ from typing import Any
 
 from ...errors import InputError, UsageError
 from ...script import Script
+from ...strictjson import DuplicateKey, unique_keys
 from ...timing.timeline import MAX_DURATION_MS, MAX_EVENTS, BookmarkTiming, PhonemeTiming, Timeline
 from ..phonesets import PHONE_SETS
 
@@ -194,20 +195,6 @@ def check_count(count: int, spot: Spot, what: str) -> None:
 # -- JSON ------------------------------------------------------------------------------------------
 
 
-class _Duplicate(Exception):
-    def __init__(self, key: str) -> None:
-        self.key = key
-
-
-def _pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in items:
-        if key in out:
-            raise _Duplicate(key)
-        out[key] = value
-    return out
-
-
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a number")
 
@@ -218,7 +205,7 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
     ``line`` is the line number of a single JSON line inside a bigger file.
     """
     try:
-        return json.loads(text, parse_float=Decimal, parse_constant=_reject_constant, object_pairs_hook=_pairs)
+        return json.loads(text, parse_float=Decimal, parse_constant=_reject_constant, object_pairs_hook=unique_keys)
     except json.JSONDecodeError as e:
         at = e.lineno if line is None else line
         lines = text.split("\n")
@@ -230,7 +217,7 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
             column=e.colno if excerpt is not None else None,
             excerpt=excerpt,
         ) from None
-    except _Duplicate as e:
+    except DuplicateKey as e:
         raise InputError(f"duplicate key {e.key!r} in a JSON object", source=source, line=line) from None
     except RecursionError:
         raise InputError("JSON nested too deeply", source=source, line=line) from None
