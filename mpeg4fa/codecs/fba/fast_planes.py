@@ -15,7 +15,7 @@ from ...table.fap_table import MAX_FRAMES
 from .arith import decode_segment
 from .constants import FAP_PARAMSET_MASK
 from .layout import INT32, ReconstructionError, apply_levels
-from .planes import PlaneInfo, Rows
+from .planes import PlaneInfo, Rows, too_many_frames
 from .syntax import CodingState, SyntaxReader
 
 __all__ = ["FastPPlanes"]
@@ -153,12 +153,7 @@ class FastPPlanes:
         frame = self.next_frame
         self.next_frame = frame + skip + 1
         if self.next_frame > MAX_FRAMES:
-            raise InputError(
-                f"the stream codes more than {MAX_FRAMES} frames",
-                source=bits.source,
-                bit=start,
-                path=["fba_object", f"fba_object_plane[{index}]"],
-            )
+            raise too_many_frames(bits.source, start, index)
         self.rows.add(frame, skip + 1, layout.mask, recon)
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
         return True

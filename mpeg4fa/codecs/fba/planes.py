@@ -19,11 +19,11 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ...errors import UsageError
+from ...errors import InputError, UsageError
 from ...face.tables import LR_PAIRS, NUM_FAPS
-from ...table.fap_table import NUM_FIELDS, FapTable, field_slice
+from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice
 
-__all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes"]
+__all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes", "too_many_frames"]
 
 Unsent = Literal["hold", "drop"]
 _FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)))
@@ -120,3 +120,13 @@ def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsen
         sent = np.logical_or.accumulate(sent, axis=0)
     counts = np.array(rows.counts)
     return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
+
+
+def too_many_frames(source: str, bit: int, plane: int) -> InputError:
+    """The error for plane number ``plane`` (at ``bit``) taking the stream past ``MAX_FRAMES`` frames."""
+    return InputError(
+        f"the stream codes more than {MAX_FRAMES} frames",
+        source=source,
+        bit=bit,
+        path=["fba_object", f"fba_object_plane[{plane}]"],
+    )

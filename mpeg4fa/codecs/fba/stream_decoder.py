@@ -31,7 +31,7 @@ from .constants import (
 from .fast_planes import FastPPlanes
 from .layout import ReconstructionError, apply_levels
 from .params import LostRange, StreamParams
-from .planes import PlaneInfo, Rows, Unsent, frames_from_planes
+from .planes import PlaneInfo, Rows, Unsent, frames_from_planes, too_many_frames
 from .syntax import (
     CodingState,
     FbaPlane,
@@ -221,12 +221,7 @@ class StreamDecoder(FastPPlanes):
         skip = plane.number_of_frames_to_skip
         self.next_frame = frame + skip + 1
         if self.next_frame > MAX_FRAMES:
-            raise InputError(
-                f"the stream codes more than {MAX_FRAMES} frames",
-                source=self.bits.source,
-                bit=plane.bit,
-                path=["fba_object", f"fba_object_plane[{plane.index}]"],
-            )
+            raise too_many_frames(self.bits.source, plane.bit, plane.index)
         self.rows.add(frame, skip + 1, self.st.mask, self.recon)
         self.infos.append(
             PlaneInfo(
@@ -357,12 +352,7 @@ class StreamDecoder(FastPPlanes):
         self.rows.frames[-1] = frame
         self.next_frame = frame + info.skip + 1
         if self.next_frame > MAX_FRAMES:
-            raise InputError(
-                f"the stream codes more than {MAX_FRAMES} frames",
-                source=self.bits.source,
-                bit=info.bit,
-                path=["fba_object", f"fba_object_plane[{info.plane}]"],
-            )
+            raise too_many_frames(self.bits.source, info.bit, info.plane)
 
     def _fill_loss(self, first: int, count: int) -> None:
         """Lost frames repeat the last good frame (or are empty before any)."""
