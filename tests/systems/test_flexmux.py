@@ -22,7 +22,7 @@ from mpeg4fa.systems import (
     read_flexmux,
     write_flexmux,
 )
-from mpeg4fa.systems import flexmux as fmx
+from mpeg4fa.systems.flexmux import reader as fmx
 
 from .support import FBA_DSI, MS, NTSC_FRAME, NTSC_TICK, TTSI_DSI, fba_units, ttsi_units, unit_lists
 

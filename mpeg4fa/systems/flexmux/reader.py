@@ -46,10 +46,10 @@ from typing import BinaryIO
 
 import construct as cs
 
-from ..bits import BitReader, BitWriter, EndOfStream
-from ..errors import InputError, UnsupportedError, UsageError
-from .access_unit import STREAM_KINDS, AccessUnit, StreamKind
-from .descriptors import (
+from ...bits import BitReader, BitWriter, EndOfStream
+from ...errors import InputError, UnsupportedError, UsageError
+from ..access_unit import STREAM_KINDS, AccessUnit, StreamKind
+from ..descriptors import (
     OTI_MPEG4_AUDIO,
     OTI_MPEG4_VISUAL,
     STREAM_TYPE_AUDIO,
