@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mpeg4fa.bits import BitWriter
 from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError, UsageError
 from mpeg4fa.systems import (
     AccessUnit,
@@ -22,7 +23,8 @@ from mpeg4fa.systems import (
     read_flexmux,
     write_flexmux,
 )
-from mpeg4fa.systems.flexmux import reader as fmx
+from mpeg4fa.systems.flexmux import reader as fmx_reader
+from mpeg4fa.systems.flexmux.sl import packets as sl_packets
 
 from .support import FBA_DSI, MS, NTSC_FRAME, NTSC_TICK, TTSI_DSI, fba_units, ttsi_units, unit_lists
 
@@ -61,7 +63,7 @@ def _crafted(streams: list[FlexMuxStream], units: list[tuple[AccessUnit, int]]) 
         unit = au.rescale(s.time_base)
         if unit.duration != s.default_duration:
             out.write(FlexMuxWriter._control(bytes([3, s.index]) + unit.duration.to_bytes(4, "big")))
-        out.write(fmx._packets(s.index, s.sl_config(), unit.payload, unit, seq))
+        out.write(sl_packets(s.index, s.sl_config(), unit.payload, unit, seq))
     out.write(FlexMuxWriter._control(b"\x04"))
     return out.getvalue()
 
@@ -101,7 +103,7 @@ def test_packet_layout() -> None:
     # start 1, end 1, RAP 1, AU_seq 00000000, DTS flag 0, CTS flag 1, CTS (32 bits) = 0, 3 zero bits
     assert first == (2, bytes.fromhex("e0 08 00 00 00 00") + b"\x00\x00\x01\xbb\x07")
     # start 1, end 1, RAP 0, seq 1, DTS flag 1, CTS flag 1, DTS 1001, CTS 3003: a 10-byte header
-    w = fmx.BitWriter()
+    w = BitWriter()
     for value, bits in ((1, 1), (1, 1), (0, 1), (1, 8), (1, 1), (1, 1), (1001, 32), (3003, 32)):
         w.write_u(value, bits)
     assert second == (2, w.getvalue() + b"\x00\x00\x01\xbb\x08")
@@ -117,7 +119,7 @@ def test_large_units_are_split_and_empty_ones_kept() -> None:
     # a 6-byte first header leaves 249 payload bytes, a 1-byte continuation header 254
     assert [len(p) for p in media[:-1]] == [255] * 8 + [1 + 2048 - 249 - 7 * 254]
     assert [p[0] >> 6 for p in media[:-1]] == [0b10] + [0b00] * 7 + [0b01]  # start, middle ..., end
-    w = fmx.BitWriter()
+    w = BitWriter()
     for value, bits in ((1, 1), (1, 1), (1, 1), (1, 8), (0, 1), (1, 1), (3000, 32)):
         w.write_u(value, bits)
     assert media[-1] == w.getvalue()  # the empty sentence: one packet, header only
@@ -336,7 +338,7 @@ def test_malformed_packets_and_messages() -> None:
 
 def test_oversized_unit(monkeypatch: pytest.MonkeyPatch) -> None:
     data, _, _ = _sample()
-    monkeypatch.setattr(fmx, "MAX_AU_BYTES", 300)
+    monkeypatch.setattr(fmx_reader, "MAX_AU_BYTES", 300)
     assert "grows past 300 bytes" in _error(data).message
 
 
