@@ -3,6 +3,7 @@
 * :mod:`.access_unit`: :class:`AccessUnit` and :func:`interleave` (decoding order across streams).
 * :mod:`.descriptors`: ISO/IEC 14496-1 ES_Descriptor, DecoderConfigDescriptor, DecoderSpecificInfo,
   SLConfigDescriptor and the initial object descriptor.
+* :mod:`.kinds`: which stream a decoder configuration describes (:func:`~.kinds.stream_kind`).
 * :mod:`.mp4`: MP4 files (ISO/IEC 14496-12/-14), :func:`write_mp4` and :func:`read_mp4`.
 * :mod:`.flexmux`: FlexMux streams of SL packets (ISO/IEC 14496-1), for pipes: :class:`FlexMuxWriter`,
   :func:`write_flexmux`, :func:`iter_flexmux`, :func:`read_flexmux`.

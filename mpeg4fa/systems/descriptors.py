@@ -6,7 +6,9 @@ DecoderSpecificInfo (0x05, §7.2.6.7), SLConfigDescriptor (0x06, §7.3.2.3) in i
 forms, and the initial object descriptor of an MP4 ``iods`` box (MP4_IOD_Tag 0x10 with ES_ID_Inc 0x0E
 entries, ISO/IEC 14496-14 §3.1.3).  Clause numbers are those of the 2010 edition as public implementations
 quote them; the normative text was not available.  Not covered: IPMP, OCI, QoS, language, registration
-and extension descriptors (skipped, size-checked, when parsing), ExtendedSLConfigDescriptor.
+and extension descriptors (skipped, size-checked, when parsing), ExtendedSLConfigDescriptor.  What a
+decoder specific info says about its stream (:func:`stream_kind`) is in :mod:`.kinds`; every name of it is
+re-exported here.
 
 The fixed byte-aligned parts are construct ``Struct``s (kept private); the nesting and the bit-packed custom
 SLConfigDescriptor are hand code on :class:`~mpeg4fa.bits.BitReader`.  Every parse error is an
@@ -24,7 +26,18 @@ import construct as cs
 
 from ..bits import BitReader, BitWriter, EndOfStream
 from ..errors import InputError, UsageError
-from .access_unit import StreamKind
+from .kinds import (
+    AOT_TTSI,
+    OTI_MPEG4_AUDIO,
+    OTI_MPEG4_VISUAL,
+    STREAM_TYPE_AUDIO,
+    STREAM_TYPE_VISUAL,
+    VISUAL_OBJECT_TYPE_FBA,
+    audio_object_type,
+    audio_sampling_frequency,
+    stream_kind,
+    visual_object_type,
+)
 
 __all__ = [
     "AOT_TTSI",
@@ -63,15 +76,6 @@ TAG_DECODER_SPECIFIC_INFO = 0x05
 TAG_SL_CONFIG = 0x06
 TAG_ES_ID_INC = 0x0E
 TAG_MP4_IOD = 0x10
-
-# objectTypeIndication and streamType values (14496-1 §7.2.6.6.2 Tables 5 and 6; ttsi.md §2.1).
-OTI_MPEG4_VISUAL = 0x20
-OTI_MPEG4_AUDIO = 0x40
-STREAM_TYPE_VISUAL = 0x04
-STREAM_TYPE_AUDIO = 0x05
-
-AOT_TTSI = 12  # audioObjectType of TTSI (ttsi.md §1.1)
-VISUAL_OBJECT_TYPE_FBA = 4  # visual_object_type '0100' (fba.md §1)
 
 _MAX_SIZE = (1 << 28) - 1  # expandable(2^28-1): four 7-bit groups
 
@@ -541,86 +545,3 @@ def parse_initial_object_descriptor(data: bytes, pos: int, end: int, ctx: ParseC
         head.url,
         tag,
     )
-
-
-# --------------------------------------------------------------------------------------------------------
-# Just enough of the decoder specific info to tell the stream kind (and an audio sample rate)
-
-_SAMPLING_FREQUENCIES = (
-    96000,
-    88200,
-    64000,
-    48000,
-    44100,
-    32000,
-    24000,
-    22050,
-    16000,
-    12000,
-    11025,
-    8000,
-    7350,
-)
-
-
-def audio_object_type(dsi: bytes) -> int | None:
-    """audioObjectType of an AudioSpecificConfig (5 bits; 31 escapes to 32 + 6 bits), or None if too short."""
-    r = BitReader(dsi)
-    try:
-        aot = r.read_u(5)
-        return 32 + r.read_u(6) if aot == 31 else aot
-    except EndOfStream:
-        return None
-
-
-def audio_sampling_frequency(dsi: bytes) -> int | None:
-    """The sampling frequency an AudioSpecificConfig names (samplingFrequencyIndex, 0xF = 24-bit value)."""
-    r = BitReader(dsi)
-    try:
-        if r.read_u(5) == 31:
-            r.read_u(6)
-        index = r.read_u(4)
-        if index == 0xF:
-            return r.read_u(24)
-    except EndOfStream:
-        return None
-    return _SAMPLING_FREQUENCIES[index] if index < len(_SAMPLING_FREQUENCIES) else None
-
-
-def visual_object_type(dsi: bytes) -> int | None:
-    """visual_object_type of the first VisualObject header (start code 00 00 01 B5) in ``dsi``, or None.
-
-    After the start code: is_visual_object_identifier (1) [visual_object_verid (4), priority (3)],
-    visual_object_type (4) (14496-2 §6.2.2, as in fba.md §1).
-    """
-    at = dsi.find(b"\x00\x00\x01\xb5")
-    if at < 0:
-        return None
-    r = BitReader(dsi[at + 4 :])
-    try:
-        if r.read_flag():
-            r.read_u(7)
-        return r.read_u(4)
-    except EndOfStream:
-        return None
-
-
-def stream_kind(object_type_indication: int, stream_type: int, dsi: bytes) -> tuple[StreamKind | None, str]:
-    """Which of mpeg4fa's streams a DecoderConfigDescriptor describes, and a reason when it is neither.
-
-    TTSI: OTI 0x40, streamType 0x05, audioObjectType 12.  FBA: OTI 0x20, streamType 0x04 and a VisualObject
-    header with visual_object_type 4 (an MPEG-4 video track has the same OTI and streamType).
-    """
-    if object_type_indication == OTI_MPEG4_AUDIO and stream_type == STREAM_TYPE_AUDIO:
-        aot = audio_object_type(dsi)
-        if aot == AOT_TTSI:
-            return "ttsi", ""
-        return None, f"MPEG-4 audio with audioObjectType {aot}, not TTSI ({AOT_TTSI})"
-    if object_type_indication == OTI_MPEG4_VISUAL and stream_type == STREAM_TYPE_VISUAL:
-        vot = visual_object_type(dsi)
-        if vot == VISUAL_OBJECT_TYPE_FBA:
-            return "fba", ""
-        if vot is None:
-            return None, "MPEG-4 visual without a visual object header (00 00 01 B5) in its decoder config"
-        return None, f"MPEG-4 visual with visual_object_type {vot}, not FBA ({VISUAL_OBJECT_TYPE_FBA})"
-    return None, f"objectTypeIndication 0x{object_type_indication:02x}, streamType 0x{stream_type:02x}"

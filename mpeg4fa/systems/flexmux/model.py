@@ -13,15 +13,8 @@ import construct as cs
 
 from ...errors import InputError, UsageError
 from ..access_unit import AccessUnit, StreamKind
-from ..descriptors import (
-    OTI_MPEG4_AUDIO,
-    OTI_MPEG4_VISUAL,
-    STREAM_TYPE_AUDIO,
-    STREAM_TYPE_VISUAL,
-    DecoderConfigDescriptor,
-    ESDescriptor,
-    SLConfigDescriptor,
-)
+from ..descriptors import DecoderConfigDescriptor, ESDescriptor, SLConfigDescriptor
+from ..kinds import OTI_MPEG4_AUDIO, OTI_MPEG4_VISUAL, STREAM_TYPE_AUDIO, STREAM_TYPE_VISUAL
 
 __all__ = [
     "AU_SEQ_NUM_LENGTH",

@@ -13,7 +13,8 @@ import construct as cs
 from ...bits import EndOfStream
 from ...errors import InputError, UnsupportedError, UsageError
 from ..access_unit import AccessUnit
-from ..descriptors import ParseContext, SLConfigDescriptor, parse_es_descriptor, stream_kind
+from ..descriptors import ParseContext, SLConfigDescriptor, parse_es_descriptor
+from ..kinds import stream_kind
 from .model import (
     CONTROL,
     CONTROL_INDEX,

@@ -9,7 +9,7 @@ from typing import BinaryIO
 
 from ...errors import UsageError
 from ..access_unit import STREAM_KINDS, AccessUnit
-from ..descriptors import stream_kind
+from ..kinds import stream_kind
 from .model import (
     AU_SEQ_NUM_LENGTH,
     CONTROL,

@@ -20,13 +20,8 @@ import construct as cs
 
 from ...errors import InputError, UnsupportedError
 from ..access_unit import AccessUnit, StreamKind
-from ..descriptors import (
-    ESDescriptor,
-    ParseContext,
-    parse_es_descriptor,
-    parse_initial_object_descriptor,
-    stream_kind,
-)
+from ..descriptors import ESDescriptor, ParseContext, parse_es_descriptor, parse_initial_object_descriptor
+from ..kinds import stream_kind
 from ._boxes import (
     AUDIO_SAMPLE_ENTRY,
     BOX_HEADER,

@@ -20,15 +20,12 @@ from fractions import Fraction
 
 from ...errors import UsageError
 from ..access_unit import STREAM_KINDS, AccessUnit, StreamKind
-from ..descriptors import (
+from ..descriptors import DecoderConfigDescriptor, ESDescriptor, InitialObjectDescriptor, SLConfigDescriptor
+from ..kinds import (
     OTI_MPEG4_AUDIO,
     OTI_MPEG4_VISUAL,
     STREAM_TYPE_AUDIO,
     STREAM_TYPE_VISUAL,
-    DecoderConfigDescriptor,
-    ESDescriptor,
-    InitialObjectDescriptor,
-    SLConfigDescriptor,
     audio_sampling_frequency,
     stream_kind,
 )
