@@ -35,7 +35,7 @@ from .fap_table import (
     format_fps,
     parse_fps,
 )
-from .loaded import FRAME_NUMBER_MODES, FpsLike, LoadedTable
+from .loaded import FpsLike, LoadedTable, check_frame_numbers
 
 __all__ = ["read_fap_text", "write_fap_text"]
 
@@ -553,6 +553,5 @@ def read_fap_text(
         InputError: malformed input, at the offending line:column with an excerpt.
         UsageError: bad arguments.
     """
-    if frame_numbers not in FRAME_NUMBER_MODES:
-        raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
+    check_frame_numbers(frame_numbers)
     return _Reader(text, source, parse_fps(default_fps), frame_numbers).run()

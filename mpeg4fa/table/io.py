@@ -21,7 +21,7 @@ from .csvio import read_csv_text, write_csv_text
 from .fap_table import FapTable
 from .fapfile import read_fap_text, write_fap_text
 from .jsonio import read_json_text, write_json_text
-from .loaded import FRAME_NUMBER_MODES, FpsLike, LoadedTable
+from .loaded import FRAME_NUMBER_MODES, FpsLike, LoadedTable, check_frame_numbers
 from .npzio import read_npz_bytes, write_npz_bytes
 
 __all__ = [
@@ -105,8 +105,7 @@ def read_table_bytes(
         UsageError: bad arguments.
     """
     fmt = format_for("-", format)
-    if frame_numbers not in FRAME_NUMBER_MODES:
-        raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
+    check_frame_numbers(frame_numbers)
     if frame_numbers != "auto" and fmt != "fap":
         raise UsageError("frame_numbers applies to .fap input only")
     if fmt == "npz":

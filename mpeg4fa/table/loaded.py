@@ -9,9 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
+from ..errors import UsageError
 from .fap_table import FapTable
 
-__all__ = ["FRAME_NUMBER_MODES", "FpsLike", "LoadedTable"]
+__all__ = ["FRAME_NUMBER_MODES", "FpsLike", "LoadedTable", "check_frame_numbers"]
 
 FRAME_NUMBER_MODES: tuple[str, ...] = ("auto", "index0", "index1", "ms")
 
@@ -25,3 +26,9 @@ class LoadedTable:
     table: FapTable
     notes: tuple[str, ...] = ()
     name: str | None = None
+
+
+def check_frame_numbers(frame_numbers: str) -> None:
+    """Raise UsageError unless ``frame_numbers`` is one of :data:`FRAME_NUMBER_MODES`."""
+    if frame_numbers not in FRAME_NUMBER_MODES:
+        raise UsageError(f"frame_numbers must be one of {', '.join(FRAME_NUMBER_MODES)}, got {frame_numbers!r}")
