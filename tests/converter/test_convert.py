@@ -17,6 +17,7 @@ from mpeg4fa.errors import InputError
 from mpeg4fa.script import parse_script
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.timing import BookmarkTiming, PhonemeTiming, Timeline, WordTiming
+from tests.hypothesis_profiles import examples
 
 
 def _phonemes(*spec: tuple[str, int]) -> tuple[PhonemeTiming, ...]:
@@ -76,7 +77,7 @@ def _no_coart():  # type: ignore[no-untyped-def]
     return Coarticulation(anticipation_ms=1, carryover_ms=1, min_hold_ms=0)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(
     st.lists(
         st.tuples(st.sampled_from(["p", "b", "m", "a", "i", "s", "t", "", "u"]), st.integers(1, 120)),
@@ -195,7 +196,7 @@ def _timelines(draw):  # type: ignore[no-untyped-def]
     return parse_script(text), Timeline(duration, phonemes, (), marks_timed)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(
     _timelines(),
     st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(60)]),

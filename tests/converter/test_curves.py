@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from mpeg4fa.converter.curves import DEFAULT_LAMBDA, ONE, Segment, Transition, evaluate, round_div, start_state
 from mpeg4fa.converter.tracks import build_tracks, track_values
 from mpeg4fa.converter.visemes import TickClock
+from tests.hypothesis_profiles import examples
 
 H, L = Transition.HERMITE, Transition.LINEAR
 
@@ -75,7 +76,7 @@ def _track(spec: list[tuple[int, int, int]], transition: Transition = H) -> list
     return build_tracks(events, transition, Fraction(1))[(31, 0)]
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(_bookmarks)
 def test_value_and_slope_continuity_in_ms_at_every_interruption(spec: list[tuple[int, int, int]]) -> None:
     track = _track(spec)
@@ -92,7 +93,7 @@ def test_value_and_slope_continuity_in_ms_at_every_interruption(spec: list[tuple
             assert abs(Fraction(seg.g_s, ONE) / seg.duration - slope / prev.duration) <= Fraction(1, ONE)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(_bookmarks, st.sampled_from(list(Transition)))
 def test_target_is_reached_exactly_at_t0_plus_t_and_held(
     spec: list[tuple[int, int, int]], transition: Transition
@@ -111,7 +112,7 @@ def test_target_is_reached_exactly_at_t0_plus_t_and_held(
     assert (values[: track[0].t0] == 0).all()
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.integers(-1000, 1000), st.integers(-1000, 1000), st.integers(1, 3000))
 def test_no_overshoot_for_hermite_when_gs_is_zero(a_s: int, a: int, duration: int) -> None:
     seg = Segment(0, duration, a, a_s=a_s * ONE)

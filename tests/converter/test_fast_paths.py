@@ -21,11 +21,12 @@ from mpeg4fa.converter.visemes import (
     visemes_of_phonemes,
 )
 from mpeg4fa.timing import PhonemeTiming
+from tests.hypothesis_profiles import examples
 
 _SYMBOLS = ["", "p", "b", "m", "a", "aɪ", "h", "s", "ʃ", "u", "oʊ", "t", "f", "i", "ə"]
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     st.lists(st.tuples(st.sampled_from(_SYMBOLS), st.integers(0, 200)), max_size=60),
     st.sampled_from([Fraction(25), Fraction(30000, 1001), Fraction(60), Fraction(10)]),
@@ -72,7 +73,7 @@ def _build_segments_reference(parts: list[VisemeSegment]) -> list[VisemeSegment]
     return merged
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.lists(st.tuples(st.integers(-1, 14), st.integers(0, 40), st.integers(0, 3)), max_size=80))
 def test_build_segments_equals_the_reference(spec: list[tuple[int, int, int]]) -> None:
     parts, t = [], 0

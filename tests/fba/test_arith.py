@@ -14,6 +14,7 @@ from mpeg4fa.bits import BitReader, BitWriter, EndOfStream
 from mpeg4fa.codecs.fba.arith import ArithDecoder, ArithEncoder, StuffingError, decode_segment, encode_segment
 from mpeg4fa.codecs.fba.constants import ZERO_RUN_LIMIT
 from mpeg4fa.codecs.fba.models import FenwickModel, Model, PlainModel
+from tests.hypothesis_profiles import examples
 
 from .fba_exact_coder import as_fraction, exact_decode, exact_encode, unstuff
 
@@ -109,7 +110,7 @@ def _steps(sizes: list[int], symbols: list[int], adaptive: bool) -> tuple[list[t
     return steps, tables
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.lists(st.tuples(st.integers(1, 40), st.integers(0, 10**6)), min_size=1, max_size=25), st.booleans())
 def test_against_exact_fraction_coder(items: list[tuple[int, int]], adaptive: bool) -> None:
     # Adaptive runs reuse one model per distinct size, so that counts accumulate.
@@ -140,7 +141,7 @@ def test_against_exact_fraction_coder(items: list[tuple[int, int]], adaptive: bo
     assert exact_decode(start + width - Fraction(1, 1 << (len(bits) + 30)), tables) == symbols
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     st.lists(st.integers(1, 4000), min_size=1, max_size=8),
     st.lists(
@@ -302,7 +303,7 @@ def test_trace_offsets_increase() -> None:
     assert offsets[0] == 0 and offsets == sorted(offsets) and offsets[-1] < count
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.binary(min_size=4, max_size=80), st.lists(st.integers(1, 800), min_size=1, max_size=12), st.booleans())
 def test_fast_decoder_matches_reference_on_arbitrary_bits(data: bytes, sizes: list[int], adaptive: bool) -> None:
     """Any bits decode to the same symbols in the batched decoder and the bit-serial reference."""
@@ -327,7 +328,7 @@ def test_fast_decoder_matches_reference_on_arbitrary_bits(data: bytes, sizes: li
     assert got == expected
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     st.lists(st.tuples(st.sampled_from((2, 3, 5, 64, 721)), st.integers(0, 3)), min_size=1, max_size=120),
     st.integers(0, 40),

@@ -13,6 +13,7 @@ from mpeg4fa.codecs.fba import EncoderOptions, decode, encode, inspect
 from mpeg4fa.codecs.fba.arith import StuffingError
 from mpeg4fa.errors import InputError, UnsupportedError
 from mpeg4fa.table.fap_table import FapTable
+from tests.hypothesis_profiles import examples
 
 
 def _table(frames: int = 12) -> FapTable:
@@ -84,7 +85,7 @@ def test_truncation_at_every_byte(options: dict[str, object]) -> None:
                 assert table == full[: table.num_frames]
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), min_size=1, max_size=4),
     st.booleans(),
@@ -101,7 +102,7 @@ def test_damaged_streams_only_raise_input_errors(edits: list[tuple[int, int]], r
     inspect(bytes(data))  # never raises for bad data
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.binary(max_size=200))
 def test_arbitrary_bytes(data: bytes) -> None:
     for prefix in (b"", b"\x00\x00\x01\xba", b"\x00\x00\x01\xb0\x61\x00\x00\x01\xb5\x23\x00\x00\x01\xba"):

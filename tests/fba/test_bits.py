@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from mpeg4fa.bits import BitReader, BitstringReader, BitstringWriter, BitWriter, EndOfStream
 from mpeg4fa.errors import InputError, UsageError
+from tests.hypothesis_profiles import examples
 
 _WIDTHS = st.sampled_from((0, 1, 2, 3, 5, 8, 13, 16, 32, 57, 100, 300))
 _OPS = st.lists(
@@ -20,7 +21,7 @@ _OPS = st.lists(
 )
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(_OPS)
 def test_writers_agree(ops: list[tuple[str, int, int]]) -> None:
     fast, ref = BitWriter(), BitstringWriter()
@@ -40,7 +41,7 @@ def test_writers_agree(ops: list[tuple[str, int, int]]) -> None:
     assert fast.getvalue() == ref.getvalue()
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(
     st.binary(max_size=64),
     st.lists(st.sampled_from((0, 1, 2, 3, 7, 8, 9, 16, 31, 33)), max_size=40),

@@ -29,6 +29,7 @@ from mpeg4fa.codecs.fba.models import FenwickModel, PlainModel
 from mpeg4fa.errors import InputError, UsageError
 from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable
 from mpeg4fa.vtts.encoder import split_encoded, split_fba
+from tests.hypothesis_profiles import examples
 
 from .fba_strategies import encoder_options, fba_tables
 
@@ -66,7 +67,7 @@ def both(fn: Callable[[], Any]) -> tuple[Any, Any]:
     return fast, ref
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(fba_tables(max_frames=40), encoder_options)
 def test_encoder_fast_path_writes_the_reference_bytes(table: Any, options: EncoderOptions) -> None:
     fast, ref = both(lambda: encode_stream(table, options))
@@ -79,7 +80,7 @@ def test_encoder_fast_path_writes_the_reference_bytes(table: Any, options: Encod
         assert fast_r == ref_r
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(fba_tables(max_frames=40), encoder_options, st.sampled_from(("hold", "drop")), st.booleans())
 def test_decoder_fast_path_reads_what_the_reference_reads(
     table: Any, options: EncoderOptions, unsent: str, lr_copy: bool
@@ -89,7 +90,7 @@ def test_decoder_fast_path_reads_what_the_reference_reads(
     assert fast == ref
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=examples(120), deadline=None)
 @given(fba_tables(max_frames=30), encoder_options, st.integers(0, 2**32 - 1), st.booleans())
 def test_decoder_fast_path_fails_like_the_reference(
     table: Any, options: EncoderOptions, seed: int, resync: bool
@@ -132,7 +133,7 @@ def test_every_truncation_and_bit_flip_of_one_stream() -> None:
             assert fast == ref
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(fba_tables(max_frames=30))
 def test_incremental_decoder_fast_path(table: Any) -> None:
     data = encode_stream(table, EncoderOptions(plane_start_codes="all")).data
@@ -146,7 +147,7 @@ def test_incremental_decoder_fast_path(table: Any) -> None:
     assert fast == ref
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(fba_tables(max_frames=40), encoder_options)
 def test_splitting_by_the_encoders_plane_offsets_equals_splitting_by_decoding(
     table: FapTable, options: EncoderOptions

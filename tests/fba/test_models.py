@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
 from mpeg4fa.codecs.fba.models import FenwickModel, PlainModel, uniform_bounds
+from tests.hypothesis_profiles import examples
 
 
 def _same(fast: FenwickModel, plain: PlainModel) -> None:
@@ -60,7 +61,7 @@ def test_find_agrees_for_every_cum(n: int) -> None:
         assert fast.find(cum) == s
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(st.integers(1, 300), st.lists(st.integers(0, 10**6), max_size=400))
 def test_random_update_sequences(n: int, picks: list[int]) -> None:
     fast, plain = FenwickModel(n), PlainModel(n)

@@ -11,11 +11,12 @@ from hypothesis import strategies as st
 
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode, encode_stream, reconstruct
 from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable, field_fap
+from tests.hypothesis_profiles import examples
 
 from .fba_roundtrip_support import half_steps
 from .fba_strategies import encoder_options, fba_tables
 
-SETTINGS = settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=examples(250), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def hold(table: FapTable) -> FapTable:
@@ -58,13 +59,13 @@ def test_hold_is_the_default(table: FapTable) -> None:
     assert decode(data).table == hold(table)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(fba_tables(max_frames=6), encoder_options)
 def test_deterministic(table: FapTable, options: EncoderOptions) -> None:
     assert encode(table, options) == encode(table, options)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(fba_tables(max_frames=10), st.sampled_from((Fraction(25), Fraction(30000, 1001))))
 def test_ntsc_and_pal_rates(table: FapTable, fps: Fraction) -> None:
     table = FapTable(fps, table.mask, table.values)

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from mpeg4fa.face.tables import FAPS, fap
 from mpeg4fa.interop.expand import EXPRESSION_FAPS, VISEME_FAPS, expand_expressions, expand_visemes
 from mpeg4fa.table.fap_table import FapTable
+from tests.hypothesis_profiles import examples
 
 N = {f.name: f.number for f in FAPS}
 
@@ -78,7 +79,7 @@ def test_expansions_compose_in_the_cli_order() -> None:
     assert out.used_faps() and 1 not in out.used_faps() and 2 not in out.used_faps()
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(
     st.lists(
         st.tuples(

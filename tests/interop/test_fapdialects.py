@@ -12,6 +12,7 @@ from mpeg4fa.errors import UsageError
 from mpeg4fa.interop.fapdialects import FAP_DIALECTS, dialect_losses, write_fap_dialect
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.fapfile import read_fap_text, write_fap_text
+from tests.hypothesis_profiles import examples
 
 from .support import animate, hello_script, load
 
@@ -114,7 +115,7 @@ _FRAME = st.fixed_dictionaries(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(
     st.lists(_FRAME, max_size=6),
     st.sampled_from(FAP_DIALECTS),

@@ -12,6 +12,7 @@ from mpeg4fa.errors import InputError
 from mpeg4fa.interop.importers import IMPORT_FORMATS, ImportOptions, import_timing
 from mpeg4fa.script import parse_script
 from mpeg4fa.timing import Timeline, timeline_from_json, timeline_to_json
+from tests.hypothesis_profiles import examples
 
 SCRIPT = parse_script("One <FAP 31 10 0>two <FAP 2 1 40 100>three.")
 
@@ -31,14 +32,14 @@ def check(format: str, text: str | bytes, with_script: bool = False) -> None:
 
 
 @pytest.mark.parametrize("format", IMPORT_FORMATS)
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=examples(120), deadline=None)
 @given(text=st.text(max_size=300))
 def test_arbitrary_text(format: str, text: str) -> None:
     check(format, text)
 
 
 @pytest.mark.parametrize("format", IMPORT_FORMATS)
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(data=st.binary(max_size=200))
 def test_arbitrary_bytes(format: str, data: bytes) -> None:
     check(format, data)
@@ -95,7 +96,7 @@ _RECORD = st.dictionaries(_KEYS, _VALUES, max_size=6)
 
 
 @pytest.mark.parametrize("format", ["polly", "azure"])
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(records=st.lists(_RECORD, max_size=8), as_array=st.booleans(), with_script=st.booleans())
 def test_json_shaped_events(format: str, records: list[dict[str, object]], as_array: bool, with_script: bool) -> None:
     if as_array:
@@ -108,7 +109,7 @@ def test_json_shaped_events(format: str, records: list[dict[str, object]], as_ar
 _CUE = st.dictionaries(st.sampled_from(["start", "end", "value"]), _VALUES, max_size=3)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(
     cues=st.lists(_CUE, max_size=6),
     meta=st.one_of(st.none(), st.dictionaries(st.sampled_from(["duration", "soundFile"]), _VALUES, max_size=2)),
@@ -155,7 +156,7 @@ _LINE = st.lists(_TOKENS, max_size=6).map(" ".join)
 
 
 @pytest.mark.parametrize("format", ["mbrola", "marytts", "festival", "rhubarb"])
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(lines=st.lists(_LINE, max_size=10), with_script=st.booleans())
 def test_line_shaped_text(format: str, lines: list[str], with_script: bool) -> None:
     check(format, "\n".join(lines), with_script)

@@ -17,6 +17,7 @@ from mpeg4fa.interop.arkit import ARKIT_SHAPES, ARKIT_TERMS, arkit_numerators
 from mpeg4fa.interop.phonesets import ARPABET, SAMPA, to_ipa
 from mpeg4fa.interop.visemesets import VISEME_SETS, WEIGHT_SETS, viseme_weights, weights_csv_bytes
 from mpeg4fa.table.fap_table import FapTable
+from tests.hypothesis_profiles import examples
 
 
 @pytest.mark.parametrize(
@@ -108,7 +109,7 @@ def test_weights_follow_the_blend() -> None:
     assert names[19] == "SP_VISEME_19" and w[0, 19] == 1
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(
     st.lists(st.tuples(st.integers(0, 14), st.integers(0, 14), st.integers(0, 63)), min_size=1, max_size=8),
     st.sampled_from(list(VISEME_SETS)),
@@ -190,7 +191,7 @@ def test_arkit_blend_and_intensity_scale_linearly() -> None:
     assert w["eyeWideLeft"][1] == pytest.approx(0.7 * 42 / 63)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(
     st.lists(
         st.dictionaries(

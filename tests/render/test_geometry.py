@@ -14,6 +14,7 @@ from mpeg4fa.face import FAPS, fap
 from mpeg4fa.render.contours import polygon_area, spline
 from mpeg4fa.render.deform import MIN_LIP, deform, fap_vector
 from mpeg4fa.render.model import HEAD_FAPS, JAW_FAPS, MOTION_VECTORS, POINT_FAPS, face_model
+from tests.hypothesis_profiles import examples
 
 from .support import contours, high_level_pose, inner_gaps, pose, x, y
 
@@ -141,7 +142,7 @@ def test_open_jaw_below_zero_is_closed() -> None:
 LIP_FAPS = [n for n in range(3, 19)] + [n for n in range(51, 61)] + [19, 20, 21, 22]
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(st.lists(st.integers(-1500, 1500), min_size=len(LIP_FAPS), max_size=len(LIP_FAPS)))
 def test_lips_and_lids_never_pass_through_each_other(values: list[int]) -> None:
     p = pose(dict(zip(LIP_FAPS, values)))

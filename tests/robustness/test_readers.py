@@ -15,6 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.hypothesis_profiles import examples
+
 from .readers import READERS, length_fields, on_alarm, run_one, seeds
 
 TIMEOUT = 2.0
@@ -47,7 +49,7 @@ def test_seeds_decode(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", NAMES)
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_arbitrary_bytes(name: str, data: st.DataObject) -> None:
     # Pure noise stops at the magic; noise behind a seed's first bytes gets into the syntax.
@@ -78,7 +80,7 @@ def mutated(draw: st.DrawFn, name: str) -> bytes:
 
 
 @pytest.mark.parametrize("name", NAMES)
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(120), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_mutated_seeds(name: str, data: st.DataObject) -> None:
     check(name, data.draw(mutated(name)))

@@ -14,6 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.hypothesis_profiles import examples
+
 from .readers import READERS, on_alarm, vectors
 from .test_readers import BOUNDARY, check
 
@@ -53,7 +55,7 @@ def test_vector_decodes_and_every_truncation_is_clean(name: str, label: str) -> 
 
 
 @pytest.mark.parametrize("name", sorted({n for n, _ in CASES}))
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(80), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_damaged_vectors(name: str, data: st.DataObject) -> None:
     raw = bytearray(data.draw(st.sampled_from([v for _, v in vectors(name)])))

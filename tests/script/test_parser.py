@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from mpeg4fa.cli import main
 from mpeg4fa.errors import ScriptError
 from mpeg4fa.script import Bookmark, parse_script, parse_script_bytes, parse_sentence_texts
+from tests.hypothesis_profiles import examples
 
 
 def test_both_expression_spellings_give_one_canonical_form() -> None:
@@ -145,7 +146,7 @@ _bookmarks = st.one_of(
 )
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(st.lists(st.one_of(_words, _bookmarks, st.sampled_from([". ", "! ", ", ", "\n\n", "<", "\\"])), max_size=30))
 def test_canonical_text_round_trips(pieces: list[object]) -> None:
     source = "".join(

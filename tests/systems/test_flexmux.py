@@ -25,6 +25,7 @@ from mpeg4fa.systems import (
 )
 from mpeg4fa.systems.flexmux import reader as fmx_reader
 from mpeg4fa.systems.flexmux.sl import packets as sl_packets
+from tests.hypothesis_profiles import examples
 
 from .support import FBA_DSI, MS, NTSC_FRAME, NTSC_TICK, TTSI_DSI, fba_units, ttsi_units, unit_lists
 
@@ -128,7 +129,7 @@ def test_large_units_are_split_and_empty_ones_kept() -> None:
     assert read_flexmux(data)[1] == [big, empty]
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(unit_lists("ttsi"), unit_lists("fba"), st.booleans())
 def test_hypothesis_round_trip(ttsi: list[AccessUnit], fba: list[AccessUnit], with_default: bool) -> None:
     streams = _streams(ttsi, fba)
@@ -342,7 +343,7 @@ def test_oversized_unit(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "grows past 300 bytes" in _error(data).message
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.data())
 def test_mangled_streams_raise_only_input_errors(data: st.DataObject) -> None:
     original, _, _ = _sample()

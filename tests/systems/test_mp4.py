@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError, UsageError
 from mpeg4fa.systems import AccessUnit, BoxInfo, Mp4File, TrackSpec, read_mp4, write_mp4
 from mpeg4fa.systems.mp4 import writer as mp4_writer
+from tests.hypothesis_profiles import examples
 
 from .support import (
     FBA_DSI,
@@ -114,7 +115,7 @@ def test_deterministic_and_independent_of_track_order() -> None:
     assert b"\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x03\xe8" in a  # mvhd: creation = modification = 0
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(unit_lists("ttsi"), unit_lists("fba"), st.booleans())
 def test_hypothesis_round_trip(ttsi: list[AccessUnit], fba: list[AccessUnit], co64: bool) -> None:
     specs = [
@@ -315,7 +316,7 @@ def test_two_tracks_of_one_kind() -> None:
         f.track("ttsi")
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.data())
 def test_mangled_files_raise_only_input_errors(data: st.DataObject) -> None:
     original, _, _ = _sample_file(8)

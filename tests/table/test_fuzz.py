@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from mpeg4fa.errors import InputError
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import FORMATS, read_table_bytes, table_to_bytes
+from tests.hypothesis_profiles import examples
 
 from .fap_strategies import fap_tables
 
@@ -26,7 +27,7 @@ def read_or_input_error(data: bytes, fmt: str) -> None:
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(data=st.binary(max_size=400))
 def test_arbitrary_bytes(fmt: str, data: bytes) -> None:
     read_or_input_error(data, fmt)
@@ -73,14 +74,14 @@ def fap_like(draw: st.DrawFn) -> bytes:
     return ("\n".join(lines)).encode()
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=fap_like())
 def test_fap_like_noise(data: bytes) -> None:
     read_or_input_error(data, "fap")
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(table=fap_tables(max_frames=2), position=st.integers(0, 10**6), byte=st.integers(0, 255))
 def test_one_corrupted_byte(fmt: str, table: FapTable, position: int, byte: int) -> None:
     data = bytearray(table_to_bytes(table, fmt))
@@ -115,7 +116,7 @@ JSON_VALUES = st.recursive(
 )
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(frames=st.lists(JSON_VALUES, max_size=3), fps=JSON_VALUES, num=JSON_VALUES)
 def test_json_shaped_noise(frames: list[object], fps: object, num: object) -> None:
     doc = {"format": "mpeg4fa-fap-table", "version": 1, "fps": fps, "num_frames": num, "frames": frames}

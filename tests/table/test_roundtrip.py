@@ -11,12 +11,13 @@ from hypothesis import strategies as st
 
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import FORMATS, read_table, read_table_bytes, table_to_bytes, write_table
+from tests.hypothesis_profiles import examples
 
 from .fap_strategies import FPS_CHOICES, fap_tables
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(table=fap_tables())
 def test_round_trip(fmt: str, table: FapTable) -> None:
     data = table_to_bytes(table, fmt)
@@ -27,7 +28,7 @@ def test_round_trip(fmt: str, table: FapTable) -> None:
     assert table_to_bytes(loaded.table, fmt) == data
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(30), deadline=None)
 @given(table=fap_tables(max_frames=3), name=st.text(min_size=1, max_size=8))
 def test_fap_name_round_trip(table: FapTable, name: str) -> None:
     loaded = read_table_bytes(table_to_bytes(table, "fap", name=name), "fap")
@@ -40,7 +41,7 @@ def test_the_generator_makes_varied_tables() -> None:
     seen_fps: set[object] = set()
     varied_masks = False
 
-    @settings(max_examples=200, deadline=None)
+    @settings(max_examples=examples(200), deadline=None)
     @given(table=fap_tables())
     def collect(table: FapTable) -> None:
         nonlocal varied_masks

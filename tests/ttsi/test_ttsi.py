@@ -26,6 +26,7 @@ from mpeg4fa.errors import InputError, Mpeg4faError, UnsupportedError
 from mpeg4fa.script import Script, parse_script
 from mpeg4fa.timing import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
 from mpeg4fa.timing.sources import ProsodySource
+from tests.hypothesis_profiles import examples
 
 
 def test_config_matches_the_mediainfo_example_of_ttsi_md() -> None:
@@ -89,7 +90,7 @@ def _sentences(draw, seq: TtsSequence):  # type: ignore[no-untyped-def]
     return s
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.data())
 def test_tts_sentence_round_trips_for_every_flag_combination(data) -> None:  # type: ignore[no-untyped-def]
     seq = data.draw(_sequences)
@@ -138,7 +139,7 @@ def _structure(script: Script) -> list[tuple[str, int | None, list[tuple[str, in
     return [(s.marked_text(), s.pause_ms, [(b.canonical(), b.word) for b in s.bookmarks]) for s in script.sentences]
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(_pieces, st.booleans(), st.booleans(), st.sampled_from([None, 0, 1]), st.sampled_from([None, 5]))
 def test_scripts_round_trip_and_prosody_is_exact(
     pieces: list[str], prosody: bool, lips: bool, gender: int | None, rate: int | None
@@ -231,7 +232,7 @@ def test_every_truncation_and_bit_flip_raises_only_input_error() -> None:
             assert isinstance(e, InputError)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.binary(max_size=200))
 def test_arbitrary_payloads_raise_only_input_error(payload: bytes) -> None:
     seq = TtsSequence(prosody_enable=True, lip_shape_enable=True, gender_enable=True)

@@ -25,6 +25,7 @@ from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import read_table
 from mpeg4fa.vtts.decoder import demux, fap_path, vtts_path
 from mpeg4fa.vtts.encoder import VttsOptions, encode_script, encode_table, flexmux_bytes, join_fba, mp4_bytes, split_fba
+from tests.hypothesis_profiles import examples
 
 ROOT = Path(__file__).resolve().parents[2]
 HELLO = ROOT / "examples" / "hello.txt"
@@ -45,7 +46,7 @@ def _tables(draw):  # type: ignore[no-untyped-def]
     return FapTable.from_frames(fps, frames)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(_tables(), st.integers(1, 3), st.booleans())
 def test_carriage_splits_and_joins_exactly_and_both_containers_round_trip(table, quant, skip) -> None:  # type: ignore[no-untyped-def]
     encoded = encode_table(table, EncoderOptions(fap_quant=quant, skip_frames=skip, intra_period=17))
