@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -135,10 +136,16 @@ def test_bad_input_on_stdin(tmp_path: Path) -> None:
     _check_report(run.stderr.decode())
 
 
-def _big_table(tmp_path: Path, frames: int = 60_000) -> Path:
+@cache
+def _big_table_bytes(frames: int) -> bytes:
+    """A .fap file of ``frames`` frames (made once per process: 60 000 frames take seconds)."""
     table = FapTable.from_frames(25, [{3: k % 500, 19: k % 40, 48: 7 * k} for k in range(frames)])
+    return table_to_bytes(table, "fap")
+
+
+def _big_table(tmp_path: Path, frames: int = 60_000) -> Path:
     path = tmp_path / "big.fap"
-    path.write_bytes(table_to_bytes(table, "fap"))
+    path.write_bytes(_big_table_bytes(frames))
     return path
 
 
@@ -169,6 +176,7 @@ def test_ctrl_c_while_the_output_is_written(tmp_path: Path) -> None:
     assert {p.name for p in tmp_path.iterdir()} == {"big.fap", "out.csv"}
 
 
+@pytest.mark.xdist_group("big_table")  # under xdist's loadgroup: one worker, one _big_table_bytes()
 @pytest.mark.parametrize("delay", [0.05, 0.4, 1.0])
 def test_ctrl_c_at_any_moment_leaves_nothing_partial(tmp_path: Path, delay: float) -> None:
     """A big conversion interrupted at some moment: either it finished whole, or the old file is intact."""
