@@ -4,6 +4,10 @@ Run as ``python -m tests.robustness.memory_probe`` (from the repository root): i
 space (``RLIMIT_AS``) a little above what the interpreter already uses, runs every case through its
 reader with tracemalloc on, and prints one JSON line per case (outcome, seconds, peak bytes).  A reader
 that believed a declared size would die of MemoryError here, or show a large peak.
+
+A case that runs longer than ``CPU_LIMIT_S`` seconds of this process's CPU time is a hang.  CPU time, not
+wall-clock time: the test suite runs this beside other work (pytest-xdist), and tracemalloc makes the
+longest legal case (a skip count of MAX_FRAMES, 140 000 four-bit chunks) take about 4 s of CPU by itself.
 """
 
 from __future__ import annotations
@@ -21,9 +25,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .readers import READERS, on_alarm, run_one, seeds
+from .readers import READERS, Hang, on_alarm, run_one, seeds
 
 HEADROOM = 512 << 20  # bytes of address space allowed beyond the interpreter's own
+CPU_LIMIT_S = 10.0  # CPU seconds per case (ITIMER_PROF): more is a hang
 
 
 def _patch(data: bytes, offset: int, raw: bytes) -> bytes:
@@ -167,7 +172,7 @@ CASES: dict[str, tuple[str, Callable[[], bytes]]] = {
 
 
 def main() -> int:
-    signal.signal(signal.SIGALRM, on_alarm)
+    signal.signal(signal.SIGPROF, on_alarm)
     made = {name: make() for name, (_, make) in CASES.items()}  # before the cap: making is not judged
     with open("/proc/self/status") as f:
         used = next(int(line.split()[1]) << 10 for line in f if line.startswith("VmSize"))
@@ -175,7 +180,13 @@ def main() -> int:
     for name, (reader, _) in CASES.items():
         tracemalloc.start()
         t0 = time.perf_counter()
-        outcome, exc = run_one(READERS[reader], made[name], 5.0)
+        signal.setitimer(signal.ITIMER_PROF, CPU_LIMIT_S)
+        try:
+            outcome, exc = run_one(READERS[reader], made[name], 0)  # 0: no wall-clock alarm, the CPU one
+        except Hang as e:  # the CPU alarm right after the reader returned
+            outcome, exc = "hang", e
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
         seconds = time.perf_counter() - t0
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
