@@ -26,6 +26,7 @@ from mpeg4fa.table.io import read_table
 from mpeg4fa.vtts.decoder import demux, fap_path, vtts_path
 from mpeg4fa.vtts.encoder import VttsOptions, encode_script, encode_table, flexmux_bytes, join_fba, mp4_bytes, split_fba
 from tests.hypothesis_profiles import examples
+from tests.speech_cache import SpeechCache
 
 ROOT = Path(__file__).resolve().parents[2]
 HELLO = ROOT / "examples" / "hello.txt"
@@ -69,6 +70,11 @@ def test_split_needs_a_start_code_on_every_plane() -> None:
         split_fba(encode_stream(table, EncoderOptions(plane_start_codes="intra")).data)
 
 
+def _hello_timing(speech: SpeechCache) -> Path:
+    """HELLO's timeline from the session's speech cache (for tests whose subject is not the speaking)."""
+    return speech.timing_file(HELLO.read_text(encoding="utf-8"))
+
+
 @pytest.fixture(scope="module")
 def hello(tmp_path_factory):  # type: ignore[no-untyped-def]
     folder = tmp_path_factory.mktemp("hello")
@@ -91,11 +97,10 @@ def test_both_paths_agree_bit_for_bit_without_the_speech_engine(hello: Path) -> 
     assert (deviation * 2 <= steps[None, :]).all()
 
 
-def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Path) -> None:
+def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Path, speech: SpeechCache) -> None:
     """--no-fap-stream: only the TTSI track travels; the VTTS path gives the converter's own table."""
     both = demux(hello.read_bytes(), str(hello))
-    timing = tmp_path / "timing.json"
-    assert main(["speak", str(HELLO), "-o", str(timing), "-q"]) == 0
+    timing = _hello_timing(speech)  # what `mpeg4fa speak HELLO -o timing.json` writes
     for name in ("tts.mp4", "tts.m4fx"):
         out = tmp_path / name
         assert main(["encode", str(HELLO), "--timing", str(timing), "--no-fap-stream", "-o", str(out), "-q"]) == 0
@@ -162,9 +167,9 @@ def test_mediainfo_recognises_both_tracks(hello: Path) -> None:
     assert abs(float(tracks["Audio"]["Duration"]) - speech_ms / 1000) < 0.01
 
 
-def test_flexmux_pipe_streams_frames_before_the_input_ends(tmp_path: Path) -> None:
+def test_flexmux_pipe_streams_frames_before_the_input_ends(tmp_path: Path, speech: SpeechCache) -> None:
     data = tmp_path / "h.m4fx"
-    assert main(["encode", str(HELLO), "-o", str(data), "-q"]) == 0
+    assert main(["encode", str(HELLO), "--timing", str(_hello_timing(speech)), "-o", str(data), "-q"]) == 0
     payload = data.read_bytes()
     proc = subprocess.Popen(
         [*CLI, "decode", "-", "-o", "-", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=ROOT
@@ -229,9 +234,10 @@ def test_pauses_and_long_sentences_travel_end_to_end(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg missing")
-def test_ffmpeg_copies_both_tracks_with_the_mp4s_entry(tmp_path: Path) -> None:
+def test_ffmpeg_copies_both_tracks_with_the_mp4s_entry(tmp_path: Path, speech: SpeechCache) -> None:
     out = tmp_path / "s.mp4"
-    assert main(["encode", str(HELLO), "--fba-sample-entry", "mp4s", "-o", str(out), "-q"]) == 0
+    timing = str(_hello_timing(speech))
+    assert main(["encode", str(HELLO), "--timing", timing, "--fba-sample-entry", "mp4s", "-o", str(out), "-q"]) == 0
     demuxed = demux(out.read_bytes())
     for index, units in ((0, demuxed.ttsi_units), (1, demuxed.fba_units)):
         copied = subprocess.run(
