@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = [
+    "EXCERPT_RADIUS",
+    "MAX_REPORTED_ERRORS",
     "ConformanceMismatch",
     "Diagnostic",
     "InputError",
@@ -22,7 +24,64 @@ __all__ = [
     "SpeechError",
     "UnsupportedError",
     "UsageError",
+    "excerpt_around",
+    "excerpt_window",
 ]
+
+EXCERPT_RADIUS = 60
+"""An excerpt shows at most this many characters either side of the caret; a cut is marked with ``…``."""
+
+MAX_REPORTED_ERRORS = 20
+"""A :class:`ScriptError` prints its first 20 diagnostics, then how many more there are."""
+
+_CUT = "…"
+
+
+def _shown(text: str) -> str:
+    """``text`` safe to print above a caret: a tab becomes a space, a control character (C0, DEL, C1) or a
+    bidirectional override U+FFFD, one character for one, so the caret stays aligned and no escape sequence
+    reaches the terminal."""
+    if text.isprintable():
+        return text
+    return "".join(" " if c == "\t" else ("\ufffd" if _unsafe(c) else c) for c in text)
+
+
+def _unsafe(c: str) -> bool:
+    code = ord(c)
+    return code < 0x20 or 0x7F <= code < 0xA0 or 0x202A <= code <= 0x202E or 0x2066 <= code <= 0x2069
+
+
+def excerpt_around(text: str, offset: int, line_start: int = 0, radius: int = EXCERPT_RADIUS) -> tuple[str, int]:
+    """The excerpt of the line of ``text`` that starts at ``line_start``, around ``offset``: at most ``radius``
+    characters either side, ``…`` where the line is cut; and the 1-based column of ``offset`` in it (the
+    caret's).  Reads O(radius) characters, however long the line."""
+    left = max(line_start, offset - radius)
+    stop = min(len(text), offset + radius + 1)
+    newline = text.find("\n", offset, stop)
+    if newline >= 0:
+        piece, more = text[left:newline], False
+    else:
+        rest = text[stop : stop + 2]
+        piece, more = text[left:stop], rest not in ("", "\r") and rest[0] != "\n" and rest != "\r\n"
+    if not more:
+        piece = piece.rstrip("\r")
+    head = _CUT if left > line_start else ""
+    return head + _shown(piece) + (_CUT if more else ""), offset - left + 1 + len(head)
+
+
+def excerpt_window(line: str, column: int, radius: int = EXCERPT_RADIUS) -> tuple[str, int]:
+    """:func:`excerpt_around` for a whole ``line`` and a 1-based ``column``: (shown text, caret column)."""
+    return excerpt_around(line, max(column - 1, 0), 0, radius)
+
+
+def _caret_lines(excerpt: str, column: int, excerpt_column: int | None) -> str:
+    if excerpt_column is None:  # the whole line: cut it here
+        shown, caret = excerpt_window(excerpt, column)
+    elif len(excerpt) > 2 * EXCERPT_RADIUS + 3:  # a window, but longer than ours: cut it again
+        shown, caret = excerpt_window(excerpt, excerpt_column)
+    else:
+        shown, caret = _shown(excerpt), excerpt_column
+    return f"\n    {shown}\n    {' ' * (caret - 1)}^"
 
 
 class Mpeg4faError(Exception):
@@ -37,8 +96,11 @@ class Diagnostic:
     line: int
     column: int
     source: str = "<input>"
-    excerpt: str | None = None  # the offending source line
+    excerpt: str | None = None  # the offending source line, or a window of it (see excerpt_column)
     hint: str | None = None
+    excerpt_column: int | None = None
+    """The caret's 1-based column in ``excerpt`` when the excerpt is a window of the line (from
+    :func:`excerpt_around`); None when ``excerpt`` is the whole line (the caret is at ``column``)."""
 
     def location(self) -> str:
         return f"{self.source}:{self.line}:{self.column}"
@@ -46,8 +108,7 @@ class Diagnostic:
     def __str__(self) -> str:
         text = f"{self.location()}: {self.message}"
         if self.excerpt is not None:
-            shown = self.excerpt.replace("\t", " ")
-            text += f"\n    {shown}\n    {' ' * (self.column - 1)}^"
+            text += _caret_lines(self.excerpt, self.column, self.excerpt_column)
         if self.hint:
             text += f"\n    hint: {self.hint}"
         return text
@@ -63,6 +124,8 @@ class InputError(Mpeg4faError, ValueError):
         bit: bit offset from the start of the bitstream (the byte offset is ``bit // 8``).
         path: the syntax path, outermost first.
         hint: what the user could do about it.
+        excerpt: the offending line of a text input (printed cut to a window around ``column``), or a
+            window of it when ``excerpt_column`` gives the caret's column in it.
     """
 
     def __init__(
@@ -76,6 +139,7 @@ class InputError(Mpeg4faError, ValueError):
         path: tuple[str, ...] | list[str] = (),
         hint: str | None = None,
         excerpt: str | None = None,
+        excerpt_column: int | None = None,
     ) -> None:
         super().__init__(message)
         self.message = message
@@ -86,6 +150,7 @@ class InputError(Mpeg4faError, ValueError):
         self.path = tuple(path)
         self.hint = hint
         self.excerpt = excerpt
+        self.excerpt_column = excerpt_column
 
     @property
     def byte(self) -> int | None:
@@ -108,16 +173,21 @@ class InputError(Mpeg4faError, ValueError):
             text += " -> ".join(self.path) + ": "
         text += self.message
         if self.excerpt is not None and self.column is not None:
-            text += f"\n    {self.excerpt}\n    {' ' * (self.column - 1)}^"
+            text += _caret_lines(self.excerpt, self.column, self.excerpt_column)
         if self.hint:
             text += f"\n    hint: {self.hint}"
         return text
 
 
 class ScriptError(InputError):
-    """A script (text with ``<FAP ...>`` bookmarks) has one or more errors; all are in ``diagnostics``."""
+    """A script (text with ``<FAP ...>`` bookmarks) has one or more errors.
 
-    def __init__(self, diagnostics: list[Diagnostic]) -> None:
+    ``diagnostics`` holds the first ones found (the parser keeps :data:`MAX_REPORTED_ERRORS`), ``count``
+    how many there are in all.  The message lists at most :data:`MAX_REPORTED_ERRORS`, then
+    ``... and N more errors`` and the total.
+    """
+
+    def __init__(self, diagnostics: list[Diagnostic], count: int | None = None) -> None:
         first = diagnostics[0]
         super().__init__(
             first.message,
@@ -126,13 +196,19 @@ class ScriptError(InputError):
             column=first.column,
             hint=first.hint,
             excerpt=first.excerpt,
+            excerpt_column=first.excerpt_column,
         )
         self.diagnostics = tuple(diagnostics)
+        self.count = max(len(self.diagnostics), count or 0)
 
     def __str__(self) -> str:
-        count = len(self.diagnostics)
-        body = "\n".join(str(d) for d in self.diagnostics)
-        return body if count == 1 else f"{body}\n{count} errors"
+        shown = self.diagnostics[:MAX_REPORTED_ERRORS]
+        body = "\n".join(str(d) for d in shown)
+        if self.count == 1:
+            return body
+        if self.count > len(shown):
+            body += f"\n... and {self.count - len(shown):,} more errors"
+        return f"{body}\n{self.count:,} errors"
 
 
 class UnsupportedError(InputError):

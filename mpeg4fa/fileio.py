@@ -10,6 +10,7 @@ import os
 import sys
 import tempfile
 from pathlib import Path
+from typing import BinaryIO
 
 from .errors import InputError
 
@@ -32,18 +33,40 @@ def read_input_bytes(path: str | os.PathLike[str], limit: int = MAX_INPUT_BYTES)
     name = display_name(path)
     try:
         if str(path) == "-":
-            data = sys.stdin.buffer.read(limit + 1)
+            data = _read_at_most(sys.stdin.buffer, limit + 1)
         else:
             size = os.path.getsize(path)
             if size > limit:
                 raise InputError(f"input is {size} bytes; the limit is {limit}", source=name)
             with open(path, "rb") as f:
-                data = f.read(limit + 1)
+                data = _read_at_most(f, limit + 1, size + 1)
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror or e}", source=name) from None
     if len(data) > limit:
         raise InputError(f"input is larger than the limit of {limit} bytes", source=name)
     return data
+
+
+_READ_CHUNK = 1 << 20
+
+
+def _read_at_most(f: BinaryIO, limit: int, first: int = _READ_CHUNK) -> bytes:
+    """Up to ``limit`` bytes of ``f``, read ``first`` bytes and then 1 MiB at a time.
+
+    ``f.read(limit)`` would reserve ``limit`` bytes at once (a buffered read of n bytes allocates n up
+    front): 1 GiB of address space for every input, which fails under a memory limit.
+    """
+    parts: list[bytes] = []
+    total = 0
+    want = min(limit, max(first, 1))
+    while total < limit:
+        piece = f.read(want)
+        if not piece:
+            break
+        parts.append(piece)
+        total += len(piece)
+        want = min(_READ_CHUNK, limit - total)
+    return b"".join(parts)  # one part: the part itself, not a copy
 
 
 def write_output_bytes(path: str | os.PathLike[str], data: bytes) -> None:

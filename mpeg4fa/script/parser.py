@@ -22,7 +22,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from ..errors import Diagnostic, ScriptError
+from ..errors import MAX_REPORTED_ERRORS, Diagnostic, ScriptError, excerpt_around
 from ..fileio import display_name, read_input_bytes
 from .bookmark import Bookmark, validate_bookmark
 
@@ -131,117 +131,160 @@ def _escape(text: str) -> str:
 
 
 class _Lines:
-    """Offsets to 1-based line and column in the source text."""
+    """Offsets to 1-based line and column, and the errors found in the source text.
+
+    Positions are asked for in (nearly) increasing order, so the line is counted on from the last one
+    asked: linear in the text, with no table of line starts.  Errors are all counted; the first
+    :data:`MAX_REPORTED_ERRORS` are kept, each with a window of its line around the column (never the
+    whole line), so the report has a bounded size whatever the input.
+    """
 
     def __init__(self, text: str, source: str) -> None:
         self.text = text
         self.source = source
-        self.starts = [0] + [m.end() for m in re.finditer(r"\n", text)]
+        self._at = 0  # an offset whose line is known
+        self._line = 0  # its 0-based line
+        self._start = 0  # where that line starts
+        self.errors: list[Diagnostic] = []
+        self.count = 0
 
-    def diagnostic(self, offset: int, message: str, hint: str | None = None) -> Diagnostic:
-        line = bisect.bisect_right(self.starts, offset) - 1
-        start = self.starts[line]
-        end = self.text.find("\n", start)
-        excerpt = self.text[start : end if end >= 0 else len(self.text)].rstrip("\r")
-        return Diagnostic(message, line + 1, offset - start + 1, self.source, excerpt, hint)
+    def _locate(self, offset: int) -> tuple[int, int]:
+        """(0-based line, offset of its start) of ``offset``."""
+        text, at = self.text, self._at
+        if offset >= at:
+            newlines = text.count("\n", at, offset)
+            if newlines:
+                self._line += newlines
+                self._start = text.rfind("\n", at, offset) + 1
+        elif offset < self._start:  # back over a line end (tags hold none, so this is rare)
+            self._line -= text.count("\n", offset, at)
+            self._start = text.rfind("\n", 0, offset) + 1
+        self._at = offset
+        return self._line, self._start
 
     def position(self, offset: int) -> tuple[int, int]:
-        line = bisect.bisect_right(self.starts, offset) - 1
-        return line + 1, offset - self.starts[line] + 1
+        line, start = self._locate(offset)
+        return line + 1, offset - start + 1
+
+    def error(self, offset: int, message: str, hint: str | None = None, excerpt: bool = True) -> None:
+        self.count += 1
+        if len(self.errors) < MAX_REPORTED_ERRORS:
+            line, start = self._locate(offset)
+            shown, caret = excerpt_around(self.text, offset, start) if excerpt else (None, None)
+            self.errors.append(Diagnostic(message, line + 1, offset - start + 1, self.source, shown, hint, caret))
+
+    def raise_errors(self) -> None:
+        if self.count:
+            raise ScriptError(self.errors, self.count)
+
+
+_SHOWN_TOKEN = 30  # characters of a token quoted in a message
+
+
+def _token(text: str) -> str:
+    return repr(text if len(text) <= _SHOWN_TOKEN else text[:_SHOWN_TOKEN] + "…")
 
 
 _LITERAL_HINT = "write \\< for a literal '<'"
 
 
-def _lex(text: str, lines: _Lines) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]], list[Diagnostic]]:
-    """Split the source into plain text, bookmarks and pauses: (plain, [(offset, bookmark)], [(offset, ms)], errors)."""
+_PLAIN_RUN = re.compile(r"[^\\<\x00-\x08\x0b\x0c\x0e-\x1f\x7f]+")  # text with nothing to look at
+_TAG_STOP = re.compile(r"[>\n<]")
+
+
+def _lex(text: str, lines: _Lines) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]]]:
+    """Split the source into plain text, bookmarks and pauses: (plain, [(offset, bookmark)], [(offset, ms)]);
+    errors go to ``lines``."""
     plain: list[str] = []
+    size = 0  # characters in plain
     marks: list[tuple[int, Bookmark]] = []
     pauses: list[tuple[int, int]] = []
-    errors: list[Diagnostic] = []
     i, n = 0, len(text)
     while i < n:
+        run = _PLAIN_RUN.match(text, i)
+        if run is not None:
+            plain.append(run.group())
+            size += run.end() - i
+            i = run.end()
+            continue
         c = text[i]
         if c == "\\" and i + 1 < n and text[i + 1] in "<\\":
             plain.append(text[i + 1])
+            size += 1
             i += 2
             continue
         if c == "<":
-            stop = i + 1
-            while stop < n and text[stop] not in ">\n<":
-                stop += 1
+            found = _TAG_STOP.search(text, i + 1)
+            stop = n if found is None else found.start()
             if stop >= n or text[stop] != ">":
-                errors.append(lines.diagnostic(i, "unterminated tag: expected '>' on the same line", _LITERAL_HINT))
+                lines.error(i, "unterminated tag: expected '>' on the same line", _LITERAL_HINT)
                 i += 1
                 continue
-            size = len(plain)
             pause = _PAUSE_RE.match(text, i + 1, stop)
             if pause is not None:
-                ms = _integer(pause.group(1), pause.start(1), lines, errors)
+                ms = _integer(pause.group(1), pause.start(1), lines)
                 if ms is None:
                     pass
                 elif 1 <= ms <= MAX_PAUSE_MS:
                     pauses.append((size, ms))
                 else:
-                    errors.append(lines.diagnostic(pause.start(1), f"pause must be 1..{MAX_PAUSE_MS} ms, found {ms}"))
+                    lines.error(pause.start(1), f"pause must be 1..{MAX_PAUSE_MS} ms, found {ms}")
             else:
-                bookmark = _bookmark(text, i, stop, lines, errors)
+                bookmark = _bookmark(text, i, stop, lines)
                 if bookmark is not None:
                     marks.append((size, bookmark))
             i = stop + 1
             continue
         if (ord(c) < 32 and c not in "\t\n\r") or c == "\x7f":
-            errors.append(lines.diagnostic(i, f"control character U+{ord(c):04X} is not allowed in a script"))
+            lines.error(i, f"control character U+{ord(c):04X} is not allowed in a script")
         else:
             plain.append(c)
+            size += 1
         i += 1
-    return "".join(plain), marks, pauses, errors
+    return "".join(plain), marks, pauses
 
 
 _MAX_DIGITS = 18  # longer numbers are out of every range; int() of thousands of digits is slow or refused
 
 
-def _integer(digits: str, at: int, lines: _Lines, errors: list[Diagnostic]) -> int | None:
+def _integer(digits: str, at: int, lines: _Lines) -> int | None:
     """``digits`` as an int, or None (and an error) when it has more than _MAX_DIGITS digits."""
-    if len(digits.lstrip("+-")) > _MAX_DIGITS:
-        errors.append(
-            lines.diagnostic(
-                at, f"expected a number of at most {_MAX_DIGITS} digits, found {len(digits.lstrip('+-'))} digits"
-            )
-        )
+    count = len(digits) - (digits[:1] in ("+", "-"))
+    if count > _MAX_DIGITS:
+        lines.error(at, f"expected a number of at most {_MAX_DIGITS} digits, found {count} digits")
         return None
     return int(digits)
 
 
-def _bookmark(text: str, start: int, stop: int, lines: _Lines, errors: list[Diagnostic]) -> Bookmark | None:
-    """Parse the tag text[start:stop + 1] (``<`` .. ``>``); None (and errors appended) when it is bad."""
+def _bookmark(text: str, start: int, stop: int, lines: _Lines) -> Bookmark | None:
+    """Parse the tag text[start:stop + 1] (``<`` .. ``>``); None (and errors reported) when it is bad."""
     tag = _TAG_RE.match(text, start + 1, stop)
     if tag is None:
         shown = text[start : min(stop + 1, start + 30)]
-        errors.append(
-            lines.diagnostic(
-                start, f"unknown tag {shown!r}: only <FAP n (s) a T> bookmarks and <PAUSE T> are markup", _LITERAL_HINT
-            )
+        lines.error(
+            start, f"unknown tag {shown!r}: only <FAP n (s) a T> bookmarks and <PAUSE T> are markup", _LITERAL_HINT
         )
         return None
-    args: list[tuple[int, int, bool]] = []  # (value, offset, in parentheses)
+    args: list[tuple[int, int, bool]] = []  # (value, offset, in parentheses): the first 4
+    count = 0
     ok = True
     for m in _ARG_RE.finditer(text, tag.end(), stop):
+        count += 1
         if m.group(3) is not None:
-            errors.append(lines.diagnostic(m.start(), f"expected an integer, found {m.group(3)!r}"))
+            lines.error(m.start(), f"expected an integer, found {_token(m.group(3))}")
             ok = False
-        elif (value := _integer(m.group(1) or m.group(2), m.start(), lines, errors)) is None:
+        elif (value := _integer(m.group(1) or m.group(2), m.start(), lines)) is None:
             ok = False
-        else:
+        elif count <= 4:  # beyond that only the count is reported
             args.append((value, m.start(), m.group(1) is not None))
     if not ok:
         return None
-    if len(args) not in (3, 4):
-        errors.append(lines.diagnostic(start, f"expected <FAP n a T> or <FAP 2 s a T>, found {len(args)} number(s)"))
+    if count not in (3, 4):
+        lines.error(start, f"expected <FAP n a T> or <FAP 2 s a T>, found {count} number(s)")
         return None
     if any(paren for k, (_, _, paren) in enumerate(args) if not (len(args) == 4 and k == 1)):
         bad = next(off for k, (_, off, paren) in enumerate(args) if paren and not (len(args) == 4 and k == 1))
-        errors.append(lines.diagnostic(bad, "only the expression s of <FAP 2 (s) a T> may be in parentheses"))
+        lines.error(bad, "only the expression s of <FAP 2 (s) a T> may be in parentheses")
         return None
     values = [v for v, _, _ in args]
     if len(values) == 4:
@@ -253,7 +296,7 @@ def _bookmark(text: str, start: int, stop: int, lines: _Lines, errors: list[Diag
         offsets = [args[0][1], args[0][1], args[1][1], args[2][1]]
     problems = validate_bookmark(n, s, a, t)
     for position, message in problems:
-        errors.append(lines.diagnostic(offsets[position], message))
+        lines.error(offsets[position], message)
     if problems:
         return None
     line, column = lines.position(start)
@@ -340,12 +383,11 @@ def parse_script(text: str, source: str = "<script>") -> Script:
     """Parse a script.
 
     Raises:
-        ScriptError: with every error found, each at its line and column.
+        ScriptError: with every error found (counted; the first ones kept), each at its line and column.
     """
     lines = _Lines(text, source)
-    plain, marks, pauses, errors = _lex(text, lines)
-    if errors:
-        raise ScriptError(errors)
+    plain, marks, pauses = _lex(text, lines)
+    lines.raise_errors()
     return _structure(plain, marks, pauses, source)
 
 
@@ -362,8 +404,8 @@ def parse_script_bytes(data: bytes, source: str = "<script>") -> Script:
     except UnicodeDecodeError as e:
         good = data[: e.start].decode("utf-8")
         lines = _Lines(good, source)
-        diag = lines.diagnostic(len(good), f"invalid UTF-8 at byte {e.start}: {e.reason}")
-        raise ScriptError([replace(diag, excerpt=None)]) from None
+        lines.error(len(good), f"invalid UTF-8 at byte {e.start}: {e.reason}", excerpt=False)
+        raise ScriptError(lines.errors) from None
     return parse_script(text, source)
 
 
