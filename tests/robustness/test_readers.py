@@ -1,8 +1,10 @@
 """Every reader, on arbitrary and on damaged input: it decodes, or raises an Mpeg4faError with a location.
 
 Nothing else may escape (no IndexError, struct.error, MemoryError ...), and no input may take longer than
-``TIMEOUT`` seconds.  The per-package tests probe each format's own syntax; this layer runs the same
-generic damage over all readers from one registry (``readers.py``, shared with ``tools/fuzz.py``).
+``TIMEOUT`` seconds of CPU time (``WALL_TIMEOUT`` seconds of wall-clock time, for a reader that would block).
+CPU time: the suite runs beside other work (pytest-xdist), which stretches wall-clock time, not the
+reader's own.  The per-package tests probe each format's own syntax; this layer runs the same generic
+damage over all readers from one registry (``readers.py``, shared with ``tools/fuzz.py``).
 """
 
 from __future__ import annotations
@@ -17,9 +19,10 @@ from hypothesis import strategies as st
 
 from tests.hypothesis_profiles import examples
 
-from .readers import READERS, length_fields, on_alarm, run_one, seeds
+from .readers import READERS, Hang, length_fields, on_alarm, run_one, seeds
 
-TIMEOUT = 2.0
+TIMEOUT = 2.0  # CPU seconds of this process (ITIMER_PROF) per input
+WALL_TIMEOUT = 60.0  # wall-clock seconds (ITIMER_REAL, run_one's alarm) per input
 NAMES = sorted(READERS)
 BOUNDARY = (0, 1, 0x7F, 0x80, 0xFF, 0xFFFF, 0xFFFFFFFF)
 SLOW = {"inspect"}  # every 2nd cut, every 3rd field only
@@ -34,8 +37,19 @@ def _alarm() -> Iterator[None]:
 
 
 def check(name: str, data: bytes) -> str:
-    """Run reader ``name``; fail the test on anything but success or a located Mpeg4faError."""
-    outcome, exc = run_one(READERS[name], data, TIMEOUT)
+    """Run reader ``name``; fail the test on anything but success or a located Mpeg4faError.
+
+    SIGALRM must raise Hang (the ``_alarm`` fixtures); check sets SIGPROF's handler itself.
+    """
+    old = signal.signal(signal.SIGPROF, on_alarm)
+    signal.setitimer(signal.ITIMER_PROF, TIMEOUT)
+    try:
+        outcome, exc = run_one(READERS[name], data, WALL_TIMEOUT)
+    except Hang as e:  # the CPU alarm just after the reader returned
+        outcome, exc = "hang", e
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, old)
     if outcome not in ("ok", "rejected", "unpositioned"):
         detail = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)) if exc else ""
         pytest.fail(f"{name}: {outcome} on {len(data)} bytes {data[:64]!r}...\n{detail}")
