@@ -70,6 +70,7 @@ def _pytest(repo: Path, *args: str, write: bool, allow: bool = False) -> subproc
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_", "MPEG4FA_"))}
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
     env["WRITE_INTO_CHECKOUT"] = "1" if write else "0"
+    env["PYTEST_DISABLE_PLUGIN_AUTOLOAD"] = "1"  # no hypothesis etc. to import: xdist is asked for by -p
     if allow:
         env[ALLOW_DIRTY] = "1"
     return subprocess.run(
@@ -84,7 +85,7 @@ def _pytest(repo: Path, *args: str, write: bool, allow: bool = False) -> subproc
 
 
 def test_a_session_that_writes_into_the_checkout_fails_and_names_the_paths(repo: Path) -> None:
-    run = _pytest(repo, "-n", "2", write=True)  # under xdist: the controller checks, once
+    run = _pytest(repo, "-p", "xdist.plugin", "-n", "2", write=True)  # under xdist: the controller checks, once
     assert run.returncode == 1, run.stdout + run.stderr
     assert "1 passed" in run.stdout  # the test itself passed: the session failed
     assert run.stdout.count("the tests changed the working tree") == 1, run.stdout
