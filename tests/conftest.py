@@ -17,10 +17,53 @@ from tests import hypothesis_profiles  # noqa: F401  (registers and loads the pr
 from tests.speech_cache import SpeechCache
 from tests.worktree import pytest_sessionfinish, pytest_sessionstart, pytest_terminal_summary
 
-__all__ = ["pytest_sessionfinish", "pytest_sessionstart", "pytest_terminal_summary", "speech"]
+__all__ = [
+    "SLOW_FIRST",
+    "pytest_collection_modifyitems",
+    "pytest_sessionfinish",
+    "pytest_sessionstart",
+    "pytest_terminal_summary",
+    "speech",
+]
 
 
 @pytest.fixture(scope="session")
 def speech(tmp_path_factory: pytest.TempPathFactory) -> SpeechCache:
     """Synthesised speech shared by the tests of one process (see :class:`SpeechCache`)."""
     return SpeechCache(tmp_path_factory.mktemp("speech"))
+
+
+# The longest tests (about 3 s and more on a 2-core machine), longest first: run first, so that under
+# pytest-xdist no worker starts one of them while the others run out of work.  Only the order changes.
+SLOW_FIRST = (
+    "tests/robustness/test_vectors.py::test_vector_decodes_and_every_truncation_is_clean",
+    "tests/converter/test_curves.py::test_target_is_reached_exactly_at_t0_plus_t_and_held",
+    "tests/robustness/test_readers.py::test_boundary_values_in_every_length_field",
+    "tests/fba/test_fast_paths.py::test_encoder_fast_path_writes_the_reference_bytes",
+    "tests/fba/test_fast_paths.py::test_every_truncation_and_bit_flip_of_one_stream",
+    "tests/vtts/test_vtts.py::test_pauses_and_long_sentences_travel_end_to_end",
+    "tests/fba/test_fast_paths.py::test_decoder_fast_path_reads_what_the_reference_reads",
+    "tests/robustness/test_fuzzer.py::test_a_short_run_over_every_reader_finds_nothing",
+    "tests/robustness/test_readers.py::test_truncation_at_every_byte",
+    "tests/fba/test_roundtrip.py::test_round_trip",
+    "tests/vtts/test_vtts.py::test_carriage_splits_and_joins_exactly_and_both_containers_round_trip",
+    "tests/fba/test_arith.py::test_against_exact_fraction_coder",
+    "tests/fba/test_bad_input.py::test_damaged_streams_only_raise_input_errors",
+    "tests/speech/test_speech_cli.py::test_speak_errors",
+    "tests/table/test_fuzz.py::test_fap_like_noise",
+    "tests/converter/test_cli.py::test_plot_writes_a_png",
+    "tests/systems/test_mp4.py::test_mangled_files_raise_only_input_errors",
+    "tests/conformance/test_suites.py::test_every_suite_passes",
+    "tests/vtts/test_vtts.py::test_encoder_is_deterministic_across_processes",
+    "tests/speech/test_speech_cli.py::test_two_fresh_processes_give_identical_bytes",
+    "tests/converter/test_convert.py::test_streaming_equals_batch",
+    "tests/fba/test_fast_paths.py::test_repeat_cache_through_halvings_matches_the_plain_model",
+    "tests/speech/test_speech_cli.py::test_voices",
+    "tests/robustness/test_vectors.py::test_damaged_vectors",
+    "tests/robustness/test_readers.py::test_mutated_seeds",
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: k for k, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("[", 1)[0], len(rank)))

@@ -17,6 +17,8 @@ import pytest
 from .memory_probe import CASES
 
 ROOT = Path(__file__).resolve().parents[2]
+# One probe run (a subprocess, seconds) for all the cases: under xdist's loadgroup they run on one worker.
+pytestmark = pytest.mark.xdist_group("memory_probe")
 PEAK = 32 << 20  # bytes: the largest seed decodes in well under 1 MB
 # Cases that are not errors: the declared value is used for nothing that allocates.
 ACCEPTED = {
