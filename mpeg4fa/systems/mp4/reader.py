@@ -48,9 +48,14 @@ from ._boxes import (
 )
 from .model import BoxInfo, IgnoredTrack, Mp4File, Mp4Track
 
-__all__ = ["read_mp4"]
+__all__ = ["MAX_BOX_DEPTH", "read_mp4"]
 
 _CONTAINERS = frozenset({"moov", "trak", "mdia", "minf", "dinf", "stbl", "edts"})
+
+MAX_BOX_DEPTH = 32
+"""Boxes nest at most this deep (a project cap: mpeg4fa's files nest 8 deep, at
+``moov -> trak -> mdia -> minf -> stbl -> stsd -> mp4a -> esds``, and real files fewer than 10); a deeper
+box is an :class:`~mpeg4fa.errors.InputError` naming the cap, its offset and its box path."""
 
 
 def _fourcc(raw: bytes) -> str:
@@ -94,52 +99,74 @@ class _Reader:
         return cls(message, source=self.source, bit=offset * 8, path=path, hint=hint)
 
     def children(self, start: int, end: int, path: tuple[str, ...]) -> list[_Box]:
-        """The boxes in ``data[start:end]``, each checked to fit inside it."""
+        """The boxes in ``data[start:end]``, each checked to fit inside it.
+
+        The children of container boxes are walked too (kept in ``tree``), with an explicit stack, not
+        recursion: a box nested deeper than :data:`MAX_BOX_DEPTH` is an error, whatever the file holds.
+        """
         out: list[_Box] = []
-        seen: dict[str, int] = {}
-        pos = start
-        while pos < end:
-            if end - pos < 8:
-                raise self.error(
-                    f"expected a box header (8 bytes), found {end - pos} byte(s) before the end "
-                    f"of {'the file' if not path else repr(path[-1])}",
-                    pos,
-                    path,
-                )
-            head = BOX_HEADER.parse(self.data[pos : pos + 8])
-            kind = _fourcc(head.type)
-            count = seen.get(kind, 0)
-            seen[kind] = count + 1
-            name = f"{kind}[{count}]" if kind == "trak" or count else kind
-            here = (*path, name)
-            header = 8
-            size = head.size
-            if size == 1:
-                if end - pos < 16:
-                    raise self.error("the 64-bit box size is cut off", pos + 8, here)
-                size = LARGE_SIZE.parse(self.data[pos + 8 : pos + 16])
-                header = 16
-            elif size == 0:
-                size = end - pos  # "extends to the end of the file" (here: of the enclosing box)
-            if kind == "uuid":
-                header += 16
-            if size < header:
-                raise self.error(f"box '{kind}' declares {size} bytes, less than its {header}-byte header", pos, here)
-            if size > end - pos:
-                where = "the file" if not path else f"'{path[-1]}'"
-                raise self.error(
-                    f"box '{kind}' declares {size} bytes but only {end - pos} remain in {where}",
-                    pos,
-                    here,
-                    hint="the file is truncated or the box size is wrong",
-                )
-            box = _Box(kind, pos, header, pos + size, here)
-            out.append(box)
-            self.boxes.append(BoxInfo(pos, size, " -> ".join(here), kind, header))
-            if kind in _CONTAINERS:
-                self.tree[pos] = self.children(box.body, box.end, here)
-            pos += size
+        # (next offset, end, path, the list the boxes go to, type counts): one entry per open container
+        stack: list[tuple[int, int, tuple[str, ...], list[_Box], dict[str, int]]] = [(start, end, path, out, {})]
+        while stack:
+            pos, end, path, found, seen = stack.pop()
+            if pos >= end:
+                continue
+            box = self.box_at(pos, end, path, seen)
+            found.append(box)
+            stack.append((box.end, end, path, found, seen))  # this level goes on after the box
+            if box.type in _CONTAINERS:
+                kids: list[_Box] = []
+                self.tree[box.offset] = kids
+                stack.append((box.body, box.end, box.path, kids, {}))
         return out
+
+    def box_at(self, pos: int, end: int, path: tuple[str, ...], seen: dict[str, int]) -> _Box:
+        """The box whose header is at ``pos`` inside ``data[:end]`` (in the parent at ``path``), checked and listed."""
+        if end - pos < 8:
+            raise self.error(
+                f"expected a box header (8 bytes), found {end - pos} byte(s) before the end "
+                f"of {'the file' if not path else repr(path[-1])}",
+                pos,
+                path,
+            )
+        head = BOX_HEADER.parse(self.data[pos : pos + 8])
+        kind = _fourcc(head.type)
+        count = seen.get(kind, 0)
+        seen[kind] = count + 1
+        name = f"{kind}[{count}]" if kind == "trak" or count else kind
+        here = (*path, name)
+        if len(here) > MAX_BOX_DEPTH:
+            raise self.error(
+                f"box '{kind}' is nested {len(here)} levels deep, more than the {MAX_BOX_DEPTH} "
+                "(MAX_BOX_DEPTH) mpeg4fa reads",
+                pos,
+                here,
+                hint="real MP4 files nest fewer than 10 levels: the file is damaged",
+            )
+        header = 8
+        size = head.size
+        if size == 1:
+            if end - pos < 16:
+                raise self.error("the 64-bit box size is cut off", pos + 8, here)
+            size = LARGE_SIZE.parse(self.data[pos + 8 : pos + 16])
+            header = 16
+        elif size == 0:
+            size = end - pos  # "extends to the end of the file" (here: of the enclosing box)
+        if kind == "uuid":
+            header += 16
+        if size < header:
+            raise self.error(f"box '{kind}' declares {size} bytes, less than its {header}-byte header", pos, here)
+        if size > end - pos:
+            where = "the file" if not path else f"'{path[-1]}'"
+            raise self.error(
+                f"box '{kind}' declares {size} bytes but only {end - pos} remain in {where}",
+                pos,
+                here,
+                hint="the file is truncated or the box size is wrong",
+            )
+        box = _Box(kind, pos, header, pos + size, here)
+        self.boxes.append(BoxInfo(pos, size, " -> ".join(here), kind, header))
+        return box
 
     def kids(self, box: _Box) -> list[_Box]:
         """The children of a container box (walked, checked and listed with the file's first walk)."""

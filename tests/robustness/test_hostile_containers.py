@@ -1,0 +1,218 @@
+"""Hostile containers: inputs made to cost the MP4 and FlexMux readers (and the VTTS decoder behind them)
+time, memory or stack.  Each case is built here, small, and must end in a located InputError (or decode),
+with a cost bounded by a documented cap: the tests count what the reader did, never how long it took.
+
+CLI cases run ``mpeg4fa`` in a subprocess, as a user runs it.
+"""
+
+from __future__ import annotations
+
+import struct
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from mpeg4fa.errors import InputError
+from mpeg4fa.systems import read_mp4
+from mpeg4fa.systems.descriptors import TAG_DECODER_CONFIG, TAG_ES, descriptor_bytes
+from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH
+
+from .readers import mp4_seeds
+
+ROOT = Path(__file__).resolve().parents[2]
+
+CONTAINERS = frozenset({b"moov", b"trak", b"mdia", b"minf", b"dinf", b"stbl", b"edts"})
+PREFIXED = {b"stsd": 8, b"mp4a": 28, b"mp4v": 78, b"mp4s": 8}  # fixed fields before their child boxes
+
+
+def box(kind: bytes, body: bytes = b"") -> bytes:
+    return struct.pack(">I4s", 8 + len(body), kind) + body
+
+
+FTYP = box(b"ftyp", b"isom" + bytes(4) + b"isom")
+
+
+def nested(depth: int, kind: bytes = b"moov", leaf: bytes = b"free") -> bytes:
+    """``depth`` boxes, each inside the one before: ``depth - 1`` of ``kind`` around a ``leaf``."""
+    data = box(leaf)
+    for _ in range(depth - 1):
+        data = box(kind, data)
+    return data
+
+
+# -- a box tree of a real file, to edit and write back (the test's own walk: real files are shallow) ------
+Tree = list[tuple[bytes, "bytes | tuple[bytes, Tree]"]]  # (type, payload) or (type, (fixed fields, children))
+
+
+def parse_tree(data: bytes, start: int = 0, end: int | None = None) -> Tree:
+    out: Tree = []
+    pos, end = start, len(data) if end is None else end
+    while pos < end:
+        size, kind = struct.unpack_from(">I4s", data, pos)
+        body = data[pos + 8 : pos + size]
+        if kind in CONTAINERS or kind in PREFIXED:
+            fixed = PREFIXED.get(kind, 0)
+            out.append((kind, (body[:fixed], parse_tree(body, fixed))))
+        else:
+            out.append((kind, body))
+        pos += size
+    return out
+
+
+def write_tree(tree: Tree) -> bytes:
+    return b"".join(
+        box(kind, content if isinstance(content, bytes) else content[0] + write_tree(content[1]))
+        for kind, content in tree
+    )
+
+
+def edit(tree: Tree, kind: bytes, change: Callable[[bytes], bytes], nth: int | None = 0) -> Tree:
+    """``tree`` with the body of the ``nth`` ``kind`` box in file order (None: of every one; the body is its
+    fixed fields and children, as bytes) replaced by ``change(body)``."""
+    seen = [0]
+
+    def walk(tree: Tree) -> Tree:
+        out: Tree = []
+        for k, c in tree:
+            index = seen[0]
+            seen[0] += k == kind
+            if k == kind and (nth is None or index == nth):
+                out.append((k, change(c if isinstance(c, bytes) else c[0] + write_tree(c[1]))))
+            else:
+                out.append((k, c if isinstance(c, bytes) else (c[0], walk(c[1]))))
+        return out
+
+    return walk(tree)
+
+
+def rebuilt(data: bytes, kind: bytes, change: Callable[[bytes], bytes]) -> bytes:
+    """The MP4 ``data`` (ftyp, moov, mdat) with ``kind``'s body changed inside moov, and the chunk offsets
+    moved by what moov grew, so that the samples are still found."""
+    tree = edit(parse_tree(data), kind, change)
+    grown = len(write_tree(tree)) - len(data)
+
+    def move(payload: bytes) -> bytes:
+        count = struct.unpack_from(">I", payload, 4)[0]
+        offsets = struct.unpack_from(f">{count}I", payload, 8)
+        return payload[:4] + struct.pack(f">I{count}I", count, *(o + grown for o in offsets))
+
+    return write_tree(edit(tree, b"stco", move, None))
+
+
+def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mpeg4fa", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def assert_input_error(run: subprocess.CompletedProcess[str], *needles: str) -> None:
+    """Exit 1 with one ``mpeg4fa:`` report (and its indented continuation lines), no traceback."""
+    assert run.returncode == 1, (run.returncode, run.stderr)
+    assert "Traceback" not in run.stderr and "Error:" not in run.stderr.split("mpeg4fa:")[0], run.stderr
+    lines = run.stderr.splitlines()
+    reports = [line for line in lines if line.startswith("mpeg4fa: ")]
+    assert reports and all(line.startswith(("mpeg4fa: ", "    ")) for line in lines), run.stderr
+    for needle in needles:
+        assert needle in run.stderr, (needle, run.stderr)
+
+
+# -- 1. nesting: no recursion, a depth cap -------------------------------------------------------------------
+def test_990_nested_boxes_are_refused_at_the_depth_cap() -> None:
+    data = FTYP + nested(990)  # about 8 KB: the recursive walk ran out of stack on it
+    with pytest.raises(InputError) as caught:
+        read_mp4(data, "deep.mp4")
+    e = caught.value
+    assert e.source == "deep.mp4"
+    assert len(e.path) == MAX_BOX_DEPTH + 1 and e.path[-1] == "moov"  # the first box past the cap
+    assert e.byte == len(FTYP) + 8 * MAX_BOX_DEPTH  # its header's offset
+    assert f"{MAX_BOX_DEPTH} (MAX_BOX_DEPTH)" in e.message
+
+
+def test_nesting_up_to_the_cap_is_walked() -> None:
+    with pytest.raises(InputError) as caught:
+        read_mp4(FTYP + nested(MAX_BOX_DEPTH))
+    assert "MAX_BOX_DEPTH" not in caught.value.message  # the walk went through; moov lacks its mvhd
+    assert "no 'mvhd' box" in caught.value.message
+
+
+def test_deep_nesting_inside_a_sample_entry_is_refused() -> None:
+    seed = mp4_seeds()[0]
+    with pytest.raises(InputError) as caught:  # a sample entry's children are walked too
+        read_mp4(rebuilt(seed, b"mp4a", lambda body: body + nested(990)), "entry.mp4")
+    e = caught.value
+    assert e.source == "entry.mp4" and "MAX_BOX_DEPTH" in e.message
+    assert e.path[:7] == ("moov", "trak[0]", "mdia", "minf", "stbl", "stsd", "mp4a")
+    assert len(e.path) == MAX_BOX_DEPTH + 1
+
+
+def test_deep_nesting_inside_udta_is_another_writers_data() -> None:
+    seed = mp4_seeds()[0]
+    f = read_mp4(rebuilt(seed, b"udta", lambda body: body + nested(990)))  # a malformed udta is ignored
+    assert {t.kind for t in f.tracks} == {"ttsi", "fba"}
+    assert f.user_data == ()
+
+
+def test_the_rebuild_keeps_a_file_as_it_was() -> None:
+    seed = mp4_seeds()[0]
+    assert rebuilt(seed, b"esds", lambda body: body) == seed
+    bigger = rebuilt(seed, b"udta", lambda body: body + box(b"free", bytes(100)))
+    assert read_mp4(bigger).access_units() == read_mp4(seed).access_units()
+
+
+# -- descriptors nest too: unknown ones are skipped, never descended into ------------------------------------
+def chain(tag: int, depth: int) -> bytes:
+    """``depth`` descriptors of ``tag``, each the body of the one before."""
+    data = b""
+    for _ in range(depth):
+        data = descriptor_bytes(tag, data)
+    return data
+
+
+def body_of(descriptor: bytes) -> bytes:
+    """The body of a whole descriptor (tag, expandable size, body)."""
+    at = 1
+    while descriptor[at] & 0x80:
+        at += 1
+    return descriptor[at + 1 :]
+
+
+@pytest.mark.parametrize("tag", [TAG_ES, TAG_DECODER_CONFIG, 0x05, 0x42])
+def test_nested_descriptors_after_the_known_ones_are_skipped(tag: int) -> None:
+    seed = mp4_seeds()[0]
+    f = read_mp4(seed)
+    es = f.tracks[0].es_descriptor.to_bytes()
+    hostile = descriptor_bytes(TAG_ES, body_of(es) + chain(tag, 1000))  # about 4 KB of nesting
+    g = read_mp4(rebuilt(seed, b"esds", lambda body: body[:4] + hostile))
+    assert g.tracks[0].es_descriptor == f.tracks[0].es_descriptor
+    assert g.access_units() == f.access_units()
+
+
+def test_nested_descriptors_in_place_of_the_decoder_config_are_refused() -> None:
+    seed = mp4_seeds()[0]
+    es = read_mp4(seed).tracks[0].es_descriptor.to_bytes()
+    hostile = descriptor_bytes(TAG_ES, body_of(es)[:3] + chain(TAG_ES, 1000))  # ES_ID and flags, then nesting
+    with pytest.raises(InputError) as caught:
+        read_mp4(rebuilt(seed, b"esds", lambda body: body[:4] + hostile), "nest.mp4")
+    e = caught.value
+    assert e.source == "nest.mp4" and e.bit is not None
+    assert "has no DecoderConfigDescriptor" in e.message and "esds" in e.path
+
+
+@pytest.mark.parametrize("command", ["inspect", "decode"])
+def test_cli_deep_nesting(tmp_path: Path, command: str) -> None:
+    path = tmp_path / "deep.mp4"
+    path.write_bytes(FTYP + nested(990))
+    out = ["-o", tmp_path / "out.fap"] if command == "decode" else []
+    run = run_cli(command, path, *out)
+    assert_input_error(
+        run, str(path), f"more than the {MAX_BOX_DEPTH} (MAX_BOX_DEPTH)", f"byte {len(FTYP) + 8 * MAX_BOX_DEPTH}"
+    )
+    assert not (tmp_path / "out.fap").exists()
