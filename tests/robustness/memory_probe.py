@@ -8,24 +8,41 @@ that believed a declared size would die of MemoryError here, or show a large pea
 A case that runs longer than ``CPU_LIMIT_S`` seconds of this process's CPU time is a hang.  CPU time, not
 wall-clock time: the test suite runs this beside other work (pytest-xdist), and tracemalloc makes the
 longest legal case (a skip count of MAX_FRAMES, 140 000 four-bit chunks) take about 4 s of CPU by itself.
+
+:func:`run_limited` runs one input of one reader in a forked child under its own limits (address space,
+CPU time, output size) and reports what happened, also when the child is killed; ``python -m
+tests.robustness.memory_probe --serve`` does it for inputs sent on stdin, one JSON request per line (the
+resource test's server, so that each case is one fork, not one interpreter).  ``tools/fuzz.py --mode
+crafted`` runs each input through :func:`run_limited`.
 """
 
 from __future__ import annotations
 
+import base64
+import faulthandler
 import io
 import json
+import math
+import os
+import re
 import resource
+import select
 import signal
 import struct
 import sys
+import tempfile
 import time
+import traceback
 import tracemalloc
 import zipfile
 from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
-from .readers import READERS, Hang, on_alarm, run_one, seeds
+from .readers import READERS, Hang, Reader, on_alarm, run_one, seeds
+from .readers import reader as find_reader
 
 HEADROOM = 512 << 20  # bytes of address space allowed beyond the interpreter's own
 CPU_LIMIT_S = 10.0  # CPU seconds per case (ITIMER_PROF): more is a hang
@@ -171,7 +188,229 @@ CASES: dict[str, tuple[str, Callable[[], bytes]]] = {
 }
 
 
+# -- one input in a forked child, under limits ---------------------------------------------------------------
+@dataclass(frozen=True)
+class Limits:
+    """What one input may cost in the child that runs it."""
+
+    memory: int = 256 << 20  # bytes of address space beyond the parent's (RLIMIT_AS = VmSize + memory)
+    cpu: float = 10.0  # CPU seconds: then Hang is raised (ITIMER_PROF); RLIMIT_CPU kills 2-3 s later
+    wall: float = 120.0  # wall-clock seconds before the parent kills the child (a child stuck sleeping)
+    output: int = 1 << 20  # bytes the child may write to stdout + stderr, or to any file (RLIMIT_FSIZE)
+    message: int = 64 << 10  # characters the error report (str(exc)) may have; longer is outcome "output"
+    trace: bool = False  # tracemalloc on in the child: "peak" is the traced peak (slower)
+
+
+# Outcomes: those of run_one ("ok", "rejected", "unpositioned", "unlocated", "failure", "hang") and
+# "memory" (MemoryError, or killed at the address space limit), "output" (the report or the child's
+# stdout/stderr past the limit), "crash" (killed by another signal, or died without a report).
+GOOD = ("ok", "rejected", "unpositioned")
+# A process that forks must be single-threaded: OpenBLAS (numpy) starts a thread pool at import otherwise.
+SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def vm_size() -> int:
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) << 10 for line in f if line.startswith("VmSize"))
+
+
+def innermost(tb: list[traceback.FrameSummary]) -> str:
+    """The innermost project frame (``file.py:line in function``), else the innermost frame."""
+    ours = [f for f in tb if "mpeg4fa" in f.filename and "/tests/" not in f.filename] or tb
+    if not ours:
+        return "?"
+    f = ours[-1]
+    return f"{Path(f.filename).name}:{f.lineno} in {f.name}"
+
+
+_DUMP_FRAME = re.compile(r'File "([^"]+)", line (\d+) in (\S+)')
+
+
+def _frame_from_dump(text: str) -> str:
+    """The innermost project frame of a faulthandler dump (most recent call first)."""
+    frames = _DUMP_FRAME.findall(text)
+    ours = [f for f in frames if "mpeg4fa" in f[0] and "/tests/" not in f[0]] or frames
+    return f"{Path(ours[0][0]).name}:{ours[0][1]} in {ours[0][2]}" if ours else "?"
+
+
+def _child(reader: Reader, data: bytes, limits: Limits, result_fd: int, out_fd: int, dump_fd: int) -> None:
+    """In the forked child: set the limits, run, write one JSON report to ``result_fd``, exit."""
+    report: dict[str, object] = {}
+    try:
+        os.dup2(out_fd, 1)
+        os.dup2(out_fd, 2)
+        dump = os.fdopen(dump_fd, "w")
+        faulthandler.enable(dump)  # SIGSEGV, SIGABRT ...: where it died
+        faulthandler.register(signal.SIGXCPU, dump, chain=False)  # at the soft CPU limit: where it spun
+        faulthandler.register(signal.SIGUSR1, dump, chain=False)  # the parent's wall-clock kill
+        cpu = max(1, math.ceil(limits.cpu))
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu + 2, cpu + 3))
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limits.output + 1, limits.output + 1))  # one more: detected
+        signal.signal(signal.SIGPROF, on_alarm)
+        resource.setrlimit(resource.RLIMIT_AS, (vm_size() + limits.memory, resource.getrlimit(resource.RLIMIT_AS)[1]))
+        if limits.trace:
+            tracemalloc.start()
+        returned: list[object] = []
+        wrapped = Reader(reader.name, lambda d: returned.append(reader.read(d)), reader.seeds, reader.kind)
+        signal.setitimer(signal.ITIMER_PROF, limits.cpu)
+        try:
+            outcome, exc = run_one(wrapped, data, 0)
+        except Hang as e:  # the alarm just as the reader returned
+            outcome, exc = "hang", e
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
+        peak = tracemalloc.get_traced_memory()[1] if limits.trace else None
+        tracemalloc.stop()
+        if isinstance(exc, MemoryError):
+            outcome = "memory"
+        report = {"outcome": outcome, "peak": peak}
+        if returned and type(returned[0]) is int:  # the cli reader's exit code
+            report["exit"] = returned[0]
+        if exc is not None:
+            tb = traceback.extract_tb(exc.__traceback__)
+            try:
+                message = str(exc)
+            except Exception as e:  # noqa: BLE001  (a report that cannot be formatted is a failure)
+                message, outcome = f"<str() failed: {type(e).__name__}: {e}>", "failure"
+            if outcome in GOOD and len(message) > limits.message:
+                outcome = "output"
+            report |= {
+                "outcome": outcome,
+                "error": type(exc).__name__,
+                "message": message[:500],
+                "message_chars": len(message),
+                "frame": innermost(tb),
+                "traceback": "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))[-6000:],
+            }
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BaseException as e:  # noqa: BLE001  (the child reports whatever happened, then exits)
+        report = {"outcome": "crash", "error": type(e).__name__, "message": str(e)[:500]}
+    finally:
+        try:
+            os.write(result_fd, json.dumps(report).encode() + b"\n")
+        finally:
+            os._exit(0)
+
+
+def run_limited(reader: Reader | str, data: bytes, limits: Limits | None = None) -> dict[str, object]:
+    """Run ``reader`` on ``data`` in a forked child under ``limits``; the child's report, completed.
+
+    Keys: ``outcome`` (see :data:`GOOD` and above), ``error``, ``message`` (its first 500 characters),
+    ``message_chars``, ``frame`` (innermost project frame), ``traceback``, ``output_bytes`` (the child's
+    stdout + stderr), ``maxrss`` (bytes), ``cpu`` (seconds), ``peak`` (tracemalloc, with ``trace``),
+    ``signal`` (when the child was killed).  The parent must be single-threaded (it forks).
+    """
+    limits = limits or Limits()
+    if isinstance(reader, str):
+        reader = find_reader(reader)
+    r, w = os.pipe()
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile("w+") as dump:
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover  (the child)
+            os.close(r)
+            _child(reader, data, limits, w, out.fileno(), os.dup(dump.fileno()))
+        os.close(w)
+        chunks: list[bytes] = []
+        deadline = time.monotonic() + limits.wall
+        killed_by_wall = False
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                killed_by_wall = True
+                os.kill(pid, signal.SIGUSR1)  # faulthandler: where it is
+                time.sleep(0.2)
+                os.kill(pid, signal.SIGKILL)
+                break
+            ready, _, _ = select.select([r], [], [], left)
+            if ready:
+                chunk = os.read(r, 1 << 16)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+        os.close(r)
+        _, status, usage = os.wait4(pid, 0)
+        out.seek(0, os.SEEK_END)
+        output_bytes = out.tell()
+        dump.seek(0)
+        dumped = dump.read(20000)
+    raw = b"".join(chunks).strip()
+    report: dict[str, object] = json.loads(raw) if raw else {}
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        report["signal"] = signal.Signals(sig).name
+        if killed_by_wall or sig in (signal.SIGXCPU, signal.SIGKILL):
+            # SIGKILL without the wall clock: the hard CPU limit (after SIGXCPU was dumped), or the OOM killer
+            outcome = "hang" if killed_by_wall or "SIGXCPU" in dumped or usage.ru_utime >= limits.cpu else "memory"
+        elif sig == signal.SIGXFSZ:
+            outcome = "output"
+        else:
+            outcome = "crash"
+        report |= {"outcome": outcome, "frame": _frame_from_dump(dumped), "traceback": dumped[-6000:]}
+    elif not report:
+        report = {"outcome": "crash", "error": f"no report (exit {os.WEXITSTATUS(status)})"}
+    if output_bytes > limits.output:
+        report["outcome"] = "output"
+    report |= {
+        "output_bytes": output_bytes,
+        "maxrss": usage.ru_maxrss << 10,
+        "cpu": round(usage.ru_utime + usage.ru_stime, 3),
+    }
+    return report
+
+
+def serve() -> int:
+    """Requests on stdin, one JSON line each: ``{"reader", "data" (base64), "limits" ({...} of Limits)}``;
+    one JSON report per line on stdout (:func:`run_limited`)."""
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        request = json.loads(line)
+        limits = Limits(**request.get("limits", {}))
+        report = run_limited(request["reader"], base64.b64decode(request["data"]), limits)
+        sys.stdout.write(json.dumps(report) + "\n")
+        sys.stdout.flush()
+    return 0
+
+
+class Server:
+    """``python -m tests.robustness.memory_probe --serve`` as a subprocess: :meth:`run` sends one input and
+    returns the report of :func:`run_limited`.  One interpreter, one fork per input."""
+
+    def __init__(self) -> None:
+        import subprocess
+
+        root = Path(__file__).resolve().parents[2]
+        env = {**os.environ, **SINGLE_THREADED}
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "tests.robustness.memory_probe", "--serve"],
+            cwd=root,
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+
+    def run(self, reader: str, data: bytes, limits: Limits | None = None) -> dict[str, object]:
+        assert self.process.stdin is not None and self.process.stdout is not None
+        request = {"reader": reader, "data": base64.b64encode(data).decode(), "limits": asdict(limits or Limits())}
+        self.process.stdin.write(json.dumps(request) + "\n")
+        self.process.stdin.flush()
+        line = self.process.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the probe server died (exit {self.process.wait()})")
+        report: dict[str, object] = json.loads(line)
+        return report
+
+    def close(self) -> None:
+        if self.process.stdin is not None:
+            self.process.stdin.close()
+        self.process.wait(timeout=60)
+
+
 def main() -> int:
+    if sys.argv[1:] == ["--serve"]:
+        return serve()
     signal.signal(signal.SIGPROF, on_alarm)
     made = {name: make() for name, (_, make) in CASES.items()}  # before the cap: making is not judged
     with open("/proc/self/status") as f:

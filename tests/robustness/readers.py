@@ -10,7 +10,11 @@ from __future__ import annotations
 import argparse
 import io
 import itertools
+import json
+import os
+import shutil
 import signal
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -43,13 +47,17 @@ from mpeg4fa.vtts.params import VttsParams
 from mpeg4fa.vtts.streaming import stream_fap_path
 
 __all__ = [
+    "CLI",
+    "EXTRA_READERS",
     "READERS",
     "Hang",
     "Reader",
+    "cli_input",
     "length_fields",
     "located",
     "on_alarm",
     "positioned",
+    "reader",
     "run_one",
     "seeds",
     "small_script",
@@ -329,6 +337,94 @@ def _importer_seeds(fmt: str) -> Callable[[], list[bytes]]:
     return lambda: list(IMPORT_SEEDS[fmt])
 
 
+def read_suite(data: bytes) -> object:
+    """``load_suite`` (the conformance runner's suite JSON), on a file in a temporary folder."""
+    from mpeg4fa.conformance import load_suite
+
+    folder = tempfile.mkdtemp(prefix="mpeg4fa-suite-")
+    try:
+        path = Path(folder) / "suite.json"
+        path.write_bytes(data)
+        return load_suite(path)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def suite_seeds() -> list[bytes]:
+    vector = {
+        "name": "v1",
+        "description": "a vector",
+        "input_file": "../vectors/v1.fba",
+        "input_md5": "9af15d7ef4855d0362f5b1a4fa48fcfb",
+        "result": {"fap": "2a6cb1ceacfd912bb7d495a471cde672", "vtts": None},
+        "features": ["FAP-only", "skip frames"],
+        "clauses": ["fba.md s5"],
+        "speech": None,
+        "needs_speech": False,
+    }
+    doc = {
+        "name": "seed",
+        "codec": "MPEG-4 FBA + TTSI (VTTS)",
+        "description": "one vector",
+        "test_method": "md5",
+        "test_vectors": [vector, {**vector, "name": "v2", "speech": {"engine": "espeak-ng", "voice": "en"}}],
+    }
+    return [json.dumps(doc, indent=1).encode()]
+
+
+CLI = "cli"
+"""The command line as a reader (:data:`EXTRA_READERS`): an input is :func:`cli_input` (arguments + a file)."""
+
+
+def cli_input(args: list[str], data: bytes = b"", files: dict[str, bytes] | None = None) -> bytes:
+    """The input of the ``cli`` reader: ``mpeg4fa ARGS`` in a temporary folder, where ``@IN.ext`` is a file
+    holding ``data``, ``@NAME.ext`` one holding ``files[NAME]`` and ``@OUT.ext`` a file not yet there."""
+    out = "\0".join(args).encode() + b"\0\0"
+    for name, body in {"IN": data, **(files or {})}.items():
+        out += name.encode() + b"\0" + str(len(body)).encode() + b"\0" + body
+    return out
+
+
+def read_cli(data: bytes) -> object:
+    """``mpeg4fa.cli.main`` on :func:`cli_input`'s arguments; returns the exit code, raises AssertionError
+    when it is none of 0 (done), 1 (bad input), 2 (usage), 3 (mismatch)."""
+    from mpeg4fa.cli import main
+
+    head, _, rest = data.partition(b"\0\0")
+    files: dict[str, bytes] = {}
+    while rest:
+        name, _, rest = rest.partition(b"\0")
+        size, _, rest = rest.partition(b"\0")
+        n = int(size) if size.isdigit() and len(size) < 9 else len(rest)
+        files[name.decode("ascii", "replace")] = rest[:n]
+        rest = rest[n:]
+    folder = tempfile.mkdtemp(prefix="mpeg4fa-cli-")
+    try:
+        argv = []
+        for arg in head.decode("utf-8", "surrogateescape").split("\0"):
+            if arg.startswith("@"):
+                stem, dot, ext = arg[1:].partition(".")
+                path = os.path.join(folder, stem.lower() + dot + ext)
+                if stem in files:
+                    Path(path).write_bytes(files[stem])
+                arg = path
+            argv.append(arg)
+        code = main(argv)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    if code not in (0, 1, 2, 3):
+        raise AssertionError(f"mpeg4fa exited {code}")
+    return code
+
+
+def cli_seeds() -> list[bytes]:
+    return [
+        cli_input(["convert", "@IN.fap", "-o", "@OUT.csv"], table_seeds("fap")()[1]),
+        cli_input(["check", "@IN.txt"], SCRIPT_TEXT.encode()),
+        cli_input(["decode", "@IN.mp4", "-o", "@OUT.fap"], mp4_seeds()[1]),
+    ]
+
+
 def _has_importers() -> bool:
     try:
         import mpeg4fa.interop.importers  # noqa: F401
@@ -364,6 +460,7 @@ READERS: dict[str, Reader] = {
         Reader("script", lambda d: parse_script_bytes(d, SOURCE), script_seeds, "text"),
         Reader("timeline", read_timeline_bytes, timeline_seeds, "text"),
         Reader("params", lambda d: VttsParams.from_bytes(d, SOURCE), params_seeds, "text"),
+        Reader("suite", read_suite, suite_seeds, "text"),
         *(
             [Reader(f"import_{fmt}", _importer(fmt), _importer_seeds(fmt), "text") for fmt in IMPORT_SEEDS]
             if _has_importers()
@@ -373,8 +470,18 @@ READERS: dict[str, Reader] = {
 }
 
 
+# Readers the generic tests (test_readers, test_fuzzer's default run) leave out: the command line costs a
+# parse and temporary files per input; the resource test and ``tools/fuzz.py --reader cli`` use it.
+EXTRA_READERS: dict[str, Reader] = {CLI: Reader(CLI, read_cli, cli_seeds, "text")}
+
+
+def reader(name: str) -> Reader:
+    """A reader of :data:`READERS` or :data:`EXTRA_READERS` by name."""
+    return READERS[name] if name in READERS else EXTRA_READERS[name]
+
+
 def seeds(name: str) -> list[bytes]:
-    return READERS[name].seeds()
+    return reader(name).seeds()
 
 
 # -- the conformance vectors (when the checkout has them) ----------------------------------------------------
