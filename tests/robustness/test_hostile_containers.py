@@ -10,17 +10,33 @@ from __future__ import annotations
 import struct
 import subprocess
 import sys
+import tracemalloc
 from collections.abc import Callable
 from pathlib import Path
 
+import construct as cs
 import pytest
 
 from mpeg4fa.errors import InputError
 from mpeg4fa.systems import read_mp4
 from mpeg4fa.systems.descriptors import TAG_DECODER_CONFIG, TAG_ES, descriptor_bytes
-from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH
+from mpeg4fa.systems.flexmux.model import (
+    CONTROL,
+    CONTROL_INDEX,
+    CONTROL_SL,
+    MAGIC,
+    MAX_USER_DATA_BYTES,
+    MSG_END,
+    MSG_HEADER,
+    MSG_STREAM,
+    MSG_USER_DATA,
+    VERSION,
+    FlexMuxStream,
+)
+from mpeg4fa.systems.flexmux.sl import packets
+from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH, MAX_BOXES
 
-from .readers import mp4_seeds
+from .readers import flexmux_seeds, mp4_seeds
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -216,3 +232,131 @@ def test_cli_deep_nesting(tmp_path: Path, command: str) -> None:
         run, str(path), f"more than the {MAX_BOX_DEPTH} (MAX_BOX_DEPTH)", f"byte {len(FTYP) + 8 * MAX_BOX_DEPTH}"
     )
     assert not (tmp_path / "out.fap").exists()
+
+
+# -- 2. the cost of a box is small and their number is capped ------------------------------------------------
+def parse_calls(monkeypatch: pytest.MonkeyPatch, data: bytes) -> int:
+    """How many construct parses ``read_mp4(data)`` makes (``parse`` goes through ``parse_stream``)."""
+    calls = [0]
+    original = cs.Construct.parse_stream
+
+    def counting(self: cs.Construct, stream: object, **context: object) -> object:
+        calls[0] += 1
+        return original(self, stream, **context)
+
+    with monkeypatch.context() as m:
+        m.setattr(cs.Construct, "parse_stream", counting)
+        read_mp4(data)
+    return calls[0]
+
+
+def test_box_headers_are_not_parsed_with_construct(monkeypatch: pytest.MonkeyPatch) -> None:
+    seed = mp4_seeds()[0]
+    many = seed + box(b"free") * 5000  # 5000 more boxes that nothing reads
+    assert parse_calls(monkeypatch, many) == parse_calls(monkeypatch, seed) > 0
+    assert len(read_mp4(many).boxes) == len(read_mp4(seed).boxes) + 5000
+
+
+def test_the_box_count_is_capped() -> None:
+    assert read_mp4_error(FTYP + box(b"free") * (MAX_BOXES - 1)).message == "no 'moov' box"  # MAX_BOXES: read
+    e = read_mp4_error(FTYP + box(b"free") * MAX_BOXES, "many.mp4")
+    assert f"more than {MAX_BOXES} (MAX_BOXES) boxes" in e.message and e.source == "many.mp4"
+    assert e.byte == len(FTYP) + 8 * (MAX_BOXES - 1)  # the first box past the cap
+
+
+def read_mp4_error(data: bytes, source: str | None = None) -> InputError:
+    with pytest.raises(InputError) as caught:
+        read_mp4(data, source)
+    return caught.value
+
+
+def test_the_box_cap_holds_inside_udta() -> None:
+    """A malformed udta is ignored as another writer's, but the box cap is not waived there."""
+    seed = mp4_seeds()[0]
+    e = read_mp4_error(rebuilt(seed, b"udta", lambda body: body + box(b"free") * MAX_BOXES))
+    assert "MAX_BOXES" in e.message and e.path[:2] == ("moov", "udta")
+
+
+@pytest.mark.parametrize("command", ["inspect", "decode"])
+def test_cli_many_boxes(tmp_path: Path, command: str) -> None:
+    path = tmp_path / "empty boxes.mp4"
+    path.write_bytes(FTYP + box(b"free") * 200_000)  # 1.6 MB: 16 s before the box walk used struct
+    out = ["-o", tmp_path / "out.fap"] if command == "decode" else []
+    run = run_cli(command, path, *out)
+    assert_input_error(run, str(path), f"more than {MAX_BOXES} (MAX_BOXES) boxes")
+    assert not (tmp_path / "out.fap").exists()
+
+
+# -- FlexMux: empty packets keep nothing, user data is capped, nested descriptors are skipped ---------------
+def control(message: bytes) -> bytes:
+    return packets(CONTROL_INDEX, CONTROL_SL, message, None, 0)
+
+
+def flexmux_head(stream_count: int = 1) -> bytes:
+    return control(
+        CONTROL.build({"type": MSG_HEADER, "body": {"magic": MAGIC, "version": VERSION, "stream_count": stream_count}})
+    )
+
+
+def read_peak(data: bytes) -> tuple[int, InputError | None]:
+    """tracemalloc's peak while ``read_flexmux(data)`` runs (the input itself not counted), and its error."""
+    from mpeg4fa.systems import read_flexmux
+
+    error = None
+    tracemalloc.start()
+    try:
+        read_flexmux(data, "<hostile>")
+    except InputError as e:
+        error = e
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return peak, error
+
+
+def test_empty_continuation_packets_keep_no_memory() -> None:
+    """A unit opened and continued by packets that carry no byte: the memory stays flat however many come
+    (a pipe can bring them for ever; each used to add a list entry)."""
+    opened = bytes([CONTROL_INDEX, 1, 0x80])  # SL header: start, not end; no payload
+    empty = bytes([CONTROL_INDEX, 1, 0x00])  # continuation, not end; no payload
+    peaks = []
+    for count in (5_000, 50_000):
+        peak, error = read_peak(flexmux_head() + opened + empty * count)
+        assert error is not None and "cut off inside an access unit on index 0" in error.message
+        peaks.append(peak)
+    assert peaks[1] - peaks[0] < 16 << 10  # 45 000 more packets: < 16 KiB more (was 8 bytes a packet)
+
+
+def user_data(size: int) -> bytes:
+    return control(CONTROL.build({"type": MSG_USER_DATA, "body": {"key": b"junk", "payload": bytes(size)}}))
+
+
+def test_user_data_is_capped() -> None:
+    per = 1000  # bytes of payload a message; 5 more of type and key
+    under = MAX_USER_DATA_BYTES // (per + 5)  # messages that fit the cap
+    _, error = read_peak(flexmux_head() + user_data(per) * under)  # then cut: no stream message follows
+    assert error is not None and "MAX_USER_DATA_BYTES" not in error.message
+    _, error = read_peak(flexmux_head() + user_data(per) * (under + 1))
+    assert error is not None and f"{MAX_USER_DATA_BYTES} bytes (MAX_USER_DATA_BYTES)" in error.message
+    assert error.source == "<hostile>" and error.bit is not None
+
+
+def fba_stream_message(es: bytes, index: int = 1) -> bytes:
+    return control(CONTROL.build({"type": MSG_STREAM, "body": {"index": index, "es_descriptor": es}}))
+
+
+def test_nested_descriptors_in_a_flexmux_stream_message() -> None:
+    from mpeg4fa.systems import read_flexmux
+
+    header, _ = read_flexmux(flexmux_seeds()[0])
+    fba = header.stream("fba")
+    es = fba.es_descriptor().to_bytes()
+    end = control(CONTROL.build({"type": MSG_END, "body": {}}))
+    skipped = descriptor_bytes(TAG_ES, body_of(es) + chain(TAG_ES, 1000))
+    got, units = read_flexmux(flexmux_head() + fba_stream_message(skipped) + end)
+    assert got.streams == (FlexMuxStream(fba.kind, 1, fba.timescale, fba.decoder_specific_info, fba.default_duration),)
+    assert units == []
+    refused = descriptor_bytes(TAG_ES, body_of(es)[:3] + chain(TAG_DECODER_CONFIG, 1000))
+    _, error = read_peak(flexmux_head() + fba_stream_message(refused) + end)
+    assert error is not None and error.source == "<hostile>" and error.path[0] == "flexmux"
+    assert error.bit is not None

@@ -24,6 +24,7 @@ __all__ = [
     "MAGIC",
     "MAX_AU_BYTES",
     "MAX_INDEX",
+    "MAX_USER_DATA_BYTES",
     "MSG_DURATION",
     "MSG_END",
     "MSG_HEADER",
@@ -44,6 +45,11 @@ MAX_INDEX = 237
 
 MAX_AU_BYTES = 1 << 24
 """A reader refuses an access unit larger than this (16 MiB), so a bad stream cannot exhaust memory."""
+
+MAX_USER_DATA_BYTES = 1 << 20
+"""A reader refuses user data messages of more than this (1 MiB) in all: they are kept until the stream
+header is complete, and a stream from a pipe has no length to bound them by (a project cap; mpeg4fa
+writes one message of about 500 bytes, the VTTS parameters)."""
 
 TIME_STAMP_LENGTH = 32
 AU_SEQ_NUM_LENGTH = 8

@@ -21,6 +21,7 @@ from .model import (
     CONTROL_SL,
     MAX_AU_BYTES,
     MAX_INDEX,
+    MAX_USER_DATA_BYTES,
     MSG_DURATION,
     MSG_HEADER,
     MSG_STREAM,
@@ -71,6 +72,7 @@ class _Demuxer:
         self.configs: dict[int, SLConfigDescriptor] = {}  # as declared: the reader follows the input's
         self.expected_streams: int | None = None
         self.user_data: list[tuple[str, bytes]] = []
+        self.user_data_bytes = 0
         self.header_sent = False
         self.assembly: dict[int, _Assembly] = {}
         self.durations: dict[int, int] = {}
@@ -178,8 +180,9 @@ class _Demuxer:
                 "SL_PacketHeader",
                 hint="the SL packets of one access unit were interrupted",
             )
-        current.parts.append(body)
-        current.size += len(body)
+        if body:  # an empty packet adds nothing to keep: a pipe of them must not grow the memory
+            current.parts.append(body)
+            current.size += len(body)
         if current.size > MAX_AU_BYTES:
             raise self.error(f"access unit on index {index} grows past {MAX_AU_BYTES} bytes", at, where)
         if not header.end:
@@ -234,6 +237,15 @@ class _Demuxer:
         if kind == MSG_USER_DATA:
             if self.header_sent or self.streams:
                 raise self.error("user data after the stream messages", at, where, "control")
+            self.user_data_bytes += len(message)
+            if self.user_data_bytes > MAX_USER_DATA_BYTES:
+                raise self.error(
+                    f"user data messages past {MAX_USER_DATA_BYTES} bytes (MAX_USER_DATA_BYTES) in all",
+                    at,
+                    where,
+                    "control",
+                    hint="mpeg4fa writes one user data message of about 500 bytes",
+                )
             self.user_data.append((parsed.body.key.decode("latin-1"), bytes(parsed.body.payload)))
             return False, None
         if kind == MSG_STREAM:

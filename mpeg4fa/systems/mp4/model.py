@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import NamedTuple
 
 from ...errors import InputError, UnsupportedError
 from ..access_unit import AccessUnit, StreamKind, interleave
@@ -70,9 +71,12 @@ class TrackSpec:
     visual_entry: str = "mp4v"  # the FBA sample entry: "mp4v" (VisualSampleEntry) or "mp4s" (MpegSampleEntry)
 
 
-@dataclass(frozen=True, slots=True)
-class BoxInfo:
-    """One box as found in the file: ``size`` includes the header; ``path`` joins the names with ``->``."""
+class BoxInfo(NamedTuple):
+    """One box as found in the file: ``size`` includes the header; ``path`` joins the names with ``->``.
+
+    A named tuple rather than a frozen dataclass: the reader makes one for every box of a file, and a tuple
+    is made in a fraction of the time.
+    """
 
     offset: int
     size: int

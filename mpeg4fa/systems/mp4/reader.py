@@ -11,10 +11,11 @@ only from its second occurrence in one parent on).
 from __future__ import annotations
 
 import io
+import struct
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from fractions import Fraction
+from typing import NamedTuple
 
 import construct as cs
 
@@ -24,14 +25,12 @@ from ..descriptors import ESDescriptor, ParseContext, parse_es_descriptor, parse
 from ..kinds import stream_kind
 from ._boxes import (
     AUDIO_SAMPLE_ENTRY,
-    BOX_HEADER,
     CO64,
     CTTS_V0,
     CTTS_V1,
     FTYP,
     FULL_BOX,
     HDLR,
-    LARGE_SIZE,
     MDHD,
     MVHD,
     SAMPLE_ENTRY_HEAD,
@@ -48,7 +47,7 @@ from ._boxes import (
 )
 from .model import BoxInfo, IgnoredTrack, Mp4File, Mp4Track
 
-__all__ = ["MAX_BOX_DEPTH", "read_mp4"]
+__all__ = ["MAX_BOXES", "MAX_BOX_DEPTH", "read_mp4"]
 
 _CONTAINERS = frozenset({"moov", "trak", "mdia", "minf", "dinf", "stbl", "edts"})
 
@@ -57,13 +56,24 @@ MAX_BOX_DEPTH = 32
 ``moov -> trak -> mdia -> minf -> stbl -> stsd -> mp4a -> esds``, and real files fewer than 10); a deeper
 box is an :class:`~mpeg4fa.errors.InputError` naming the cap, its offset and its box path."""
 
+MAX_BOXES = 100_000
+"""A file holds at most this many boxes (a project cap): every box is listed in :attr:`Mp4File.boxes`
+(a few hundred bytes each, 30 MB for the cap), so their number bounds the reader's time and memory however
+the file is made: mpeg4fa's files have about 30, other writers' non-fragmented files a few dozen."""
+
+_BOX_HEADER = struct.Struct(">I4s")  # 14496-12 §4.2: size, type (BOX_HEADER in _boxes.py, at struct's speed)
+_LARGE_SIZE = struct.Struct(">Q")
+
+
+class _TooManyBoxes(InputError):
+    """MAX_BOXES reached: never taken for another writer's malformed ``udta``, which is otherwise ignored."""
+
 
 def _fourcc(raw: bytes) -> str:
     return raw.decode("latin-1") if all(0x20 <= b < 0x7F for b in raw) else "0x" + raw.hex()
 
 
-@dataclass(frozen=True, slots=True)
-class _Box:
+class _Box(NamedTuple):  # a tuple: one is made for every box (a frozen dataclass costs several times more)
     type: str
     offset: int
     header: int
@@ -85,6 +95,7 @@ class _Reader:
         self.source = source
         self.boxes: list[BoxInfo] = []
         self.tree: dict[int, list[_Box]] = {}  # container offset -> its children, from the one walk
+        self.fourccs: dict[bytes, str] = {}  # box type bytes -> name, made once per type
 
     # -- errors and framing ------------------------------------------------------------------------------
 
@@ -94,6 +105,7 @@ class _Reader:
         offset: int,
         path: tuple[str, ...],
         cls: type[InputError] = InputError,
+        *,
         hint: str | None = None,
     ) -> InputError:
         return cls(message, source=self.source, bit=offset * 8, path=path, hint=hint)
@@ -129,8 +141,16 @@ class _Reader:
                 pos,
                 path,
             )
-        head = BOX_HEADER.parse(self.data[pos : pos + 8])
-        kind = _fourcc(head.type)
+        if len(self.boxes) >= MAX_BOXES:
+            raise self.error(
+                f"the file has more than {MAX_BOXES} (MAX_BOXES) boxes, more than mpeg4fa reads",
+                pos,
+                path,
+                _TooManyBoxes,
+                hint="mpeg4fa's files have about 30 boxes: the file is damaged or not one mpeg4fa can read",
+            )
+        size, raw = _BOX_HEADER.unpack_from(self.data, pos)  # struct, not construct: this runs for every box
+        kind = self.fourccs.get(raw) or self.fourccs.setdefault(raw, _fourcc(raw))
         count = seen.get(kind, 0)
         seen[kind] = count + 1
         name = f"{kind}[{count}]" if kind == "trak" or count else kind
@@ -144,11 +164,10 @@ class _Reader:
                 hint="real MP4 files nest fewer than 10 levels: the file is damaged",
             )
         header = 8
-        size = head.size
         if size == 1:
             if end - pos < 16:
                 raise self.error("the 64-bit box size is cut off", pos + 8, here)
-            size = LARGE_SIZE.parse(self.data[pos + 8 : pos + 16])
+            (size,) = _LARGE_SIZE.unpack_from(self.data, pos + 8)
             header = 16
         elif size == 0:
             size = end - pos  # "extends to the end of the file" (here: of the enclosing box)
@@ -270,6 +289,8 @@ def read_mp4(data: bytes, source: str | None = None, *, require: Iterable[Stream
     if udta is not None:
         try:  # other writers' udta may hold non-box data (a QuickTime 0 terminator): then it is not ours
             children = r.children(udta.body, udta.end, udta.path)
+        except _TooManyBoxes:
+            raise
         except InputError:
             children = []
         user_data = [(child.type, r.data[child.body : child.end]) for child in children]
