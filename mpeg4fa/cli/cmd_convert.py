@@ -14,7 +14,7 @@ from ..interop.cli_support import (
 )
 from ..table.fap_table import parse_fps
 from ..table.io import FORMATS, FRAME_NUMBER_MODES, format_for, read_table, write_table
-from .options import add_input_output
+from .options import add_input_output, fps_arg
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,7 +49,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_input_output(p, "input file, or - for stdin", "output file, or - for stdout")
     p.add_argument("--from", dest="from_format", choices=FORMATS, help="input format (default: from IN's extension)")
     p.add_argument("--to", dest="to_format", choices=FORMATS, help="output format (default: from OUT's extension)")
-    p.add_argument("--fps", metavar="F", help="frame rate for inputs that give none (default 25), e.g. 30000/1001")
+    p.add_argument(
+        "--fps", type=fps_arg, metavar="F", help="frame rate for inputs that give none (default 25), e.g. 30000/1001"
+    )
     p.add_argument("--name", metavar="NAME", help="name in the .fap header (default: the input's, else mpeg4fa)")
     p.add_argument(
         "--frame-numbers",

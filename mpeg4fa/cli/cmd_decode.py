@@ -21,7 +21,7 @@ from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, format_for, write_table
-from .options import add_input_output
+from .options import add_input_output, fps_arg
 
 if TYPE_CHECKING:
     from ..vtts.decoder import Demuxed
@@ -214,7 +214,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--lr-copy", action="store_true", help="give an unsent FAP the value of its sent left/right partner")
     p.add_argument("--resync", action="store_true", help="on bad FAP data continue at the next I plane")
-    p.add_argument("--fps", metavar="F", help="frame rate for streams that send none (raw .ttsi: default 25)")
+    p.add_argument(
+        "--fps", type=fps_arg, metavar="F", help="frame rate for streams that send none (raw .ttsi: default 25)"
+    )
     p.add_argument("--name", metavar="NAME", help="name in the .fap header")
     p.add_argument("-q", "--quiet", action="store_true", help="no notes on stderr")
     from ..interop.cli_support import add_table_output_args

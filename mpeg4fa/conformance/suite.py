@@ -21,6 +21,7 @@ from typing import Any
 
 from ..errors import InputError, Mpeg4faError
 from ..fileio import read_input_bytes, write_output_bytes
+from ..numtext import NumberError, load_json, shown
 from .compare import Comparison, canonical_md5, compare_tables, md5_of
 
 __all__ = [
@@ -100,7 +101,7 @@ def load_suite(path: str | Path) -> Suite:
     """
     p = Path(path)
     try:
-        doc = json.loads(read_input_bytes(p).decode("utf-8"))
+        doc = load_json(read_input_bytes(p).decode("utf-8"))
         vectors = tuple(
             Vector(
                 v["name"],
@@ -118,6 +119,13 @@ def load_suite(path: str | Path) -> Suite:
         if doc.get("test_method", "md5") != "md5":
             raise InputError(f"test_method {doc['test_method']!r}: this runner compares md5", source=str(p))
         return Suite(doc["name"], doc.get("description", ""), vectors, p, doc.get("codec", ""), "md5")
+    except NumberError as e:
+        raise InputError(
+            f"not a conformance suite: the number {shown(e.text)}: {e.reason}",
+            source=str(p),
+            line=e.line,
+            column=e.column,
+        ) from None
     except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
         raise InputError(f"not a conformance suite: {type(e).__name__}: {e}", source=str(p)) from None
 

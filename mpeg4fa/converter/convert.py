@@ -35,6 +35,8 @@ from .visemes import (
 )
 
 __all__ = [
+    "MAX_LAMBDA",
+    "MIN_LAMBDA",
     "Conversion",
     "ConverterOptions",
     "convert",
@@ -44,6 +46,12 @@ __all__ = [
     "track_range",
     "viseme_rows",
 ]
+
+
+MIN_LAMBDA = Fraction(1, 1000)
+MAX_LAMBDA = Fraction(1000)
+"""lambda's range: flatter than 1/1000 is a straight line and steeper than 1000 a step at 1 ms, and out of
+it the 34-digit ``exp`` of the curves overflows or divides by zero (project decision, spec_notes.md)."""
 
 
 @dataclass(frozen=True)
@@ -66,8 +74,8 @@ class ConverterOptions:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fps", parse_fps(self.fps))
-        if self.lam is not None and not Fraction(self.lam) > 0:
-            raise UsageError(f"lambda must be positive, got {self.lam}")
+        if self.lam is not None and not MIN_LAMBDA <= Fraction(self.lam) <= MAX_LAMBDA:
+            raise UsageError(f"lambda must be in {MIN_LAMBDA}..{MAX_LAMBDA}, got {self.lam}")
 
     @property
     def effective_lambda(self) -> Fraction:

@@ -32,6 +32,8 @@ from ..timing.timeline import PhonemeTiming
 
 __all__ = [
     "IPA_VISEMES",
+    "MAX_REACH_MS",
+    "MAX_WEIGHT",
     "PP",
     "VISEME_WEIGHTS",
     "Coarticulation",
@@ -47,6 +49,11 @@ __all__ = [
 
 PP = 1
 _TRANSPARENT = -1
+MAX_REACH_MS = 1000
+"""The longest dominance reach and minimum hold (anticipation, carry-over, min hold): a second is already far
+past what coarticulation spans, and a longer reach makes every frame weigh every segment (project decision)."""
+MAX_WEIGHT = 1000
+"""The largest dominance weight (the table's are 1..8)."""
 
 
 def _rows(name: str) -> list[dict[str, str]]:
@@ -119,10 +126,11 @@ class Coarticulation:
     weights: tuple[int, ...] = VISEME_WEIGHTS
 
     def __post_init__(self) -> None:
-        if self.anticipation_ms < 1 or self.carryover_ms < 1 or self.min_hold_ms < 0:
-            raise ValueError("anticipation and carry-over must be >= 1 ms, min hold >= 0 ms")
-        if len(self.weights) != 15 or min(self.weights) < 1:
-            raise ValueError("weights must be 15 positive integers, one per viseme 0..14")
+        reach = (self.anticipation_ms, self.carryover_ms)
+        if min(reach) < 1 or max(reach) > MAX_REACH_MS or not 0 <= self.min_hold_ms <= MAX_REACH_MS:
+            raise ValueError(f"anticipation and carry-over must be 1..{MAX_REACH_MS} ms, min hold 0..{MAX_REACH_MS} ms")
+        if len(self.weights) != 15 or min(self.weights) < 1 or max(self.weights) > MAX_WEIGHT:
+            raise ValueError(f"weights must be 15 integers 1..{MAX_WEIGHT}, one per viseme 0..14")
 
 
 @dataclass(frozen=True, slots=True)

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
+from ..numtext import shown
 from .fap_table import (
     FIELD_NAMES,
     MAX_FRAMES,
@@ -105,7 +106,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
                     fps = parse_fps(match.group(1))
                 except UsageError as e:
                     raise error(
-                        f"expected a frame rate after 'fps=', found {match.group(1)!r} ({e})",
+                        f"expected a frame rate after 'fps=', found {shown(match.group(1))} ({e})",
                         line_no,
                         match.start(1) + 1,
                         line,
@@ -122,7 +123,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
             seen: dict[str, int] = {}
             for i, name in enumerate(cells):
                 if name in seen:
-                    raise error(f"expected each column once, found {name!r} again", line_no, columns[i], line)
+                    raise error(f"expected each column once, found {shown(name)} again", line_no, columns[i], line)
                 seen[name] = i
                 if name == "frame":
                     header.append(-1)
@@ -130,7 +131,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
                     header.append(FIELD_NAMES.index(name))
                 else:
                     raise error(
-                        f"expected a column name (frame or a field name), found {name!r}",
+                        f"expected a column name (frame or a field name), found {shown(name)}",
                         line_no,
                         columns[i],
                         line,
@@ -149,7 +150,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
             raise error(f"expected at most {MAX_FRAMES} frames, found more", line_no, 1, line)
         if cells[frame_col] != str(k):
             raise error(
-                f"expected frame {k} (rows are numbered 0, 1, 2, ... in order), found {cells[frame_col]!r}",
+                f"expected frame {k} (rows are numbered 0, 1, 2, ... in order), found {shown(cells[frame_col])}",
                 line_no,
                 columns[frame_col],
                 line,
@@ -166,7 +167,7 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
                 continue
             if not _INT_RE.fullmatch(cell):
                 raise error(
-                    f"expected an integer or an empty cell for {FIELD_NAMES[field]}, found {cell!r}",
+                    f"expected an integer or an empty cell for {FIELD_NAMES[field]}, found {shown(cell)}",
                     line_no,
                     columns[i],
                     line,

@@ -8,7 +8,6 @@ exactly when their fps, masks and values are equal.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -19,6 +18,7 @@ import numpy.typing as npt
 
 from ..errors import UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, HIGH_LEVEL_FIELDS, NUM_FAPS, VISEME_FIELDS
+from ..numtext import NumberError, parse_number, shown
 
 __all__ = [
     "FIELD_NAMES",
@@ -75,33 +75,31 @@ def check_field_value(column: int, value: int) -> str | None:
 
 
 _NTSC_BASES = (24, 30, 48, 60, 120)
-_FPS_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
 
 
 def parse_fps(text: str | float | Fraction) -> Fraction:
-    """An exact frame rate from ``25``, ``"30000/1001"``, ``"29.97"`` or a Fraction.
+    """An exact frame rate from ``25``, ``"30000/1001"``, ``"29.97"``, ``"2.5e1"`` or a Fraction.
 
-    Decimals within 0.005 of an NTSC rate n*1000/1001 (n = 24, 30, 48, 60, 120) are taken as that rate,
-    because files write 30000/1001 as 29.97 (spec_notes.md, "Frame rates").
+    Text goes through the bounded number grammar (:mod:`mpeg4fa.numtext`), ``N/D`` included, surrounding
+    blanks allowed.  Decimals within 0.005 of an NTSC rate n*1000/1001 (n = 24, 30, 48, 60, 120) are taken
+    as that rate, because files write 30000/1001 as 29.97 (spec_notes.md, "Frame rates").
 
     Raises:
-        UsageError: not a positive rate.
+        UsageError: not a positive rate of at most 1000 fps.  A float is read as the decimal it prints as.
     """
     if isinstance(text, Fraction):
         rate = text
     elif isinstance(text, int):
         rate = Fraction(text)
     else:
-        s = str(text)
-        match = _FPS_RE.match(s)
+        s = str(text).strip()
         try:
-            if match:
-                rate = Fraction(int(match.group(1)), int(match.group(2)))
-            else:
-                rate = Fraction(s.strip())
-        except (ValueError, ZeroDivisionError):
-            raise UsageError(f"not a frame rate: {s!r} (expected e.g. 25, 30000/1001 or 29.97)") from None
-        if not match and rate.denominator != 1:
+            rate = parse_number(s, rational=True)
+        except NumberError as e:
+            raise UsageError(
+                f"not a frame rate: {shown(s)} (expected e.g. 25, 30000/1001 or 29.97): {e.reason}"
+            ) from None
+        if "/" not in s and rate.denominator != 1:
             for n in _NTSC_BASES:
                 ntsc = Fraction(n * 1000, 1001)
                 if abs(rate - ntsc) < Fraction(5, 1000):

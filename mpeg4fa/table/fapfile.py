@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
+from ..numtext import NumberError, parse_number, shown
 from .fap_table import (
     FIELD_NAMES,
     MAX_FRAMES,
@@ -41,8 +42,7 @@ __all__ = ["read_fap_text", "write_fap_text"]
 
 _KNOWN_VERSIONS = ("2.0", "2.1", "2.2")
 _TOKEN_RE = re.compile(r"[^ \t]+")
-# Plain decimals only: no exponent (1e999999 would build a huge integer) and at most 40 characters.
-_DECIMAL_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)")
+# Numbers: plain decimals (numtext's grammar without an exponent) of at most 40 characters.
 _INT_RE = re.compile(r"[+-]?[0-9]{1,18}")
 _RATIO_RE = re.compile(r"[0-9]{1,12}/[0-9]{1,12}")
 _FPS_COMMENT_RE = re.compile(r"#[ \t]*fps[ \t]*=[ \t]*(\S*)[ \t]*")
@@ -127,9 +127,13 @@ def _column(line: str, index: int) -> int:
 
 
 def _decimal(text: str) -> Fraction | None:
-    if len(text) > _MAX_TOKEN or not _DECIMAL_RE.fullmatch(text):
+    """A plain decimal of at most 40 characters (the bounded grammar without an exponent), else None."""
+    if len(text) > _MAX_TOKEN:
         return None
-    return Fraction(text)
+    try:
+        return parse_number(text, exponent=False)
+    except NumberError:
+        return None
 
 
 class _Reader:
@@ -211,7 +215,7 @@ class _Reader:
             self.comment_fps = parse_fps(match.group(1))
         except UsageError:
             raise self.error(
-                f"expected an exact frame rate such as 30000/1001 in the '# fps=' comment, found {match.group(1)!r}",
+                f"expected an exact frame rate such as 30000/1001 in the '# fps=' comment, found {shown(match.group(1))}",
                 line_no,
                 column,
                 line,
@@ -226,7 +230,7 @@ class _Reader:
                 self.version_notes(text)
                 return
             if _rate_value(text) is None:
-                raise self.error(f"{expected}, found {text!r}", line_no, column, line)
+                raise self.error(f"{expected}, found {shown(text)}", line_no, column, line)
             self.header_fps = tokens[0]
             self.header_fps_line = (line_no, line)
             return
@@ -234,11 +238,13 @@ class _Reader:
             raise self.error(f"{expected}, found 2 tokens", line_no, tokens[0][0], line)
         column, version = tokens[0]
         if _decimal(version) is None:
-            raise self.error(f"expected a version number such as 2.1, found {version!r}", line_no, column, line)
+            raise self.error(f"expected a version number such as 2.1, found {shown(version)}", line_no, column, line)
         column, frames = tokens[-1]
         count = _decimal(frames)
         if count is None or count < 0 or count.denominator != 1:
-            raise self.error(f"expected the number of frames (an integer), found {frames!r}", line_no, column, line)
+            raise self.error(
+                f"expected the number of frames (an integer), found {shown(frames)}", line_no, column, line
+            )
         self.header_frames = int(count)
         self.header_fps = tokens[-2]
         self.header_fps_line = (line_no, line)
@@ -249,7 +255,7 @@ class _Reader:
         self.version_notes(version)
 
     def version_notes(self, version: str) -> None:
-        if Fraction(version) == 2:
+        if _decimal(version) == 2:
             self.notes.append("version 2.0: values taken unscaled")
         elif version not in _KNOWN_VERSIONS:
             self.notes.append(f"version {version} is not 2.0, 2.1 or 2.2: read like 2.1")
@@ -283,7 +289,7 @@ class _Reader:
             self.fps = parse_fps(text)
         except UsageError as e:
             raise self.error(
-                f"expected a frame rate in (0, 1000], found {text!r} ({e})", line_no, column, line
+                f"expected a frame rate in (0, 1000], found {shown(text)} ({e})", line_no, column, line
             ) from None
         if comment is not None:
             self.notes.append(
@@ -306,7 +312,9 @@ class _Reader:
         joined = "".join(tokens)
         if len(joined) != count or joined.strip("01"):
             bad = next(i for i, text in enumerate(tokens) if text not in ("0", "1"))
-            raise self.error(f"expected a mask flag 0 or 1, found {tokens[bad]!r}", line_no, _column(line, bad), line)
+            raise self.error(
+                f"expected a mask flag 0 or 1, found {shown(tokens[bad])}", line_no, _column(line, bad), line
+            )
         flags = joined.encode("ascii").translate(_FLAG_BYTES)
         if count == 69:
             if flags[68]:
@@ -325,7 +333,7 @@ class _Reader:
         number = _number(text)
         if number is None:
             raise self.error(
-                f"expected a number for {FIELD_NAMES[field]}, found {text!r}",
+                f"expected a number for {FIELD_NAMES[field]}, found {shown(text)}",
                 line_no,
                 _column(line, index),
                 line,
@@ -387,7 +395,9 @@ class _Reader:
         text = tokens[0]
         number = _number(text)
         if number is None or number < 0:
-            raise self.error(f"expected a frame number (0 or more), found {text!r}", line_no, _column(line, 0), line)
+            raise self.error(
+                f"expected a frame number (0 or more), found {shown(text)}", line_no, _column(line, 0), line
+            )
         key = (flags, len(tokens) - 1)
         plan = self.plans.get(key)
         if plan is None:
@@ -453,7 +463,7 @@ class _Reader:
             else:
                 if number.denominator != 1:
                     raise self.error(
-                        f"expected an integer frame number, found {text!r}", line_no, _column(line, 0), line
+                        f"expected an integer frame number, found {shown(text)}", line_no, _column(line, 0), line
                     )
                 index = int(number) - (1 if mode == "index1" else 0)
                 if index < 0:
@@ -531,8 +541,10 @@ def _mask_like(tokens: list[str]) -> bool:
 def _rate_value(text: str) -> Fraction | None:
     """The number a header frame-rate token spells (``25``, ``29.97``, ``30000/1001``), unchecked."""
     if _RATIO_RE.fullmatch(text):
-        num, den = text.split("/")
-        return Fraction(int(num), int(den)) if int(den) else None
+        try:
+            return parse_number(text, rational=True)
+        except NumberError:  # N/0
+            return None
     return _decimal(text)
 
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, NUM_FAPS, VISEME_FIELDS
+from ..numtext import NumberError, load_json, shown
 from ..strictjson import DuplicateKey, unique_keys
 from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_slice, format_fps, parse_fps
 from .loaded import FpsLike, LoadedTable
@@ -93,7 +94,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
         return InputError(f"{path}: {message}" if path else message, source=source)
 
     try:
-        doc = json.loads(text, object_pairs_hook=unique_keys)
+        doc = load_json(text, object_pairs_hook=unique_keys)
     except json.JSONDecodeError as e:
         raise InputError(
             f"expected JSON: {e.msg}",
@@ -103,9 +104,17 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
             excerpt=_line_of(text, e.lineno),
         ) from None
     except DuplicateKey as e:
-        raise fail("", f"expected each key once in an object, found {e.key!r} twice") from None
-    except (ValueError, RecursionError) as e:  # too many digits, too deeply nested
-        raise fail("", f"expected JSON the reader can hold: {e}") from None
+        raise fail("", f"expected each key once in an object, found {shown(e.key)} twice") from None
+    except NumberError as e:  # an exponent out of range, too many digits, NaN or Infinity
+        raise InputError(
+            f"expected JSON the reader can hold: the number {shown(e.text)}: {e.reason}",
+            source=source,
+            line=e.line,
+            column=e.column,
+            excerpt=None if e.line is None else _line_of(text, e.line),
+        ) from None
+    except RecursionError:
+        raise fail("", "expected JSON the reader can hold: nested too deeply") from None
     if not isinstance(doc, dict):
         raise fail("", f'expected an object {{"format": {json.dumps(FORMAT_NAME)}, ...}}, found {_shown(doc)}')
     for key in doc:
@@ -125,7 +134,7 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
             raise fail("fps", f'expected a frame rate such as "30000/1001" or 25, found {_shown(raw)}')
         try:
             fps = parse_fps(raw)
-        except (UsageError, OverflowError, ValueError) as e:  # float('inf') cannot become a Fraction
+        except UsageError as e:
             raise fail("fps", f'expected a frame rate such as "30000/1001" or 25, found {_shown(raw)} ({e})') from None
     else:
         fps = parse_fps(default_fps)

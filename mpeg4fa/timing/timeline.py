@@ -15,6 +15,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..fileio import display_name, read_input_bytes
+from ..numtext import NumberError, load_json, shown
 
 __all__ = [
     "MAX_DURATION_MS",
@@ -178,13 +179,18 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
             wrong type or out of range, events out of time order, events past ``duration_ms``.
     """
     try:
-        doc = json.loads(text)
+        doc = load_json(text)
     except json.JSONDecodeError as e:
         raise InputError(f"not JSON: {e.msg}", source=source, line=e.lineno, column=e.colno) from None
     except RecursionError:
         raise InputError("JSON nested too deeply", source=source) from None
-    except ValueError as e:  # an integer of more digits than int() converts (sys.get_int_max_str_digits)
-        raise InputError(f"not JSON mpeg4fa reads: {e}", source=source) from None
+    except NumberError as e:  # an exponent out of range, more digits than int() reads, NaN, Infinity
+        raise InputError(
+            f"not JSON mpeg4fa reads: the number {shown(e.text)}: {e.reason}",
+            source=source,
+            line=e.line,
+            column=e.column,
+        ) from None
     r = _Reader(source)
     top = r.obj(doc, "$")
     if top.get("format") != TIMELINE_FORMAT:

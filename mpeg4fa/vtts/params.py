@@ -17,6 +17,7 @@ from typing import Any
 
 from ..converter import Coarticulation, ConverterOptions, Transition
 from ..errors import InputError, Mpeg4faError
+from ..numtext import NumberError, load_json, parse_number, shown
 from ..table.fap_table import format_fps, parse_fps
 
 __all__ = ["PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
@@ -61,8 +62,10 @@ class VttsParams:
             return InputError(f"m4fa parameters: {message}", source=source, path=["m4fa"])
 
         try:
-            doc: Any = json.loads(data.decode("utf-8"))
-        except (ValueError, RecursionError):  # not UTF-8, not JSON, or an integer too long for int()
+            doc: Any = load_json(data.decode("utf-8"))
+        except NumberError as e:  # an exponent out of range, too many digits, NaN, Infinity
+            raise fail(f"the number {shown(e.text)} at line {e.line}, column {e.column}: {e.reason}") from None
+        except (ValueError, RecursionError):  # not UTF-8, not JSON, nested too deeply
             raise fail("not UTF-8 JSON") from None
         if not isinstance(doc, dict) or doc.get("format") != PARAMS_FORMAT or doc.get("version") != 1:
             raise fail(f"expected format {PARAMS_FORMAT!r} version 1")
@@ -81,7 +84,7 @@ class VttsParams:
             options = ConverterOptions(
                 fps=parse_fps(str(conv["fps"])),
                 transition=Transition(conv["transition"]),
-                lam=None if lam is None else Fraction(str(lam)),
+                lam=None if lam is None else parse_number(str(lam).strip(), rational=True),
                 coarticulation=coart,
                 visemes=bool(conv["visemes"]),
             )

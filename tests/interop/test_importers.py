@@ -106,7 +106,7 @@ def test_polly_unknown_letters_are_dropped_with_a_note() -> None:
         ("[1, 2]", 1, "expected a speech-mark object"),
         ('{"time":6,"time":7,"type":"viseme","value":"p"}', None, "duplicate key"),
         ('{"time":6,"type":"viseme","value":"p"', 38, "not JSON"),
-        ('{"time":NaN,"type":"viseme","value":"p"}', None, "not acceptable JSON"),
+        ('{"time":NaN,"type":"viseme","value":"p"}', 9, "not acceptable JSON"),
     ],
 )
 def test_polly_errors_point_at_the_line_and_value(line: str, column: int | None, text: str) -> None:
@@ -304,7 +304,10 @@ def test_rhubarb_json_gap_and_metadata_optional() -> None:
             "$.mouthCues[1].start",
         ),
         ('{"mouthCues": [{"start": "0", "end": 0.2, "value": "A"}]}', "$.mouthCues[0].start"),
-        ('{"mouthCues": [{"start": 1e-999999999, "end": 1e99999, "value": "A"}]}', "$.mouthCues[0].end"),
+        (
+            '{"mouthCues": [{"start": 1e-999999999, "end": 1e99999, "value": "A"}]}',
+            "not acceptable JSON: the number '1e-999999999': its exponent is out of range",
+        ),
         (
             '{"metadata": {"duration": 0.1}, "mouthCues": [{"start": 0, "end": 0.2, "value": "A"}]}',
             "$.metadata.duration",

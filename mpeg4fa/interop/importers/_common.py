@@ -15,6 +15,8 @@ from fractions import Fraction
 from typing import Any
 
 from ...errors import InputError, UsageError
+from ...numtext import NumberError, parse_number, shown
+from ...numtext import load_json as bounded_json
 from ...script import Script
 from ...strictjson import DuplicateKey, unique_keys
 from ...timing.timeline import MAX_DURATION_MS, MAX_EVENTS, BookmarkTiming, PhonemeTiming, Timeline
@@ -50,7 +52,6 @@ audio duration: a little longer than a typical phoneme, so the last viseme is se
 mark settles (project decision; Azure's derived duration is known to fall short of the audio, peers.md s1)."""
 MAX_TAIL_MS = 60_000
 
-_DECIMAL_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)")
 _TOKEN_RE = re.compile(r"[^ \t]+")
 _MARK_RE = re.compile(r"b(0|[1-9][0-9]{0,8})")
 _MAX_TOKEN = 40
@@ -176,10 +177,14 @@ def tokens(line: str) -> list[tuple[int, str]]:
 
 
 def decimal_token(text: str) -> Fraction | None:
-    """A plain decimal (no exponent, at most 40 characters) as an exact Fraction, else None."""
-    if len(text) > _MAX_TOKEN or not _DECIMAL_RE.fullmatch(text):
+    """A plain decimal (numtext's grammar without an exponent, at most 40 characters) as an exact Fraction,
+    else None."""
+    if len(text) > _MAX_TOKEN:
         return None
-    return Fraction(text)
+    try:
+        return parse_number(text, exponent=False)
+    except NumberError:
+        return None
 
 
 def seconds_to_ms(seconds: Fraction) -> int:
@@ -195,17 +200,14 @@ def check_count(count: int, spot: Spot, what: str) -> None:
 # -- JSON ------------------------------------------------------------------------------------------
 
 
-def _reject_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not a number")
-
-
 def load_json(text: str, source: str, line: int | None = None) -> Any:
-    """Parse JSON with exact decimals (``Decimal``) and no duplicate keys; errors at line:column.
+    """Parse JSON with exact decimals (``Decimal``, through numtext's bounded grammar) and no duplicate keys;
+    errors at line:column.
 
     ``line`` is the line number of a single JSON line inside a bigger file.
     """
     try:
-        return json.loads(text, parse_float=Decimal, parse_constant=_reject_constant, object_pairs_hook=unique_keys)
+        return bounded_json(text, floats="decimal", object_pairs_hook=unique_keys)
     except json.JSONDecodeError as e:
         at = e.lineno if line is None else line
         lines = text.split("\n")
@@ -221,10 +223,17 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
         raise InputError(f"duplicate key {e.key!r} in a JSON object", source=source, line=line) from None
     except RecursionError:
         raise InputError("JSON nested too deeply", source=source, line=line) from None
-    except ValueError as e:  # NaN/Infinity, integers too long for Python's int
-        raise InputError(f"not acceptable JSON: {e}", source=source, line=line) from None
-    except ArithmeticError:  # decimal.InvalidOperation: an exponent past Decimal's 10**18
-        raise InputError("not acceptable JSON: a number's exponent is out of range", source=source, line=line) from None
+    except NumberError as e:  # NaN/Infinity, an exponent out of range, too many digits
+        number_line = e.line if line is None else line
+        lines = text.split("\n") if e.line is not None else []
+        excerpt = _excerpt(lines[e.line - 1]) if e.line is not None and e.line <= len(lines) else None
+        raise InputError(
+            f"not acceptable JSON: the number {shown(e.text)}: {e.reason}",
+            source=source,
+            line=number_line,
+            column=e.column if excerpt is not None else None,
+            excerpt=excerpt,
+        ) from None
 
 
 def json_records(text: str, source: str, what: str) -> list[tuple[JsonSpot, Any]]:
