@@ -25,7 +25,7 @@ from ..table.fap_table import FapTable
 from ..timing.sources import ProsodySource
 from ..timing.timeline import Timeline
 from .encoder import join_fba
-from .params import USER_DATA_KEY, VttsParams
+from .params import FLEXMUX_LOCATION, MP4_LOCATION, USER_DATA_KEY, VttsParams
 
 __all__ = ["Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "vtts_path"]
 
@@ -92,7 +92,7 @@ def demux(data: bytes, source: str = "<input>") -> Demuxed:
             tuple(fba.access_units) if fba else (),
             ttsi.decoder_specific_info if ttsi else None,
             tuple(ttsi.access_units) if ttsi else (),
-            VttsParams.from_bytes(raw_params, source) if raw_params is not None else None,
+            VttsParams.from_bytes(raw_params, source, MP4_LOCATION) if raw_params is not None else None,
         )
     elif kind == "flexmux":
         header, units = read_flexmux(data, source)
@@ -122,7 +122,7 @@ def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -
         tuple(u for u in units if u.stream == "fba"),
         ttsi.decoder_specific_info if ttsi else None,
         tuple(u for u in units if u.stream == "ttsi"),
-        VttsParams.from_bytes(raw_params, source) if raw_params is not None else None,
+        VttsParams.from_bytes(raw_params, source, FLEXMUX_LOCATION) if raw_params is not None else None,
     )
 
 
@@ -165,8 +165,15 @@ def vtts_path(
     audio: bool = False,
     unsent: str = "hold",
     lr_copy: bool = False,
+    resync: bool = False,
 ) -> VttsResult:
     """Run the VTTS path: decode TTSI, time it, convert, and code it like the FAP stream.
+
+    A FAP stream decoded with resynchronisation (``resync``, or a ``fap`` decoded so) gives the plane
+    pattern that survived: frames it lost hold in the VTTS table as on the FAP path.  When the loss leaves
+    no pattern (the stream's first I plane lost, or every plane), the table is the converter's own, not
+    coded; on the stream's frame grid when some plane survived (its frame rate and frame count), else on the
+    encoder's (the container's parameters).  A note says which.
 
     Args:
         fap: the FAP path's result if already decoded (its plane pattern and frame count are used).
@@ -174,6 +181,7 @@ def vtts_path(
             the stream's language).
         speech: allow running espeak-ng; with False a stream without prosody is an error.
         audio: synthesise the speech even when the prosody gives the timing (for ``--audio``).
+        resync: decode the FAP stream (when ``fap`` is not given) past bad data, at the next I plane.
 
     Raises:
         InputError: no TTSI stream, malformed data, or no prosody with ``speech`` off.
@@ -187,10 +195,27 @@ def vtts_path(
         notes.append("no m4fa parameters in the container: default converter options")
     options = params.converter
     if fap is None and demuxed.fba_config is not None:
-        fap = fap_path(demuxed, unsent=unsent, lr_copy=lr_copy)
-    if fap is not None and fap.params.fps != options.fps:
+        fap = fap_path(demuxed, unsent=unsent, lr_copy=lr_copy, resync=resync)
+    grid, pattern = fap, fap  # the FAP stream whose frame grid / plane pattern the VTTS table takes
+    if fap is not None and fap.lost:
+        lost = f"{'' if all(r.exact for r in fap.lost) else 'at least '}{sum(r.num_frames for r in fap.lost)}"
+        if fap.params.num_planes:
+            notes.append(
+                f"the FAP stream lost {lost} frame(s): the VTTS table is coded with the plane pattern that "
+                "survived (lost frames hold, as on the FAP path)"
+            )
+        else:  # a loss at the start: no pattern (StreamParams) begins with an I plane at frame 0
+            pattern = None
+            what = "its first I plane" if fap.planes else "every plane"
+            if not fap.planes:
+                grid = None  # nothing decoded: its frame rate was assumed, its frame count is a guess
+            notes.append(
+                f"the FAP stream lost {what} ({lost} frame(s)): the VTTS table is the converter's, not "
+                f"coded with a plane pattern, on {'the stream' if grid else 'the encoder'}'s frame grid"
+            )
+    if grid is not None and grid.params.fps != options.fps:
         options = ConverterOptions(
-            fps=fap.params.fps,
+            fps=grid.params.fps,
             transition=options.transition,
             lam=options.lam,
             coarticulation=options.coarticulation,
@@ -210,15 +235,15 @@ def vtts_path(
             timeline = synthesis.timeline
             notes.append(f"timing from espeak-ng (voice {chosen}): the stream carries no prosody")
     raw = convert(ttsi.script, timeline, options).table
+    if grid is not None and raw.num_frames != grid.params.num_frames:
+        notes.append(
+            f"the VTTS timing gives {raw.num_frames} frames, the FAP stream {grid.params.num_frames}: "
+            "fitted to the FAP stream's grid"
+        )
+        raw = _fit(raw, grid.params.num_frames)
     table = raw
-    if fap is not None:
-        if raw.num_frames != fap.params.num_frames:
-            notes.append(
-                f"the VTTS timing gives {raw.num_frames} frames, the FAP stream {fap.params.num_frames}: "
-                "fitted to the FAP stream's grid"
-            )
-            raw = _fit(raw, fap.params.num_frames)
-        table = reconstruct(raw, fap.params, unsent=unsent, lr_copy=lr_copy)  # type: ignore[arg-type]
+    if pattern is not None:
+        table = reconstruct(raw, pattern.params, unsent=unsent, lr_copy=lr_copy)  # type: ignore[arg-type]
     return VttsResult(table, raw, ttsi.script, timeline, ttsi, synthesis, tuple(notes))
 
 

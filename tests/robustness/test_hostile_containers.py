@@ -12,11 +12,15 @@ import subprocess
 import sys
 import tracemalloc
 from collections.abc import Callable
+from dataclasses import replace
+from functools import cache
 from pathlib import Path
 
 import construct as cs
 import pytest
 
+from mpeg4fa.codecs.fba import EncoderOptions
+from mpeg4fa.codecs.fba import inspect as fba_inspect
 from mpeg4fa.errors import InputError
 from mpeg4fa.systems import read_mp4
 from mpeg4fa.systems.descriptors import TAG_DECODER_CONFIG, TAG_ES, descriptor_bytes
@@ -35,8 +39,12 @@ from mpeg4fa.systems.flexmux.model import (
 )
 from mpeg4fa.systems.flexmux.sl import packets
 from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH, MAX_BOXES
+from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.table.io import read_table
+from mpeg4fa.vtts.decoder import demux, vtts_path
+from mpeg4fa.vtts.encoder import Encoded, VttsOptions, encode_script, flexmux_bytes, mp4_bytes
 
-from .readers import flexmux_seeds, mp4_seeds
+from .readers import flexmux_seeds, mp4_seeds, small_script, small_timeline
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -360,3 +368,103 @@ def test_nested_descriptors_in_a_flexmux_stream_message() -> None:
     _, error = read_peak(flexmux_head() + fba_stream_message(refused) + end)
     assert error is not None and error.source == "<hostile>" and error.path[0] == "flexmux"
     assert error.bit is not None
+
+
+# -- 3. the VTTS path on a FAP stream that resynchronised ----------------------------------------------------
+@cache
+def vtts_encoded() -> Encoded:
+    """The seed script with an I plane every 4 frames and no skipped frames (14 frames, planes 0..13)."""
+    script = small_script()
+    options = VttsOptions(fba=EncoderOptions(intra_period=4, skip_frames=False))
+    return encode_script(script, options, timeline=small_timeline(script))
+
+
+def container(kind: str) -> bytes:
+    return mp4_bytes(vtts_encoded()) if kind == "mp4" else flexmux_bytes(vtts_encoded())
+
+
+def damaged(kind: str, planes: list[int]) -> bytes:
+    """The container with the first marker bit of each of ``planes`` cleared (the plane cannot be decoded)."""
+    data = container(kind)
+    demuxed = demux(data)
+    stream = demuxed.fba_stream
+    assert stream is not None
+    elements = fba_inspect(stream).elements
+    out = bytearray(data)
+    for plane in planes:
+        bit = next(e.bit for e in elements if e.name == "marker_bit" and f"fba_object_plane[{plane}]" in e.path)
+        at = bit // 8 - len(demuxed.fba_config or b"")  # in the access units' bytes
+        for unit in demuxed.fba_units:
+            if at < len(unit.payload):
+                break
+            at -= len(unit.payload)
+        out[data.index(unit.payload) + at] &= ~(0x80 >> (bit % 8))
+    return bytes(out)
+
+
+def ttsi_only(data: bytes) -> FapTable:
+    """The VTTS table of the container without its FAP stream: the converter's own."""
+    demuxed = demux(data)
+    return vtts_path(replace(demuxed, fba_config=None, fba_units=()), speech=False).table
+
+
+@pytest.mark.parametrize("kind", ["mp4", "flexmux"])
+def test_vtts_resync_every_plane_lost(kind: str) -> None:
+    every = list(range(0, 14, 4))  # every I plane: the P planes after each lean on it
+    data = damaged(kind, every)
+    with pytest.raises(InputError):
+        vtts_path(demux(data), speech=False)  # without resync the damage is an error
+    result = vtts_path(demux(data), resync=True, speech=False)
+    assert any("lost every plane" in note for note in result.notes), result.notes
+    assert result.table == result.raw == ttsi_only(data)
+
+
+@pytest.mark.parametrize("kind", ["mp4", "flexmux"])
+def test_vtts_resync_first_i_plane_lost(kind: str) -> None:
+    result = vtts_path(demux(damaged(kind, [0])), resync=True, speech=False)
+    assert any("lost its first I plane" in note for note in result.notes), result.notes
+    assert result.table == result.raw
+    assert result.table.num_frames == 14 and result.table.fps == 25  # the surviving planes' grid
+
+
+@pytest.mark.parametrize("kind", ["mp4", "flexmux"])
+def test_vtts_resync_middle_loss_keeps_the_surviving_pattern(kind: str) -> None:
+    clean = vtts_path(demux(container(kind)), speech=False).table
+    result = vtts_path(demux(damaged(kind, [4])), resync=True, speech=False)
+    assert any("coded with the plane pattern that survived" in note for note in result.notes), result.notes
+    table = result.table
+    assert table[:4] == clean[:4] and table[8:] == clean[8:]  # from the next I plane on: exact
+    assert (table.values[4:8] == clean.values[3]).all()  # the lost frames hold, as on the FAP path
+
+
+@pytest.mark.parametrize("kind", ["mp4", "flexmux"])
+def test_vtts_resync_any_damaged_fap_byte(kind: str) -> None:
+    """Every byte of the FAP access units flipped in turn: the VTTS path with resync decodes or reports."""
+    data = container(kind)
+    demuxed = demux(data)
+    outcomes = {"ok": 0, "refused": 0}
+    for unit in demuxed.fba_units:
+        start = data.index(unit.payload)
+        for at in range(start, start + len(unit.payload)):
+            hostile = bytearray(data)
+            hostile[at] ^= 0xFF
+            try:
+                vtts_path(demux(bytes(hostile), "hostile"), resync=True, speech=False)
+                outcomes["ok"] += 1
+            except InputError as e:
+                assert e.source is not None and e.source.startswith("hostile"), e
+                outcomes["refused"] += 1
+    assert outcomes["ok"] and outcomes["refused"]
+
+
+@pytest.mark.parametrize("kind", ["mp4", "flexmux"])
+def test_cli_vtts_resync_every_plane_lost(tmp_path: Path, kind: str) -> None:
+    data = damaged(kind, list(range(0, 14, 4)))
+    path = tmp_path / f"lost.{'mp4' if kind == 'mp4' else 'm4fx'}"
+    path.write_bytes(data)
+    out = tmp_path / "out.fap"
+    assert_input_error(run_cli("decode", path, "--path", "vtts", "-o", out), str(path), "marker_bit")
+    run = run_cli("decode", path, "--path", "vtts", "--resync", "--no-speech", "-o", out)
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr and "lost every plane" in run.stderr
+    assert read_table(out).table == ttsi_only(data)
