@@ -9,12 +9,14 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO
 
 from .errors import InputError
 
-__all__ = ["MAX_INPUT_BYTES", "display_name", "read_input_bytes", "write_output_bytes"]
+__all__ = ["MAX_INPUT_BYTES", "display_name", "open_output", "read_input_bytes", "write_output_bytes"]
 
 MAX_INPUT_BYTES = 1 << 30
 """Inputs larger than 1 GiB are refused before they are read."""
@@ -69,6 +71,82 @@ def _read_at_most(f: BinaryIO, limit: int, first: int = _READ_CHUNK) -> bytes:
     return b"".join(parts)  # one part: the part itself, not a copy
 
 
+class _Pending:
+    """One output being written: a temporary file beside the target, renamed over it when complete."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.name = str(path)
+        self.target = Path(path)
+        folder = self.target.parent if str(self.target.parent) else Path(".")
+        try:
+            fd, self.tmp = tempfile.mkstemp(prefix=f".{self.target.name}.", suffix=".part", dir=folder)
+        except OSError as e:
+            raise self.error(e) from None
+        try:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.tmp, 0o666 & ~umask)  # mkstemp makes 0600; an output file gets the usual mode
+            self.file: BinaryIO = os.fdopen(fd, "wb")
+        except OSError as e:
+            os.close(fd)
+            self.discard()
+            raise self.error(e) from None
+
+    def error(self, e: OSError) -> InputError:
+        return InputError(f"cannot write: {e.strerror or e}", source=self.name)
+
+    def finish(self) -> None:
+        """Flush the data to the disk and close the file."""
+        try:
+            self.file.flush()
+            os.fsync(self.file.fileno())
+            self.file.close()
+        except OSError as e:
+            raise self.error(e) from None
+
+    def commit(self) -> None:
+        try:
+            os.replace(self.tmp, self.target)
+        except OSError as e:
+            raise self.error(e) from None
+
+    def discard(self) -> None:
+        try:
+            self.file.close()
+        except (AttributeError, OSError):
+            pass
+        try:
+            os.unlink(self.tmp)
+        except OSError:
+            pass
+
+
+@contextmanager
+def open_output(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
+    """A binary file to write ``path`` through, atomically (``-`` = stdout): a temporary file in the target
+    folder, renamed over the target when the block ends normally, removed when it raises or is
+    interrupted.  For outputs written piece by piece (a WAV, an animation) without holding them whole.
+
+    Raises:
+        InputError: the folder or the file cannot be written (the error names the path).
+    """
+    if str(path) == "-":
+        yield sys.stdout.buffer
+        sys.stdout.buffer.flush()
+        return
+    pending = _Pending(path)
+    try:
+        yield pending.file
+        pending.finish()
+        pending.commit()
+    except OSError as e:  # the block writes to the file: a full disk, a quota
+        pending.discard()
+        raise pending.error(e) from None
+    except BaseException:
+        pending.discard()
+        raise
+
+
 def write_output_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (``-`` = stdout).
 
@@ -79,26 +157,5 @@ def write_output_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         sys.stdout.buffer.write(data)
         sys.stdout.buffer.flush()
         return
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
-    except OSError as e:
-        raise InputError(f"cannot write: {e.strerror or e}", source=str(path)) from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; an output file gets the usual mode
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(e, OSError):
-            raise InputError(f"cannot write: {e.strerror or e}", source=str(path)) from None
-        raise
+    with open_output(path) as f:
+        f.write(data)

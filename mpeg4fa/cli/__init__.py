@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import ConformanceMismatch, InputError, Mpeg4faError, UsageError
+from ..script.limits import duration_cap
 from . import commands
 
 __all__ = ["EXIT_INPUT", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
@@ -63,7 +64,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        return int(args.run(args))
+        with duration_cap(getattr(args, "max_duration", None)):  # --max-duration, where a command has it
+            return int(args.run(args))
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)
         return next((code for kind, code in _EXIT_CODES if isinstance(e, kind)), EXIT_INPUT)

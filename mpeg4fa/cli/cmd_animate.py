@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from ..converter import convert
-from ..fileio import write_output_bytes
+from ..fileio import open_output
 from ..interop.cli_support import add_import_args, import_for_cli, timing_format_choices
 from ..script import read_script
 from ..table.io import write_table
@@ -26,7 +26,8 @@ def run(args: argparse.Namespace) -> int:
         synthesis = synthesize_for_cli(script, args)
         timeline = synthesis.timeline
         if args.audio:
-            write_output_bytes(args.audio, synthesis.wav())
+            with open_output(args.audio) as f:
+                synthesis.write_wav(f)
     result = convert(script, timeline, converter_options(args))
     for note in result.notes:
         print(f"mpeg4fa: note: {note}", file=sys.stderr)

@@ -8,6 +8,7 @@ import sys
 
 from ..face.tables import EXPRESSIONS, fap
 from ..script import Bookmark, Script, read_script
+from ..speech.cli_support import add_max_duration_arg
 
 
 def _describe(b: Bookmark) -> str:
@@ -96,4 +97,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("script", help="script file (UTF-8), - for stdin")
     p.add_argument("--json", action="store_true", help="machine-readable listing")
+    add_max_duration_arg(p)
     p.set_defaults(run=run)

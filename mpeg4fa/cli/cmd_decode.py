@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING
 from ..codecs import sniff
 from ..codecs.fba import DecodeResult, decode
 from ..errors import InputError, UsageError
-from ..fileio import display_name, read_input_bytes, write_output_bytes
+from ..fileio import display_name, open_output, read_input_bytes
+from ..speech.cli_support import add_max_duration_arg
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, format_for, write_table
 from .options import add_input_output, fps_arg
@@ -112,7 +113,8 @@ def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | No
     )
     if args.audio:
         assert result.synthesis is not None
-        write_output_bytes(args.audio, result.synthesis.wav())
+        with open_output(args.audio) as f:  # sentence by sentence: pauses are never held as samples
+            result.synthesis.write_wav(f)
     source = "transmitted prosody" if result.ttsi.timeline is not None else "espeak-ng"
     notes = [
         *result.notes,
@@ -206,6 +208,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")
     p.add_argument("--no-speech", action="store_true", help="never run espeak-ng (needs prosody in the stream)")
+    add_max_duration_arg(p)
     p.add_argument(
         "--unsent",
         choices=("hold", "drop"),

@@ -11,12 +11,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, read_table
 from .options import add_input_output, add_script_args, converter_options
+
+if TYPE_CHECKING:
+    from ..render.animate import Sound
 
 OUTPUTS = ("png", "apng", "gif", "mp4")
 TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
@@ -39,7 +43,7 @@ def _output_kind(args: argparse.Namespace) -> str:
     return ext
 
 
-def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, bytes | None]:
+def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, Sound | None]:
     from ..codecs.fba import decode
     from ..vtts.decoder import demux, fap_path, vtts_path
 
@@ -66,21 +70,21 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
     result = vtts_path(demuxed, fap=fap, voice=voice, audio=speech)
     for note in result.notes:
         _note(args, note)
-    wav = result.synthesis.wav() if speech and result.synthesis is not None else None
+    wav = result.synthesis if speech else None
     if path == "fap":
         assert fap is not None
         return fap.table, wav
     return result.table, wav
 
 
-def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, bytes | None]:
+def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, Sound | None]:
     from ..converter import convert
     from ..script import parse_script_bytes
 
     if args.path is not None:
         raise UsageError("--path is for MP4 / FlexMux input; a script is spoken and converted")
     script = parse_script_bytes(data, display_name(args.input))
-    wav = None
+    wav: Sound | None = None
     if args.timing:
         from ..timing import read_timeline
 
@@ -92,14 +96,14 @@ def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, bytes
         if args.voice is None:
             args.voice = DEFAULT_VOICE
         synthesis = synthesize_for_cli(script, args)
-        timeline, wav = synthesis.timeline, synthesis.wav()
+        timeline, wav = synthesis.timeline, synthesis
     result = convert(script, timeline, converter_options(args))
     for note in result.notes:
         _note(args, f"note: {note}")
     return result.table, wav
 
 
-def load_input(args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, bytes | None]:
+def load_input(args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, Sound | None]:
     """The table to draw and the speech that goes with it (None: none, or not wanted)."""
     from ..codecs import sniff
     from ..vtts.decoder import container_kind

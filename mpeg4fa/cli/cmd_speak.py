@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 
 from ..errors import UsageError
-from ..fileio import write_output_bytes
+from ..fileio import open_output, write_output_bytes
 from ..script import read_script
-from ..speech.cli_support import add_speech_args, synthesize_for_cli
-from ..timing.timeline import timeline_to_json
+from ..speech.cli_support import add_speech_args, synthesize_for_cli, timeline_file_bytes
 
 
 def run(args: argparse.Namespace) -> int:
@@ -16,9 +15,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("only one of -o and --audio can be - (stdout)")
     script = read_script(args.script)
     result = synthesize_for_cli(script, args)
-    write_output_bytes(args.output, timeline_to_json(result.timeline).encode("utf-8"))
+    write_output_bytes(args.output, timeline_file_bytes(result.timeline, script.source))
     if args.audio:
-        write_output_bytes(args.audio, result.wav())
+        with open_output(args.audio) as f:  # sentence by sentence: pauses are never held as samples
+            result.write_wav(f)
     return 0
 
 

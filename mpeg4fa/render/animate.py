@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from pathlib import Path
+from typing import BinaryIO, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +39,8 @@ __all__ = [
     "FramePlan",
     "FrameProgress",
     "Progress",
+    "Sound",
+    "WavSource",
     "apng_bytes",
     "find_ffmpeg",
     "gif_bytes",
@@ -53,6 +56,16 @@ DEFAULT_MAX_FPS = Fraction(25)
 GIF_MAX_FPS = Fraction(50)
 """Browsers slow GIF frames shorter than 2/100 s down to 1/10 s."""
 _PALETTE_SAMPLES = 8
+
+
+class WavSource(Protocol):
+    """Speech that writes itself as a WAV file piece by piece (``mpeg4fa.speech.Synthesis``)."""
+
+    def write_wav(self, f: BinaryIO) -> None: ...
+
+
+Sound = bytes | WavSource
+"""The sound track of an MP4: a WAV file's bytes, or speech that writes its WAV."""
 
 
 class FrameProgress(CountProgress):
@@ -212,7 +225,7 @@ def video_codec(ffmpeg: str) -> tuple[str, list[str]]:
 def mp4_bytes(
     table: FapTable,
     size: int,
-    wav: bytes | None,
+    wav: Sound | None,
     max_fps: Fraction | None = None,
     *,
     view: View = HEAD_VIEW,
@@ -258,7 +271,11 @@ def mp4_bytes(
             "pipe:0",
         ]
         if wav is not None:
-            (Path(tmp) / "speech.wav").write_bytes(wav)
+            with open(Path(tmp) / "speech.wav", "wb") as sound:
+                if isinstance(wav, bytes):
+                    sound.write(wav)
+                else:
+                    wav.write_wav(sound)  # piece by piece: pauses are never held as samples
             cmd += [
                 "-i",
                 str(Path(tmp) / "speech.wav"),

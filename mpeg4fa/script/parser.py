@@ -18,13 +18,16 @@ The parser reports every error it finds, each with line, column, the source line
 from __future__ import annotations
 
 import bisect
+import heapq
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
+from itertools import islice
 
 from ..errors import MAX_REPORTED_ERRORS, Diagnostic, ScriptError, excerpt_around
 from ..fileio import display_name, read_input_bytes
 from .bookmark import Bookmark, validate_bookmark
+from .limits import MAX_BOOKMARKS, MAX_SENTENCES, MAX_WORDS, duration_text, max_duration_in_force, over_duration_message
 
 __all__ = [
     "Script",
@@ -192,13 +195,15 @@ _PLAIN_RUN = re.compile(r"[^\\<\x00-\x08\x0b\x0c\x0e-\x1f\x7f]+")  # text with n
 _TAG_STOP = re.compile(r"[>\n<]")
 
 
-def _lex(text: str, lines: _Lines) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]]]:
+def _lex(text: str, lines: _Lines, max_duration: int) -> tuple[str, list[tuple[int, Bookmark]], list[tuple[int, int]]]:
     """Split the source into plain text, bookmarks and pauses: (plain, [(offset, bookmark)], [(offset, ms)]);
-    errors go to ``lines``."""
+    errors go to ``lines``.  The pauses may add up to ``max_duration`` ms; bookmarks and pauses are counted
+    against their caps (and no longer kept once over one)."""
     plain: list[str] = []
     size = 0  # characters in plain
     marks: list[tuple[int, Bookmark]] = []
     pauses: list[tuple[int, int]] = []
+    paused = 0  # ms
     i, n = 0, len(text)
     while i < n:
         run = _PLAIN_RUN.match(text, i)
@@ -226,13 +231,23 @@ def _lex(text: str, lines: _Lines) -> tuple[str, list[tuple[int, Bookmark]], lis
                 if ms is None:
                     pass
                 elif 1 <= ms <= MAX_PAUSE_MS:
-                    pauses.append((size, ms))
+                    if paused <= max_duration < paused + ms:
+                        what = f"the pauses add up to {duration_text(paused + ms)} here"
+                        lines.error(pause.start(1), over_duration_message(what, max_duration))
+                    paused += ms
+                    if len(pauses) == MAX_SENTENCES:
+                        lines.error(i, f"more than {MAX_SENTENCES:,} pauses (the cap of a script's sentences)")
+                    if len(pauses) < MAX_SENTENCES:
+                        pauses.append((size, ms))
                 else:
                     lines.error(pause.start(1), f"pause must be 1..{MAX_PAUSE_MS} ms, found {ms}")
             else:
                 bookmark = _bookmark(text, i, stop, lines)
-                if bookmark is not None:
+                if bookmark is not None and len(marks) < MAX_BOOKMARKS:
                     marks.append((size, bookmark))
+                elif bookmark is not None and len(marks) == MAX_BOOKMARKS:
+                    lines.error(i, f"more than {MAX_BOOKMARKS:,} bookmarks (the cap of a script)")
+                    marks.append((size, bookmark))  # one over: the error is reported once
             i = stop + 1
             continue
         if (ord(c) < 32 and c not in "\t\n\r") or c == "\x7f":
@@ -303,13 +318,12 @@ def _bookmark(text: str, start: int, stop: int, lines: _Lines) -> Bookmark | Non
     return Bookmark(fap=n, expression=s, amplitude=a, transition_ms=t, line=line, column=column)
 
 
-def _sentence_spans(plain: str, cuts: Sequence[int] = ()) -> list[tuple[int, int]]:
-    """(start, end) of each stretch of text between sentence ends (and ``cuts``), trimmed, words or not."""
-    spans: list[tuple[int, int]] = []
+def _sentence_spans(plain: str, cuts: Sequence[int] = ()) -> Iterator[tuple[int, int]]:
+    """(start, end) of each stretch of text between sentence ends (and ``cuts``), trimmed, words or not;
+    found as they are asked for."""
     cursor = 0
-    ends = [(m.start(), m.end(), m.group()) for m in _END_RE.finditer(plain)]
-    ends += [(c, c, "\n") for c in cuts]
-    ends.sort(key=lambda e: e[0])
+    found = ((m.start(), m.end(), m.group()) for m in _END_RE.finditer(plain))
+    ends = heapq.merge(found, ((c, c, "\n") for c in cuts), key=lambda e: e[0])  # stable, as a sort
     for m_start, m_end, group in ends:
         if m_start < cursor:
             continue
@@ -318,26 +332,38 @@ def _sentence_spans(plain: str, cuts: Sequence[int] = ()) -> list[tuple[int, int
             if before and before.group(1).lower() in _ABBREVIATIONS:
                 continue
         end = m_end if not group.startswith("\n") else m_start
-        spans.append((cursor, end))
+        yield from _trimmed(plain, cursor, end)
         cursor = m_end
-    spans.append((cursor, len(plain)))
-    trimmed = []
-    for a, b in spans:
-        segment = plain[a:b]
-        lead = len(segment) - len(segment.lstrip())
-        trail = len(segment) - len(segment.rstrip())
-        if b - trail > a + lead:
-            trimmed.append((a + lead, b - trail))
-    return trimmed
+    yield from _trimmed(plain, cursor, len(plain))
 
 
-def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple[int, int]], source: str) -> Script:
+def _trimmed(plain: str, a: int, b: int) -> Iterator[tuple[int, int]]:
+    segment = plain[a:b]
+    lead = len(segment) - len(segment.lstrip())
+    trail = len(segment) - len(segment.rstrip())
+    if b - trail > a + lead:
+        yield (a + lead, b - trail)
+
+
+def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple[int, int]], lines: _Lines) -> Script:
     cuts = [p for p, _ in pauses]
-    spans = [
-        (a, b, [(m.start() + a, m.end() + a, m.group()) for m in _WORD_RE.finditer(plain[a:b])])
-        for a, b in _sentence_spans(plain, cuts)
-    ]
-    spans = [s for s in spans if s[2]]  # stretches without a word ("...") are not sentences
+    spans: list[tuple[int, int, list[tuple[int, int, str]]]] = []
+    words_left = MAX_WORDS
+    for a, b in _sentence_spans(plain, cuts):
+        # at most one word over the cap is looked at, so a huge script costs no memory before its error
+        found = [(m.start(), m.end(), m.group()) for m in islice(_WORD_RE.finditer(plain, a, b), words_left + 1)]
+        if not found:
+            continue  # stretches without a word ("...") are not sentences
+        if len(found) > words_left:
+            lines.error(
+                _source_offset(lines.text, found[-1][0]), f"more than {MAX_WORDS:,} words (the cap of a script)"
+            )
+            lines.raise_errors()
+        words_left -= len(found)
+        spans.append((a, b, found))
+        if len(spans) + len(pauses) > MAX_SENTENCES:
+            lines.error(_source_offset(lines.text, a), f"more than {MAX_SENTENCES:,} sentences (the cap of a script)")
+            lines.raise_errors()
     if not spans and marks:
         spans = [(marks[0][0], marks[0][0], [])]
     # Bookmarks go to text sentences only (a pause has no text to carry them): one in the gap before a
@@ -376,22 +402,26 @@ def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple
             )
         sentences.append(Sentence(index, plain[a:b], a, b, words, tuple(placed)))
         word_index += len(words)
-    return Script(plain, tuple(sentences), source)
+    return Script(plain, tuple(sentences), lines.source)
 
 
-def parse_script(text: str, source: str = "<script>") -> Script:
+def parse_script(text: str, source: str = "<script>", *, max_duration_ms: int | None = None) -> Script:
     """Parse a script.
+
+    Args:
+        max_duration_ms: the most its pauses may add up to (None: the cap in force, see
+            :mod:`mpeg4fa.script.limits`; 1 hour by default).
 
     Raises:
         ScriptError: with every error found (counted; the first ones kept), each at its line and column.
     """
     lines = _Lines(text, source)
-    plain, marks, pauses = _lex(text, lines)
+    plain, marks, pauses = _lex(text, lines, max_duration_ms or max_duration_in_force())
     lines.raise_errors()
-    return _structure(plain, marks, pauses, source)
+    return _structure(plain, marks, pauses, lines)
 
 
-def parse_script_bytes(data: bytes, source: str = "<script>") -> Script:
+def parse_script_bytes(data: bytes, source: str = "<script>", *, max_duration_ms: int | None = None) -> Script:
     """Parse UTF-8 bytes (a leading BOM is ignored).
 
     Raises:
@@ -406,34 +436,54 @@ def parse_script_bytes(data: bytes, source: str = "<script>") -> Script:
         lines = _Lines(good, source)
         lines.error(len(good), f"invalid UTF-8 at byte {e.start}: {e.reason}", excerpt=False)
         raise ScriptError(lines.errors) from None
-    return parse_script(text, source)
+    return parse_script(text, source, max_duration_ms=max_duration_ms)
 
 
-def read_script(path: str) -> Script:
+def read_script(path: str, *, max_duration_ms: int | None = None) -> Script:
     """Read and parse a script file (``-`` = stdin)."""
-    return parse_script_bytes(read_input_bytes(path), display_name(path))
+    return parse_script_bytes(read_input_bytes(path), display_name(path), max_duration_ms=max_duration_ms)
 
 
-def parse_sentence_texts(texts: Sequence[str | int], source: str = "<ttsi>") -> Script:
+def parse_sentence_texts(
+    texts: Sequence[str | int], source: str = "<ttsi>", *, max_duration_ms: int | None = None
+) -> Script:
     """A script whose sentences are exactly ``texts``: marked sentence texts (e.g. from TTSI) or, as an int,
     the duration in ms of a pause sentence.
 
-    Each text becomes one sentence, even when it holds sentence-ending punctuation inside.
+    Each text becomes one sentence, even when it holds sentence-ending punctuation inside.  The pauses may
+    add up to ``max_duration_ms`` (None: the cap in force); the words, bookmarks and sentences are counted
+    against the caps of one script.
     """
-    plain, sentences, bookmarks_seen, words_seen = "", [], 0, 0
+    cap = max_duration_ms or max_duration_in_force()
+    pieces: list[str] = []
+    size = 0  # characters in the plain text so far
+    sentences: list[Sentence] = []
+    bookmarks_seen = words_seen = paused = 0
     for k, item in enumerate(texts):
+        where = f"{source}[sentence {k}]"
+        if k == MAX_SENTENCES:
+            raise ScriptError([Diagnostic(f"more than {MAX_SENTENCES:,} sentences (the cap of a script)", 1, 1, where)])
         if isinstance(item, int):
             if not 1 <= item <= MAX_PAUSE_MS:
-                raise ScriptError(
-                    [Diagnostic(f"pause must be 1..{MAX_PAUSE_MS} ms, found {item}", 1, 1, f"{source}[sentence {k}]")]
-                )
-            sentences.append(Sentence(k, "", len(plain), len(plain), (), (), pause_ms=item))
+                raise ScriptError([Diagnostic(f"pause must be 1..{MAX_PAUSE_MS} ms, found {item}", 1, 1, where)])
+            paused += item
+            if paused > cap:
+                what = f"the silence sentences add up to {duration_text(paused)} here"
+                raise ScriptError([Diagnostic(over_duration_message(what, cap), 1, 1, where)])
+            sentences.append(Sentence(k, "", size, size, (), (), pause_ms=item))
             continue
-        part = parse_script(item, f"{source}[sentence {k}]")
+        part = parse_script(item, where, max_duration_ms=cap)
         if any(s.pause_ms is not None for s in part.sentences):
             raise ScriptError([Diagnostic("a <PAUSE> cannot be inside a sentence text", 1, 1, part.source)])
-        base = len(plain) + (1 if plain else 0)
-        plain = plain + (" " if plain else "") + part.text
+        if words_seen + len(part.words) > MAX_WORDS or bookmarks_seen + len(part.bookmarks) > MAX_BOOKMARKS:
+            what = "words" if words_seen + len(part.words) > MAX_WORDS else "bookmarks"
+            cap_of = MAX_WORDS if what == "words" else MAX_BOOKMARKS
+            raise ScriptError([Diagnostic(f"more than {cap_of:,} {what} (the cap of a script)", 1, 1, where)])
+        base = size + (1 if size else 0)
+        if size:
+            pieces.append(" ")
+        pieces.append(part.text)
+        size = base + len(part.text)
         words = tuple(Word(w.text, w.start + base, w.end + base, words_seen + j, k) for j, w in enumerate(part.words))
         marks = tuple(
             replace(
@@ -445,9 +495,36 @@ def parse_sentence_texts(texts: Sequence[str | int], source: str = "<ttsi>") -> 
             )
             for j, b in enumerate(part.bookmarks)
         )
-        start = base + (part.sentences[0].start if part.sentences else 0)
-        end = base + (part.sentences[-1].end if part.sentences else 0)
-        sentences.append(Sentence(k, plain[start:end], start, end, words, marks))
+        start = part.sentences[0].start if part.sentences else 0
+        end = part.sentences[-1].end if part.sentences else 0
+        sentences.append(Sentence(k, part.text[start:end], base + start, base + end, words, marks))
         bookmarks_seen += len(marks)
         words_seen += len(words)
-    return Script(plain, tuple(sentences), source)
+    return Script("".join(pieces), tuple(sentences), source)
+
+
+def _source_offset(text: str, target: int) -> int:
+    """The offset in the source ``text`` of plain-text offset ``target``: the inverse of :func:`_lex`'s
+    offsets, for locating an error found in the plain text (a script without lexical errors)."""
+    i, size, n = 0, 0, len(text)
+    while i < n:
+        run = _PLAIN_RUN.match(text, i)
+        if run is not None:
+            if size + run.end() - i > target:
+                return i + target - size
+            size += run.end() - i
+            i = run.end()
+        elif text[i] == "\\" and i + 1 < n and text[i + 1] in "<\\":
+            if size == target:
+                return i
+            size += 1
+            i += 2
+        elif text[i] == "<":
+            found = _TAG_STOP.search(text, i + 1)
+            i = n if found is None else found.start() + 1
+        else:
+            if size == target:
+                return i
+            size += 1
+            i += 1
+    return n

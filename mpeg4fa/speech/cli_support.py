@@ -1,20 +1,27 @@
 """Command-line glue for the speech engine, shared by ``mpeg4fa speak`` and ``mpeg4fa animate``.
 
-``add_speech_args`` adds --voice, --rate, --pitch and --timeout; ``synthesize_for_cli`` reads them
-(the defaults when a command did not add them), shows "sentence k/n" progress on stderr for scripts of
-more than a few sentences and a summary with the real-time factor, both silenced by ``args.quiet``.
+``add_speech_args`` adds --voice, --rate, --pitch, --timeout and --max-duration; ``synthesize_for_cli``
+reads them (the defaults when a command did not add them), shows "sentence k/n" progress on stderr for
+scripts of more than a few sentences and a summary with the real-time factor, both silenced by
+``args.quiet``.  ``--max-duration`` (``add_max_duration_arg``, also on commands that read a script or a
+TTSI stream without speaking it) is applied by the command line around the whole command
+(``mpeg4fa.script.limits.duration_cap``).  ``timeline_file_bytes`` is what ``speak`` writes: a timeline
+the timeline reader accepts, or an error.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from collections.abc import Callable
 
+from ..errors import InputError
 from ..progress import CountProgress
 from ..script import Script
-from ..timing.timeline import Timeline
+from ..script.limits import DEFAULT_MAX_DURATION_MS, MAX_DURATION_LIMIT_MS, duration_text
+from ..timing.timeline import MAX_DURATION_MS, MAX_EVENTS, MAX_TIMELINE_BYTES, Timeline, timeline_to_json
 from .engine import (
     DEFAULT_PITCH,
     DEFAULT_RATE,
@@ -29,9 +36,12 @@ from .engine import (
 __all__ = [
     "PROGRESS_MIN_SENTENCES",
     "StderrProgress",
+    "add_max_duration_arg",
     "add_speech_args",
+    "parse_duration",
     "speak_for_cli",
     "synthesize_for_cli",
+    "timeline_file_bytes",
 ]
 
 PROGRESS_MIN_SENTENCES = 4
@@ -67,6 +77,35 @@ def _seconds(text: str) -> float:
     return value
 
 
+_DURATION = re.compile(r"\s*(\d+(?:\.\d+)?)\s*(ms|s|min|m|h)?\s*", re.IGNORECASE)
+_UNIT_MS = {"ms": 1, "s": 1000, "m": 60_000, "min": 60_000, "h": 3_600_000}
+
+
+def parse_duration(text: str) -> int:
+    """``--max-duration``: ``90`` (seconds), ``90s``, ``30min`` / ``30m``, ``2h``, ``1.5h``, ``5000ms`` -> ms,
+    more than 0 and at most 24 h."""
+    found = _DURATION.fullmatch(text) if len(text) <= 40 else None
+    if found is None:
+        raise argparse.ArgumentTypeError(f"expected a duration such as 2h, 90min or 5400 (seconds), found {text!r}")
+    ms = round(float(found.group(1)) * _UNIT_MS[(found.group(2) or "s").lower()])
+    if not 0 < ms <= MAX_DURATION_LIMIT_MS:
+        raise argparse.ArgumentTypeError(
+            f"expected more than 0 and at most {duration_text(MAX_DURATION_LIMIT_MS)} (the longest timeline "
+            f"mpeg4fa reads), found {text!r}"
+        )
+    return ms
+
+
+def add_max_duration_arg(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    p.add_argument(
+        "--max-duration",
+        type=parse_duration,
+        metavar="DURATION",
+        help=f"the longest speech and pauses a script or stream may make, e.g. 2h, 90min, 5400 (seconds); "
+        f"default {duration_text(DEFAULT_MAX_DURATION_MS)}, at most {duration_text(MAX_DURATION_LIMIT_MS)}",
+    )
+
+
 def add_speech_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("speech (espeak-ng)")
     g.add_argument(
@@ -93,6 +132,7 @@ def add_speech_args(p: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help=f"longest time one sentence may take (default {DEFAULT_TIMEOUT_S:g})",
     )
+    add_max_duration_arg(g)
 
 
 def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
@@ -126,3 +166,34 @@ def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
 def speak_for_cli(script: Script, args: argparse.Namespace) -> Timeline:
     """:func:`synthesize_for_cli`, the timeline only (``mpeg4fa animate`` without --timing)."""
     return synthesize_for_cli(script, args).timeline
+
+
+def timeline_file_bytes(timeline: Timeline, source: str) -> bytes:
+    """The timeline JSON that ``mpeg4fa speak`` writes, checked against the caps of the timeline reader
+    (:func:`~mpeg4fa.timing.read_timeline`): speak never writes a file that mpeg4fa would refuse to read.
+
+    Raises:
+        InputError: the timeline is longer than 24 h, has more than 5,000,000 events in a list, or its
+            JSON would be larger than 512 MiB (named after ``source``, the script).
+    """
+    if timeline.duration_ms > MAX_DURATION_MS:
+        raise InputError(
+            f"the timeline would last {duration_text(timeline.duration_ms)}, longer than the "
+            f"{duration_text(MAX_DURATION_MS)} a timeline may have",
+            source=source,
+        )
+    for name in ("phonemes", "words", "bookmarks", "sentences"):
+        count = len(getattr(timeline, name))
+        if count > MAX_EVENTS:
+            raise InputError(
+                f"the timeline would have {count:,} {name}, more than the {MAX_EVENTS:,} a timeline may have",
+                source=source,
+            )
+    data = timeline_to_json(timeline).encode("utf-8")
+    if len(data) > MAX_TIMELINE_BYTES:
+        raise InputError(
+            f"the timeline would be {len(data):,} bytes of JSON, more than the {MAX_TIMELINE_BYTES:,} a "
+            "timeline file may have",
+            source=source,
+        )
+    return data

@@ -50,13 +50,14 @@ from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
-from ..errors import SpeechError, UsageError
+from ..errors import InputError, SpeechError, UsageError
 from ..script import Script
+from ..script.limits import duration_text, max_duration_in_force, over_duration_message
 from ..timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
 from .ssml import SentenceDocument, build_document, mark_name
-from .wav import samples_to_ms, wav_bytes
+from .wav import Segment, samples_to_ms, segment_samples, wav_header, write_wav
 
 __all__ = [
     "DEFAULT_PITCH",
@@ -120,24 +121,39 @@ class EngineInfo:
 
 @dataclass(frozen=True, slots=True)
 class Synthesis:
-    """A synthesised script: the timeline and its audio on one sample clock."""
+    """A synthesised script: the timeline and its audio on one sample clock.
+
+    The audio is kept as ``segments``, one per sentence: its PCM, or for a ``<PAUSE>`` the number of silent
+    samples (never the samples themselves).  :meth:`write_wav` streams it; :attr:`pcm` and :meth:`wav` make
+    the whole audio at once (an hour of it is 159 MB).
+    """
 
     timeline: Timeline
-    pcm: bytes = field(repr=False)  # 16-bit mono little-endian
+    segments: tuple[Segment, ...] = field(repr=False)  # 16-bit mono little-endian PCM, or silent samples
     sample_rate: int
     sentence_samples: tuple[int, ...] = ()  # each sentence's sample count: exact sentence boundaries
     unreported_bookmarks: tuple[int, ...] = ()  # bookmarks espeak-ng gave no MARK event for (diagnostic)
 
     @property
     def samples(self) -> int:
-        return len(self.pcm) // 2
+        return segment_samples(self.segments)
 
     @property
     def audio_seconds(self) -> float:
         return self.samples / self.sample_rate
 
+    @property
+    def pcm(self) -> bytes:
+        """The whole audio as one PCM string (made on each call)."""
+        return b"".join(s if isinstance(s, bytes) else bytes(2 * s) for s in self.segments)
+
     def wav(self) -> bytes:
-        return wav_bytes(self.pcm, self.sample_rate)
+        """The whole WAV file at once (see :meth:`write_wav`)."""
+        return wav_header(self.samples, self.sample_rate) + self.pcm
+
+    def write_wav(self, f: BinaryIO) -> None:
+        """Write the WAV file to ``f`` piece by piece: each sentence's PCM, silence 64 KiB at a time."""
+        write_wav(f, self.segments, self.sample_rate)
 
 
 # --- the worker process ---------------------------------------------------------------------------
@@ -343,7 +359,7 @@ class _SentenceAudio:
     """One sentence's result on its own sample clock (0 = its first sample)."""
 
     samples: int
-    pcm: bytes
+    pcm: Segment  # the PCM, or (a pause) the number of silent samples
     phonemes: tuple[tuple[int, str, str], ...]  # (start sample, IPA, mnemonic)
     words: tuple[tuple[int, int], ...]  # (start, end) per word of the sentence
     bookmarks: tuple[tuple[int, int], ...]  # (bookmark index, sample), document order
@@ -378,7 +394,7 @@ def _silent(script: Script, doc: SentenceDocument) -> _SentenceAudio:
 def _pause(pause_ms: int, sample_rate: int) -> _SentenceAudio:
     """An explicit <PAUSE T>: T ms of digital silence, one pause phoneme, no engine involved."""
     samples = pause_ms * sample_rate // 1000
-    return _SentenceAudio(samples, bytes(2 * samples), ((0, "", _PAUSE_MNEMONIC),), (), (), (), "", 0)
+    return _SentenceAudio(samples, samples, ((0, "", _PAUSE_MNEMONIC),), (), (), (), "", 0)
 
 
 def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm: bytes) -> _SentenceAudio:
@@ -497,6 +513,7 @@ def synthesize(
     timeout_s: float = DEFAULT_TIMEOUT_S,
     progress: Progress | None = None,
     workers: int = MAX_WORKERS,
+    max_duration_ms: int | None = None,
     _started: Callable[[int], None] | None = None,
 ) -> Synthesis:
     """Speak ``script`` with espeak-ng: its timeline and audio.
@@ -506,16 +523,20 @@ def synthesize(
         timeout_s: the longest one sentence may take; a worker past it is killed.
         progress: called with (done, total) after each sentence, in order.
         workers: how many worker processes run at once.
+        max_duration_ms: the longest the speech (with its pauses) may be; None: the cap in force
+            (:mod:`mpeg4fa.script.limits`, 1 hour by default).  Synthesis stops at the sentence that
+            passes it.
         _started: a test hook, called with each worker's process id as it starts.
 
     Raises:
+        InputError: the speech is longer than ``max_duration_ms``.
         UsageError: bad options, or a voice espeak-ng does not have.
         SpeechError: the engine is missing, or a worker crashed, hung past ``timeout_s`` or misbehaved
             (no worker is left running).
     """
     _check_options(voice, rate, pitch, timeout_s, workers)
-    docs = [build_document(script, s) for s in script.sentences]
-    total = len(docs)
+    cap = max_duration_in_force() if max_duration_ms is None else max_duration_ms
+    total = len(script.sentences)
     pool = _Workers(timeout_s, _started)
 
     pause_rate = engine_info().sample_rate if any(x.pause_ms for x in script.sentences) else 0
@@ -531,13 +552,26 @@ def synthesize(
 
     builder = _TimelineBuilder(script)
     executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="espeak")
+    sentences = iter(script.sentences)
     try:
-        pending: deque[Future[_SentenceAudio]] = deque(executor.submit(job, d) for d in docs)
+        # A few jobs ahead of the one being combined: enough to keep every worker busy, and a script that
+        # runs over the duration cap stops there, with nothing more queued.
+        pending: deque[Future[_SentenceAudio]] = deque()
+        for sentence in sentences:
+            pending.append(executor.submit(job, build_document(script, sentence)))
+            if len(pending) >= 2 * workers:
+                break
         while pending:
             # Taken off the queue, so that a sentence's PCM is held by the builder only.
             builder.add(pending.popleft().result())
+            elapsed = samples_to_ms(builder.offset, builder.sample_rate or pause_rate or 1)
+            if elapsed > cap:
+                _over_cap(script, len(builder.sentences) - 1, elapsed, cap)
+            for sentence in sentences:
+                pending.append(executor.submit(job, build_document(script, sentence)))
+                break
             if progress is not None:
-                progress(total - len(pending), total)
+                progress(len(builder.sentences), total)
     except BaseException:
         pool.close()
         executor.shutdown(wait=True, cancel_futures=True)
@@ -558,12 +592,22 @@ def synthesize(
     return builder.finish(engine)
 
 
+def _over_cap(script: Script, k: int, elapsed: int, cap: int) -> None:
+    sentence = script.sentences[k]
+    text = sentence.normalized_text
+    what = f"<PAUSE {sentence.pause_ms}>" if sentence.pause_ms is not None else repr(text[:40] + "…" * (len(text) > 40))
+    raise InputError(
+        over_duration_message(f"the speech reaches {duration_text(elapsed)} at sentence {k} ({what})", cap),
+        source=script.source,
+    )
+
+
 class _TimelineBuilder:
     """Puts sentences one after the other on one sample clock and converts to ms at the end."""
 
     def __init__(self, script: Script) -> None:
         self.script = script
-        self.pcm = bytearray()
+        self.segments: list[Segment] = []
         self.offset = 0
         self.sample_rate = 0
         self.version = ""
@@ -587,7 +631,8 @@ class _TimelineBuilder:
         self.bookmarks += [(i, base + s) for i, s in part.bookmarks]
         self.sentences.append((base, base + part.samples))
         self.unreported += part.unreported
-        self.pcm += part.pcm
+        if part.samples:
+            self.segments.append(part.pcm)
         self.offset += part.samples
 
     def finish(self, engine: dict[str, str]) -> Synthesis:
@@ -607,4 +652,4 @@ class _TimelineBuilder:
         sentences = [SentenceTiming(k, ms(a), ms(b)) for k, (a, b) in enumerate(self.sentences)]
         timeline = Timeline(total, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), engine)
         counts = tuple(b - a for a, b in self.sentences)
-        return Synthesis(timeline, bytes(self.pcm), rate, counts, tuple(sorted(self.unreported)))
+        return Synthesis(timeline, tuple(self.segments), rate, counts, tuple(sorted(self.unreported)))

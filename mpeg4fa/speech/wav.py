@@ -1,15 +1,35 @@
-"""16-bit mono PCM as WAV, with the standard library's ``wave`` module (no timestamps: byte-stable)."""
+"""16-bit mono PCM as WAV: the canonical 44-byte header (RIFF, ``fmt `` PCM, ``data``), no timestamps, so
+the bytes are stable; the same bytes as the standard library's ``wave`` module writes (tested).
+
+Audio can be written piece by piece (:func:`write_wav`): a segment is PCM or a number of silent samples,
+made 64 KiB at a time, so an hour of pauses costs no hour of samples in memory.
+"""
 
 from __future__ import annotations
 
-import io
-import sys
-import wave
-from array import array
+import struct
+from collections.abc import Iterable, Sequence
+from typing import BinaryIO
 
 from ..errors import UsageError
 
-__all__ = ["samples_to_ms", "wav_bytes"]
+__all__ = [
+    "MAX_WAV_DATA_BYTES",
+    "Segment",
+    "samples_to_ms",
+    "segment_samples",
+    "wav_bytes",
+    "wav_header",
+    "write_wav",
+]
+
+Segment = bytes | int
+"""Audio: 16-bit mono little-endian PCM, or (an int) that many samples of digital silence."""
+
+MAX_WAV_DATA_BYTES = 0xFFFFFFFF - 36
+"""The RIFF size field is 32 bits: about 27 hours of 22050 Hz 16-bit mono."""
+
+_ZEROS = bytes(1 << 16)
 
 
 def samples_to_ms(samples: int, sample_rate: int) -> int:
@@ -21,20 +41,43 @@ def samples_to_ms(samples: int, sample_rate: int) -> int:
     return samples * 1000 // sample_rate
 
 
+def segment_samples(segments: Iterable[Segment]) -> int:
+    """How many samples ``segments`` hold."""
+    return sum(len(s) // 2 if isinstance(s, bytes) else s for s in segments)
+
+
+def wav_header(samples: int, sample_rate: int) -> bytes:
+    """The 44-byte header of a WAV of ``samples`` 16-bit mono samples at ``sample_rate`` Hz."""
+    if sample_rate <= 0:
+        raise UsageError(f"sample rate must be positive, found {sample_rate}")
+    data = 2 * samples
+    if not 0 <= data <= MAX_WAV_DATA_BYTES:
+        raise UsageError(f"{samples} samples do not fit in a WAV file (at most {MAX_WAV_DATA_BYTES // 2})")
+    return struct.pack(
+        "<4sI4s4sIHHIIHH4sI", b"RIFF", 36 + data, b"WAVE", b"fmt ", 16, 1, 1, sample_rate, 2 * sample_rate, 2, 16,
+        b"data", data,
+    )  # fmt: skip
+
+
+def write_wav(f: BinaryIO, segments: Sequence[Segment], sample_rate: int) -> None:
+    """Write a WAV of ``segments`` to ``f``, one segment (or 64 KiB of silence) at a time."""
+    for s in segments:
+        if isinstance(s, bytes) and len(s) % 2:
+            raise UsageError(f"16-bit PCM needs an even number of bytes, found {len(s)}")
+    f.write(wav_header(segment_samples(segments), sample_rate))
+    for s in segments:
+        if isinstance(s, bytes):
+            f.write(s)
+            continue
+        left = 2 * s
+        while left > 0:
+            piece = min(left, len(_ZEROS))
+            f.write(_ZEROS if piece == len(_ZEROS) else _ZEROS[:piece])
+            left -= piece
+
+
 def wav_bytes(pcm: bytes, sample_rate: int) -> bytes:
     """A WAV file of 16-bit mono little-endian ``pcm``."""
     if len(pcm) % 2:
         raise UsageError(f"16-bit PCM needs an even number of bytes, found {len(pcm)}")
-    if sample_rate <= 0:
-        raise UsageError(f"sample rate must be positive, found {sample_rate}")
-    if sys.byteorder == "big":  # wave swaps native-order frames to little-endian; give it native order
-        samples = array("h", pcm)
-        samples.byteswap()
-        pcm = samples.tobytes()
-    out = io.BytesIO()
-    with wave.open(out, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(sample_rate)
-        w.writeframes(pcm)
-    return out.getvalue()
+    return wav_header(len(pcm) // 2, sample_rate) + pcm

@@ -20,6 +20,7 @@ from ..numtext import NumberError, load_json, shown
 __all__ = [
     "MAX_DURATION_MS",
     "MAX_EVENTS",
+    "MAX_TIMELINE_BYTES",
     "TIMELINE_FORMAT",
     "TIMELINE_VERSION",
     "BookmarkTiming",
@@ -38,6 +39,8 @@ MAX_DURATION_MS = 24 * 3600 * 1000
 """Timelines longer than 24 hours are refused."""
 MAX_EVENTS = 5_000_000
 """At most this many phonemes (or words, or bookmarks) in one timeline."""
+MAX_TIMELINE_BYTES = 512 << 20
+"""Timeline files larger than 512 MiB are refused before they are read."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -261,7 +264,7 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
 
 def read_timeline(path: str) -> Timeline:
     """Read a timeline JSON file (``-`` = stdin)."""
-    data = read_input_bytes(path, limit=512 << 20)
+    data = read_input_bytes(path, limit=MAX_TIMELINE_BYTES)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:

@@ -238,3 +238,209 @@ def test_reading_an_input_reserves_what_is_there(tmp_path: Path, monkeypatch: py
         finally:
             tracemalloc.stop()
     assert peak < 4 << 20, peak
+
+
+# --- 2. durations: a cap on speech and pauses, silence never held as samples -------------------------------
+
+
+def test_pauses_over_the_cap_are_refused_when_the_script_is_read(tmp_path: Path) -> None:
+    """384 x <PAUSE 60000> (5 KB; 6.4 h of silence, which was a 1 GB WAV): refused at the pause that passes
+    1 h, naming the cap and the option; --max-duration raises it, up to 24 h."""
+    from mpeg4fa.script.limits import DEFAULT_MAX_DURATION_MS
+
+    text = "<PAUSE 60000>" * 384
+    assert DEFAULT_MAX_DURATION_MS == 3_600_000
+    with pytest.raises(ScriptError) as info:
+        parse_script(text, "p.txt")
+    assert info.value.count == 1
+    d = info.value.diagnostics[0]
+    assert (d.line, d.column) == (1, 60 * 13 + 8)  # the number of the 61st pause
+    assert "the pauses add up to 1 h 1 min here, more than the cap of 1 h (--max-duration raises it" in d.message
+    assert len(parse_script(text, max_duration_ms=7 * 3_600_000).sentences) == 384
+
+    script = tmp_path / "p.txt"
+    script.write_text(text, encoding="utf-8")
+    from mpeg4fa.cli import main
+
+    assert main(["check", str(script)]) == 1
+    assert main(["check", str(script), "--max-duration", "7h"]) == 0
+    assert main(["check", str(script), "--max-duration", "6h"]) == 1
+    assert main(["check", str(script), "--max-duration", "25h"]) == 2  # over what a timeline may hold
+    assert main(["check", str(script), "--max-duration", "0"]) == 2
+
+
+@pytest.mark.parametrize(
+    "text,ms", [("90", 90_000), ("90s", 90_000), ("30min", 1_800_000), ("30m", 1_800_000), ("1.5h", 5_400_000)]
+)
+def test_max_duration_values(text: str, ms: int) -> None:
+    from mpeg4fa.speech.cli_support import parse_duration
+
+    assert parse_duration(text) == ms
+
+
+def test_caps_agree_with_the_timeline_reader() -> None:
+    """The highest --max-duration is the longest timeline the reader accepts, and the script's counts fit
+    in its lists: what speak writes, mpeg4fa reads."""
+    from mpeg4fa.script import limits
+    from mpeg4fa.timing import timeline
+
+    assert limits.MAX_DURATION_LIMIT_MS == timeline.MAX_DURATION_MS
+    assert max(limits.MAX_WORDS, limits.MAX_BOOKMARKS, limits.MAX_SENTENCES) <= timeline.MAX_EVENTS
+
+
+def test_silence_is_written_piece_by_piece(tmp_path: Path) -> None:
+    """30 minutes of <PAUSE> (79 MB of samples) and two words: the synthesis holds no sample of the silence
+    and the WAV is written without it; the bytes are those of the whole audio."""
+    import hashlib
+
+    from mpeg4fa.speech import synthesize
+    from mpeg4fa.speech.wav import wav_header
+
+    script = parse_script("Hi. " + "<PAUSE 60000>" * 30 + " Bye.")
+    tracemalloc.start()
+    try:
+        spoken = synthesize(script)
+        path = tmp_path / "p.wav"
+        with open(path, "wb") as f:
+            spoken.write_wav(f)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    samples = spoken.samples
+    assert samples > 30 * 60 * spoken.sample_rate
+    assert path.stat().st_size == 44 + 2 * samples
+    assert peak < 8 << 20, peak  # the silence alone is 79 MB
+    # the same bytes as the whole WAV made at once (and as the standard library's wave module writes)
+    import wave
+
+    with wave.open(str(path), "rb") as w:
+        assert (w.getnchannels(), w.getsampwidth(), w.getframerate(), w.getnframes()) == (
+            1,
+            2,
+            spoken.sample_rate,
+            samples,
+        )
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            digest.update(chunk)
+    assert digest.hexdigest() == hashlib.sha256(spoken.wav()).hexdigest()
+    assert spoken.wav()[:44] == wav_header(samples, spoken.sample_rate)
+
+
+def test_wav_header_is_the_wave_modules() -> None:
+    import io
+    import wave
+
+    from mpeg4fa.speech.wav import wav_bytes
+
+    pcm = bytes(range(256)) * 3
+    out = io.BytesIO()
+    with wave.open(out, "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(22050)
+        w.writeframes(pcm)
+    assert wav_bytes(pcm, 22050) == out.getvalue()
+
+
+def test_speech_over_the_cap_stops_at_that_sentence() -> None:
+    """Speech that passes the cap is refused at the sentence that passes it, with the next few only queued:
+    the workers started are counted, and none is left."""
+    from mpeg4fa.speech import synthesize
+
+    script = parse_script("This sentence takes more than a second to say. " * 40, "long.txt")
+    started: list[int] = []
+    with pytest.raises(InputError) as info:
+        synthesize(script, max_duration_ms=2500, _started=started.append)
+    message = str(info.value)
+    assert message.startswith("long.txt: the speech reaches ") and "more than the cap of 2.5 s" in message
+    assert "--max-duration raises it" in message
+    assert len(started) <= 2 + 4, started  # the sentences spoken before the cap and the few queued behind
+    for pid in started:
+        assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split(")")[-1][:3]
+
+
+def test_speak_writes_a_timeline_its_reader_accepts_at_the_highest_cap(tmp_path: Path) -> None:
+    """24 h of pauses with --max-duration 24h: the timeline is written and read back; one more second is
+    refused before anything is written."""
+    from mpeg4fa.cli import main
+    from mpeg4fa.timing import read_timeline
+
+    script = tmp_path / "day.txt"
+    script.write_text("<PAUSE 60000>" * 1440, encoding="utf-8")
+    out = tmp_path / "day.json"
+    assert main(["speak", str(script), "-q", "-o", str(out), "--max-duration", "24h"]) == 0
+    assert read_timeline(str(out)).duration_ms == 24 * 3_600_000
+    script.write_text("<PAUSE 60000>" * 1440 + "<PAUSE 1000>", encoding="utf-8")
+    out.unlink()
+    assert main(["speak", str(script), "-q", "-o", str(out), "--max-duration", "24h"]) == 1
+    assert not out.exists()
+
+
+def test_the_timeline_writer_checks_the_readers_caps() -> None:
+    from mpeg4fa.speech.cli_support import timeline_file_bytes
+    from mpeg4fa.timing.timeline import MAX_DURATION_MS, MAX_EVENTS, BookmarkTiming, Timeline
+
+    with pytest.raises(InputError, match="longer than the 24 h a timeline may have"):
+        timeline_file_bytes(Timeline(MAX_DURATION_MS + 1), "s.txt")
+    many = tuple(BookmarkTiming(k, 0) for k in range(MAX_EVENTS + 1))
+    with pytest.raises(InputError, match="5,000,001 bookmarks, more than the 5,000,000"):
+        timeline_file_bytes(Timeline(10, bookmarks=many), "s.txt")
+
+
+def _pause_ttsi(count: int) -> bytes:
+    """A raw .ttsi of ``count`` one-minute silence sentences, with prosody (no speech needed)."""
+    from mpeg4fa.codecs.ttsi.encoder import encode_ttsi
+    from mpeg4fa.codecs.ttsi.rawfile import write_ttsi_file
+    from mpeg4fa.timing.timeline import PhonemeTiming, SentenceTiming, Timeline
+
+    script = parse_script("<PAUSE 60000>" * count, max_duration_ms=count * 60_000)
+    timeline = Timeline(
+        count * 60_000,
+        tuple(PhonemeTiming("", k * 60_000, 60_000, "_") for k in range(count)),
+        sentences=tuple(SentenceTiming(k, k * 60_000, (k + 1) * 60_000) for k in range(count)),
+        engine={"voice": "en-us"},
+    )
+    return write_ttsi_file(encode_ttsi(script, timeline))
+
+
+def test_ttsi_silence_over_the_cap_is_refused(tmp_path: Path) -> None:
+    """61 one-minute silence sentences in a TTSI stream: refused by the VTTS decoder unless --max-duration
+    allows them."""
+    from mpeg4fa.cli import main
+    from mpeg4fa.script import parse_sentence_texts
+
+    with pytest.raises(ScriptError, match=r"\[sentence 60\]:1:1: the silence sentences add up to 1 h 1 min here"):
+        parse_sentence_texts([60_000] * 61)
+    assert len(parse_sentence_texts([60_000] * 61, max_duration_ms=2 * 3_600_000).sentences) == 61
+    stream = tmp_path / "quiet.ttsi"
+    stream.write_bytes(_pause_ttsi(61))
+    out = tmp_path / "quiet.csv"
+    base = ["decode", str(stream), "--path", "vtts", "--no-speech", "--fps", "1", "-q", "-o", str(out)]
+    assert main(base) == 1 and not out.exists()
+    assert main([*base, "--max-duration", "2h"]) == 0 and out.exists()
+
+
+def test_words_bookmarks_and_sentences_are_capped(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The counts are checked as the script is read, each error at its place (caps lowered for the test)."""
+    from mpeg4fa.script import parser
+
+    monkeypatch.setattr(parser, "MAX_WORDS", 5)
+    with pytest.raises(ScriptError) as info:
+        parse_script("one two.\nthree \\<four five six seven", "w.txt")
+    d = info.value.diagnostics[0]
+    assert (d.line, d.column, d.message) == (2, 19, "more than 5 words (the cap of a script)")  # "six"
+    monkeypatch.setattr(parser, "MAX_WORDS", 1000)
+    monkeypatch.setattr(parser, "MAX_BOOKMARKS", 3)
+    with pytest.raises(ScriptError) as info:
+        parse_script("a <FAP 3 1 0> b <FAP 3 1 0>\nc <FAP 3 1 0> d <FAP 3 1 0> e <FAP 3 1 0>")
+    assert [(x.line, x.column, x.message) for x in info.value.diagnostics] == [
+        (2, 17, "more than 3 bookmarks (the cap of a script)")
+    ]
+    monkeypatch.setattr(parser, "MAX_SENTENCES", 4)
+    with pytest.raises(ScriptError) as info:
+        parse_script("One. Two. <PAUSE 5> Three. Four. Five.")
+    assert info.value.diagnostics[0].column == 28 and "more than 4 sentences" in info.value.message  # "Four."
+    with pytest.raises(ScriptError, match="more than 4 sentences"):
+        parser.parse_sentence_texts(["a", "b", 5, "c", "d"])
