@@ -10,17 +10,22 @@ the container: MP4 ``moov/udta/m4fa``, FlexMux user data ``m4fa`` (project decis
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
 from ..converter import Coarticulation, ConverterOptions, Transition
-from ..errors import InputError, Mpeg4faError
-from ..numtext import NumberError, load_json, parse_number, shown
+from ..converter.convert import MAX_LAMBDA, MIN_LAMBDA
+from ..converter.visemes import MAX_REACH_MS, MAX_WEIGHT
+from ..errors import InputError, UsageError
+from ..numtext import NumberError, load_json, parse_integer, parse_number, shown
+from ..speech.engine import PITCH_RANGE, RATE_RANGE
+from ..strictjson import DuplicateKey, unique_keys
 from ..table.fap_table import format_fps, parse_fps
 
-__all__ = ["PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
+__all__ = ["FLEXMUX_LOCATION", "MP4_LOCATION", "PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
 
 USER_DATA_KEY = "m4fa"
 PARAMS_FORMAT = "mpeg4fa-vtts"
@@ -30,6 +35,10 @@ PARAMS_FORMAT = "mpeg4fa-vtts"
 class VttsParams:
     converter: ConverterOptions = field(default_factory=ConverterOptions)
     speech: Mapping[str, str] = field(default_factory=dict)  # the timeline's engine: name, version, voice...
+
+    def __post_init__(self) -> None:
+        # What the encoder writes, the decoder reads: the same checks as from_bytes (rate, pitch, voice ...).
+        _Reader("<m4fa>", (USER_DATA_KEY,)).speech(dict(self.speech))
 
     def to_bytes(self) -> bytes:
         c = self.converter
@@ -51,43 +60,178 @@ class VttsParams:
         return json.dumps(doc, sort_keys=True, separators=(",", ":")).encode("utf-8")
 
     @classmethod
-    def from_bytes(cls, data: bytes, source: str = "<m4fa>") -> VttsParams:
-        """Parse the document.
+    def from_bytes(cls, data: bytes, source: str = "<m4fa>", location: tuple[str, ...] = ("m4fa",)) -> VttsParams:
+        """Parse and validate the document: every field's type and range, before any of it is used.
+
+        Args:
+            source: the file the user data is in.
+            location: where in that file: :data:`MP4_LOCATION` (``moov/udta/m4fa``), :data:`FLEXMUX_LOCATION`
+                (the FlexMux user-data control message), or just ``m4fa``.  An error's syntax path is this,
+                then the field (``moov -> udta -> m4fa -> speech -> rate``).
 
         Raises:
-            InputError: not the expected JSON, or values out of range.
+            InputError: not UTF-8 JSON with unique keys, a missing key, a value of the wrong type or range.
         """
+        return _Reader(source, location).params(data)
 
-        def fail(message: str) -> InputError:
-            return InputError(f"m4fa parameters: {message}", source=source, path=["m4fa"])
 
+MP4_LOCATION = ("moov", "udta", USER_DATA_KEY)
+"""The MP4 box path of the parameters."""
+FLEXMUX_LOCATION = ("FlexMux user data", USER_DATA_KEY)
+"""The FlexMux control message that carries the parameters (``user_data`` with the key ``m4fa``)."""
+MAX_SPEECH_TEXT = 256
+"""Characters in one ``speech`` value (engine name, version, voice ...): far more than any engine writes."""
+_SPEECH_INTS = {"rate": RATE_RANGE, "pitch": PITCH_RANGE, "sample_rate": (1, 1_000_000)}
+_VOICE_NAME = re.compile(r"[^\x00-\x1f\x7f]{1,64}")  # as the speech engine's check
+_CONVERTER_KEYS = (
+    "fps",
+    "transition",
+    "lambda",
+    "anticipation_ms",
+    "carryover_ms",
+    "min_hold_ms",
+    "weights",
+    "visemes",
+)
+
+
+class _Reader:
+    """The m4fa document's fields, each checked where it is; errors carry the container location and field."""
+
+    def __init__(self, source: str, location: tuple[str, ...]) -> None:
+        self.source = source
+        self.location = location
+
+    def fail(self, where: tuple[str, ...], message: str) -> InputError:
+        return InputError(f"m4fa parameters: {message}", source=self.source, path=[*self.location, *where])
+
+    def params(self, data: bytes) -> VttsParams:
         try:
-            doc: Any = load_json(data.decode("utf-8"))
+            doc: Any = load_json(data.decode("utf-8"), object_pairs_hook=unique_keys)
+        except UnicodeDecodeError as e:
+            raise self.fail((), f"expected UTF-8 JSON, found byte 0x{data[e.start]:02x} at byte {e.start}") from None
+        except json.JSONDecodeError as e:
+            raise self.fail((), f"expected JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
         except NumberError as e:  # an exponent out of range, too many digits, NaN, Infinity
-            raise fail(f"the number {shown(e.text)} at line {e.line}, column {e.column}: {e.reason}") from None
-        except (ValueError, RecursionError):  # not UTF-8, not JSON, nested too deeply
-            raise fail("not UTF-8 JSON") from None
-        if not isinstance(doc, dict) or doc.get("format") != PARAMS_FORMAT or doc.get("version") != 1:
-            raise fail(f"expected format {PARAMS_FORMAT!r} version 1")
-        conv = doc.get("converter")
-        speech = doc.get("speech", {})
-        if not isinstance(conv, dict) or not isinstance(speech, dict):
-            raise fail("'converter' and 'speech' must be objects")
+            raise self.fail((), f"the number {shown(e.text)} at line {e.line}, column {e.column}: {e.reason}") from None
+        except DuplicateKey as e:
+            raise self.fail((), f"expected each key once in an object, found {shown(e.key)} twice") from None
+        except RecursionError:
+            raise self.fail((), "expected JSON nested a few levels deep, found it nested too deeply") from None
+        top = self.obj(doc, ())
+        if top.get("format") != PARAMS_FORMAT:
+            raise self.fail(("format",), f"expected {PARAMS_FORMAT!r}, found {_shown(top.get('format'))}")
+        version = top.get("version")
+        if isinstance(version, bool) or version != 1:
+            raise self.fail(("version",), f"expected 1, found {_shown(version)}")
+        converter = self.converter(self.obj(top.get("converter"), ("converter",)))
+        speech = self.speech(self.obj(top.get("speech", {}), ("speech",)))
+        return VttsParams(converter, speech)
+
+    # -- typed access --------------------------------------------------------------------------------
+    def obj(self, value: Any, where: tuple[str, ...]) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(where, f"expected an object, found {_shown(value)}")
+        return value
+
+    def int(self, value: Any, where: tuple[str, ...], low: int, high: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(where, f"expected an integer {low}..{high}, found {_shown(value)}")
+        if not low <= value <= high:
+            raise self.fail(where, f"expected an integer {low}..{high}, found {_shown(value)}")
+        return value
+
+    def number_text(self, value: Any, where: tuple[str, ...], example: str) -> str:
+        """A number given as a JSON number or as text (``"30000/1001"``), as the text to parse."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise self.fail(where, f"expected a number such as {example}, found {_shown(value)}")
+        return str(value).strip()
+
+    def converter(self, conv: dict[str, Any]) -> ConverterOptions:
+        for key in _CONVERTER_KEYS:
+            if key not in conv:
+                raise self.fail(("converter",), f"expected a key {key!r}, found none")
+        fps_text = self.number_text(conv["fps"], ("converter", "fps"), '"25" or "30000/1001"')
         try:
-            lam = conv.get("lambda")
-            coart = Coarticulation(
-                int(conv["anticipation_ms"]),
-                int(conv["carryover_ms"]),
-                int(conv["min_hold_ms"]),
-                tuple(int(w) for w in conv["weights"]),
+            fps = parse_fps(fps_text)
+        except UsageError as e:
+            raise self.fail(("converter", "fps"), f"expected a frame rate: {e}") from None
+        raw_transition = conv["transition"]
+        names = [t.value for t in Transition]
+        if not isinstance(raw_transition, str) or raw_transition not in names:
+            raise self.fail(
+                ("converter", "transition"), f"expected one of {', '.join(names)}, found {_shown(raw_transition)}"
             )
-            options = ConverterOptions(
-                fps=parse_fps(str(conv["fps"])),
-                transition=Transition(conv["transition"]),
-                lam=None if lam is None else parse_number(str(lam).strip(), rational=True),
-                coarticulation=coart,
-                visemes=bool(conv["visemes"]),
+        lam = None
+        if conv["lambda"] is not None:
+            where = ("converter", "lambda")
+            lam_text = self.number_text(conv["lambda"], where, '"1/2" or "10"')
+            try:
+                lam = parse_number(lam_text, rational=True)
+            except NumberError as e:
+                raise self.fail(
+                    where, f'expected a number such as "1/2", found {shown(lam_text)}: {e.reason}'
+                ) from None
+            if not MIN_LAMBDA <= lam <= MAX_LAMBDA:
+                raise self.fail(where, f"expected {MIN_LAMBDA}..{MAX_LAMBDA}, found {shown(lam_text)}")
+        reach = (
+            self.int(conv["anticipation_ms"], ("converter", "anticipation_ms"), 1, MAX_REACH_MS),
+            self.int(conv["carryover_ms"], ("converter", "carryover_ms"), 1, MAX_REACH_MS),
+            self.int(conv["min_hold_ms"], ("converter", "min_hold_ms"), 0, MAX_REACH_MS),
+        )
+        raw_weights = conv["weights"]
+        if not isinstance(raw_weights, list) or len(raw_weights) != 15:
+            raise self.fail(("converter", "weights"), f"expected a list of 15 weights, found {_shown(raw_weights)}")
+        weights = tuple(self.int(w, ("converter", f"weights[{k}]"), 1, MAX_WEIGHT) for k, w in enumerate(raw_weights))
+        visemes = conv["visemes"]
+        if not isinstance(visemes, bool):
+            raise self.fail(("converter", "visemes"), f"expected true or false, found {_shown(visemes)}")
+        try:  # every field is checked above; the constructors check again
+            return ConverterOptions(
+                fps=fps,
+                transition=Transition(raw_transition),
+                lam=lam,
+                coarticulation=Coarticulation(*reach, weights),
+                visemes=visemes,
             )
-        except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError, Mpeg4faError) as e:  # (inf ms)
-            raise fail(f"bad converter parameters ({type(e).__name__}: {e})") from None
-        return cls(options, {str(k): str(v) for k, v in speech.items()})
+        except (ValueError, UsageError) as e:  # pragma: no cover - the checks above are the constructors'
+            raise self.fail(("converter",), str(e)) from None
+
+    def speech(self, raw: dict[str, Any]) -> dict[str, str]:
+        """The timeline's engine: strings; ``rate``, ``pitch`` and ``sample_rate`` whole numbers in range, the
+        ``voice`` a voice name (the decoder speaks with them)."""
+        out: dict[str, str] = {}
+        for key, value in raw.items():
+            where = ("speech", key)
+            if isinstance(value, bool) or not isinstance(value, (str, int)):
+                raise self.fail(where, f"expected a string, found {_shown(value)}")
+            text = str(value) if isinstance(value, int) else value
+            if len(text) > MAX_SPEECH_TEXT:
+                raise self.fail(where, f"expected at most {MAX_SPEECH_TEXT} characters, found {len(text)}")
+            if key in _SPEECH_INTS:
+                low, high = _SPEECH_INTS[key]
+                try:
+                    number = parse_integer(text, max_digits=9)
+                except NumberError as e:
+                    raise self.fail(
+                        where, _because(f"expected a whole number {low}..{high}, found {shown(text)}", e)
+                    ) from None
+                if not low <= number <= high:
+                    raise self.fail(where, f"expected a whole number {low}..{high}, found {number}")
+            elif key == "voice" and not _VOICE_NAME.fullmatch(text):
+                raise self.fail(where, f"expected a voice name such as 'en-us' (1..64 characters), found {shown(text)}")
+            out[key] = text
+        return out
+
+
+def _because(message: str, error: NumberError) -> str:
+    return message if error.reason.startswith("expected") else f"{message}: {error.reason}"
+
+
+def _shown(value: Any) -> str:
+    """A JSON value for a message, cut to 40 characters."""
+    try:
+        text = json.dumps(value, ensure_ascii=False)
+    except (TypeError, ValueError):  # pragma: no cover - parsed JSON always dumps
+        text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
