@@ -12,6 +12,7 @@ from __future__ import annotations
 import signal
 import traceback
 from collections.abc import Iterator
+from functools import cache
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -26,6 +27,13 @@ WALL_TIMEOUT = 60.0  # wall-clock seconds (ITIMER_REAL, run_one's alarm) per inp
 NAMES = sorted(READERS)
 BOUNDARY = (0, 1, 0x7F, 0x80, 0xFF, 0xFFFF, 0xFFFFFFFF)
 SLOW = {"inspect"}  # every 2nd cut, every 3rd field only
+
+
+@cache
+def _seeds(name: str) -> tuple[bytes, ...]:
+    """``seeds(name)``, made once per process: the table formats' seeds are written anew on every call
+    (milliseconds), and the hypothesis tests draw from them in every example."""
+    return tuple(seeds(name))
 
 
 @pytest.fixture(autouse=True)
@@ -58,7 +66,7 @@ def check(name: str, data: bytes) -> str:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_seeds_decode(name: str) -> None:
-    for data in seeds(name):
+    for data in _seeds(name):
         assert check(name, data) == "ok"
 
 
@@ -67,14 +75,14 @@ def test_seeds_decode(name: str) -> None:
 @given(data=st.data())
 def test_arbitrary_bytes(name: str, data: st.DataObject) -> None:
     # Pure noise stops at the magic; noise behind a seed's first bytes gets into the syntax.
-    head = data.draw(st.sampled_from([b"", *(s[:n] for s in seeds(name) for n in (4, 8, 16, 40))]))
+    head = data.draw(st.sampled_from([b"", *(s[:n] for s in _seeds(name) for n in (4, 8, 16, 40))]))
     check(name, head + data.draw(st.binary(max_size=600)))
 
 
 @st.composite
 def mutated(draw: st.DrawFn, name: str) -> bytes:
     """A seed with 1..6 damages: bit flips, cuts, inserted / deleted bytes, boundary values anywhere."""
-    data = bytearray(draw(st.sampled_from(seeds(name))))
+    data = bytearray(draw(st.sampled_from(_seeds(name))))
     for _ in range(draw(st.integers(1, 6))):
         kind = draw(st.sampled_from(["flip", "cut", "insert", "delete", "boundary"]))
         at = draw(st.integers(0, max(len(data) - 1, 0)))
@@ -103,16 +111,16 @@ def test_mutated_seeds(name: str, data: st.DataObject) -> None:
 @pytest.mark.parametrize("name", NAMES)
 def test_truncation_at_every_byte(name: str) -> None:
     step = 2 if name in SLOW else 1
-    for seed in seeds(name):
+    for seed in _seeds(name):
         for cut in range(0, len(seed), step):
             check(name, seed[:cut])
 
 
-@pytest.mark.parametrize("name", [n for n in NAMES if any(length_fields(n, s) for s in seeds(n))])
+@pytest.mark.parametrize("name", [n for n in NAMES if any(length_fields(n, s) for s in _seeds(n))])
 def test_boundary_values_in_every_length_field(name: str) -> None:
     """0, 1, 0x7F, 0xFF, 0xFFFF, 0xFFFFFFFF (cut to the field's width) in each length and count field."""
     step = 3 if name in SLOW else 1
-    for seed in seeds(name):
+    for seed in _seeds(name):
         for offset, width in length_fields(name, seed)[::step]:
             for value in BOUNDARY:
                 damaged = bytearray(seed)

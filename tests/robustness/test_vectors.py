@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 from collections.abc import Iterator
+from functools import cache
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -32,8 +33,14 @@ def _alarm() -> Iterator[None]:
     signal.signal(signal.SIGALRM, old)
 
 
+@cache
+def _vectors(name: str) -> tuple[tuple[str, bytes], ...]:
+    """``vectors(name)``, read once per process (the damage tests draw from them in every example)."""
+    return tuple(vectors(name))
+
+
 def _vector(name: str, label: str) -> bytes:
-    return dict(vectors(name))[label]
+    return dict(_vectors(name))[label]
 
 
 SLOW = {"flexmux_stream", "fba_inspect"}  # decode and render everything up to the cut: a third of the cuts
@@ -58,7 +65,7 @@ def test_vector_decodes_and_every_truncation_is_clean(name: str, label: str) -> 
 @settings(max_examples=examples(80), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_damaged_vectors(name: str, data: st.DataObject) -> None:
-    raw = bytearray(data.draw(st.sampled_from([v for _, v in vectors(name)])))
+    raw = bytearray(data.draw(st.sampled_from([v for _, v in _vectors(name)])))
     for _ in range(data.draw(st.integers(1, 4))):
         at = data.draw(st.integers(0, len(raw) - 1)) if raw else 0
         kind = data.draw(st.sampled_from(["flip", "insert", "delete", "boundary"]))
