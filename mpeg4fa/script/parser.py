@@ -43,6 +43,8 @@ __all__ = [
 _WORD_RE = re.compile(r"\d+(?:[.,]\d+)+|\w+(?:['’\-]\w+)*")
 _END_RE = re.compile(r"[.!?…。！？]+[\"'”’»)\]]*(?=\s|$)|\n[ \t]*\n")
 _ABBREVIATIONS = frozenset({"mr", "mrs", "ms", "dr", "prof", "st", "jr", "sr", "vs", "e.g", "i.e", "cf"})
+_ABBREVIATION_WINDOW = max(map(len, _ABBREVIATIONS)) + 1
+_RUN_BEFORE = re.compile(r"([\w.]+)$")
 _TAG_RE = re.compile(r"\s*FAP(?![A-Za-z0-9_])", re.IGNORECASE)
 _PAUSE_RE = re.compile(r"\s*PAUSE\s+([+-]?\d+)\s*$", re.IGNORECASE)
 MAX_PAUSE_MS = 60_000
@@ -328,7 +330,9 @@ def _sentence_spans(plain: str, cuts: Sequence[int] = ()) -> Iterator[tuple[int,
         if m_start < cursor:
             continue
         if group.startswith(".") and len(group) == 1:
-            before = re.search(r"([\w.]+)$", plain[cursor:m_start])
+            # the letters and dots before the full stop; a run longer than every abbreviation is none, so a
+            # short window does (a slice from the cursor made "Mr. Mr. Mr. ..." quadratic)
+            before = _RUN_BEFORE.search(plain, max(cursor, m_start - _ABBREVIATION_WINDOW), m_start)
             if before and before.group(1).lower() in _ABBREVIATIONS:
                 continue
         end = m_end if not group.startswith("\n") else m_start
@@ -387,17 +391,24 @@ def _structure(plain: str, marks: list[tuple[int, Bookmark]], pauses: list[tuple
             continue
         a, b, found = spans[j]
         words = tuple(Word(t, ws, we, word_index + n, index) for n, (ws, we, t) in enumerate(found))
+        word_ends = [w.end for w in words]
         placed = []
         for number, offset, bm in assigned[j]:
-            following = next((w for w in words if w.end > offset), None)
+            k = bisect.bisect_right(word_ends, offset)  # the first word that ends after the bookmark
+            following = words[k] if k < len(words) else None
             placed.append(
-                replace(
-                    bm,
+                Bookmark(
+                    bm.fap,
+                    bm.amplitude,
+                    bm.transition_ms,
+                    bm.expression,
                     index=number,
                     offset=offset,
                     sentence=index,
                     word=None if following is None else following.index,
                     inside_word=following is not None and following.start < offset,
+                    line=bm.line,
+                    column=bm.column,
                 )
             )
         sentences.append(Sentence(index, plain[a:b], a, b, words, tuple(placed)))

@@ -19,7 +19,6 @@ Rules (ttsi.md 3.3, 4.3):
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 from ..script import Script, Sentence
@@ -27,7 +26,6 @@ from ..script import Script, Sentence
 __all__ = ["SentenceDocument", "build_document", "escape_text", "mark_name"]
 
 _ENTITIES = {"&": "&amp;", "<": "&lt;"}
-_SPACE = re.compile(r"\s")
 _HEAD = "<speak>"
 _TAIL = "</speak>"
 
@@ -72,37 +70,51 @@ class SentenceDocument:
 
 
 def build_document(script: Script, sentence: Sentence) -> SentenceDocument:
-    """The SSML document of ``sentence`` (whitespace collapsed, as :attr:`Sentence.normalized_text`)."""
+    """The SSML document of ``sentence`` (whitespace collapsed, as :attr:`Sentence.normalized_text`).
+
+    Linear in the sentence's characters, words and bookmarks (each bookmark's word is found in the
+    sentence's own words by its index, not in the whole script's).
+    """
+    words = sentence.words
+    first = words[0].index if words else 0
     at: dict[int, list[int]] = {}
     for b in sentence.bookmarks:
         # Inside-word bookmarks snap to the word's start; end-of-sentence ones go after the last character.
-        where = sentence.end if b.word is None else script.words[b.word].start
+        if b.word is None:
+            where = sentence.end
+        else:
+            k = b.word - first
+            word = words[k] if 0 <= k < len(words) and words[k].index == b.word else script.words[b.word]
+            where = word.start
         at.setdefault(where, []).append(b.index)
-    starts = {w.start: k for k, w in enumerate(sentence.words)}
-    ends = {w.end: k for k, w in enumerate(sentence.words)}
-    span_start: list[int] = [0] * len(sentence.words)
-    span_end: list[int] = [0] * len(sentence.words)
+    starts = {w.start: k for k, w in enumerate(words)}
+    ends = {w.end: k for k, w in enumerate(words)}
+    span_start: list[int] = [0] * len(words)
+    span_end: list[int] = [0] * len(words)
     parts = [_HEAD]
     size = len(_HEAD)
     pending_space = False
-    for i, c in enumerate(sentence.text + "\0"):
-        offset = sentence.start + i
+    text = sentence.text
+    base = sentence.start
+    for i, c in enumerate(text + "\0"):
+        offset = base + i
         if offset in ends:
             span_end[ends[offset]] = size
-        if i == len(sentence.text):
+        if i == len(text):
             pending_space = False  # no trailing space before the end marks
-        elif _SPACE.match(c):
+        elif c.isspace():  # the same characters as the regular expression \s
             pending_space = size > len(_HEAD)
             continue
         if pending_space:
             parts.append(" ")
             size += 1
             pending_space = False
-        for index in at.get(offset, ()):
-            mark = f'<mark name="{mark_name(index)}"/>'
-            parts.append(mark)
-            size += len(mark)
-        if i == len(sentence.text):
+        if offset in at:
+            for index in at[offset]:
+                mark = f'<mark name="{mark_name(index)}"/>'
+                parts.append(mark)
+                size += len(mark)
+        if i == len(text):
             break
         if offset in starts:
             span_start[starts[offset]] = size
@@ -111,6 +123,4 @@ def build_document(script: Script, sentence: Sentence) -> SentenceDocument:
         size += len(piece)
     parts.append(_TAIL)
     marks = tuple(i for _, group in sorted(at.items()) for i in group)
-    return SentenceDocument(
-        sentence.index, "".join(parts), tuple(zip(span_start, span_end)), marks, bool(sentence.text.strip())
-    )
+    return SentenceDocument(sentence.index, "".join(parts), tuple(zip(span_start, span_end)), marks, bool(text.strip()))

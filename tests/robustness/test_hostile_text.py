@@ -13,7 +13,9 @@ import subprocess
 import sys
 import textwrap
 import tracemalloc
+from collections.abc import Callable
 from pathlib import Path
+from types import FrameType
 
 import pytest
 
@@ -444,3 +446,111 @@ def test_words_bookmarks_and_sentences_are_capped(monkeypatch: pytest.MonkeyPatc
     assert info.value.diagnostics[0].column == 28 and "more than 4 sentences" in info.value.message  # "Four."
     with pytest.raises(ScriptError, match="more than 4 sentences"):
         parser.parse_sentence_texts(["a", "b", 5, "c", "d"])
+
+
+# --- 3. preparing speech text: linear in bookmarks and words ------------------------------------------------
+
+
+def _lines_run(work: Callable[[], object]) -> int:
+    """How many lines of mpeg4fa code ``work()`` executes (generator resumptions included): an operation
+    count that does not depend on the machine's speed."""
+    package = str(ROOT / "mpeg4fa")
+    count = 0
+
+    def local(frame: FrameType, event: str, arg: object) -> Callable[..., object] | None:
+        nonlocal count
+        if event == "line":
+            count += 1
+        return local
+
+    def calls(frame: FrameType, event: str, arg: object) -> Callable[..., object] | None:
+        return local if frame.f_code.co_filename.startswith(package) else None
+
+    sys.settrace(calls)
+    try:
+        work()
+    finally:
+        sys.settrace(None)
+    return count
+
+
+def _bookmarked(n: int, per_sentence: int) -> str:
+    parts = []
+    for k in range(n):
+        parts.append(f"word <FAP 3 {k % 100} 0>")
+        if (k + 1) % per_sentence == 0:
+            parts.append(".\n")
+    return " ".join(parts) + "."
+
+
+@pytest.mark.parametrize("per_sentence", [10, 100_000], ids=["10-per-sentence", "one-sentence"])
+def test_preparing_speech_is_linear_in_bookmarks(per_sentence: int) -> None:
+    """Parsing a script and making its SSML documents executes 4x the lines for 4x the bookmarks and words
+    (it was quadratic: every bookmark scanned the sentence's words, and its word was looked up in a tuple of
+    the whole script's words, made anew for each one: 16,000 bookmarks took 27 s)."""
+    from mpeg4fa.speech.ssml import build_document
+
+    def prepare(n: int) -> Callable[[], object]:
+        text = _bookmarked(n, per_sentence)
+        return lambda: [build_document(s, x) for s in [parse_script(text)] for x in s.sentences]
+
+    small, large = _lines_run(prepare(500)), _lines_run(prepare(2000))
+    assert large < 4.4 * small, (small, large)
+
+
+def test_prepared_documents_are_unchanged() -> None:
+    """The SSML documents of the examples and the benchmark corpus, byte for byte as before the linear
+    rewrite (the digest was made with the previous code)."""
+    import hashlib
+
+    from mpeg4fa.speech.ssml import build_document
+
+    paths = sorted(ROOT.glob("examples/*.txt")) + sorted(p for p in ROOT.glob("bench/corpus/*.txt"))
+    digest = hashlib.sha256()
+    for path in paths:
+        rel = str(path.relative_to(ROOT))
+        script = parse_script(path.read_text(encoding="utf-8"), rel)
+        for sentence in script.sentences:
+            d = build_document(script, sentence)
+            digest.update(repr((d.sentence, d.ssml, d.word_spans, d.marks, d.spoken)).encode())
+    assert len(paths) == 11
+    assert digest.hexdigest() == "d3a934afee9893fc765d099f045158528312c3a2add47c65fe4a02adfbe9f168"
+
+
+_CPU_CAPPED = textwrap.dedent(
+    """
+    import resource, sys
+    resource.setrlimit(resource.RLIMIT_CPU, (int(sys.argv[1]), int(sys.argv[1]) + 5))
+    from mpeg4fa.script import parse_script
+    from mpeg4fa.speech.ssml import build_document
+    text = sys.stdin.read()
+    script = parse_script(text, max_duration_ms=24 * 3600 * 1000)
+    documents = [build_document(script, s) for s in script.sentences]
+    print(len(script.sentences), len(script.bookmarks), sum(len(d.ssml) for d in documents))
+    """
+)
+
+
+@pytest.mark.parametrize(
+    "name,text,sentences,bookmarks",
+    [
+        ("16,000 bookmarks, 10 a sentence", _bookmarked(16_000, 10), 1600, 16_000),
+        ("16,000 bookmarks in one sentence", _bookmarked(16_000, 100_000), 1, 16_000),
+        ("200,000 x 'Mr.'", "Mr. " * 200_000 + "end.", 1, 0),
+    ],
+)
+def test_prepared_under_a_cpu_limit(name: str, text: str, sentences: int, bookmarks: int) -> None:
+    """The real scripts, parsed and prepared in a subprocess that the kernel stops after 60 s of CPU (they
+    take about a second; the quadratic code needed 27 s for the first and hours for the abbreviations)."""
+    run = subprocess.run(
+        [sys.executable, "-c", _CPU_CAPPED, "60"],
+        cwd=ROOT,
+        input=text,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert run.returncode == 0, (name, run.returncode, run.stderr[-2000:])
+    counts = run.stdout.split()
+    assert (int(counts[0]), int(counts[1])) == (sentences, bookmarks)
