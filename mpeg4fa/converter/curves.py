@@ -18,6 +18,7 @@ import enum
 from dataclasses import dataclass
 from decimal import ROUND_HALF_UP, Context, Decimal
 from fractions import Fraction
+from functools import lru_cache
 
 __all__ = [
     "DEFAULT_LAMBDA",
@@ -72,6 +73,26 @@ def round_div(num: int, den: int) -> int:
     return q if num >= 0 else -q
 
 
+def _sigma(x: Decimal) -> Decimal:
+    c = _DEC
+    return c.divide(1, c.add(1, c.exp(c.minus(x))))
+
+
+@lru_cache(maxsize=256)
+def _shape_constants(transition: Transition, lam: Fraction) -> tuple[Decimal, Decimal, Decimal]:
+    """(k, and the parts of s(tau) that do not depend on tau): computed once per (transition, lambda).
+
+    Exponential: (k, 1 - e^(-k), 0); logistic: (k, sigma(-k/2), sigma(k/2)).  The same operations in the
+    same context as inline, so the same digits.
+    """
+    c = _DEC
+    k = c.divide(Decimal(lam.numerator), Decimal(lam.denominator))
+    if transition is Transition.EXPONENTIAL:
+        return k, c.subtract(1, c.exp(c.minus(k))), Decimal(0)
+    half_k = c.divide(k, 2)
+    return k, _sigma(c.minus(half_k)), _sigma(half_k)
+
+
 def _shape(transition: Transition, lam: Fraction, u: int, w: int) -> Decimal:
     """s(tau) in [0, 1] with s(0) = 0, s(1) = 1 for the exponential and logistic forms.
 
@@ -79,18 +100,13 @@ def _shape(transition: Transition, lam: Fraction, u: int, w: int) -> Decimal:
     """
     c = _DEC
     tau = c.divide(Decimal(u), Decimal(w))
-    k = c.divide(Decimal(lam.numerator), Decimal(lam.denominator))
+    k, first, second = _shape_constants(transition, lam)
     if transition is Transition.EXPONENTIAL:
         # (1 - e^(-k tau)) / (1 - e^(-k)): the paper's (2) scaled to reach a at t = 1.
-        return c.divide(c.subtract(1, c.exp(c.minus(c.multiply(k, tau)))), c.subtract(1, c.exp(c.minus(k))))
-
-    def sigma(x: Decimal) -> Decimal:
-        return c.divide(1, c.add(1, c.exp(c.minus(x))))
-
+        return c.divide(c.subtract(1, c.exp(c.minus(c.multiply(k, tau)))), first)
     # (3) with the sign fixed, 1 / (1 + e^(-lambda (t - 1/2))), rescaled from [sigma(0), sigma(1)] to [0, 1].
-    half_k = c.divide(k, 2)
-    low, high = sigma(c.minus(half_k)), sigma(half_k)
-    mid = sigma(c.multiply(k, c.subtract(tau, Decimal("0.5"))))
+    low, high = first, second
+    mid = _sigma(c.multiply(k, c.subtract(tau, Decimal("0.5"))))
     return c.divide(c.subtract(mid, low), c.subtract(high, low))
 
 
