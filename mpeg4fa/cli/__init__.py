@@ -18,7 +18,10 @@ from . import commands
 __all__ = ["EXIT_INPUT", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_MISMATCH = 0, 1, 2, 3
-# The exit code of an Mpeg4faError: that of the first class it is an instance of, else EXIT_INPUT.
+# The exit code of an Mpeg4faError: that of the first class it is an instance of, else EXIT_INPUT.  A
+# UsageError (exit 2) is for what the command line alone gets wrong: an option's value, a missing or
+# conflicting option.  Whatever only an input can tell is an InputError naming the file (exit 1), even when
+# an option asked for it: a stream, a FAP or a frame the file lacks (tests/robustness/test_hostile_containers.py).
 _EXIT_CODES: tuple[tuple[type[Mpeg4faError], int], ...] = (
     (InputError, EXIT_INPUT),
     (UsageError, EXIT_USAGE),

@@ -11,9 +11,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import ConformanceMismatch, UsageError
+from ..errors import ConformanceMismatch, InputError, UsageError
 from ..fileio import display_name, read_input_bytes
 from .cmd_decode import input_kind
+from .options import add_max_frames_arg
 
 
 def _one(args: argparse.Namespace) -> int:
@@ -55,7 +56,7 @@ def _suite(args: argparse.Namespace) -> int:
         return 0
     outcomes = run_suite(suite, args.k, speech=not args.no_speech)
     if not outcomes:
-        raise UsageError(f"no vector of {suite.name} matches {args.k!r}")
+        raise InputError(f"no vector of {suite.name} matches -k {args.k!r}", source=display_name(args.suite))
     width = max(len(o.vector.name) for o in outcomes)
     print(f"suite {suite.name}: {len(outcomes)} vector(s)")
     print(f"{'vector'.ljust(width)}  {'result':<13}  {'time':>6}  features")
@@ -94,4 +95,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--no-speech", action="store_true", help="never run espeak-ng (vectors without prosody are then not supported)"
     )
     p.add_argument("--update", action="store_true", help="rewrite the suite's MD5s from this decoder, loudly")
+    add_max_frames_arg(p)
     p.set_defaults(run=run)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from ..codecs import sniff
 from ..codecs.fba import DecodeResult, decode
-from ..errors import InputError, UsageError
+from ..errors import InputError
 from ..fileio import display_name, open_output, read_input_bytes
 from ..speech.cli_support import add_max_duration_arg
 from ..table.fap_table import FapTable, parse_fps
@@ -72,7 +72,7 @@ def _fba_notes(result: DecodeResult) -> list[str]:
 
 def _decode_raw_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple[FapTable, list[str]]:
     if args.path == "vtts":
-        raise UsageError("a raw FAP stream has no TTSI stream: only --path fap decodes it")
+        raise InputError("a raw FAP stream has no TTSI stream: only --path fap decodes it", source=source)
     fps = parse_fps(args.fps) if args.fps is not None else None
     result = decode(data, source=source, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync, fps=fps)
     return result.table, _fba_notes(result)
@@ -86,7 +86,7 @@ def _decode_raw_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tupl
     from ..vtts.params import VttsParams
 
     if args.path == "fap":
-        raise UsageError("a raw TTSI stream has no FAP stream: decode it with --path vtts")
+        raise InputError("a raw TTSI stream has no FAP stream: decode it with --path vtts", source=source)
     raw = read_ttsi_file(data, source)
     fps = parse_fps(args.fps if args.fps is not None else 25)
     units = tuple(

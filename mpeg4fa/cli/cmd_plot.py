@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from ..converter import convert
-from ..errors import UsageError
+from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSIONS, VISEMES, fap
-from ..fileio import write_output_bytes
+from ..fileio import display_name, write_output_bytes
 from ..script import Script, read_script
 from ..table.fap_table import FapTable
 from ..table.io import read_table
@@ -24,7 +24,9 @@ def _load(args: argparse.Namespace) -> tuple[FapTable, Script | None, tuple[int,
     if Path(args.input).suffix.lower() in TABLE_SUFFIXES and not args.timing:
         return read_table(args.input).table, None, ()
     if not args.timing:
-        raise UsageError("a script needs --timing TIMING.json to be plotted")
+        raise UsageError(
+            f"{args.input} is not a FAP table (.fap .csv .json .npz): a script needs --timing TIMING.json to be plotted"
+        )
     script = read_script(args.input)
     result = convert(script, read_timeline(args.timing), converter_options(args))
     return result.table, script, result.bookmark_times
@@ -90,11 +92,15 @@ def render_plot(
 def run(args: argparse.Namespace) -> int:
     table, script, times = _load(args)
     faps = args.fap or [n for n in table.used_faps()][:6]
-    if not faps:
-        raise UsageError("the table has no FAP to plot")
+    source = display_name(args.input)
+    if not faps:  # what the file holds, not the command line: bad input (exit 1)
+        raise InputError("the table has no FAP to plot", source=source)
     for n in faps:
         if not table.mask[:, n - 1].any():
-            raise UsageError(f"FAP {n} ({fap(n).name}) is not in the table; it has {list(table.used_faps())}")
+            raise InputError(
+                f"FAP {n} ({fap(n).name}) is not in the table (--fap {n}); it has {list(table.used_faps())}",
+                source=source,
+            )
     title = f"{args.input}  ({len(table)} frames at {table.fps} fps)"
     write_output_bytes(args.output, render_plot(table, faps, args.expression or [], script, times, title))
     return 0

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import UsageError
+from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, read_table
@@ -50,18 +50,19 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
     source = display_name(args.input)
     if kind == "fba":
         if args.path == "vtts":
-            raise UsageError("a raw FAP stream has no TTSI stream: only --path fap renders it")
+            raise InputError("a raw FAP stream has no TTSI stream: only --path fap renders it", source=source)
         return decode(data, source=source).table, None
     if kind == "ttsi":
-        raise UsageError(
+        raise InputError(
             "a raw TTSI stream: render its MP4, or decode it first "
-            "(mpeg4fa decode IN --path vtts -o OUT.fap) and render the table"
+            "(mpeg4fa decode IN --path vtts -o OUT.fap) and render the table",
+            source=source,
         )
     demuxed = demux(data, source)
     fap = fap_path(demuxed) if demuxed.fba_config is not None else None
     path = args.path or ("fap" if fap is not None else "vtts")
     if path == "fap" and fap is None:
-        raise UsageError("the container has no FAP stream: render it with --path vtts")
+        raise InputError("the container has no FAP stream: render it with --path vtts", source=source)
     speech = want_audio and demuxed.ttsi_config is not None
     if path == "fap" and not speech:
         assert fap is not None
@@ -152,13 +153,20 @@ def run(args: argparse.Namespace) -> int:
         )
     want_audio = kind == "mp4" and not args.mute and args.audio is None
     table, wav = load_input(args, want_audio)
+    if table.num_frames == 0:  # what IN holds, not the command line: bad input (exit 1)
+        raise InputError("the table has no frames to draw", source=display_name(args.input))
     if args.audio is not None and kind == "mp4" and not args.mute:
         wav = read_input_bytes(args.audio)
     progress = None if args.quiet else animate.FrameProgress(sys.stderr)
 
     if kind == "png":
-        if not 0 <= args.frame < max(table.num_frames, 1) or table.num_frames == 0:
-            raise UsageError(f"--frame must be 0..{table.num_frames - 1}, got {args.frame}")
+        if args.frame < 0:
+            raise UsageError(f"--frame must be >= 0, got {args.frame}")
+        if args.frame >= table.num_frames:
+            raise InputError(
+                f"--frame {args.frame} is past the table's last frame, {table.num_frames - 1}",
+                source=display_name(args.input),
+            )
         (image,) = animate.render_frames(table, size, [args.frame])
         write_output_bytes(args.output, animate.png_bytes(image))
         _note(

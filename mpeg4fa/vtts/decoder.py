@@ -25,9 +25,10 @@ from ..table.fap_table import FapTable
 from ..timing.sources import ProsodySource
 from ..timing.timeline import Timeline
 from .encoder import join_fba
+from .naming import named
 from .params import FLEXMUX_LOCATION, MP4_LOCATION, USER_DATA_KEY, VttsParams
 
-__all__ = ["Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "vtts_path"]
+__all__ = ["Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "named", "vtts_path"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,11 @@ def demux(data: bytes, source: str = "<input>") -> Demuxed:
     Raises:
         InputError: not a container mpeg4fa reads, a malformed one, or one with neither stream.
     """
+    with named(source):
+        return _demux(data, source)
+
+
+def _demux(data: bytes, source: str) -> Demuxed:
     kind = container_kind(data)
     if kind == "mp4":
         f = read_mp4(data, source)
@@ -135,13 +141,14 @@ def fap_path(demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, r
     stream = demuxed.fba_stream
     if stream is None:
         raise InputError("the container has no FAP (FBA) stream: use the VTTS path", source=demuxed.source)
-    return decode(
-        stream,
-        source=f"{demuxed.source} (FAP stream)",
-        unsent=unsent,  # type: ignore[arg-type]
-        lr_copy=lr_copy,
-        resync=resync,
-    )
+    with named(demuxed.source):
+        return decode(
+            stream,
+            source=f"{demuxed.source} (FAP stream)",
+            unsent=unsent,  # type: ignore[arg-type]
+            lr_copy=lr_copy,
+            resync=resync,
+        )
 
 
 def _fit(table: FapTable, frames: int) -> FapTable:
@@ -188,6 +195,21 @@ def vtts_path(
     """
     if demuxed.ttsi_config is None:
         raise InputError("the container has no TTSI stream: only the FAP path can be decoded", source=demuxed.source)
+    with named(demuxed.source):
+        return _vtts_path(demuxed, fap, voice, speech, audio, unsent, lr_copy, resync)
+
+
+def _vtts_path(
+    demuxed: Demuxed,
+    fap: DecodeResult | None,
+    voice: str | None,
+    speech: bool,
+    audio: bool,
+    unsent: str,
+    lr_copy: bool,
+    resync: bool,
+) -> VttsResult:
+    assert demuxed.ttsi_config is not None
     ttsi = decode_ttsi(demuxed.ttsi_config, [u.payload for u in demuxed.ttsi_units], f"{demuxed.source} (TTSI)")
     params = demuxed.params or VttsParams()
     notes: list[str] = []

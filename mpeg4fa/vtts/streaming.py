@@ -17,6 +17,7 @@ from ..errors import InputError, UsageError
 from ..systems import AccessUnit, FlexMuxHeader, iter_flexmux
 from ..table.fap_table import FapTable
 from ..table.fapfile import fap_frame_lines, fap_header_lines
+from .naming import named
 
 __all__ = ["iter_fap_frames", "stream_fap_path"]
 
@@ -29,6 +30,11 @@ def iter_fap_frames(
     Raises:
         InputError: a malformed stream, or one without a FAP stream.
     """
+    with named(source):
+        yield from _fap_frames(stream, source, unsent, lr_copy)
+
+
+def _fap_frames(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iterator[FapTable]:
     decoder: IncrementalDecoder | None = None
     index = 0
     for event in iter_flexmux(stream, source):

@@ -110,4 +110,4 @@ def test_plot_writes_a_png(tmp_path: Path) -> None:
         == 0
     )
     assert main(["plot", str(table), "-o", str(out)]) == 0
-    assert main(["plot", str(table), "--fap", "48", "-o", str(out)]) == 2
+    assert main(["plot", str(table), "--fap", "48", "-o", str(out)]) == 1  # not in the table: what the file holds

@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("PIL")
 
-from mpeg4fa.cli import EXIT_OK, EXIT_USAGE, main
+from mpeg4fa.cli import EXIT_INPUT, EXIT_OK, EXIT_USAGE, main
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import write_table
 
@@ -54,7 +54,7 @@ def test_streams(table_file: Path, tmp_path: Path) -> None:
         out = tmp_path / f"{source.suffix[1:]}.png"
         assert main(["render", str(source), "-o", str(out), "--size", "32", "--frame", "2", "-q"]) == EXIT_OK
         assert out.exists()
-    assert main(["render", str(fba), "--path", "vtts", "-o", str(tmp_path / "x.png"), "-q"]) == EXIT_USAGE
+    assert main(["render", str(fba), "--path", "vtts", "-o", str(tmp_path / "x.png"), "-q"]) == EXIT_INPUT  # no TTSI
     assert main(["render", str(mp4), "--path", "vtts", "-o", str(tmp_path / "x.png"), "-q"]) != EXIT_OK  # no TTSI
 
 
@@ -70,7 +70,6 @@ def test_sheets(tmp_path: Path) -> None:
     "extra",
     [
         ["-o", "x.bmp"],  # unknown picture kind
-        ["--frame", "99", "-o", "x.png"],  # no such frame
         ["--size", "8", "-o", "x.png"],  # too small
         ["--path", "fap", "-o", "x.png"],  # --path for a table
     ],
@@ -79,6 +78,12 @@ def test_usage_errors(table_file: Path, tmp_path: Path, extra: list[str], capsys
     extra = [str(tmp_path / e) if e.startswith("x.") else e for e in extra]
     assert main(["render", str(table_file), *extra, "-q"]) == EXIT_USAGE
     assert capsys.readouterr().err.startswith("mpeg4fa: ")
+
+
+def test_frame_past_the_end(table_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Only the table says how many frames it has: a --frame past its end is bad input (exit 1), named."""
+    assert main(["render", str(table_file), "--frame", "99", "-o", str(tmp_path / "x.png"), "-q"]) == EXIT_INPUT
+    assert capsys.readouterr().err.startswith(f"mpeg4fa: {table_file}: --frame 99 is past")
 
 
 def test_no_input(tmp_path: Path) -> None:

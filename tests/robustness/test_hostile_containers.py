@@ -22,6 +22,7 @@ import pytest
 from mpeg4fa.codecs.fba import EncoderOptions
 from mpeg4fa.codecs.fba import inspect as fba_inspect
 from mpeg4fa.errors import InputError
+from mpeg4fa.script import parse_script
 from mpeg4fa.systems import read_mp4
 from mpeg4fa.systems.descriptors import TAG_DECODER_CONFIG, TAG_ES, descriptor_bytes
 from mpeg4fa.systems.flexmux.model import (
@@ -39,16 +40,17 @@ from mpeg4fa.systems.flexmux.model import (
 )
 from mpeg4fa.systems.flexmux.sl import packets
 from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH, MAX_BOXES
-from mpeg4fa.table.fap_table import FapTable
-from mpeg4fa.table.io import read_table
+from mpeg4fa.table.fap_table import MAX_FRAMES, FapTable
+from mpeg4fa.table.io import read_table, table_to_bytes
+from mpeg4fa.timing.timeline import timeline_to_json
 from mpeg4fa.vtts.decoder import demux, vtts_path
 from mpeg4fa.vtts.encoder import Encoded, VttsOptions, encode_script, flexmux_bytes, mp4_bytes
 
-from .readers import flexmux_seeds, mp4_seeds, small_script, small_timeline
+from .readers import fba_seeds, flexmux_seeds, mp4_seeds, small_script, small_table, small_timeline, ttsi_seeds
 
 ROOT = Path(__file__).resolve().parents[2]
 
-CONTAINERS = frozenset({b"moov", b"trak", b"mdia", b"minf", b"dinf", b"stbl", b"edts"})
+CONTAINERS = frozenset({b"moov", b"trak", b"mdia", b"minf", b"dinf", b"stbl", b"edts", b"udta"})
 PREFIXED = {b"stsd": 8, b"mp4a": 28, b"mp4v": 78, b"mp4s": 8}  # fixed fields before their child boxes
 
 
@@ -468,3 +470,96 @@ def test_cli_vtts_resync_every_plane_lost(tmp_path: Path, kind: str) -> None:
     assert run.returncode == 0, run.stderr
     assert "Traceback" not in run.stderr and "lost every plane" in run.stderr
     assert read_table(out).table == ttsi_only(data)
+
+
+# -- 5. bad data is exit 1 and names its file, in every command ----------------------------------------------
+def long_ttsi_only() -> bytes:
+    """A TTSI-only MP4 whose VTTS parameters ask for 1000 fps over 36 min of prosody: 2,165,760 frames, past
+    the table cap, found by the converter (which does not know the file's name)."""
+    script = parse_script("<PAUSE 60000>Hello world. " * 36, "<long>")
+    data = mp4_bytes(encode_script(script, VttsOptions(), timeline=small_timeline(script)), fap_stream=False)
+    return rebuilt(data, b"m4fa", lambda body: body.replace(b'"fps":"25"', b'"fps":"1000"'))
+
+
+def test_errors_below_the_decoder_name_the_input() -> None:
+    with pytest.raises(InputError) as caught:
+        vtts_path(demux(long_ttsi_only(), "long.mp4"), speech=False)
+    assert caught.value.source == "long.mp4" and f"the limit is {MAX_FRAMES}" in caught.value.message
+
+
+BAD_CONTAINERS: dict[str, Callable[[], bytes]] = {
+    "cut.mp4": lambda: mp4_seeds()[0][:700],
+    "no moov.mp4": lambda: FTYP + box(b"free"),
+    "deep.mp4": lambda: FTYP + nested(990),
+    "bad params.mp4": lambda: rebuilt(mp4_seeds()[0], b"m4fa", lambda body: b"{{" + body[2:]),
+    "cut.m4fx": lambda: flexmux_seeds()[0][:100],
+    "cut.fba": lambda: fba_seeds()[0][:20],
+    "lost.mp4": lambda: damaged("mp4", [0]),  # a FAP stream that does not decode (without --resync)
+}
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("bad files")
+    for name, make in BAD_CONTAINERS.items():
+        (folder / name).write_bytes(make())
+    (folder / "ttsi only.mp4").write_bytes(mp4_bytes(vtts_encoded(), fap_stream=False))
+    (folder / "raw.ttsi").write_bytes(ttsi_seeds()[0])
+    (folder / "raw.fba").write_bytes(fba_seeds()[0])
+    (folder / "long.mp4").write_bytes(long_ttsi_only())
+    (folder / "bad.fap").write_text("2.1 fap\nbad header\n")
+    (folder / "bad.csv").write_text("frame,fap3\nx,y\n")
+    (folder / "no frames.fap").write_bytes(table_to_bytes(FapTable.empty(25, 0), "fap"))
+    (folder / "small.fap").write_bytes(table_to_bytes(small_table(), "fap"))
+    (folder / "bad script.txt").write_text("Hello <FAP 999 1 2> world\n")
+    (folder / "timing.json").write_text(timeline_to_json(small_timeline()))
+    return folder
+
+
+CONTAINER_COMMANDS: list[tuple[str, ...]] = [  # OUT as @OUT.ext, another input of the folder as @name
+    ("decode", "-o", "@OUT.fap"),
+    ("inspect",),
+    ("conform", "--no-speech"),
+    ("render", "-o", "@OUT.png"),
+]
+
+
+CASES: list[tuple[str, tuple[str, ...], str]] = [
+    *((name, cmd, "") for name in BAD_CONTAINERS for cmd in CONTAINER_COMMANDS),
+    ("ttsi only.mp4", ("decode", "-o", "@OUT.fap"), "has no FAP stream"),
+    ("ttsi only.mp4", ("render", "--path", "fap", "-o", "@OUT.png"), "has no FAP stream"),
+    ("raw.ttsi", ("decode", "-o", "@OUT.fap"), "a raw TTSI stream has no FAP stream"),
+    ("raw.ttsi", ("render", "-o", "@OUT.png"), "a raw TTSI stream"),
+    ("raw.fba", ("decode", "--path", "vtts", "-o", "@OUT.fap"), "a raw FAP stream has no TTSI stream"),
+    ("raw.fba", ("render", "--path", "vtts", "-o", "@OUT.png"), "a raw FAP stream has no TTSI stream"),
+    ("long.mp4", ("decode", "--path", "vtts", "--no-speech", "-o", "@OUT.fap"), f"the limit is {MAX_FRAMES}"),
+    ("bad.fap", ("plot", "-o", "@OUT.png"), "1:1"),
+    ("bad.csv", ("plot", "-o", "@OUT.png"), "1:7"),
+    ("bad.fap", ("render", "-o", "@OUT.png"), "1:1"),
+    ("no frames.fap", ("plot", "-o", "@OUT.png"), "no FAP to plot"),
+    ("no frames.fap", ("render", "-o", "@OUT.png"), "no frames to draw"),
+    ("no frames.fap", ("render", "-o", "@OUT.gif"), "no frames to draw"),
+    ("small.fap", ("plot", "--fap", "50", "-o", "@OUT.png"), "FAP 50"),
+    ("small.fap", ("render", "--frame", "12", "-o", "@OUT.png"), "--frame 12 is past the table's last frame, 11"),
+    ("bad script.txt", ("plot", "--timing", "@timing.json", "-o", "@OUT.png"), "1:12"),
+    ("bad script.txt", ("render", "--timing", "@timing.json", "-o", "@OUT.png"), "1:12"),
+]
+
+
+@pytest.mark.parametrize(("name", "command", "needle"), CASES, ids=[f"{c[1][0]}-{c[0]}" for c in CASES])
+def test_cli_bad_data_is_exit_1_with_the_file_name(
+    bad_files: Path, tmp_path: Path, name: str, command: tuple[str, ...], needle: str
+) -> None:
+    path = bad_files / name
+    args = [
+        str(tmp_path / a[1:]) if a.startswith("@OUT") else str(bad_files / a[1:]) if a[:1] == "@" else a
+        for a in command
+    ]
+    run = run_cli(args[0], path, *args[1:])
+    assert_input_error(run, f"mpeg4fa: {path}", needle)
+    assert not any(tmp_path.iterdir())  # no output, not even a partial one
+
+
+def test_cli_conform_unmatched_pattern_names_the_suite(tmp_path: Path) -> None:
+    suite = ROOT / "conformance" / "suites" / "mpeg4fa-fap.json"
+    assert_input_error(run_cli("conform", "--suite", suite, "-k", "no such vector"), str(suite), "matches -k")
