@@ -15,7 +15,7 @@ demo: $(STAMP)
 	$(PY) tools/demo.py
 
 test: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist loadgroup
+	PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(abspath $(VENV))/pycache $(PY) -m pytest -q -n auto --dist loadgroup
 
 # Lint, format and types: the same pinned ruff and mypy (the dev extra) on every machine.
 check: $(STAMP)
