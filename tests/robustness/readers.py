@@ -418,10 +418,21 @@ def read_cli(data: bytes) -> object:
 
 
 def cli_seeds() -> list[bytes]:
+    csv = table_seeds("csv")()[1]
     return [
         cli_input(["convert", "@IN.fap", "-o", "@OUT.csv"], table_seeds("fap")()[1]),
+        cli_input(["convert", "@IN.csv", "-o", "@OUT.json", "--fps", "30000/1001"], csv[csv.index(b"\n") + 1 :]),
         cli_input(["check", "@IN.txt"], SCRIPT_TEXT.encode()),
         cli_input(["decode", "@IN.mp4", "-o", "@OUT.fap"], mp4_seeds()[1]),
+        cli_input(["decode", "@IN.mp4", "--resync", "--path", "vtts", "-o", "@OUT.csv"], mp4_seeds()[0]),
+        cli_input(["decode", "@IN.ttsi", "--path", "vtts", "-o", "@OUT.fap"], ttsi_seeds()[0]),
+        cli_input(["inspect", "@IN.m4fx", "--json"], flexmux_seeds()[0]),
+        cli_input(["import", "polly", "@IN.marks", "-o", "@OUT.json"], IMPORT_SEEDS["polly"][0]),
+        cli_input(
+            ["animate", "@IN.txt", "--timing", "@TIMING.json", "-o", "@OUT.fap"],
+            SCRIPT_TEXT.encode(),
+            {"TIMING": timeline_seeds()[0]},
+        ),
     ]
 
 
