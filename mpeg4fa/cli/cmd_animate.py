@@ -9,7 +9,7 @@ from ..converter import convert
 from ..fileio import open_output
 from ..interop.cli_support import add_import_args, import_for_cli, timing_format_choices
 from ..script import read_script
-from ..table.io import write_table
+from ..table.io import FORMATS, write_table
 from ..timing import read_timeline
 from .options import add_script_args, converter_options
 
@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("script", help="script file, - for stdin")
     p.add_argument("-o", "--output", required=True, help="output table (.fap .csv .json .npz, - = stdout)")
-    p.add_argument("--to", default=None, help="output format when it is not given by the extension")
+    p.add_argument("--to", choices=FORMATS, default=None, help="output format when it is not given by the extension")
     p.add_argument("--timing", help="timeline JSON (mpeg4fa-timing); without it the script is spoken")
     p.add_argument(
         "--timing-format",

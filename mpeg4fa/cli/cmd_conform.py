@@ -14,7 +14,7 @@ import sys
 from ..errors import ConformanceMismatch, InputError, UsageError
 from ..fileio import display_name, read_input_bytes
 from .cmd_decode import input_kind
-from .options import add_max_frames_arg
+from .options import add_max_frames_arg, int_arg
 
 
 def _one(args: argparse.Namespace) -> int:
@@ -90,7 +90,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("file", nargs="?", help="an MP4 file or FlexMux stream with both streams")
     p.add_argument("--suite", help="a suite JSON file")
     p.add_argument("-k", metavar="PATTERN", help="only the vectors whose name contains PATTERN")
-    p.add_argument("--tolerance", type=int, metavar="V", help="accept a largest value error up to V (FILE mode)")
+    p.add_argument(
+        "--tolerance",
+        type=int_arg(0, 1 << 32),  # FAP values are 32-bit: no error is larger
+        metavar="V",
+        help="accept a largest value error up to V (FILE mode)",
+    )
     p.add_argument(
         "--no-speech", action="store_true", help="never run espeak-ng (vectors without prosody are then not supported)"
     )

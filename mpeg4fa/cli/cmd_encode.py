@@ -22,14 +22,26 @@ from ..codecs.ttsi.rawfile import write_ttsi_file
 from ..converter import convert
 from ..errors import UsageError
 from ..fileio import display_name, write_output_bytes
+from ..numtext import shown
 from ..script import read_script
-from ..table.fap_table import FapTable, parse_fps
+from ..table.fap_table import MAX_FRAMES, FapTable, parse_fps
 from ..table.io import FORMATS, read_table
 from ..timing import read_timeline
-from .options import add_input_output, add_script_args, converter_options
+from .options import add_input_output, add_script_args, converter_options, int_arg
 
 CONTAINERS = {".mp4": "mp4", ".m4fx": "flexmux", ".fba": "fba", ".ttsi": "ttsi"}
 TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
+
+
+def language_arg(text: str) -> str:
+    """``--language``: an ISO 639 code as the TTSI stream packs it (639-1 ``en`` or 639-2 ``eng``)."""
+    from ..codecs.ttsi import pack_language
+
+    try:
+        pack_language(text)
+    except UsageError:
+        raise argparse.ArgumentTypeError(f"expected an ISO 639 code such as en or eng, found {shown(text)}") from None
+    return text
 
 
 def _container(args: argparse.Namespace) -> str:
@@ -190,14 +202,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g = p.add_argument_group("FAP stream (FBA)")
     g.add_argument(
         "--fap-quant",
-        type=int,
+        type=int_arg(0, 31),
         default=1,
         metavar="Q",
         help="0..31: 0 lossless, else FAP n uses step QP[n]*Q (default 1)",
     )
     g.add_argument(
         "--intra-period",
-        type=int,
+        type=int_arg(0, MAX_FRAMES),
         default=250,
         metavar="N",
         help="an I plane at least every N frames, 0 = only when needed (default 250)",
@@ -216,7 +228,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="vos",
         help="headers of a raw .fba: VOS+VO, VO only, or none (MP4/FlexMux: always VOS+VO)",
     )
-    g.add_argument("--mask-type", type=int, choices=(1, 2), default=1, help="fap_mask_type for partial groups")
+    g.add_argument(
+        "--mask-type", type=int_arg(1, 2), default=1, metavar="{1,2}", help="fap_mask_type for partial groups"
+    )
     g.add_argument("--ranges", choices=("tight", "default"), default="tight", help="range codes sent in I planes")
     t = p.add_argument_group("TTSI stream")
     t.add_argument(
@@ -225,10 +239,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="send text and bookmarks only (the decoder then needs a TTS for the timing)",
     )
     t.add_argument("--lip-shapes", action="store_true", help="send each phoneme's viseme and position")
-    t.add_argument("--language", help="ISO 639 language code (default: from the voice)")
-    t.add_argument("--gender", type=int, choices=(0, 1), help="send Gender (0/1)")
-    t.add_argument("--age", type=int, choices=range(8), metavar="0..7", help="send Age")
+    t.add_argument("--language", type=language_arg, help="ISO 639 language code (default: from the voice)")
+    t.add_argument("--gender", type=int_arg(0, 1), metavar="{0,1}", help="send Gender (0/1)")
+    t.add_argument("--age", type=int_arg(0, 7), metavar="0..7", help="send Age")
     t.add_argument(
-        "--speech-rate", type=int, choices=range(16), metavar="0..15", help="send Speech_Rate (code r = 100 + 25 r wpm)"
+        "--speech-rate", type=int_arg(0, 15), metavar="0..15", help="send Speech_Rate (code r = 100 + 25 r wpm)"
     )
     p.set_defaults(run=run)

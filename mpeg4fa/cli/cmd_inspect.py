@@ -16,8 +16,10 @@ from typing import Any
 
 from ..bits.syntax_io import SyntaxElement
 from ..codecs.fba import elements_to_json, format_elements, inspect
-from ..errors import InputError, UsageError
+from ..errors import InputError
+from ..fileio import MAX_INPUT_BYTES
 from .cmd_decode import add_kind_arg, read_stream
+from .options import int_arg
 
 Inspector = Callable[[bytes, str, argparse.Namespace], tuple[str, str | None]]  # (listing, the error)
 
@@ -145,8 +147,6 @@ INSPECTORS: dict[str, Inspector] = {
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.offset < 0:
-        raise UsageError("--offset must be >= 0")
     data, source, kind = read_stream(args)
     text, error = INSPECTORS[kind](data, source, args)
     sys.stdout.write(text)
@@ -165,7 +165,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("input", metavar="IN", help=".mp4, FlexMux, .fba or .ttsi; - for stdin")
     p.add_argument("--json", action="store_true", help="machine-readable listing")
-    p.add_argument("--offset", type=int, default=0, metavar="N", help="start at the element holding bit N")
+    p.add_argument(
+        "--offset",
+        type=int_arg(0, 8 * MAX_INPUT_BYTES),
+        default=0,
+        metavar="N",
+        help="start at the element holding bit N",
+    )
     add_kind_arg(p)
     p.add_argument("--resync", action="store_true", help="(.fba) continue past bad data at the next I plane")
     p.set_defaults(run=run)

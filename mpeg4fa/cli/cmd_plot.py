@@ -9,13 +9,13 @@ import numpy as np
 
 from ..converter import convert
 from ..errors import InputError, UsageError
-from ..face.tables import EXPRESSIONS, VISEMES, fap
+from ..face.tables import EXPRESSIONS, NUM_FAPS, VISEMES, fap
 from ..fileio import display_name, write_output_bytes
 from ..script import Script, read_script
 from ..table.fap_table import FapTable
 from ..table.io import read_table
 from ..timing import read_timeline
-from .options import add_converter_args, converter_options
+from .options import add_converter_args, converter_options, int_arg
 
 TABLE_SUFFIXES = {".fap", ".csv", ".json", ".npz"}
 
@@ -117,7 +117,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("input", help="a FAP table (.fap .csv .json .npz) or a script (with --timing)")
     p.add_argument("-o", "--output", required=True, help="PNG file")
     p.add_argument("--timing", help="timeline JSON for a script input")
-    p.add_argument("--fap", type=int, action="append", help="FAP number to plot (repeatable; default: all used)")
-    p.add_argument("--expression", type=int, action="append", help="with --fap 2: which expression(s)")
+    p.add_argument(
+        "--fap",
+        type=int_arg(1, NUM_FAPS),
+        action="append",
+        help=f"FAP number to plot, 1..{NUM_FAPS} (repeatable; default: all used)",
+    )
+    p.add_argument(
+        "--expression",
+        type=int_arg(1, len(EXPRESSIONS) - 1),
+        action="append",
+        help=f"with --fap 2: which expression(s), 1..{len(EXPRESSIONS) - 1} (joy .. surprise)",
+    )
     add_converter_args(p)
     p.set_defaults(run=run)

@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING
 
 from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
-from ..table.fap_table import FapTable, parse_fps
+from ..table.fap_table import MAX_FRAMES, FapTable, parse_fps
 from ..table.io import FORMATS, read_table
-from .options import add_input_output, add_script_args, converter_options
+from .options import add_input_output, add_script_args, converter_options, int_arg
 
 if TYPE_CHECKING:
     from ..render.animate import Sound
@@ -160,8 +160,6 @@ def run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else animate.FrameProgress(sys.stderr)
 
     if kind == "png":
-        if args.frame < 0:
-            raise UsageError(f"--frame must be >= 0, got {args.frame}")
         if args.frame >= table.num_frames:
             raise InputError(
                 f"--frame {args.frame} is past the table's last frame, {table.num_frames - 1}",
@@ -229,8 +227,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=("visemes", "expressions"),
         help="a contact sheet of the 14 visemes (and sil) or the 6 expressions at full intensity",
     )
-    p.add_argument("--size", type=int, metavar="PX", help="image side in px (default 512; sheets: 256 per face)")
-    p.add_argument("--frame", type=int, default=0, metavar="N", help="for .png: the table frame to draw (default 0)")
+    p.add_argument(
+        "--size",
+        type=int_arg(16, 4096),
+        metavar="PX",
+        help="image side in px, 16..4096 (default 512; sheets: 256 per face)",
+    )
+    p.add_argument(
+        "--frame",
+        type=int_arg(0, MAX_FRAMES - 1),
+        default=0,
+        metavar="N",
+        help="for .png: the table frame to draw (default 0)",
+    )
     p.add_argument(
         "--max-fps",
         type=_max_fps,

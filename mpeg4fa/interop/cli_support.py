@@ -32,10 +32,14 @@ __all__ = [
 
 def add_import_args(p: argparse.ArgumentParser) -> None:
     """Options of foreign-timing import (shared by ``import`` and ``animate``)."""
+    from ..cli.options import int_arg  # here, not at the top: the command line imports this module
+    from ..timing.timeline import MAX_DURATION_MS
+    from .importers._common import MAX_TAIL_MS
+
     g = p.add_argument_group("timing import")
     g.add_argument(
         "--audio-duration-ms",
-        type=int,
+        type=int_arg(0, MAX_DURATION_MS),
         default=None,
         metavar="MS",
         help="the audio's duration: ends the last viseme of files with start times only "
@@ -43,7 +47,7 @@ def add_import_args(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--tail-ms",
-        type=int,
+        type=int_arg(0, MAX_TAIL_MS),
         default=DEFAULT_TAIL_MS,
         metavar="MS",
         help=f"how long the last event of a start-times-only file lasts (default {DEFAULT_TAIL_MS})",
@@ -56,7 +60,7 @@ def add_import_args(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--drop-pauses-over-ms",
-        type=int,
+        type=int_arg(1, MAX_DURATION_MS),
         default=None,
         metavar="MS",
         help="remove pauses longer than MS and move later times earlier (MaryTTS phantom pause)",

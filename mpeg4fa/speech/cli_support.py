@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 
 from ..errors import InputError
+from ..numtext import shown
 from ..progress import CountProgress
 from ..script import Script
 from ..script.limits import DEFAULT_MAX_DURATION_MS, MAX_DURATION_LIMIT_MS, duration_text
@@ -67,13 +68,21 @@ def _int_in(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
+MAX_TIMEOUT_S = 3600.0
+"""``--timeout`` is at most an hour (a project cap): the workers' deadlines are whole seconds and the
+process and selector timeouts overflow past about 9.2e9 s (1e10 and inf were tracebacks); espeak-ng speaks
+100 times faster than real time, so an hour covers a sentence of days."""
+
+
 def _seconds(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, found {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, found {text!r}")
+        raise argparse.ArgumentTypeError(f"expected seconds, found {shown(text)}") from None
+    if not 0 < value <= MAX_TIMEOUT_S:  # nan and inf fail too
+        raise argparse.ArgumentTypeError(
+            f"expected more than 0 and at most {MAX_TIMEOUT_S:g} seconds (MAX_TIMEOUT_S), found {shown(text)}"
+        )
     return value
 
 

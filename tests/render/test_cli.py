@@ -77,7 +77,8 @@ def test_sheets(tmp_path: Path) -> None:
 def test_usage_errors(table_file: Path, tmp_path: Path, extra: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     extra = [str(tmp_path / e) if e.startswith("x.") else e for e in extra]
     assert main(["render", str(table_file), *extra, "-q"]) == EXIT_USAGE
-    assert capsys.readouterr().err.startswith("mpeg4fa: ")
+    err = capsys.readouterr().err  # the command's report, or argparse's for an option's value (--size)
+    assert err.startswith("mpeg4fa: ") or err.splitlines()[-1].startswith("mpeg4fa render: error: argument --")
 
 
 def test_frame_past_the_end(table_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
