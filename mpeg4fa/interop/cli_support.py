@@ -7,15 +7,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 
 from ..errors import UsageError
 from ..fileio import write_output_bytes
+from ..numtext import NumberError, parse_integer, shown
 from ..script import Script
 from ..table.fap_table import FapTable
-from ..timing.timeline import Timeline
+from ..timing.timeline import MAX_DURATION_MS, Timeline
 from .expand import expand_expressions, expand_visemes
 from .fapdialects import FAP_DIALECTS, dialect_losses, write_fap_dialect
 from .importers import DEFAULT_TAIL_MS, IMPORT_FORMATS, ImportOptions, read_timing
+from .importers._common import MAX_TAIL_MS
 from .phonesets import PHONE_SETS
 from .visemesets import WEIGHT_SETS, weights_csv_bytes
 
@@ -30,16 +33,28 @@ __all__ = [
 ]
 
 
+def _ms(low: int, high: int) -> Callable[[str], int]:
+    """An option type: whole milliseconds in ``low..high``, through the bounded number grammar (as
+    ``mpeg4fa.cli.options.int_arg``, which this package may not import: the command line imports it)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = parse_integer(text.strip())
+        except NumberError as e:
+            raise argparse.ArgumentTypeError(f"expected whole milliseconds, found {shown(text)}: {e.reason}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected {low}..{high}, found {value}")
+        return value
+
+    return parse
+
+
 def add_import_args(p: argparse.ArgumentParser) -> None:
     """Options of foreign-timing import (shared by ``import`` and ``animate``)."""
-    from ..cli.options import int_arg  # here, not at the top: the command line imports this module
-    from ..timing.timeline import MAX_DURATION_MS
-    from .importers._common import MAX_TAIL_MS
-
     g = p.add_argument_group("timing import")
     g.add_argument(
         "--audio-duration-ms",
-        type=int_arg(0, MAX_DURATION_MS),
+        type=_ms(0, MAX_DURATION_MS),
         default=None,
         metavar="MS",
         help="the audio's duration: ends the last viseme of files with start times only "
@@ -47,7 +62,7 @@ def add_import_args(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--tail-ms",
-        type=int_arg(0, MAX_TAIL_MS),
+        type=_ms(0, MAX_TAIL_MS),
         default=DEFAULT_TAIL_MS,
         metavar="MS",
         help=f"how long the last event of a start-times-only file lasts (default {DEFAULT_TAIL_MS})",
@@ -60,7 +75,7 @@ def add_import_args(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--drop-pauses-over-ms",
-        type=int_arg(1, MAX_DURATION_MS),
+        type=_ms(1, MAX_DURATION_MS),
         default=None,
         metavar="MS",
         help="remove pauses longer than MS and move later times earlier (MaryTTS phantom pause)",
