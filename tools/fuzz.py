@@ -557,11 +557,13 @@ def _run_crafted(reader: Reader, data: bytes, limits: Limits) -> tuple[str, str 
     """(outcome, signature of a finding, its note) of one input in a forked child under ``limits``."""
     r = run_limited(reader, data, limits)
     outcome = str(r["outcome"])
+    if outcome == "ok" and r.get("exit") in (1, 2, 3):  # the cli reader: the command refused its input
+        outcome = "rejected"
     if outcome in ("ok", "rejected", "unpositioned"):
         return outcome, None, ""
     where = r.get("frame") or "?"
-    if outcome == "hang":
-        sig = f"hang past {limits.cpu:g} s of CPU at {where}"
+    if outcome == "hang":  # one signature per reader: where the CPU alarm caught it is in the note
+        sig = f"hang past {limits.cpu:g} s of CPU"
     elif outcome == "memory":
         sig = f"memory past {limits.memory >> 20} MiB: {r.get('error') or r.get('signal')} at {where}"
     elif outcome == "output":
