@@ -738,6 +738,20 @@ def fuzz_atheris(
     return report  # not reached
 
 
+def replay(folder: Path, limits: Limits) -> int:
+    """Each saved input of ``folder/<reader>/`` once more, in a forked child under ``limits``."""
+    still = 0
+    for path in sorted(folder.glob("*/*.bin")):
+        name = path.parent.name
+        if name not in READERS and name not in EXTRA_READERS:
+            print(f"{path}: no reader {name!r}")
+            continue
+        outcome, sig, _ = _run_crafted(find_reader(name), path.read_bytes(), limits)
+        still += sig is not None
+        print(f"{name:<16} {path.stem[:12]} {path.stat().st_size:>7} bytes  {outcome:<12} {sig or ''}")
+    return 1 if still else 0
+
+
 # -- command line --------------------------------------------------------------------------------------------
 def _print_findings(report: Report) -> None:
     if not report.findings:
@@ -779,6 +793,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="mutate: the address space limit of the fuzzer (0 = none; default 4096); crafted: the address "
         "space each input may use beyond the fuzzer's (default 256)",
     )
+    p.add_argument(
+        "--replay",
+        type=Path,
+        metavar="DIR",
+        help="run every DIR/<reader>/*.bin through its reader under the crafted mode's limits, print each "
+        "outcome, exit 1 if any is still a finding",
+    )
     p.add_argument("--engine", choices=("mutate", "atheris"), default="mutate")
     p.add_argument("--list", action="store_true", help="list the readers and exit")
     args = p.parse_args(argv)
@@ -792,6 +813,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if memory_mb and not crafted:
         limit = memory_mb << 20
         resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
+    if args.replay is not None:
+        return replay(args.replay, crafted_limits(timeout, (memory_mb << 20) or (1 << 44)))
     seconds = args.seconds if args.seconds is not None or args.count is not None else 30.0
     names = args.reader or list(READERS)
     if args.engine == "atheris":
