@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import InputError, UsageError
-from ..fileio import display_name, read_input_bytes, write_output_bytes
+from ..fileio import display_name, open_output, read_input_bytes, write_output_bytes
 from ..table.fap_table import MAX_FRAMES, FapTable, parse_fps
 from ..table.io import FORMATS, read_table
 from .options import add_input_output, add_script_args, converter_options, int_arg
@@ -180,15 +180,16 @@ def run(args: argparse.Namespace) -> int:
         if args.mute:
             sound = "without sound (--mute)"
         _note(args, f"{len(plan.indices)} frames at {plan.fps} fps, {size}x{size}, {codec}, {sound}")
-        data = animate.mp4_bytes(table, size, wav, max_fps, progress=progress, ffmpeg=ffmpeg)
+        with open_output(args.output) as f:
+            written = animate.write_mp4(f, table, size, wav, max_fps, progress=progress, ffmpeg=ffmpeg)
     else:
         limit = animate.DEFAULT_MAX_FPS if max_fps is None else max_fps
         plan = animate.plan_frames(table, min(limit, animate.GIF_MAX_FPS) if kind == "gif" else limit)
         _note(args, f"{len(plan.indices)} frames at {plan.fps} fps, {size}x{size}, {kind.upper()}")
-        writer = animate.gif_bytes if kind == "gif" else animate.apng_bytes
-        data = writer(table, size, limit, progress=progress)
-    write_output_bytes(args.output, data)
-    _note(args, f"{len(data)} bytes -> {display_name(args.output)}")
+        write = animate.write_gif if kind == "gif" else animate.write_apng
+        with open_output(args.output) as f:  # frame by frame, as they are drawn
+            written = write(f, table, size, limit, progress=progress)
+    _note(args, f"{written} bytes -> {display_name(args.output)}")
     return 0
 
 

@@ -20,7 +20,7 @@ from .contours import Contours, face_contours
 from .deform import Pose
 
 try:
-    from PIL import Image, ImageDraw, ImageFilter, ImageFont
+    from PIL import Image, ImageChops, ImageDraw, ImageFilter, ImageFont
 except ImportError:  # pragma: no cover - exercised only without the extra
     raise UsageError("rendering needs Pillow: pip install 'mpeg4fa[render]'") from None
 
@@ -29,6 +29,7 @@ __all__ = [
     "HEAD_VIEW",
     "STYLE",
     "Image",
+    "ImageChops",
     "ImageDraw",
     "ImageFont",
     "Style",
@@ -37,7 +38,7 @@ __all__ = [
     "draw_pose",
     "montage",
     "supersample_for",
-]  # Image, ImageDraw, ImageFont: the other modules import Pillow through here, for its missing-extra error
+]  # Image, ImageChops, ImageDraw, ImageFont: the other modules import Pillow through here, for its missing-extra error
 
 Array = npt.NDArray[np.float64]
 Rgb = tuple[int, int, int]

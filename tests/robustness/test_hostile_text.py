@@ -554,3 +554,148 @@ def test_prepared_under_a_cpu_limit(name: str, text: str, sentences: int, bookma
     assert run.returncode == 0, (name, run.returncode, run.stderr[-2000:])
     counts = run.stdout.split()
     assert (int(counts[0]), int(counts[1])) == (sentences, bookmarks)
+
+
+# --- 4. animations written as they are drawn --------------------------------------------------------------
+
+
+def _moving(frames: int) -> object:
+    from mpeg4fa.table.fap_table import FapTable
+
+    return FapTable.from_frames(25, [{3: 20 * k, 31: (7 * k) % 200, 49: 100 * k} for k in range(frames)])
+
+
+_ANIMATIONS = {  # made with the code that kept every frame (Pillow's save_all of the whole list)
+    "moving": (
+        "f20046fc575b3c1d1eadf30bc9112296477390b1c1203677d6e643a18804a576",
+        "6cffb2b076029b450c61cf82c1340dd0ca68eac2a118d23b413dc164a00f92b3",
+    ),
+    "still": (
+        "aa11bef6870b383254cdc69e39ce93e24c2ec655722b81a49beea66459c9fca5",
+        "6aaa1b623216d3d596ff8573157bea974f7473eced4796ee8a3f5b3e2dd05dec",
+    ),
+    "one": (
+        "0a4b6feda090b54075c4cf0f8832f633d0ab9e5c481df7dae5a3e62a22873e66",
+        "3c55f15f31072679eb6d7fc68d3e997453c0a516f7134f1ce612d14aebde622a",
+    ),
+    "holds": (
+        "6cc9ccce75be165cc35fb596b410980f6e731f755a728e31176e57ddcb378219",
+        "c6d64c92fdb3d3789d1394bc11e0a1289d340231900a3ca3bb50628b35ca4302",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", list(_ANIMATIONS))
+def test_animations_written_frame_by_frame_are_the_same_bytes(name: str) -> None:
+    """GIF and APNG bytes as before: moving frames, a still (every frame equal), one frame, frames held."""
+    import hashlib
+    from fractions import Fraction
+
+    pytest.importorskip("PIL")
+    from mpeg4fa.render import animate
+    from mpeg4fa.table.fap_table import FapTable
+
+    tables = {
+        "moving": (
+            FapTable.from_frames(25, [{3: 40 * k, 19: 80 * k, 2: (1, min(63, 6 * k), 0, 0, 0, 0)} for k in range(12)]),
+            64,
+        ),
+        "still": (FapTable.from_frames(25, [{3: 100}] * 30), 48),
+        "one": (FapTable.from_frames(25, [{3: 0, 19: 0, 2: (1, 0, 0, 0, 0, 0)}]), 48),
+        "holds": (FapTable.from_frames(25, [{3: 40 * (k // 5)} for k in range(40)]), 56),
+    }
+    table, size = tables[name]
+    gif = animate.gif_bytes(table, size, Fraction(25))
+    apng = animate.apng_bytes(table, size, Fraction(25))
+    assert (hashlib.sha256(gif).hexdigest(), hashlib.sha256(apng).hexdigest()) == _ANIMATIONS[name]
+
+
+class _Pipe:
+    """A write-only stream that cannot seek, like stdout into a pipe."""
+
+    def __init__(self) -> None:
+        self.data = bytearray()
+
+    def write(self, b: bytes) -> int:
+        self.data += b
+        return len(b)
+
+    def seekable(self) -> bool:
+        return False
+
+
+def test_apng_into_a_stream_that_cannot_seek() -> None:
+    from fractions import Fraction
+
+    pytest.importorskip("PIL")
+    from mpeg4fa.render import animate
+
+    table = _moving(8)
+    pipe = _Pipe()
+    written = animate.write_apng(pipe, table, 40, Fraction(25))  # type: ignore[arg-type]
+    assert bytes(pipe.data) == animate.apng_bytes(table, 40, Fraction(25)) and written == len(pipe.data)
+
+
+def test_a_gif_still_longer_than_a_gif_delay() -> None:
+    """A still of 1,600 s (a GIF delay holds 655.35 s; Pillow raised OverflowError): more frames of the same
+    picture, the durations adding up exactly."""
+    import io
+    from fractions import Fraction
+
+    pytest.importorskip("PIL")
+    from PIL import Image
+
+    from mpeg4fa.render import animate
+    from mpeg4fa.table.fap_table import FapTable
+
+    for table in (
+        FapTable.from_frames(25, [{3: 0}] * 40_000),
+        FapTable.from_frames(25, [{3: 0}] * 40_000 + [{3: 900}]),
+    ):
+        im = Image.open(io.BytesIO(animate.gif_bytes(table, 16, Fraction(25))))
+        pictures, total = set(), 0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info["duration"]
+            pictures.add(im.convert("RGB").tobytes())
+        assert total == 40 * table.num_frames
+        assert len(pictures) == (1 if table.num_frames == 40_000 else 2)
+
+
+_RENDER_RSS = textwrap.dedent(
+    """
+    import resource, sys
+    from fractions import Fraction
+    from mpeg4fa.render import animate
+    from mpeg4fa.table.fap_table import FapTable
+    kind, frames = sys.argv[1], int(sys.argv[2])
+    table = FapTable.from_frames(25, [{3: 20 * k, 31: (7 * k) % 200, 49: 100 * k} for k in range(frames)])
+    write = animate.write_gif if kind == "gif" else animate.write_apng
+    with open(sys.argv[3], "wb") as f:
+        write(f, table, 192, Fraction(25))
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    """
+)
+
+
+@pytest.mark.parametrize("kind", ["gif", "apng"])
+def test_animation_memory_does_not_grow_with_frames(kind: str, tmp_path: Path) -> None:
+    """The peak resident memory (the kernel's count, in a subprocess) of 320 distinct frames is that of 40:
+    with every frame kept, 280 more RGB frames of 192 x 192 px were 31 MB more (examples/hello.txt at
+    512 px: 718 MB for the APNG)."""
+    pytest.importorskip("PIL")
+
+    def peak(frames: int) -> int:
+        run = subprocess.run(
+            [sys.executable, "-c", _RENDER_RSS, kind, str(frames), str(tmp_path / f"{frames}.{kind}")],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=600,
+            check=False,
+        )
+        assert run.returncode == 0, run.stderr[-2000:]
+        return int(run.stdout.split()[-1]) << 10
+
+    few, many = peak(40), peak(320)
+    assert many - few < 12 << 20, (few, many)
