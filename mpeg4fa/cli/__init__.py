@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from .. import __version__
 from ..errors import ConformanceMismatch, InputError, Mpeg4faError, UsageError
 from ..script.limits import duration_cap
+from ..table.fap_table import frame_cap
 from . import commands
 
 __all__ = ["EXIT_INPUT", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
@@ -67,7 +68,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        with duration_cap(getattr(args, "max_duration", None)):  # --max-duration, where a command has it
+        # --max-duration and --max-frames (cli/options.py add_max_frames_arg), where a command has them
+        with duration_cap(getattr(args, "max_duration", None)), frame_cap(getattr(args, "max_frames", None)):
             return int(args.run(args))
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)

@@ -14,7 +14,7 @@ from ..converter.visemes import MAX_REACH_MS
 from ..errors import UsageError
 from ..numtext import NumberError, parse_integer, parse_number, shown
 from ..speech.cli_support import add_speech_args
-from ..table.fap_table import parse_fps
+from ..table.fap_table import FRAME_BUDGET_BASE, FRAMES_PER_INPUT_BYTE, MAX_FRAMES, parse_fps
 
 # -- option types: every number given as text goes through mpeg4fa.numtext (a bad one is exit 2) --------
 
@@ -61,12 +61,33 @@ def int_arg(low: int, high: int) -> Callable[[str], int]:
 def add_input_output(
     p: argparse.ArgumentParser, input_help: str, output_help: str, *, optional_input: bool = False
 ) -> None:
-    """IN and ``-o OUT``: the file a command reads and the one it must write (the helps say what ``-`` is)."""
+    """IN and ``-o OUT``: the file a command reads and the one it must write (the helps say what ``-`` is),
+    and ``--max-frames``."""
     p.add_argument("input", metavar="IN", nargs="?" if optional_input else None, help=input_help)
     p.add_argument("-o", "--output", metavar="OUT", required=True, help=output_help)
+    add_max_frames_arg(p)
+
+
+def add_max_frames_arg(p: argparse.ArgumentParser) -> None:
+    """``--max-frames N``: the frame cap in place of each input's budget (the one shared definition).
+
+    The command line applies it around the whole command (``mpeg4fa.cli.main``:
+    ``fap_table.frame_cap(args.max_frames)``), so every reader and the converter see it.  Added by
+    :func:`add_input_output` and :func:`add_converter_args`; a second call on the same parser does nothing.
+    """
+    if "--max-frames" in p._option_string_actions:
+        return
+    p.add_argument(
+        "--max-frames",
+        type=int_arg(1, MAX_FRAMES),
+        metavar="N",
+        help=f"the most frames an input may make (default: {FRAME_BUDGET_BASE:,} + {FRAMES_PER_INPUT_BYTE} per "
+        f"input byte; at most {MAX_FRAMES:,})",
+    )
 
 
 def add_converter_args(p: argparse.ArgumentParser) -> None:
+    add_max_frames_arg(p)
     g = p.add_argument_group("converter")
     g.add_argument("--fps", type=fps_arg, default="25", help="frame rate, exact: 25, 30000/1001, 29.97 (default 25)")
     g.add_argument(

@@ -18,7 +18,7 @@ import numpy.typing as npt
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS, fap
 from ..script import MAX_INTENSITY, Script
-from ..table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice, parse_fps
+from ..table.fap_table import NUM_FIELDS, FapTable, field_slice, frame_limit, frame_limit_hint, parse_fps
 from ..timing.timeline import Timeline
 from .curves import DEFAULT_LAMBDA, Segment, Transition
 from .tracks import TrackKey, build_tracks, track_values
@@ -89,11 +89,27 @@ class Conversion:
     notes: tuple[str, ...] = ()
 
 
-def frame_count(duration_ms: int, fps: Fraction) -> int:
-    """ceil(duration * fps): the frames k with k / fps < duration."""
+def frame_count(
+    duration_ms: int,
+    fps: Fraction,
+    limit: int | None = None,
+    source_bytes: int | None = None,
+    source: str | None = None,
+) -> int:
+    """ceil(duration * fps): the frames k with k / fps < duration.
+
+    Raises:
+        InputError: more than ``limit`` frames (None: the cap in force, else MAX_FRAMES); ``source`` and
+            ``source_bytes`` are the input the duration came from, for the message.
+    """
     n = -(-duration_ms * fps.numerator // (1000 * fps.denominator))
-    if n > MAX_FRAMES:
-        raise InputError(f"{duration_ms} ms at {fps} fps is {n} frames; the limit is {MAX_FRAMES}")
+    limit = frame_limit(None) if limit is None else limit
+    if n > limit:
+        raise InputError(
+            f"{duration_ms} ms at {fps} fps is {n} frames; the limit is {limit}",
+            source=source,
+            hint=frame_limit_hint(limit, source_bytes),
+        )
     return n
 
 
@@ -113,6 +129,7 @@ def resolve_bookmark_times(script: Script, timeline: Timeline) -> tuple[list[int
         if reported.index >= count:
             raise InputError(
                 f"timeline has bookmark {reported.index} but the script has {count} bookmark(s)",
+                source=timeline.source,
                 hint="pair the timeline with the script it was made from",
             )
         if reported.time_ms is not None:
@@ -136,6 +153,7 @@ def resolve_bookmark_times(script: Script, timeline: Timeline) -> tuple[list[int
         elif t < previous:
             raise InputError(
                 f"bookmark {b.index} at {t} ms comes before bookmark {previous_index} at {previous} ms",
+                source=timeline.source,
                 hint="bookmark times must follow script order",
             )
         times.append(t)
@@ -286,15 +304,21 @@ def _fill(
         values[:, field_slice(2)] = expression_rows(amplitudes)
 
 
-def convert(script: Script, timeline: Timeline, options: ConverterOptions | None = None) -> Conversion:
+def convert(
+    script: Script, timeline: Timeline, options: ConverterOptions | None = None, *, max_frames: int | None = None
+) -> Conversion:
     """Turn a script and its timeline into per-frame FAPs (batch).
+
+    ``max_frames``: the most frames (None: the cap in force, else the budget of the input the timeline was
+    read from, ``timeline.source_bytes``; a timeline from the speech engine may make MAX_FRAMES).
 
     Raises:
         InputError: the timeline does not fit the script (see :func:`resolve_bookmark_times`) or is too long.
     """
     options = options or ConverterOptions()
     clock = TickClock(options.fps)
-    n = frame_count(timeline.duration_ms, options.fps)
+    limit = frame_limit(timeline.source_bytes, max_frames)
+    n = frame_count(timeline.duration_ms, options.fps, limit, timeline.source_bytes, timeline.source)
     times, notes = resolve_bookmark_times(script, timeline)
     order = sorted(range(len(times)), key=lambda i: (times[i], i))
     bms = script.bookmarks

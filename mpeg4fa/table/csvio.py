@@ -24,12 +24,13 @@ from ..face.tables import NUM_FAPS
 from ..numtext import shown
 from .fap_table import (
     FIELD_NAMES,
-    MAX_FRAMES,
     NUM_FIELDS,
     FapTable,
     check_field_value,
     field_fap,
     format_fps,
+    frame_limit,
+    frame_limit_hint,
     parse_fps,
 )
 from .loaded import FpsLike, LoadedTable
@@ -78,13 +79,18 @@ def _cell_columns(line: str, count: int) -> list[int]:
     return (starts + [starts[-1]] * count)[: max(count, 1)]
 
 
-def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 25) -> LoadedTable:
+def read_csv_text(
+    text: str, source: str = "<input>", *, default_fps: FpsLike = 25, max_frames: int | None = None
+) -> LoadedTable:
     """Parse the CSV written by :func:`write_csv_text` (columns may come in any order).
+
+    ``max_frames``: the most rows (None: the cap in force, else the text's budget, ``frame_limit``).
 
     Raises:
         InputError: malformed input, at line:column of the offending cell.
     """
     text = text.removeprefix("\ufeff")
+    limit = frame_limit(len(text), max_frames)
     notes: list[str] = []
     fps: Fraction | None = None
     header: list[int] | None = None  # for each CSV column, the field index (-1 = the frame column)
@@ -92,8 +98,9 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
     masks: list[list[bool]] = []
     rows: list[list[int]] = []
 
-    def error(message: str, line_no: int, column: int, line: str) -> InputError:
-        return InputError(message, source=source, line=line_no, column=column, excerpt=line.replace("\t", " "))
+    def error(message: str, line_no: int, column: int, line: str, hint: str | None = None) -> InputError:
+        excerpt = line.replace("\t", " ")
+        return InputError(message, source=source, line=line_no, column=column, excerpt=excerpt, hint=hint)
 
     for line_no, raw in enumerate(text.split("\n"), 1):
         line = raw.removesuffix("\r")
@@ -146,8 +153,10 @@ def read_csv_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 
             at = columns[width] if len(cells) > width else len(line) + 1
             raise error(f"expected {width} cells, found {len(cells)}", line_no, at, line)
         k = len(rows)
-        if k >= MAX_FRAMES:
-            raise error(f"expected at most {MAX_FRAMES} frames, found more", line_no, 1, line)
+        if k >= limit:
+            raise error(
+                f"expected at most {limit} frames, found more", line_no, 1, line, frame_limit_hint(limit, len(text))
+            )
         if cells[frame_col] != str(k):
             raise error(
                 f"expected frame {k} (rows are numbered 0, 1, 2, ... in order), found {shown(cells[frame_col])}",

@@ -9,6 +9,8 @@ exactly when their fps, masks and values are equal.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import overload
@@ -22,6 +24,8 @@ from ..numtext import NumberError, parse_number, shown
 
 __all__ = [
     "FIELD_NAMES",
+    "FRAMES_PER_INPUT_BYTE",
+    "FRAME_BUDGET_BASE",
     "MAX_FRAMES",
     "NUM_FIELDS",
     "FapFrame",
@@ -31,6 +35,9 @@ __all__ = [
     "field_fap",
     "field_slice",
     "format_fps",
+    "frame_cap",
+    "frame_limit",
+    "frame_limit_hint",
     "parse_fps",
 ]
 
@@ -39,7 +46,73 @@ FIELD_NAMES: tuple[str, ...] = VISEME_FIELDS + EXPRESSION_FIELDS + tuple(f.name 
 """Column names: the FAP 1 and FAP 2 field names, then the names of FAPs 3..68."""
 
 MAX_FRAMES = 1 << 21
-"""Cap on frames per table (about 23 h at 25 fps), so that no declared count can exhaust memory."""
+"""The most frames a table holds (about 23 h at 25 fps): the highest frame cap there is."""
+FRAME_BUDGET_BASE = 1 << 16
+"""Frames any input may make (65,536: 43 min 41 s at 25 fps), whatever its size."""
+FRAMES_PER_INPUT_BYTE = 1
+"""Frames each byte of the input adds to its budget (a typical FAP stream codes a frame in 4 bytes)."""
+
+_frame_cap: ContextVar[int | None] = ContextVar("mpeg4fa_max_frames", default=None)
+
+
+@contextmanager
+def frame_cap(max_frames: int | None) -> Iterator[None]:
+    """Make ``max_frames`` the frame cap within the block, in place of each input's budget (None: leave the
+    current one).  The command line does this around a command for ``--max-frames``.
+
+    Raises:
+        UsageError: not a whole number 1..MAX_FRAMES.
+    """
+    if max_frames is None:
+        yield
+        return
+    token = _frame_cap.set(_checked_cap(max_frames))
+    try:
+        yield
+    finally:
+        _frame_cap.reset(token)
+
+
+def _checked_cap(max_frames: int) -> int:
+    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or not 1 <= max_frames <= MAX_FRAMES:
+        raise UsageError(f"the frame cap must be a whole number 1..{MAX_FRAMES}, found {max_frames!r}")
+    return max_frames
+
+
+def frame_limit(input_bytes: int | None, max_frames: int | None = None) -> int:
+    """The most frames a reader may make of an input of ``input_bytes`` bytes.
+
+    ``max_frames`` if given, else the cap in force (:func:`frame_cap`, ``--max-frames``), else the input's
+    budget: ``FRAME_BUDGET_BASE + FRAMES_PER_INPUT_BYTE * input_bytes``, at most :data:`MAX_FRAMES`.  An input
+    of unknown size (None: a timeline from the speech engine) may make MAX_FRAMES.  So memory follows what an
+    input holds: a 300-byte .fap cannot ask for 2^21 frames (1.9 GB) by one jump of its frame numbers.
+
+    Raises:
+        UsageError: ``max_frames`` not in 1..MAX_FRAMES.
+    """
+    if max_frames is not None:
+        return _checked_cap(max_frames)
+    cap = _frame_cap.get()
+    if cap is not None:
+        return cap
+    if input_bytes is None:
+        return MAX_FRAMES
+    return min(MAX_FRAMES, FRAME_BUDGET_BASE + FRAMES_PER_INPUT_BYTE * input_bytes)
+
+
+def frame_limit_hint(limit: int, input_bytes: int | None) -> str:
+    """What an error over ``limit`` frames tells the user: where the limit comes from and how to raise it."""
+    if limit >= MAX_FRAMES:
+        return f"{MAX_FRAMES:,} frames is the most a table holds"
+    if _frame_cap.get() is not None or input_bytes is None:
+        where = f"the frame cap is {limit:,}"
+    else:
+        where = (
+            f"the frame budget of a {input_bytes:,}-byte input is {limit:,} "
+            f"({FRAME_BUDGET_BASE:,} + {FRAMES_PER_INPUT_BYTE} per byte)"
+        )
+    return f"{where}; --max-frames N raises it, up to {MAX_FRAMES:,}"
+
 
 _FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)), dtype=np.int64)
 # Legal ranges of the high-level fields (columns 0..9); low-level FAPs only need to fit int32.

@@ -28,12 +28,13 @@ from ..face.tables import NUM_FAPS
 from ..numtext import NumberError, parse_number, shown
 from .fap_table import (
     FIELD_NAMES,
-    MAX_FRAMES,
     NUM_FIELDS,
     FapTable,
     check_field_value,
     field_slice,
     format_fps,
+    frame_limit,
+    frame_limit_hint,
     parse_fps,
 )
 from .loaded import FpsLike, LoadedTable, check_frame_numbers
@@ -139,9 +140,10 @@ def _decimal(text: str) -> Fraction | None:
 class _Reader:
     """One pass over the lines; frames are collected into compact buffers, then laid on the frame grid."""
 
-    def __init__(self, text: str, source: str, default_fps: Fraction, frame_numbers: str) -> None:
+    def __init__(self, text: str, source: str, default_fps: Fraction, frame_numbers: str, limit: int) -> None:
         self.text = text.removeprefix("\ufeff")
         self.source = source
+        self.limit = limit  # the most frames this input may make (frame_limit)
         self.default_fps = default_fps
         self.mode = frame_numbers
         self.notes: list[str] = []
@@ -390,8 +392,14 @@ class _Reader:
         return tuple(fields), single1, single2
 
     def record(self, flags: bytes, tokens: list[str], line_no: int, line: str) -> None:
-        if len(self.numbers) >= MAX_FRAMES:
-            raise self.error(f"expected at most {MAX_FRAMES} frames, found more", line_no, _column(line, 0), line)
+        if len(self.numbers) >= self.limit:
+            raise self.error(
+                f"expected at most {self.limit} frames, found more",
+                line_no,
+                _column(line, 0),
+                line,
+                hint=frame_limit_hint(self.limit, len(self.text)),
+            )
         text = tokens[0]
         number = _number(text)
         if number is None or number < 0:
@@ -470,12 +478,13 @@ class _Reader:
                     raise self.error(
                         "expected 1-based frame numbers (1 or more), found 0", line_no, _column(line, 0), line
                     )
-            if index >= MAX_FRAMES:
+            if index >= self.limit:
                 raise self.error(
-                    f"expected at most {MAX_FRAMES} frames, found frame number {text} (frame {index})",
+                    f"expected at most {self.limit} frames, found frame number {text} (frame {index})",
                     line_no,
                     _column(line, 0),
                     line,
+                    hint=frame_limit_hint(self.limit, len(self.text)),
                 )
             indices.append(index)
         return indices
@@ -554,16 +563,20 @@ def read_fap_text(
     *,
     default_fps: FpsLike = 25,
     frame_numbers: str = "auto",
+    max_frames: int | None = None,
 ) -> LoadedTable:
     """Parse .fap text in any known variant (fba.md s9).
 
     Args:
         default_fps: the frame rate when the file gives none (no header, or only a version).
         frame_numbers: ``auto`` (detect), ``index0``, ``index1`` or ``ms`` (millisecond timestamps).
+        max_frames: the most frames the table may have (None: the cap in force, else the text's budget,
+            :func:`~mpeg4fa.table.fap_table.frame_limit`); frames missing between two frame numbers count.
 
     Raises:
         InputError: malformed input, at the offending line:column with an excerpt.
         UsageError: bad arguments.
     """
     check_frame_numbers(frame_numbers)
-    return _Reader(text, source, parse_fps(default_fps), frame_numbers).run()
+    limit = frame_limit(len(text), max_frames)
+    return _Reader(text, source, parse_fps(default_fps), frame_numbers, limit).run()

@@ -93,12 +93,15 @@ def read_table_bytes(
     *,
     default_fps: FpsLike = 25,
     frame_numbers: str = "auto",
+    max_frames: int | None = None,
 ) -> LoadedTable:
     """Parse a table held in memory.
 
     Args:
         default_fps: the frame rate for inputs that do not give one (a note says so when it is used).
         frame_numbers: how .fap frame numbers are read (auto, index0, index1, ms); .fap only.
+        max_frames: the most frames the table may have; None: the cap in force (``frame_cap``,
+            ``--max-frames``), else the input's budget, 65,536 + 1 per byte (``fap_table.frame_limit``).
 
     Raises:
         InputError: malformed data (with source and position).
@@ -109,13 +112,13 @@ def read_table_bytes(
     if frame_numbers != "auto" and fmt != "fap":
         raise UsageError("frame_numbers applies to .fap input only")
     if fmt == "npz":
-        return read_npz_bytes(data, source)
+        return read_npz_bytes(data, source, max_frames=max_frames)
     text = decode_text(data, source)
     if fmt == "fap":
-        return read_fap_text(text, source, default_fps=default_fps, frame_numbers=frame_numbers)
+        return read_fap_text(text, source, default_fps=default_fps, frame_numbers=frame_numbers, max_frames=max_frames)
     if fmt == "csv":
-        return read_csv_text(text, source, default_fps=default_fps)
-    return read_json_text(text, source, default_fps=default_fps)
+        return read_csv_text(text, source, default_fps=default_fps, max_frames=max_frames)
+    return read_json_text(text, source, default_fps=default_fps, max_frames=max_frames)
 
 
 def table_to_bytes(table: FapTable, format: str, name: str | None = None) -> bytes:
@@ -138,11 +141,14 @@ def read_table(
     *,
     default_fps: FpsLike = 25,
     frame_numbers: str = "auto",
+    max_frames: int | None = None,
 ) -> LoadedTable:
     """Read a table from ``path`` (``-`` = stdin, then ``format`` is required)."""
     fmt = format_for(path, format)
     data = read_input_bytes(path)
-    return read_table_bytes(data, fmt, display_name(path), default_fps=default_fps, frame_numbers=frame_numbers)
+    return read_table_bytes(
+        data, fmt, display_name(path), default_fps=default_fps, frame_numbers=frame_numbers, max_frames=max_frames
+    )
 
 
 def write_table(

@@ -29,7 +29,16 @@ from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSION_FIELDS, FAPS, NUM_FAPS, VISEME_FIELDS
 from ..numtext import NumberError, load_json, shown
 from ..strictjson import DuplicateKey, unique_keys
-from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_slice, format_fps, parse_fps
+from .fap_table import (
+    NUM_FIELDS,
+    FapTable,
+    check_field_value,
+    field_slice,
+    format_fps,
+    frame_limit,
+    frame_limit_hint,
+    parse_fps,
+)
 from .loaded import FpsLike, LoadedTable
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "read_json_text", "write_json_text"]
@@ -82,8 +91,12 @@ def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike = 25) -> LoadedTable:
+def read_json_text(
+    text: str, source: str = "<input>", *, default_fps: FpsLike = 25, max_frames: int | None = None
+) -> LoadedTable:
     """Parse the JSON written by :func:`write_json_text`.
+
+    ``max_frames``: the most frames (None: the cap in force, else the text's budget, ``frame_limit``).
 
     Raises:
         InputError: invalid JSON (with line:column) or a wrong key, type or value (with its JSON path).
@@ -140,8 +153,11 @@ def read_json_text(text: str, source: str = "<input>", *, default_fps: FpsLike =
         fps = parse_fps(default_fps)
         notes.append(f"no fps key: frame rate {format_fps(fps)} assumed")
     count = doc["num_frames"]
-    if not _is_int(count) or not 0 <= count <= MAX_FRAMES:
-        raise fail("num_frames", f"expected an integer in 0..{MAX_FRAMES}, found {_shown(count)}")
+    limit = frame_limit(len(text), max_frames)
+    if not _is_int(count) or not 0 <= count <= limit:
+        error = fail("num_frames", f"expected an integer in 0..{limit}, found {_shown(count)}")
+        error.hint = frame_limit_hint(limit, len(text)) if _is_int(count) and count > limit else None
+        raise error
     frames = doc["frames"]
     if not isinstance(frames, list):
         raise fail("frames", f"expected a list of frames, found {_shown(frames)}")

@@ -6,7 +6,7 @@ frame rate), ``mask`` (n, 68) bool and ``values`` (n, 76) int32, all 0-d except 
 The writer builds the zip itself with a fixed date, host system, attributes and compression level, so
 equal tables give equal bytes on every OS (numpy.savez_compressed leaves the host system and zip64
 extras to zipfile, and its layout is a numpy internal).  The reader never trusts a header: it reads each
-member's .npy header first and checks dtype, shape (at most MAX_FRAMES rows) and the member's size before
+member's .npy header first and checks dtype, shape (at most ``frame_limit`` rows: the archive's budget) and the member's size before
 it allocates anything, and it never unpickles.
 """
 
@@ -24,7 +24,15 @@ import numpy.typing as npt
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
-from .fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, check_field_value, field_fap, parse_fps
+from .fap_table import (
+    NUM_FIELDS,
+    FapTable,
+    check_field_value,
+    field_fap,
+    frame_limit,
+    frame_limit_hint,
+    parse_fps,
+)
 from .loaded import LoadedTable
 
 __all__ = ["read_npz_bytes", "write_npz_bytes"]
@@ -83,6 +91,8 @@ def _read_member(
     max_itemsize: int,
     ndim: int,
     fail: Any,
+    limit: int = 0,
+    hint: str | None = None,
 ) -> npt.NDArray[Any]:
     """One member's array, after checking its header against what the layout allows."""
     member = f"{name}.npy"
@@ -101,8 +111,10 @@ def _read_member(
             raise fail(member, f"expected {ndim} dimension(s), found shape {shape}")
         if ndim == 2:
             width = NUM_FAPS if name == "mask" else NUM_FIELDS
-            if shape[1] != width or not 0 <= shape[0] <= MAX_FRAMES:
-                raise fail(member, f"expected shape (n, {width}) with n <= {MAX_FRAMES}, found {shape}")
+            if shape[1] != width or not 0 <= shape[0] <= limit:
+                error = fail(member, f"expected shape (n, {width}) with n <= {limit}, found {shape}")
+                error.hint = hint if shape[1] == width else None
+                raise error
         size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
         header_end = f.tell()
         if info.file_size != header_end + size:
@@ -114,8 +126,11 @@ def _read_member(
     return array.reshape(shape, order="F" if fortran else "C")
 
 
-def read_npz_bytes(data: bytes, source: str = "<input>") -> LoadedTable:
+def read_npz_bytes(data: bytes, source: str = "<input>", *, max_frames: int | None = None) -> LoadedTable:
     """Parse the .npz written by :func:`write_npz_bytes` (or by ``numpy.savez`` with the same arrays).
+
+    ``max_frames``: the most rows (None: the cap in force, else the budget of the archive's size, before
+    decompression: ``frame_limit``), checked on the .npy headers before anything is inflated.
 
     Raises:
         InputError: not a zip, missing or malformed members, wrong values (naming the member).
@@ -125,6 +140,8 @@ def read_npz_bytes(data: bytes, source: str = "<input>") -> LoadedTable:
         return InputError(f"{member}: {message}" if member else message, source=source)
 
     member = None
+    limit = frame_limit(len(data), max_frames)
+    hint = frame_limit_hint(limit, len(data))
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             names = set(archive.namelist())
@@ -140,9 +157,9 @@ def read_npz_bytes(data: bytes, source: str = "<input>") -> LoadedTable:
                 if name == "format":
                     arrays[name] = _read_member(archive, name, "U", 4 * _MAX_STRING, 0, fail)
                 elif name == "mask":
-                    arrays[name] = _read_member(archive, name, "b", 1, 2, fail)
+                    arrays[name] = _read_member(archive, name, "b", 1, 2, fail, limit, hint)
                 else:
-                    arrays[name] = _read_member(archive, name, "iu", 8, 0 if name != "values" else 2, fail)
+                    arrays[name] = _read_member(archive, name, "iu", 8, 0 if name != "values" else 2, fail, limit, hint)
     except InputError:
         raise
     except _ARCHIVE_ERRORS as e:

@@ -90,6 +90,12 @@ class Timeline:
     sentences: tuple[SentenceTiming, ...] = ()
     engine: Mapping[str, str] = field(default_factory=dict)
     """Who produced it: at least ``name``, ``version`` and ``voice`` for a real TTS."""
+    source: str | None = field(default=None, compare=False)
+    """The input it was read from (a timeline file, a TTSI stream, an imported file), or None (the speech
+    engine's): the converter's errors name it."""
+    source_bytes: int | None = field(default=None, compare=False)
+    """That input's size: the converter makes at most its frame budget of frames (``fap_table.frame_limit``).
+    ``source`` and ``source_bytes`` are not part of the timeline's value: equality and the JSON leave them out."""
 
     def transmitted(self) -> Timeline:
         """What TTSI prosody carries of this timeline: no mnemonics, no engine details."""
@@ -259,7 +265,9 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
                 r.int(need(row, path, "end_ms"), path + ".end_ms", start, duration),
             )
         )
-    return Timeline(duration, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), engine)
+    return Timeline(
+        duration, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), engine, source, len(text)
+    )
 
 
 def read_timeline(path: str) -> Timeline:

@@ -7,7 +7,7 @@ import tracemalloc
 import pytest
 
 from mpeg4fa.errors import InputError, UsageError
-from mpeg4fa.table.fap_table import MAX_FRAMES
+from mpeg4fa.table.fap_table import FRAME_BUDGET_BASE, MAX_FRAMES
 from mpeg4fa.table.fapfile import read_fap_text
 from mpeg4fa.table.io import read_table_bytes
 
@@ -20,7 +20,7 @@ def fap(*lines: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def error_of(text: str, **kwargs: str) -> InputError:
+def error_of(text: str, **kwargs: str | int) -> InputError:
     with pytest.raises(InputError) as info:
         read_fap_text(text, "t.fap", **kwargs)
     return info.value
@@ -159,31 +159,32 @@ def test_ms_timestamps_on_the_same_frame() -> None:
 
 
 def test_frame_number_beyond_max_frames_is_refused_before_allocating() -> None:
-    e = error_of(fap("2.1 x 25 1", flags(3), f"{MAX_FRAMES} 10"))
+    text = fap("2.1 x 25 1", flags(3), f"{MAX_FRAMES} 10")
+    e = error_of(text, max_frames=MAX_FRAMES)
     assert where(e) == (
         3,
         1,
         f"expected at most {MAX_FRAMES} frames, found frame number {MAX_FRAMES} (frame {MAX_FRAMES})",
     )
+    budget = FRAME_BUDGET_BASE + len(text)  # without a cap: the text's frame budget
+    assert where(error_of(text))[2].startswith(f"expected at most {budget} frames, found frame number")
     tracemalloc.start()
     try:
         e = error_of(fap("2.1 x 25 2", flags(3), "0 10", flags(3), "99999999999999999 10"), frame_numbers="ms")
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert e.line == 5 and e.message.startswith(f"expected at most {MAX_FRAMES} frames")
+    assert e.line == 5 and e.message.startswith("expected at most ")
     assert peak < 1 << 20  # nothing sized by the frame number was allocated
 
 
-def test_max_frames_boundary(monkeypatch: pytest.MonkeyPatch) -> None:
-    from mpeg4fa.table import fapfile
-
-    monkeypatch.setattr(fapfile, "MAX_FRAMES", 5)
-    assert read_fap_text(fap("2.1 x 25 1", flags(3), "4 10")).table.num_frames == 5  # gap-filled up to the cap
-    e = error_of(fap("2.1 x 25 1", flags(3), "5 10"))
+def test_max_frames_boundary() -> None:
+    five = {"max_frames": 5}
+    assert read_fap_text(fap("2.1 x 25 1", flags(3), "4 10"), **five).table.num_frames == 5  # gap-filled to the cap
+    e = error_of(fap("2.1 x 25 1", flags(3), "5 10"), **five)
     assert where(e) == (3, 1, "expected at most 5 frames, found frame number 5 (frame 5)")
     many = ["2.1 x 25 6"] + [line for k in range(6) for line in (flags(3), f"{k} 1")]
-    e = error_of(fap(*many))
+    e = error_of(fap(*many), **five)
     assert where(e) == (13, 1, "expected at most 5 frames, found more")
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mpeg4fa.errors import InputError
-from mpeg4fa.table.fap_table import FIELD_NAMES, MAX_FRAMES, FapTable
+from mpeg4fa.table.fap_table import FIELD_NAMES, MAX_FRAMES, FapTable, frame_cap
 from mpeg4fa.table.io import LoadedTable, read_table_bytes, table_to_bytes
 
 TABLE = FapTable.from_frames(
@@ -218,7 +218,8 @@ def doc(frames: list[object], **top: object) -> str:
     ],
 )
 def test_json_errors(text: str, message: str) -> None:
-    assert error_of(text, "json").message == message
+    with frame_cap(MAX_FRAMES):  # the highest cap, not the text's budget (tests/robustness/test_frame_budget.py)
+        assert error_of(text, "json").message == message
 
 
 def test_json_syntax_error_position() -> None:
@@ -350,10 +351,11 @@ def crafted_member(header: bytes, payload: bytes = b"") -> bytes:
     ],
 )
 def test_npz_errors(data: bytes, message: str | None) -> None:
-    if message is None:
-        read(data, "npz")
-        return
-    assert error_of(data, "npz").message == message
+    with frame_cap(MAX_FRAMES):  # the highest cap, not the archive's budget (tests/robustness/test_frame_budget.py)
+        if message is None:
+            read(data, "npz")
+            return
+        assert error_of(data, "npz").message == message
 
 
 def test_npz_corrupt_member_names_the_member() -> None:

@@ -22,7 +22,7 @@ from fractions import Fraction
 
 from ...bits import BitReader
 from ...errors import InputError
-from ...table.fap_table import FapTable
+from ...table.fap_table import FapTable, frame_limit
 from .constants import (
     FBA_OBJECT_PLANE_START_CODE,
     FBA_OBJECT_START_CODE,
@@ -55,6 +55,7 @@ def decode(
     fps: Fraction | None = None,
     source: str = "<bytes>",
     trace: list[SyntaxElement] | None = None,
+    max_frames: int | None = None,
 ) -> DecodeResult:
     """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.
 
@@ -65,12 +66,15 @@ def decode(
             ``result.lost`` (filled with the last good frame) and ``result.warnings``.
         fps: the frame rate to assume if the stream never sends one.
         trace: a list that receives every syntax element read (see :mod:`.inspect`).
+        max_frames: the most frames the stream may code (None: the cap in force, else the stream's budget,
+            65,536 + 1 per byte: :func:`~mpeg4fa.table.fap_table.frame_limit`).
 
     Raises:
-        InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated).
+        InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated), or
+            more frames than ``max_frames``.
         UnsupportedError: DCT coding, body animation planes, a second FBA object, a frame-rate change.
     """
-    dec = StreamDecoder(data, source, resync, trace)
+    dec = StreamDecoder(data, source, resync, trace, max_frames)
     dec.run()
     return dec.result(fps, unsent, lr_copy)
 
@@ -83,9 +87,12 @@ def decode_table(
     resync: bool = False,
     fps: Fraction | None = None,
     source: str = "<bytes>",
+    max_frames: int | None = None,
 ) -> FapTable:
     """Just the table of :func:`decode`."""
-    return decode(data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source).table
+    return decode(
+        data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source, max_frames=max_frames
+    ).table
 
 
 def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False) -> FapTable:
@@ -109,7 +116,8 @@ class IncrementalDecoder:
     fba_object start code, and every unit holds one plane behind its plane start code, followed by the
     next_start_code() stuffing of the next one (vtts/encoder.py, "FAP stream carriage").  :meth:`push`
     returns the frames a plane completes at once (the plane's frame and the frames it skips), exactly as
-    :func:`decode` would give them for the whole stream.
+    :func:`decode` would give them for the whole stream.  The frame budget (``max_frames`` None) is that of
+    the bytes pushed so far, so one access unit cannot make more frames than the stream has paid for.
     """
 
     def __init__(
@@ -120,11 +128,14 @@ class IncrementalDecoder:
         lr_copy: bool = False,
         fps: Fraction | None = None,
         source: str = "<fba>",
+        max_frames: int | None = None,
     ) -> None:
         self.source = source
         self.unsent: Unsent = unsent
         self.lr_copy = lr_copy
-        self._dec = StreamDecoder(config, f"{source} (decoder configuration)", False, None)
+        self._max_frames = max_frames
+        self._bytes = len(config)  # the stream so far: its frame budget grows with it
+        self._dec = StreamDecoder(config, f"{source} (decoder configuration)", False, None, max_frames)
         self._header(config)
         self._carry = b""
         self._carry_bit = 0
@@ -168,6 +179,9 @@ class IncrementalDecoder:
             InputError: malformed data (bit offsets relative to this access unit).
         """
         dec = self._dec
+        self._bytes += len(payload)
+        dec.max_frames = frame_limit(self._bytes, self._max_frames)
+        dec.input_bytes = self._bytes
         data = self._carry + payload
         dec.bits = BitReader(data, f"{self.source} access unit {index}")
         dec.io = SyntaxReader(dec.bits, None)

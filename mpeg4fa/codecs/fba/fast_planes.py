@@ -11,7 +11,6 @@ from typing import Any, NoReturn
 
 from ...bits import BitReader
 from ...errors import InputError
-from ...table.fap_table import MAX_FRAMES
 from .arith import decode_segment
 from .constants import FAP_PARAMSET_MASK
 from .layout import INT32, ReconstructionError, apply_levels
@@ -42,6 +41,8 @@ class FastPPlanes:
     infos: list[PlaneInfo]
     infos_dropped: int
     next_frame: int
+    max_frames: int
+    input_bytes: int
     _fast_run: tuple[object, list[list[Any]], list[list[int]]] | None  # see _fast_tables
 
     def _fast_p_plane(self, start_code_seen: bool) -> bool:
@@ -79,7 +80,7 @@ class FastPPlanes:
                 skip += chunk
                 if chunk != 15:
                     break
-                if skip > MAX_FRAMES:
+                if skip > self.max_frames - self.next_frame - 1:  # the reference path raises its error
                     return False
         index = self.infos_dropped + len(self.infos)
         layout = st.layout
@@ -152,8 +153,8 @@ class FastPPlanes:
                 ) from None
         frame = self.next_frame
         self.next_frame = frame + skip + 1
-        if self.next_frame > MAX_FRAMES:
-            raise too_many_frames(bits.source, start, index)
+        if self.next_frame > self.max_frames:
+            raise too_many_frames(bits.source, start, index, self.max_frames, self.input_bytes)
         self.rows.add(frame, skip + 1, layout.mask, recon)
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
         return True

@@ -21,7 +21,7 @@ import numpy as np
 
 from ...errors import InputError, UsageError
 from ...face.tables import LR_PAIRS, NUM_FAPS
-from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice
+from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice, frame_limit_hint
 
 __all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes", "too_many_frames"]
 
@@ -122,11 +122,15 @@ def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsen
     return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
 
 
-def too_many_frames(source: str, bit: int, plane: int) -> InputError:
-    """The error for plane number ``plane`` (at ``bit``) taking the stream past ``MAX_FRAMES`` frames."""
+def too_many_frames(
+    source: str, bit: int, plane: int, limit: int = MAX_FRAMES, input_bytes: int | None = None
+) -> InputError:
+    """The error for plane number ``plane`` (at ``bit``) taking the stream past ``limit`` frames (the
+    stream's frame budget or the cap in force, :func:`~mpeg4fa.table.fap_table.frame_limit`)."""
     return InputError(
-        f"the stream codes more than {MAX_FRAMES} frames",
+        f"the stream codes more than {limit} frames",
         source=source,
         bit=bit,
         path=["fba_object", f"fba_object_plane[{plane}]"],
+        hint=frame_limit_hint(limit, input_bytes),
     )

@@ -19,7 +19,7 @@ from typing import Any
 from ...bits import BitReader
 from ...errors import InputError, UnsupportedError
 from ...face.tables import NUM_FAPS
-from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable
+from ...table.fap_table import NUM_FIELDS, FapTable, frame_limit, frame_limit_hint
 from .constants import (
     FACE_ANIMATION_PROFILES,
     FBA_OBJECT_PLANE_START_CODE,
@@ -79,8 +79,17 @@ the reference)."""
 class StreamDecoder(FastPPlanes):
     """The state of one stream's decoding: header, coding state, reconstructed values and per-plane rows."""
 
-    def __init__(self, data: bytes, source: str, resync: bool, trace: list[SyntaxElement] | None) -> None:
+    def __init__(
+        self,
+        data: bytes,
+        source: str,
+        resync: bool,
+        trace: list[SyntaxElement] | None,
+        max_frames: int | None = None,
+    ) -> None:
         self.bits = BitReader(data, source)
+        self.input_bytes = len(data)
+        self.max_frames = frame_limit(len(data), max_frames)  # the stream's frame budget, or the cap given
         self.io = SyntaxReader(self.bits, trace)
         self.resync = resync
         self.header = StreamHeader()
@@ -159,13 +168,20 @@ class StreamDecoder(FastPPlanes):
     def next_plane(self, start_code_seen: bool) -> None:
         """Decode the plane at the current position (the caller has looked for its start code)."""
         if not (FAST_P_PLANES and self._fast_p_plane(start_code_seen)):
-            self._plane(FbaPlane(index=self.infos_dropped + len(self.infos), start_code_seen=start_code_seen))
+            index = self.infos_dropped + len(self.infos)
+            left = max(self.max_frames - self.next_frame - 1, 0)  # the plane's own frame, then its skips
+            self._plane(FbaPlane(index=index, start_code_seen=start_code_seen, skip_limit=left))
 
     def _plane(self, plane: FbaPlane) -> None:
         io = self.io
         depth = len(io.path)
         try:
-            fba_object_plane(io, self.st, plane)
+            try:
+                fba_object_plane(io, self.st, plane)
+            except InputError as e:
+                if e.path[-1:] == ("number_of_frames_to_skip",):  # past plane.skip_limit: say where it comes from
+                    e.hint = frame_limit_hint(self.max_frames, self.input_bytes)
+                raise
             try:
                 apply_levels(
                     self.st.layout,
@@ -220,8 +236,8 @@ class StreamDecoder(FastPPlanes):
         frame = self.next_frame
         skip = plane.number_of_frames_to_skip
         self.next_frame = frame + skip + 1
-        if self.next_frame > MAX_FRAMES:
-            raise too_many_frames(self.bits.source, plane.bit, plane.index)
+        if self.next_frame > self.max_frames:
+            raise too_many_frames(self.bits.source, plane.bit, plane.index, self.max_frames, self.input_bytes)
         self.rows.add(frame, skip + 1, self.st.mask, self.recon)
         self.infos.append(
             PlaneInfo(
@@ -292,7 +308,8 @@ class StreamDecoder(FastPPlanes):
                 if bits.peek_u(1, pos + 32) != 1:  # only an I plane decodes without the lost state
                     raise InputError("not an I plane", bit=pos)
                 bits.seek(pos)
-                self._plane(FbaPlane(index=len(self.infos), at_start_code=True))
+                left = max(self.max_frames - self.next_frame - 1, 0)
+                self._plane(FbaPlane(index=len(self.infos), at_start_code=True, skip_limit=left))
             except UnsupportedError:
                 raise
             except InputError:
@@ -351,8 +368,8 @@ class StreamDecoder(FastPPlanes):
         )
         self.rows.frames[-1] = frame
         self.next_frame = frame + info.skip + 1
-        if self.next_frame > MAX_FRAMES:
-            raise too_many_frames(self.bits.source, info.bit, info.plane)
+        if self.next_frame > self.max_frames:
+            raise too_many_frames(self.bits.source, info.bit, info.plane, self.max_frames, self.input_bytes)
 
     def _fill_loss(self, first: int, count: int) -> None:
         """Lost frames repeat the last good frame (or are empty before any)."""

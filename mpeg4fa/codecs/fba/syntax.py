@@ -264,6 +264,7 @@ class FbaPlane:
     """The syntax elements of one fba_object_plane (coded values: quantised levels, range codes)."""
 
     index: int = 0  # plane number in the stream (for paths), not coded
+    skip_limit: int = MAX_FRAMES  # the most frames the skip count may reach (the decoder's budget); not coded
     bit: int = 0  # where the plane starts, its start code included; not coded
     has_start_code: bool = False
     is_intra: bool = True
@@ -484,8 +485,11 @@ def decode_skip_frames(io: SyntaxIO, plane: FbaPlane) -> None:
         remaining -= chunk
         if chunk != 15:
             break
-        if total > MAX_FRAMES:  # no table holds that many frames: stop reading chunks
-            raise io.error(f"number_of_frames_to_skip exceeds {MAX_FRAMES}", name="number_of_frames_to_skip")
+        if total > plane.skip_limit:  # past the frames the stream may still code: stop reading chunks
+            raise io.error(
+                f"number_of_frames_to_skip exceeds {plane.skip_limit}, the frames the stream may still code",
+                name="number_of_frames_to_skip",
+            )
     plane.number_of_frames_to_skip = total
     io.path.pop()
 

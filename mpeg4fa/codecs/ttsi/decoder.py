@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from ...errors import InputError, ScriptError
 from ...script import Script, parse_sentence_texts
+from ...script.limits import duration_text, max_duration_in_force, over_duration_message
 from ...timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
 from .language import unpack_language
 from .prosody import parse_symbols
@@ -56,8 +57,10 @@ class TtsiDecoder:
         self.language = language or "und"
         self.groups: list[list[TtsSentence]] = []
         self.count = 0
+        self.nbytes = len(config)  # the stream's size: the converter's frame budget for its timeline
 
     def push(self, payload: bytes) -> None:
+        self.nbytes += len(payload)
         where = f"{self.source} access unit {self.count}"
         sentence = read_tts_sentence(payload, self.sequence, where)
         if self.groups and self.groups[-1][0].tts_sentence_id == sentence.tts_sentence_id:
@@ -118,6 +121,7 @@ class TtsiDecoder:
         bookmarks: list[BookmarkTiming] = []
         sentences: list[SentenceTiming] = []
         clock = 0
+        cap = max_duration_in_force()  # --max-duration: the speech and pauses a stream may make
         for k, (parts, sentence) in enumerate(zip(self.groups, script.sentences)):
             start = clock
             if sentence.pause_ms is not None:
@@ -133,6 +137,14 @@ class TtsiDecoder:
                 for symbol, p in zip(prosody.symbols, part.phonemes):
                     phonemes.append(PhonemeTiming(symbol, clock, p.duration or 0))
                     clock += p.duration or 0
+                if clock > cap:  # the prosody's durations, as the silence sentences, count against the cap
+                    raise InputError(
+                        over_duration_message(
+                            f"the prosody's durations reach {duration_text(clock)} at sentence {k}", cap
+                        ),
+                        source=self.source,
+                        path=["TTS_Sentence", "prosody", "Dur_each_Phoneme"],
+                    )
                 marks += prosody.bookmarks_ms
                 spans += prosody.words_ms
             if len(marks) != len(sentence.bookmarks):
@@ -157,7 +169,16 @@ class TtsiDecoder:
             bookmarks += [BookmarkTiming(b.index, start + t) for b, t in zip(sentence.bookmarks, marks)]
             words += [WordTiming(w.text, start + a, start + b) for w, (a, b) in zip(sentence.words, spans)]
             sentences.append(SentenceTiming(k, start, clock))
-        return Timeline(clock, tuple(phonemes), tuple(words), tuple(bookmarks), tuple(sentences), dict(PROSODY_ENGINE))
+        return Timeline(
+            clock,
+            tuple(phonemes),
+            tuple(words),
+            tuple(bookmarks),
+            tuple(sentences),
+            dict(PROSODY_ENGINE),
+            self.source,
+            self.nbytes,
+        )
 
 
 def decode_ttsi(config: bytes, payloads: Iterable[bytes], source: str = "<ttsi>") -> DecodedTtsi:

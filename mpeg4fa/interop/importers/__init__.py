@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from dataclasses import replace
 
 from ...errors import UsageError
 from ...fileio import display_name, read_input_bytes
@@ -69,7 +70,9 @@ def import_timing(
     if importer is None:
         raise UsageError(f"unknown timing format {format!r} (expected one of {', '.join(IMPORT_FORMATS)})")
     text = decode_text(data, source) if isinstance(data, bytes) else data.removeprefix("\ufeff")
-    return importer(text, source, script, options or ImportOptions())
+    result = importer(text, source, script, options or ImportOptions())
+    # The converter names the file and keeps to its frame budget (a 50-byte file must not ask for 23 hours).
+    return replace(result, timeline=replace(result.timeline, source=source, source_bytes=len(data)))
 
 
 def read_timing(
