@@ -2,21 +2,35 @@
 
 An output file is first written to a temporary file in the same folder and renamed over the target only
 when complete, so an error or Ctrl-C never leaves a partial file and never damages an existing one.
+
+Within an :func:`output_group` (the command line runs every command in one) the outputs appear together:
+each is written to its temporary file, and they are renamed into place, and stdout written, only when the
+whole command has succeeded; if it fails, none is (a command with two outputs leaves both or neither).
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import BinaryIO
 
-from .errors import InputError
+from .errors import InputError, UsageError
 
-__all__ = ["MAX_INPUT_BYTES", "display_name", "open_output", "read_input_bytes", "write_output_bytes"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "OutputGroup",
+    "display_name",
+    "open_output",
+    "output_group",
+    "read_input_bytes",
+    "write_output_bytes",
+]
 
 MAX_INPUT_BYTES = 1 << 30
 """Inputs larger than 1 GiB are refused before they are read."""
@@ -121,6 +135,78 @@ class _Pending:
             pass
 
 
+class OutputGroup:
+    """Outputs that appear together: files complete in their temporary files, and what goes to stdout."""
+
+    def __init__(self) -> None:
+        self.files: list[_Pending] = []
+        self.stdout: list[BinaryIO | bytes] = []  # spooled or held, written at commit
+
+    def add(self, pending: _Pending) -> None:
+        for other in self.files:
+            if os.path.abspath(other.target) == os.path.abspath(pending.target):
+                pending.discard()
+                raise UsageError(f"two outputs of this command are the same file: {pending.name}")
+        self.files.append(pending)
+
+    def commit(self) -> None:
+        """Rename every file into place (after checking that each can be), then write stdout's part."""
+        try:
+            for pending in self.files:
+                if os.path.isdir(pending.target):
+                    raise InputError("cannot write: Is a directory", source=pending.name)
+            while self.files:
+                self.files[0].commit()
+                self.files.pop(0)
+        except BaseException:
+            self.discard()
+            raise
+        out = sys.stdout.buffer
+        for part in self.stdout:
+            if isinstance(part, bytes):
+                out.write(part)
+            else:
+                part.seek(0)
+                shutil.copyfileobj(part, out, 1 << 20)
+                part.close()
+        self.stdout.clear()
+        out.flush()
+
+    def discard(self) -> None:
+        """Remove every temporary file; nothing is written."""
+        for pending in self.files:
+            pending.discard()
+        self.files.clear()
+        for part in self.stdout:
+            if not isinstance(part, bytes):
+                part.close()
+        self.stdout.clear()
+
+
+_group: ContextVar[OutputGroup | None] = ContextVar("mpeg4fa_output_group", default=None)
+
+
+@contextmanager
+def output_group() -> Iterator[OutputGroup]:
+    """Outputs written within the block (:func:`open_output`, :func:`write_output_bytes`) appear together
+    when the block ends normally, none when it raises, is interrupted or calls ``discard()``.  Within an
+    outer group the block belongs to it."""
+    outer = _group.get()
+    if outer is not None:
+        yield outer
+        return
+    group = OutputGroup()
+    token = _group.set(group)
+    try:
+        yield group
+    except BaseException:
+        group.discard()
+        raise
+    finally:
+        _group.reset(token)
+    group.commit()
+
+
 @contextmanager
 def open_output(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     """A binary file to write ``path`` through, atomically (``-`` = stdout): a temporary file in the target
@@ -130,15 +216,28 @@ def open_output(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     Raises:
         InputError: the folder or the file cannot be written (the error names the path).
     """
+    group = _group.get()
     if str(path) == "-":
-        yield sys.stdout.buffer
-        sys.stdout.buffer.flush()
+        if group is None:
+            yield sys.stdout.buffer
+            sys.stdout.buffer.flush()
+        else:  # held until the group's files are in place
+            spool = tempfile.SpooledTemporaryFile(max_size=8 << 20)  # noqa: SIM115 - kept until the commit
+            try:
+                yield spool  # type: ignore[misc]
+            except BaseException:
+                spool.close()
+                raise
+            group.stdout.append(spool)  # type: ignore[arg-type]
         return
     pending = _Pending(path)
     try:
         yield pending.file
         pending.finish()
-        pending.commit()
+        if group is None:
+            pending.commit()
+        else:
+            group.add(pending)
     except OSError as e:  # the block writes to the file: a full disk, a quota
         pending.discard()
         raise pending.error(e) from None
@@ -154,6 +253,10 @@ def write_output_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         InputError: the folder cannot be written (the error names the path).
     """
     if str(path) == "-":
+        group = _group.get()
+        if group is not None:
+            group.stdout.append(data)  # held until the group's files are in place
+            return
         sys.stdout.buffer.write(data)
         sys.stdout.buffer.flush()
         return

@@ -2,6 +2,8 @@
 
 Exit codes: 0 ok, 1 bad input, 2 usage, 3 conformance mismatch.  Data goes to stdout, diagnostics to
 stderr; an :class:`~mpeg4fa.errors.InputError` becomes its one-line (or caret) report, never a traceback.
+A command's outputs (files, and what it writes to stdout through :mod:`mpeg4fa.fileio`) appear together
+when it succeeds, none when it fails (:func:`~mpeg4fa.fileio.output_group`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import ConformanceMismatch, InputError, Mpeg4faError, UsageError
+from ..fileio import output_group
 from ..script.limits import duration_cap
 from ..table.fap_table import frame_cap
 from . import commands
@@ -69,8 +72,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         # --max-duration and --max-frames (cli/options.py add_max_frames_arg), where a command has them
-        with duration_cap(getattr(args, "max_duration", None)), frame_cap(getattr(args, "max_frames", None)):
-            return int(args.run(args))
+        # and the outputs appear together, only if the command succeeds (fileio.output_group)
+        with (
+            duration_cap(getattr(args, "max_duration", None)),
+            frame_cap(getattr(args, "max_frames", None)),
+            output_group() as outputs,
+        ):
+            code = int(args.run(args))
+            if code != EXIT_OK:
+                outputs.discard()
+            return code
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)
         return next((code for kind, code in _EXIT_CODES if isinstance(e, kind)), EXIT_INPUT)

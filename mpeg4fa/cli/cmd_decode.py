@@ -135,9 +135,10 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
         if demuxed.fba_config is not None
         else None
     )
+    if args.path == "fap" and fap is None:  # with --audio too (that was an AssertionError, the WAV written)
+        raise InputError("the container has no FAP stream: decode it with --path vtts", source=source)
     if args.path == "fap" and not args.audio:
-        if fap is None:
-            raise InputError("the container has no FAP stream: decode it with --path vtts", source=source)
+        assert fap is not None
         return fap.table, _fba_notes(fap)
     table, notes = _run_vtts(demuxed, args, fap)
     if args.path == "fap":

@@ -699,3 +699,85 @@ def test_animation_memory_does_not_grow_with_frames(kind: str, tmp_path: Path) -
 
     few, many = peak(40), peak(320)
     assert many - few < 12 << 20, (few, many)
+
+
+# --- 5. commands with two outputs: both or neither -----------------------------------------------------------
+
+OLD_OUTPUT = b"an earlier output, which a failed command must leave as it was\n"
+
+
+def _cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess[bytes]:
+    """``mpeg4fa ARGV`` as a user runs it: a subprocess of the installed command's module."""
+    return subprocess.run(
+        [sys.executable, "-m", "mpeg4fa", *argv], cwd=cwd, capture_output=True, timeout=300, check=False
+    )
+
+
+def _no_temporary_files(folder: Path) -> None:
+    assert not [p.name for p in folder.rglob("*.part")]
+
+
+@pytest.fixture(scope="module")
+def two_outputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder with a script, its MP4 (TTSI and FAP streams) and its TTSI-only MP4, made by the CLI."""
+    folder = tmp_path_factory.mktemp("two_outputs")
+    (folder / "s.txt").write_text("Hello there. <FAP 2 1 40 500>A fine day.\n", encoding="utf-8")
+    for extra, name in (((), "both.mp4"), (("--no-fap-stream",), "ttsi.mp4")):
+        run = _cli("encode", "s.txt", "-q", *extra, "-o", name, cwd=folder)
+        assert run.returncode == 0, run.stderr
+    return folder
+
+
+@pytest.mark.parametrize(
+    "argv,code,outputs",
+    [
+        # the table's folder does not exist: the WAV was written first (decode writes it on the VTTS path)
+        (("decode", "both.mp4", "--path", "vtts", "--audio", "a.wav", "-o", "missing/t.fap"), 1, ["a.wav"]),
+        # a TTSI-only stream along the FAP path: was an AssertionError traceback after writing the WAV
+        (("decode", "ttsi.mp4", "--audio", "a.wav", "-o", "t.fap"), 1, ["a.wav", "t.fap"]),
+        # the WAV's target is a folder: the timeline was written first
+        (("speak", "s.txt", "-q", "-o", "t.json", "--audio", "folder"), 1, ["t.json"]),
+        # the table's format is unknown: found when it is written, after the WAV
+        (("animate", "s.txt", "-q", "-o", "t.xyz", "--audio", "a.wav"), 2, ["a.wav"]),
+        (("animate", "s.txt", "-q", "-o", "missing/t.fap", "--audio", "a.wav"), 1, ["a.wav"]),
+        # both outputs the same file
+        (("speak", "s.txt", "-q", "-o", "same.json", "--audio", "same.json"), 2, ["same.json"]),
+    ],
+)
+def test_two_outputs_both_or_neither(
+    two_outputs: Path, tmp_path: Path, argv: tuple[str, ...], code: int, outputs: list[str]
+) -> None:
+    """A command that fails after producing its first output leaves neither; an earlier file of that name is
+    left as it was."""
+    for name in ("s.txt", "both.mp4", "ttsi.mp4"):
+        (tmp_path / name).write_bytes((two_outputs / name).read_bytes())
+    (tmp_path / "folder").mkdir()
+    run = _cli(*argv, cwd=tmp_path)
+    assert run.returncode == code, run.stderr
+    assert b"Traceback" not in run.stderr and run.stderr.startswith(b"mpeg4fa: "), run.stderr
+    for name in outputs:
+        assert not (tmp_path / name).exists(), name
+    _no_temporary_files(tmp_path)
+    for name in outputs:  # again, over existing files
+        (tmp_path / name).write_bytes(OLD_OUTPUT)
+    run = _cli(*argv, cwd=tmp_path)
+    assert run.returncode == code, run.stderr
+    for name in outputs:
+        assert (tmp_path / name).read_bytes() == OLD_OUTPUT, name
+    _no_temporary_files(tmp_path)
+
+
+def test_two_outputs_one_of_them_stdout(two_outputs: Path, tmp_path: Path) -> None:
+    """stdout is one of the two: written only once the file is in place; nothing on it when the file fails."""
+    (tmp_path / "s.txt").write_bytes((two_outputs / "s.txt").read_bytes())
+    (tmp_path / "folder").mkdir()
+    failed = _cli("speak", "s.txt", "-q", "-o", "-", "--audio", "folder", cwd=tmp_path)
+    assert failed.returncode == 1 and failed.stdout == b""
+    done = _cli("speak", "s.txt", "-q", "-o", "-", "--audio", "a.wav", cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.startswith(b'{\n "format": "mpeg4fa-timing"')
+    assert (tmp_path / "a.wav").read_bytes()[:4] == b"RIFF"
+    both = _cli(
+        "decode", str(two_outputs / "both.mp4"), "--path", "vtts", "-q", "--audio", "b.wav", "-o", "-", cwd=tmp_path
+    )
+    assert both.returncode == 0 and both.stdout.startswith(b"2.1 ") and (tmp_path / "b.wav").exists()
+    _no_temporary_files(tmp_path)
