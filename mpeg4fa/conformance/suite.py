@@ -22,6 +22,7 @@ from typing import Any
 from ..errors import InputError, Mpeg4faError
 from ..fileio import read_input_bytes, write_output_bytes
 from ..numtext import NumberError, load_json, shown
+from ..strictjson import DuplicateKey, lone_surrogate, unique_keys
 from .compare import Comparison, canonical_md5, compare_tables, md5_of
 
 __all__ = [
@@ -94,40 +95,135 @@ class Suite:
 
 
 def load_suite(path: str | Path) -> Suite:
-    """Read a suite file.
+    """Read a suite file, checking every key's type where it is (errors give the file and the JSON path).
 
     Raises:
-        InputError: not JSON, or a vector without its required keys.
+        InputError: not UTF-8 JSON with unique keys, nested too deeply, a missing key, a value of the wrong
+            type, a lone surrogate in a string, or a test method other than md5.
     """
     p = Path(path)
+    source = str(p)
+    data = read_input_bytes(p)
     try:
-        doc = load_json(read_input_bytes(p).decode("utf-8"))
-        vectors = tuple(
-            Vector(
-                v["name"],
-                v.get("description", ""),
-                v["input_file"],
-                v["input_md5"],
-                dict(v["result"]),
-                tuple(v.get("features", ())),
-                tuple(v.get("clauses", ())),
-                v.get("speech"),
-                bool(v.get("needs_speech", False)),
-            )
-            for v in doc["test_vectors"]
-        )
-        if doc.get("test_method", "md5") != "md5":
-            raise InputError(f"test_method {doc['test_method']!r}: this runner compares md5", source=str(p))
-        return Suite(doc["name"], doc.get("description", ""), vectors, p, doc.get("codec", ""), "md5")
+        doc = load_json(data.decode("utf-8"), object_pairs_hook=unique_keys)
+    except UnicodeDecodeError as e:
+        raise InputError(
+            f"not a conformance suite: expected UTF-8, found byte 0x{data[e.start]:02x} at byte {e.start}",
+            source=source,
+            bit=8 * e.start,
+        ) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"not a conformance suite: {e.msg}", source=source, line=e.lineno, column=e.colno) from None
     except NumberError as e:
         raise InputError(
             f"not a conformance suite: the number {shown(e.text)}: {e.reason}",
-            source=str(p),
+            source=source,
             line=e.line,
             column=e.column,
         ) from None
-    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
-        raise InputError(f"not a conformance suite: {type(e).__name__}: {e}", source=str(p)) from None
+    except DuplicateKey as e:
+        raise InputError(
+            f"not a conformance suite: expected each key once in an object, found {shown(e.key)} twice",
+            source=source,
+        ) from None
+    except RecursionError:
+        raise InputError("not a conformance suite: JSON nested too deeply", source=source) from None
+    return _SuiteReader(source).suite(doc, p)
+
+
+class _SuiteReader:
+    """Typed access to a parsed suite, with the JSON path in every error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, where: str, message: str) -> InputError:
+        return InputError(f"not a conformance suite: {where}: {message}", source=self.source)
+
+    def obj(self, value: Any, where: str) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(where, f"expected an object, found {_kind(value)}")
+        return value
+
+    def text(self, value: Any, where: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(where, f"expected a string, found {_kind(value)}")
+        bad = lone_surrogate(value)
+        if bad is not None:
+            raise self.fail(where, f"expected text, found a lone surrogate U+{ord(value[bad]):04X} at character {bad}")
+        return value
+
+    def key(self, obj: dict[str, Any], key: str, where: str) -> Any:
+        if key not in obj:
+            raise self.fail(where, f"missing key {key!r}")
+        return obj[key]
+
+    def texts(self, value: Any, where: str) -> tuple[str, ...]:
+        if not isinstance(value, list):
+            raise self.fail(where, f"expected a list of strings, found {_kind(value)}")
+        return tuple(self.text(item, f"{where}[{k}]") for k, item in enumerate(value))
+
+    def suite(self, doc: Any, path: Path) -> Suite:
+        top = self.obj(doc, "$")
+        method = self.text(top.get("test_method", "md5"), "$.test_method")
+        if method != "md5":
+            raise self.fail("$.test_method", f"expected 'md5' (this runner compares md5), found {shown(method)}")
+        rows = self.key(top, "test_vectors", "$")
+        if not isinstance(rows, list):
+            raise self.fail("$.test_vectors", f"expected a list of vectors, found {_kind(rows)}")
+        vectors = tuple(self.vector(self.obj(v, f"$.test_vectors[{k}]"), k) for k, v in enumerate(rows))
+        return Suite(
+            self.text(self.key(top, "name", "$"), "$.name"),
+            self.text(top.get("description", ""), "$.description"),
+            vectors,
+            path,
+            self.text(top.get("codec", ""), "$.codec"),
+            "md5",
+        )
+
+    def vector(self, v: dict[str, Any], k: int) -> Vector:
+        where = f"$.test_vectors[{k}]"
+        result = self.obj(self.key(v, "result", where), f"{where}.result")
+        for name, md5 in result.items():
+            if name not in ("fap", "vtts"):
+                raise self.fail(f"{where}.result", f"expected the paths fap and vtts, found {shown(name)}")
+            if md5 is not None:
+                self.text(md5, f"{where}.result.{name}")
+        speech = v.get("speech")
+        if speech is not None:
+            speech = {
+                self.text(key, f"{where}.speech"): self.text(value, f"{where}.speech.{key}")
+                for key, value in self.obj(speech, f"{where}.speech").items()
+            }
+        needs_speech = v.get("needs_speech", False)
+        if not isinstance(needs_speech, bool):
+            raise self.fail(f"{where}.needs_speech", f"expected true or false, found {_kind(needs_speech)}")
+        input_file = self.text(self.key(v, "input_file", where), f"{where}.input_file")
+        if not input_file or "\x00" in input_file:  # open() raises ValueError on a NUL
+            raise self.fail(f"{where}.input_file", f"expected a file name, found {shown(input_file)}")
+        return Vector(
+            self.text(self.key(v, "name", where), f"{where}.name"),
+            self.text(v.get("description", ""), f"{where}.description"),
+            input_file,
+            self.text(self.key(v, "input_md5", where), f"{where}.input_md5"),
+            dict(result),
+            self.texts(v.get("features", []), f"{where}.features"),
+            self.texts(v.get("clauses", []), f"{where}.clauses"),
+            speech,
+            needs_speech,
+        )
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return f"a string {shown(value)}"
+    return "an object" if isinstance(value, dict) else "a list"
 
 
 def save_suite(suite: Suite, path: str | Path | None = None) -> None:

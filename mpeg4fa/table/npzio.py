@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import io
 import struct
+import warnings
 import zipfile
 import zlib
 from fractions import Fraction
@@ -24,6 +25,7 @@ import numpy.typing as npt
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
+from ..numtext import shown
 from .fap_table import (
     NUM_FIELDS,
     FapTable,
@@ -35,13 +37,15 @@ from .fap_table import (
 )
 from .loaded import LoadedTable
 
-__all__ = ["read_npz_bytes", "write_npz_bytes"]
+__all__ = ["MAX_HEADER_BYTES", "read_npz_bytes", "write_npz_bytes"]
 
 FORMAT_NAME = "mpeg4fa-fap-table"
 FORMAT_VERSION = 1
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest date zip can store
 _MEMBERS = ("format", "version", "fps_num", "fps_den", "mask", "values")
 _MAX_STRING = 64  # characters in the format string
+MAX_HEADER_BYTES = 4096
+"""The longest .npy header read (ours are 118 bytes; numpy's own limit is 10,000)."""
 _FIELD_MASK_INDEX = np.array([field_fap(c) - 1 for c in range(NUM_FIELDS)])
 # Errors zipfile, zlib and numpy's header parser raise on malformed archives (RuntimeError covers
 # encrypted members and NotImplementedError for unknown compression methods).
@@ -98,13 +102,7 @@ def _read_member(
     member = f"{name}.npy"
     info = archive.getinfo(member)
     with archive.open(info) as f:
-        version = np.lib.format.read_magic(f)
-        if version == (1, 0):
-            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
-        elif version == (2, 0):
-            shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
-        else:
-            raise fail(member, f"expected .npy format version 1.0 or 2.0, found {version[0]}.{version[1]}")
+        shape, fortran, dtype, header_end = _read_header(f, member, fail)
         if dtype.kind not in kinds or dtype.hasobject or dtype.itemsize > max_itemsize or dtype.names:
             raise fail(member, f"unexpected dtype {dtype.str}")
         if len(shape) != ndim:
@@ -116,7 +114,6 @@ def _read_member(
                 error.hint = hint if shape[1] == width else None
                 raise error
         size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-        header_end = f.tell()
         if info.file_size != header_end + size:
             raise fail(member, f"expected {header_end + size} bytes for shape {shape}, found {info.file_size}")
         data = f.read(size + 1)  # reading to the end also makes zipfile check the CRC
@@ -124,6 +121,46 @@ def _read_member(
             raise fail(member, f"expected {size} bytes of data, found {len(data)}")
     array = np.frombuffer(data, dtype=dtype)
     return array.reshape(shape, order="F" if fortran else "C")
+
+
+def _read_header(f: Any, member: str, fail: Any) -> tuple[tuple[int, ...], bool, np.dtype[Any], int]:
+    """(shape, fortran order, dtype, bytes up to the data) of a .npy member, its header read within bounds.
+
+    The magic, the version and the header's length are read here, and the length is checked (at most
+    ``MAX_HEADER_BYTES``) before the header is: numpy's own reader takes a version 2.0 length of up to 4 GiB
+    (the inflated member supplies the bytes).  numpy then parses the header text (``ast.literal_eval``): what
+    it raises on a malformed one (``tokenize.TokenError`` for an unclosed bracket or string, ValueError,
+    SyntaxError, ...) becomes an InputError naming the member.
+    """
+    prefix = f.read(8)
+    if len(prefix) < 8 or prefix[:6] != b"\x93NUMPY":
+        raise fail(member, f"expected a .npy array (the magic \\x93NUMPY), found {prefix[:8]!r}")
+    version = (prefix[6], prefix[7])
+    if version not in ((1, 0), (2, 0)):
+        raise fail(member, f"expected .npy format version 1.0 or 2.0, found {version[0]}.{version[1]}")
+    width = 2 if version == (1, 0) else 4
+    raw_length = f.read(width)
+    if len(raw_length) < width:
+        raise fail(member, "expected the length of the .npy header, found the end of the member")
+    length = int.from_bytes(raw_length, "little")
+    if length > MAX_HEADER_BYTES:
+        raise fail(member, f"expected a .npy header of at most {MAX_HEADER_BYTES} bytes, found a length of {length}")
+    header = f.read(length)
+    if len(header) < length:
+        raise fail(member, f"expected a .npy header of {length} bytes, found {len(header)}")
+    buf = io.BytesIO(prefix + raw_length + header)
+    try:
+        np.lib.format.read_magic(buf)
+        read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        with warnings.catch_warnings():  # a hostile header's "\e" must not print Python's escape warnings
+            warnings.simplefilter("ignore")
+            shape, fortran, dtype = read(buf)
+    except Exception as e:  # noqa: BLE001 - numpy's parser on untrusted text: any failure is a bad header
+        text = header.decode("latin-1").strip()
+        raise fail(
+            member, f"expected a .npy header numpy reads, found {shown(text)} ({type(e).__name__}: {str(e)[:80]})"
+        ) from None
+    return shape, fortran, dtype, 8 + width + length
 
 
 def read_npz_bytes(data: bytes, source: str = "<input>", *, max_frames: int | None = None) -> LoadedTable:

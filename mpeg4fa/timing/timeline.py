@@ -16,6 +16,7 @@ from typing import Any
 from ..errors import InputError
 from ..fileio import display_name, read_input_bytes
 from ..numtext import NumberError, load_json, shown
+from ..strictjson import lone_surrogate
 
 __all__ = [
     "MAX_DURATION_MS",
@@ -177,6 +178,9 @@ class _Reader:
     def str(self, value: Any, path: str) -> str:
         if not isinstance(value, str):
             raise self.fail(path, f"expected a string, found {json.dumps(value)[:40]}")
+        bad = lone_surrogate(value)
+        if bad is not None:  # "\ud800": no UTF-8 output (a TTSI stream, a timeline file) can hold it
+            raise self.fail(path, f"expected text, found a lone surrogate U+{ord(value[bad]):04X} at character {bad}")
         return value
 
 
@@ -210,7 +214,7 @@ def timeline_from_json(text: str, source: str = "<timeline>") -> Timeline:
         raise r.fail("$", "missing key 'duration_ms'")
     duration = r.int(top["duration_ms"], "$.duration_ms")
     engine_raw = r.obj(top.get("engine", {}), "$.engine")
-    engine = {str(k): r.str(v, f"$.engine.{k}") for k, v in engine_raw.items() if isinstance(v, str)}
+    engine = {r.str(k, "$.engine"): r.str(v, f"$.engine.{k}") for k, v in engine_raw.items() if isinstance(v, str)}
 
     def items(key: str) -> list[tuple[str, Mapping[str, Any]]]:
         rows = r.list(top.get(key, []), f"$.{key}")

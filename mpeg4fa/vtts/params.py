@@ -22,7 +22,7 @@ from ..converter.visemes import MAX_REACH_MS, MAX_WEIGHT
 from ..errors import InputError, UsageError
 from ..numtext import NumberError, load_json, parse_integer, parse_number, shown
 from ..speech.engine import PITCH_RANGE, RATE_RANGE
-from ..strictjson import DuplicateKey, unique_keys
+from ..strictjson import DuplicateKey, lone_surrogate, unique_keys
 from ..table.fap_table import format_fps, parse_fps
 
 __all__ = ["FLEXMUX_LOCATION", "MP4_LOCATION", "PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
@@ -206,6 +206,10 @@ class _Reader:
             if isinstance(value, bool) or not isinstance(value, (str, int)):
                 raise self.fail(where, f"expected a string, found {_shown(value)}")
             text = str(value) if isinstance(value, int) else value
+            for what, item in (("key", key), ("text", text)):
+                bad = lone_surrogate(item)
+                if bad is not None:
+                    raise self.fail(where, f"expected {what} without a lone surrogate, found U+{ord(item[bad]):04X}")
             if len(text) > MAX_SPEECH_TEXT:
                 raise self.fail(where, f"expected at most {MAX_SPEECH_TEXT} characters, found {len(text)}")
             if key in _SPEECH_INTS:

@@ -18,7 +18,7 @@ from ...errors import InputError, UsageError
 from ...numtext import NumberError, parse_number, shown
 from ...numtext import load_json as bounded_json
 from ...script import Script
-from ...strictjson import DuplicateKey, unique_keys
+from ...strictjson import DuplicateKey, lone_surrogate, unique_keys
 from ...timing.timeline import MAX_DURATION_MS, MAX_EVENTS, BookmarkTiming, PhonemeTiming, Timeline
 from ..phonesets import PHONE_SETS
 
@@ -300,6 +300,9 @@ def json_str(obj: Mapping[str, Any], key: str, spot: JsonSpot, *, required: bool
     value = obj[key]
     if not isinstance(value, str):
         raise spot.error(f"expected a string, found {_type_name(value)}", key)
+    bad = lone_surrogate(value)
+    if bad is not None:  # "\ud800": the timeline could not be written or carried
+        raise spot.error(f"expected text, found a lone surrogate U+{ord(value[bad]):04X} at character {bad}", key)
     return value
 
 
