@@ -181,7 +181,7 @@ def encode_script(
     result = encode_stream(conversion.table, _carriage(options.fba))
     config, fba_units = _fba_units(result, options.converter.fps)
     ttsi = encode_ttsi(script, timeline, options.ttsi)
-    params = VttsParams(options.converter, dict(timeline.engine))
+    params = VttsParams.for_timeline(options.converter, timeline)  # an error names the timeline's file
     return Encoded(
         options.converter.fps,
         result,

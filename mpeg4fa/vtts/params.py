@@ -24,6 +24,7 @@ from ..numtext import NumberError, load_json, parse_integer, parse_number, shown
 from ..speech.engine import PITCH_RANGE, RATE_RANGE
 from ..strictjson import DuplicateKey, lone_surrogate, unique_keys
 from ..table.fap_table import format_fps, parse_fps
+from ..timing.timeline import Timeline
 
 __all__ = ["FLEXMUX_LOCATION", "MP4_LOCATION", "PARAMS_FORMAT", "USER_DATA_KEY", "VttsParams"]
 
@@ -58,6 +59,19 @@ class VttsParams:
             "speech": dict(sorted(self.speech.items())),
         }
         return json.dumps(doc, sort_keys=True, separators=(",", ":")).encode("utf-8")
+
+    @classmethod
+    def for_timeline(cls, converter: ConverterOptions, timeline: Timeline) -> VttsParams:
+        """The parameters an encoder writes for ``timeline``: its engine becomes ``speech``.
+
+        Raises:
+            InputError: an engine value the decoder would refuse (``rate`` not 80..450, a bad ``voice`` ...),
+                naming the timeline's file and key (``t.json: $.engine -> rate``).
+        """
+        speech = dict(timeline.engine)
+        where = "the timeline's engine (it travels as the m4fa speech parameters)"
+        _Reader(timeline.source or "<timeline>", ("$.engine",), where, ()).speech(speech)
+        return cls(converter, speech)
 
     @classmethod
     def from_bytes(cls, data: bytes, source: str = "<m4fa>", location: tuple[str, ...] = ("m4fa",)) -> VttsParams:
@@ -98,12 +112,20 @@ _CONVERTER_KEYS = (
 class _Reader:
     """The m4fa document's fields, each checked where it is; errors carry the container location and field."""
 
-    def __init__(self, source: str, location: tuple[str, ...]) -> None:
+    def __init__(
+        self,
+        source: str,
+        location: tuple[str, ...],
+        what: str = "m4fa parameters",
+        speech_path: tuple[str, ...] = ("speech",),
+    ) -> None:
         self.source = source
-        self.location = location
+        self.location = location  # where the document is (moov -> udta -> m4fa)
+        self.what = what  # the messages' first words
+        self.speech_path = speech_path  # where the speech object is in it
 
     def fail(self, where: tuple[str, ...], message: str) -> InputError:
-        return InputError(f"m4fa parameters: {message}", source=self.source, path=[*self.location, *where])
+        return InputError(f"{self.what}: {message}", source=self.source, path=[*self.location, *where])
 
     def params(self, data: bytes) -> VttsParams:
         try:
@@ -202,7 +224,7 @@ class _Reader:
         ``voice`` a voice name (the decoder speaks with them)."""
         out: dict[str, str] = {}
         for key, value in raw.items():
-            where = ("speech", key)
+            where = (*self.speech_path, key)
             if isinstance(value, bool) or not isinstance(value, (str, int)):
                 raise self.fail(where, f"expected a string, found {_shown(value)}")
             text = str(value) if isinstance(value, int) else value
