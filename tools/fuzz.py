@@ -48,7 +48,7 @@ for _name, _value in (("OPENBLAS_NUM_THREADS", "1"), ("OMP_NUM_THREADS", "1"), (
     os.environ.setdefault(_name, _value)  # before numpy is imported: --mode crafted forks, one thread only
 
 # after the sys.path setup
-from tests.robustness.memory_probe import Limits, run_limited
+from tests.robustness.memory_probe import Limits, preload, run_limited
 from tests.robustness.readers import EXTRA_READERS, READERS, Hang, Reader, length_fields, on_alarm, run_one, vectors
 from tests.robustness.readers import reader as find_reader
 
@@ -607,6 +607,8 @@ def fuzz(
     }
     structure: dict[tuple[str, int], _Units] = {}
     limits = crafted_limits(timeout, memory)
+    if mode == "crafted":
+        preload()  # the children fork from this snapshot of the package
     report = Report({n: Counts() for n in names})
     seen: dict[tuple[str, str], int] = {}
     old = signal.signal(signal.SIGALRM, on_alarm) if timeout > 0 and mode == "mutate" else None
@@ -814,6 +816,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         limit = memory_mb << 20
         resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
     if args.replay is not None:
+        preload()
         return replay(args.replay, crafted_limits(timeout, (memory_mb << 20) or (1 << 44)))
     seconds = args.seconds if args.seconds is not None or args.count is not None else 30.0
     names = args.reader or list(READERS)

@@ -293,6 +293,23 @@ def _child(reader: Reader, data: bytes, limits: Limits, result_fd: int, out_fd: 
             os._exit(0)
 
 
+def preload() -> None:
+    """Import every module of mpeg4fa now: the forked children then run the code as it was when the
+    process started, not files edited since (readers import parts of the package lazily)."""
+    import importlib
+    import pkgutil
+
+    import mpeg4fa
+
+    for info in pkgutil.walk_packages(mpeg4fa.__path__, "mpeg4fa."):
+        if info.name.endswith(".__main__"):  # runs the command line
+            continue
+        try:
+            importlib.import_module(info.name)
+        except Exception:  # noqa: BLE001, S112  (an optional extra, e.g. the plot module's matplotlib)
+            continue
+
+
 def run_limited(reader: Reader | str, data: bytes, limits: Limits | None = None) -> dict[str, object]:
     """Run ``reader`` on ``data`` in a forked child under ``limits``; the child's report, completed.
 
@@ -362,6 +379,7 @@ def run_limited(reader: Reader | str, data: bytes, limits: Limits | None = None)
 def serve() -> int:
     """Requests on stdin, one JSON line each: ``{"reader", "data" (base64), "limits" ({...} of Limits)}``;
     one JSON report per line on stdout (:func:`run_limited`)."""
+    preload()
     for line in sys.stdin:
         if not line.strip():
             continue

@@ -12,6 +12,7 @@ import io
 import itertools
 import json
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -385,6 +386,9 @@ def cli_input(args: list[str], data: bytes = b"", files: dict[str, bytes] | None
     return out
 
 
+_PLACEHOLDER = re.compile(r"@([A-Z][A-Z0-9_]{0,15})((?:\.[A-Za-z0-9]{1,8})?)")
+
+
 def read_cli(data: bytes) -> object:
     """``mpeg4fa.cli.main`` on :func:`cli_input`'s arguments; returns the exit code, raises AssertionError
     when it is none of 0 (done), 1 (bad input), 2 (usage), 3 (mismatch)."""
@@ -402,9 +406,10 @@ def read_cli(data: bytes) -> object:
     try:
         argv = []
         for arg in head.decode("utf-8", "surrogateescape").split("\0"):
-            if arg.startswith("@"):
-                stem, dot, ext = arg[1:].partition(".")
-                path = os.path.join(folder, stem.lower() + dot + ext)
+            placeholder = _PLACEHOLDER.fullmatch(arg)
+            if placeholder:  # anything else (a damaged one too) is passed as it is
+                stem, ext = placeholder.groups()
+                path = os.path.join(folder, stem.lower() + ext)
                 if stem in files:
                     Path(path).write_bytes(files[stem])
                 arg = path
