@@ -34,33 +34,41 @@ def speech(tmp_path_factory: pytest.TempPathFactory) -> SpeechCache:
 
 
 # The longest tests (about 3 s and more on a 2-core machine), longest first: run first, so that under
-# pytest-xdist no worker starts one of them while the others run out of work.  Only the order changes.
+# pytest-xdist no worker starts one of them while the others run out of work.  Only the order changes;
+# a name missing here (a new slow test) only makes the end of a parallel run more uneven.  Tests in an
+# xdist_group are dispatched before all others anyway (--dist loadgroup sends the largest units first).
 SLOW_FIRST = (
     "tests/robustness/test_vectors.py::test_vector_decodes_and_every_truncation_is_clean",
+    "tests/robustness/test_hostile_text.py::test_animation_memory_does_not_grow_with_frames",
+    "tests/robustness/test_hostile_text.py::test_the_timeline_writer_checks_the_readers_caps",
+    "tests/fba/test_roundtrip.py::test_round_trip",
+    "tests/fba/test_fast_paths.py::test_every_truncation_and_bit_flip_of_one_stream",
+    "tests/robustness/test_hostile_text.py::test_a_gif_still_longer_than_a_gif_delay",
     "tests/converter/test_curves.py::test_target_is_reached_exactly_at_t0_plus_t_and_held",
     "tests/robustness/test_readers.py::test_boundary_values_in_every_length_field",
-    "tests/fba/test_fast_paths.py::test_encoder_fast_path_writes_the_reference_bytes",
-    "tests/fba/test_fast_paths.py::test_every_truncation_and_bit_flip_of_one_stream",
-    "tests/vtts/test_vtts.py::test_pauses_and_long_sentences_travel_end_to_end",
-    "tests/fba/test_fast_paths.py::test_decoder_fast_path_reads_what_the_reference_reads",
-    "tests/robustness/test_fuzzer.py::test_a_short_run_over_every_reader_finds_nothing",
-    "tests/robustness/test_readers.py::test_truncation_at_every_byte",
-    "tests/fba/test_roundtrip.py::test_round_trip",
-    "tests/vtts/test_vtts.py::test_carriage_splits_and_joins_exactly_and_both_containers_round_trip",
-    "tests/fba/test_arith.py::test_against_exact_fraction_coder",
-    "tests/fba/test_bad_input.py::test_damaged_streams_only_raise_input_errors",
-    "tests/speech/test_speech_cli.py::test_speak_errors",
     "tests/table/test_fuzz.py::test_fap_like_noise",
-    "tests/converter/test_cli.py::test_plot_writes_a_png",
+    "tests/fba/test_fast_paths.py::test_encoder_fast_path_writes_the_reference_bytes",
+    "tests/fba/test_bad_input.py::test_damaged_streams_only_raise_input_errors",
+    "tests/fba/test_fast_paths.py::test_decoder_fast_path_reads_what_the_reference_reads",
+    "tests/robustness/test_readers.py::test_truncation_at_every_byte",
+    "tests/robustness/test_fuzzer.py::test_a_short_run_over_every_reader_finds_nothing",
+    "tests/table/test_fuzz.py::test_json_shaped_noise",
+    "tests/interop/test_importer_fuzz.py::test_arbitrary_text",
+    "tests/robustness/test_hostile_text.py::test_many_numbers_in_one_tag",
     "tests/systems/test_mp4.py::test_mangled_files_raise_only_input_errors",
+    "tests/fba/test_fast_paths.py::test_repeat_cache_through_halvings_matches_the_plain_model",
+    "tests/fba/test_arith.py::test_against_exact_fraction_coder",
+    "tests/vtts/test_vtts.py::test_pauses_and_long_sentences_travel_end_to_end",
+    "tests/vtts/test_vtts.py::test_carriage_splits_and_joins_exactly_and_both_containers_round_trip",
+    "tests/robustness/test_vectors.py::test_damaged_vectors",
+    "tests/robustness/test_readers.py::test_mutated_seeds",
+    "tests/speech/test_speech_cli.py::test_speak_errors",
+    "tests/converter/test_cli.py::test_plot_writes_a_png",
     "tests/conformance/test_suites.py::test_every_suite_passes",
     "tests/vtts/test_vtts.py::test_encoder_is_deterministic_across_processes",
     "tests/speech/test_speech_cli.py::test_two_fresh_processes_give_identical_bytes",
     "tests/converter/test_convert.py::test_streaming_equals_batch",
-    "tests/fba/test_fast_paths.py::test_repeat_cache_through_halvings_matches_the_plain_model",
     "tests/speech/test_speech_cli.py::test_voices",
-    "tests/robustness/test_vectors.py::test_damaged_vectors",
-    "tests/robustness/test_readers.py::test_mutated_seeds",
 )
 
 
