@@ -46,11 +46,12 @@ HUGE = "1e100000000"  # 10^(10^8): an exact reader would compute a 332-million-b
 TINY = "1e-5000"
 NEG = "-1e100000000"
 
-# The defects of issue 16 that make cases fail today (strict xfail: un-mark each case when its fix lands).
-NPZ_TOKEN = "issue 16: NPZ TokenError: a .npy header cut inside a bracket or a string escapes as TokenError"
-FRAME_CAP = "issue 16: frame cap: a tiny input implying ~2^21 frames (or 2^18 in .npz) allocates past the limit"
-SUITE = "issue 16: the suite loader: RecursionError / ValueError escape load_suite"
-SURROGATE = "issue 16: lone surrogates in timelines: writing the timeline raises UnicodeEncodeError"
+# A case that fails because its fix has not landed names the defect (Case.defect, e.g. "issue 16: frame
+# cap: ..."): a strict xfail, un-marked when the fix lands.  The issue-16 cases of the first round all pass.
+INSPECT_LISTING = (
+    "issue 16 (found by the crafted fuzzer, unassigned): inspect builds the whole listing of a stream in memory, "
+    "about 3 KB per input byte (a valid 100 KB .fba: MemoryError in fba/inspect.py elements_to_json)"
+)
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,16 @@ def _flexmux_repeated() -> bytes:
     return data[:64] + body * ((MAX_INPUT - 100) // len(body)) + data[-3:]
 
 
+def _fba_planes() -> bytes:
+    """A valid raw .fba of ~100 KB: the seed's planes (a start code on each) again and again."""
+    from .readers import FBA_END_CODE, FBA_PLANE_START, fba_seeds
+
+    seed = fba_seeds()[1]
+    a = seed.index(FBA_PLANE_START)
+    b = len(seed) - 4 if seed.endswith(FBA_END_CODE) else len(seed)
+    return seed[:a] + seed[a:b] * ((MAX_INPUT - len(seed)) // (b - a)) + seed[b:]
+
+
 def _import_cli(fmt: str, data: bytes) -> bytes:
     return cli_input(["import", fmt, "@IN.txt", "-o", "@OUT.json"], data)
 
@@ -296,29 +307,28 @@ def _cases() -> Iterator[Case]:
 
     # long numbers, headers cut inside a bracket or a string
     yield Case("npz-shape-5000-digits", "npz", lambda: _npz_header("(" + "9" * 5000 + ", 76), "))
-    yield Case("npz-header-open-bracket", "npz", lambda: _npz_header("(3, 76), ", ""), NPZ_TOKEN)
-    yield Case("npz-header-open-string", "npz", lambda: _npz_header("(3, 76), '''"), NPZ_TOKEN)
+    yield Case("npz-header-open-bracket", "npz", lambda: _npz_header("(3, 76), ", ""))
+    yield Case("npz-header-open-string", "npz", lambda: _npz_header("(3, 76), '''"))
     yield Case("npz-header-nested", "npz", lambda: _npz_header("(" * 3000 + ")" * 3000))
     yield Case("suite-5000-digits", "suite", lambda: _sub(seeds("suite")[0], b"false", b"9" * 5000))
     yield Case(
         "suite-result-list",
         "suite",
         lambda: _sub(seeds("suite")[0], b'"result": {', b'"result": ["abc"], "x": {'),
-        SUITE,
     )
 
     # frame numbers that jump, skip runs, rows: 2^17 frames must fit, 2^21 - 1 (the cap) is refused or fits
     big = 1 << 17
     yield Case("fap-frames-0-2^17", "fap", lambda: _fap((0, big)))
-    yield Case("fap-frames-0-cap", "fap", lambda: _fap((0, MAX_FRAMES - 1)), FRAME_CAP)
+    yield Case("fap-frames-0-cap", "fap", lambda: _fap((0, MAX_FRAMES - 1)))
     yield Case("fap-frames-0-cap+1", "fap", lambda: _fap((0, MAX_FRAMES)))
     yield Case("fap-frames-ms-jump", "fap", lambda: _fap((0, 40, 10**12)))
     yield Case("csv-frames-0-cap", "csv", lambda: _csv_rows((0, MAX_FRAMES - 1)))
     yield Case("fba-skip-2^17", "fba", lambda: _fba_skip(big))
     for reader in ("fba", "fba_resync", "fba_inspect"):
-        yield Case(f"{reader}-skip-cap", reader, lambda: _fba_skip(MAX_FRAMES - 2), FRAME_CAP)
+        yield Case(f"{reader}-skip-cap", reader, lambda: _fba_skip(MAX_FRAMES - 2))
     yield Case("fba_incremental-skip-cap", "fba_incremental", lambda: _fba_skip(MAX_FRAMES - 2))
-    yield Case("npz-rows-2^18", "npz", lambda: _npz_rows(1 << 18), FRAME_CAP)
+    yield Case("npz-rows-2^18", "npz", lambda: _npz_rows(1 << 18))
     yield Case("ttsi-start-jump", "ttsi", lambda: _ttsi_units((0, 80_000_000)))
     yield Case("ttsi-start-2^32-1", "ttsi", lambda: _ttsi_units((0, 0xFFFFFFFF)))
     yield Case(
@@ -350,6 +360,8 @@ def _cases() -> Iterator[Case]:
         "mp4-12000-free-boxes-in-moov", "mp4", lambda: seeds("mp4")[0][:24] + _box(b"moov", _box(b"free") * 12_000)
     )
     yield Case("inspect-12000-free-boxes", "inspect", lambda: seeds("mp4")[0] + _box(b"free") * 12_000)
+    yield Case("fba-repeated-planes", "fba", _fba_planes)
+    yield Case("inspect-fba-repeated-planes", "inspect", _fba_planes, INSPECT_LISTING)
 
     # error reports of long lines and of many errors
     for reader in ("script", "fap", "csv"):
@@ -374,8 +386,8 @@ def _cases() -> Iterator[Case]:
 
     # nesting
     for reader in ("json", "timeline", "params", "suite", "import_polly", "import_azure", "import_rhubarb"):
-        yield Case(f"{reader}-nested-arrays", reader, lambda: b"[" * 50_000, SUITE if reader == "suite" else None)
-        yield Case(f"{reader}-nested-objects", reader, lambda: b'{"a":' * 20_000, SUITE if reader == "suite" else None)
+        yield Case(f"{reader}-nested-arrays", reader, lambda: b"[" * 50_000)
+        yield Case(f"{reader}-nested-objects", reader, lambda: b'{"a":' * 20_000)
     for fourcc in (b"moov", b"trak", b"udta", b"mdia", b"stbl"):
         yield Case(f"mp4-nested-{fourcc.decode()}", "mp4", lambda f=fourcc: _nested_boxes(f, 12_000))
     yield Case("vtts-nested-moov", "vtts", lambda: _nested_boxes(b"moov", 12_000))
@@ -390,7 +402,6 @@ def _cases() -> Iterator[Case]:
         "cli-import-polly-lone-surrogate",
         "cli",
         lambda: _import_cli("polly", _sub(imp["import_polly"][0], b'"value":"Hello"', b'"value":"\\ud800"')),
-        SURROGATE,
     )
     yield Case(
         "cli-import-rhubarb-lone-surrogate",
