@@ -6,11 +6,16 @@ when complete, so an error or Ctrl-C never leaves a partial file and never damag
 Within an :func:`output_group` (the command line runs every command in one) the outputs appear together:
 each is written to its temporary file, and they are renamed into place, and stdout written, only when the
 whole command has succeeded; if it fails, none is (a command with two outputs leaves both or neither).
+
+A temporary file is named ``.NAME.PID.XXXXXXXX.part`` beside the output NAME (PID: the writing process).
+A process killed outright (SIGKILL, a crash, a power cut) cannot remove its own, so writing NAME first
+removes the ones of that naming whose process is gone.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -29,6 +34,7 @@ __all__ = [
     "open_output",
     "output_group",
     "read_input_bytes",
+    "remove_stale_parts",
     "write_output_bytes",
 ]
 
@@ -85,6 +91,46 @@ def _read_at_most(f: BinaryIO, limit: int, first: int = _READ_CHUNK) -> bytes:
     return b"".join(parts)  # one part: the part itself, not a copy
 
 
+_STALE_PART = re.compile(r"([1-9][0-9]{0,9})\.[a-z0-9_]{8}\.part")  # after ".NAME.": PID, mkstemp's 8 letters
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):  # another user's process, or not a PID of this system
+        return True
+    return True
+
+
+def remove_stale_parts(path: str | os.PathLike[str]) -> list[str]:
+    """Remove the temporary files of output ``path`` (``.NAME.PID.XXXXXXXX.part`` beside it) that a process
+    left when it was killed: only that exact naming, only when the process PID is no longer running.
+    Returns the names removed."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    prefix = f".{target.name}."
+    removed: list[str] = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(prefix):
+            continue
+        found = _STALE_PART.fullmatch(entry.name, len(prefix))
+        if found is None or int(found.group(1)) == os.getpid() or _alive(int(found.group(1))):
+            continue
+        try:
+            if entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+                removed.append(entry.name)
+        except OSError:
+            pass
+    return removed
+
+
 class _Pending:
     """One output being written: a temporary file beside the target, renamed over it when complete."""
 
@@ -92,8 +138,10 @@ class _Pending:
         self.name = str(path)
         self.target = Path(path)
         folder = self.target.parent if str(self.target.parent) else Path(".")
+        remove_stale_parts(self.target)
         try:
-            fd, self.tmp = tempfile.mkstemp(prefix=f".{self.target.name}.", suffix=".part", dir=folder)
+            prefix = f".{self.target.name}.{os.getpid()}."
+            fd, self.tmp = tempfile.mkstemp(prefix=prefix, suffix=".part", dir=folder)
         except OSError as e:
             raise self.error(e) from None
         try:

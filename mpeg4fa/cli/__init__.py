@@ -4,13 +4,20 @@ Exit codes: 0 ok, 1 bad input, 2 usage, 3 conformance mismatch.  Data goes to st
 stderr; an :class:`~mpeg4fa.errors.InputError` becomes its one-line (or caret) report, never a traceback.
 A command's outputs (files, and what it writes to stdout through :mod:`mpeg4fa.fileio`) appear together
 when it succeeds, none when it fails (:func:`~mpeg4fa.fileio.output_group`).
+
+SIGTERM is handled like Ctrl-C: it raises :class:`Terminated` (a KeyboardInterrupt) in the main thread, so
+the same clean-up runs (speech workers killed, temporary files removed), and the exit code is 143
+(128 + 15; Ctrl-C: 130).  A second SIGTERM during that clean-up is ignored; SIGKILL still ends it.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Sequence
+from types import FrameType
 
 from .. import __version__
 from ..errors import ConformanceMismatch, InputError, Mpeg4faError, UsageError
@@ -19,9 +26,21 @@ from ..script.limits import duration_cap
 from ..table.fap_table import frame_cap
 from . import commands
 
-__all__ = ["EXIT_INPUT", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
+__all__ = [
+    "EXIT_INPUT",
+    "EXIT_INTERRUPTED",
+    "EXIT_MISMATCH",
+    "EXIT_OK",
+    "EXIT_TERMINATED",
+    "EXIT_USAGE",
+    "Terminated",
+    "build_parser",
+    "main",
+]
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_MISMATCH = 0, 1, 2, 3
+EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130
+EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 # The exit code of an Mpeg4faError: that of the first class it is an instance of, else EXIT_INPUT.  A
 # UsageError (exit 2) is for what the command line alone gets wrong: an option's value, a missing or
 # conflicting option.  Whatever only an input can tell is an InputError naming the file (exit 1), even when
@@ -43,8 +62,17 @@ examples:
   mpeg4fa animate examples/hello.txt -o hello.fap --audio hello.wav
   mpeg4fa tables faps --json                            the 68 FAPs as JSON
 
-exit codes: 0 ok, 1 bad input, 2 usage error, 3 conformance mismatch
+exit codes: 0 ok, 1 bad input, 2 usage error, 3 conformance mismatch, 130 Ctrl-C, 143 SIGTERM
 """
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread is, as Ctrl-C raises KeyboardInterrupt."""
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # let the clean-up finish; SIGKILL still ends it
+    raise Terminated
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -70,6 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "run", None):
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         # --max-duration and --max-frames (cli/options.py add_max_frames_arg), where a command has them
         # and the outputs appear together, only if the command succeeds (fileio.output_group)
@@ -85,8 +115,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)
         return next((code for kind, code in _EXIT_CODES if isinstance(e, kind)), EXIT_INPUT)
+    except Terminated:
+        print("mpeg4fa: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("mpeg4fa: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         return EXIT_OK
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)

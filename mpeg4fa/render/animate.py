@@ -580,6 +580,9 @@ def write_mp4(
                     proc.stdin.write(im.tobytes())
             except BrokenPipeError:
                 pass  # ffmpeg stopped early; its exit code and log say why
+            except BaseException:  # an error, Ctrl-C, SIGTERM: ffmpeg need not finish a video no one gets
+                proc.kill()
+                raise
             finally:
                 try:
                     proc.stdin.close()

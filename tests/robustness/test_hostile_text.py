@@ -8,6 +8,7 @@ subprocess that runs the real command line (``mpeg4fa.cli.main``) under an addre
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -781,3 +782,165 @@ def test_two_outputs_one_of_them_stdout(two_outputs: Path, tmp_path: Path) -> No
     )
     assert both.returncode == 0 and both.stdout.startswith(b"2.1 ") and (tmp_path / "b.wav").exists()
     _no_temporary_files(tmp_path)
+
+
+# --- 6. SIGTERM like Ctrl-C; what SIGKILL leaves is removed by the next run ---------------------------------
+
+
+def _marked_workers(mark: str) -> list[int]:
+    """Live (non-zombie) espeak-ng workers whose environment holds ``MPEG4FA_TEST_MARK=mark``, from /proc."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/environ", "rb") as f:
+                environ = f.read()
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                cmdline = f.read()
+            with open(f"/proc/{entry}/stat", "rb") as f:
+                state = f.read().rsplit(b")", 1)[1].split()[0]
+        except OSError:
+            continue
+        ours = f"MPEG4FA_TEST_MARK={mark}".encode() in environ.split(b"\0") and b"worker.py" in cmdline
+        if ours and state != b"Z":
+            found.append(int(entry))
+    return found
+
+
+def _wait_for(condition: Callable[[], object], seconds: float = 60) -> object:
+    import time
+
+    deadline = time.monotonic() + seconds
+    while not (value := condition()):
+        assert time.monotonic() < deadline, "timed out waiting"
+        time.sleep(0.02)
+    return value
+
+
+def _long_script(sentences: int = 300) -> str:
+    import random
+
+    r = random.Random(1)
+    words = ["the", "quick", "brown", "fox", "jumps", "over", "a", "lazy", "dog", "while", "seven", "bakers", "sing"]
+    return " ".join(" ".join(r.choice(words) for _ in range(12)) + "." for _ in range(sentences))
+
+
+@pytest.mark.parametrize("command", ["speak", "encode"])
+def test_sigterm_while_speaking(tmp_path: Path, command: str) -> None:
+    """SIGTERM mid-synthesis: exit 143 with a message, every worker killed (by PID, from /proc), no output
+    and no temporary file (before: killed at once, its workers speaking on)."""
+    import signal
+    import uuid
+
+    (tmp_path / "long.txt").write_text(_long_script(), encoding="utf-8")
+    mark = uuid.uuid4().hex
+    outputs = ["-o", "t.json", "--audio", "a.wav"] if command == "speak" else ["-o", "t.mp4"]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "mpeg4fa", command, "long.txt", *outputs],
+        cwd=tmp_path,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "MPEG4FA_TEST_MARK": mark},
+    )
+    try:
+        assert child.stderr is not None
+        first = child.stderr.readline()  # "sentence 30/300": the synthesis is under way
+        assert first.startswith(b"sentence "), first
+        seen = _wait_for(lambda: _marked_workers(mark))
+        child.send_signal(signal.SIGTERM)
+        err = first + child.stderr.read()
+        assert child.wait(timeout=60) == 143, err
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert err.rstrip().endswith(b"mpeg4fa: terminated (SIGTERM)"), err
+    assert seen and _wait_for(lambda: not _marked_workers(mark), 5)  # killed by the command, not by the alarm
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.txt"]
+
+
+def _frames_table(path: Path, frames: int) -> None:
+    from mpeg4fa.table.fap_table import FapTable
+    from mpeg4fa.table.io import write_table
+
+    write_table(FapTable.from_frames(25, [{3: 20 * k, 31: (7 * k) % 200} for k in range(frames)]), path)
+
+
+def _render_until_written(tmp_path: Path) -> tuple[subprocess.Popen[bytes], str]:
+    """``render`` of a long animation into out.gif (which holds an older file), once its temporary file is
+    being written: (the process, the temporary file's name)."""
+    _frames_table(tmp_path / "many.fap", 3000)
+    (tmp_path / "out.gif").write_bytes(OLD_OUTPUT)
+    child = subprocess.Popen(
+        [sys.executable, "-m", "mpeg4fa", "render", "many.fap", "--size", "96", "-q", "-o", "out.gif"],
+        cwd=tmp_path,
+        stderr=subprocess.PIPE,
+    )
+
+    def part() -> str | None:
+        names = [p.name for p in tmp_path.iterdir() if p.name.endswith(".part")]
+        return names[0] if names and (tmp_path / names[0]).stat().st_size > 0 else None
+
+    name = _wait_for(part)
+    assert isinstance(name, str) and name.startswith(f".out.gif.{child.pid}.")  # the writer's PID in the name
+    return child, name
+
+
+def test_sigterm_while_writing_removes_the_temporary_file(tmp_path: Path) -> None:
+    import signal
+
+    child, name = _render_until_written(tmp_path)
+    try:
+        child.send_signal(signal.SIGTERM)
+        assert child.wait(timeout=60) == 143
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert not (tmp_path / name).exists()
+    assert (tmp_path / "out.gif").read_bytes() == OLD_OUTPUT
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["many.fap", "out.gif"]
+
+
+def test_what_sigkill_leaves_the_next_run_removes(tmp_path: Path) -> None:
+    """SIGKILL leaves the temporary file (nothing can run); the next command writing that output removes it,
+    and only files of our exact naming whose process is gone."""
+    import signal
+
+    child, name = _render_until_written(tmp_path)
+    child.send_signal(signal.SIGKILL)
+    assert child.wait(timeout=60) == -signal.SIGKILL
+    assert (tmp_path / name).exists()
+    keep = [
+        f".out.gif.{os.getpid()}.abcdefgh.part",  # a process that is alive (this one)
+        ".out.gif.abcdefgh.part",  # the old naming, without a PID: whose it is cannot be told
+        f".other.gif.{child.pid}.abcdefgh.part",  # another output's
+        f".out.gif.{child.pid}.abcdefgh.partial",  # not our naming
+        "out.gif.part",
+    ]
+    for other in keep:
+        (tmp_path / other).write_bytes(b"x")
+    _frames_table(tmp_path / "two.fap", 2)
+    run = _cli("render", "two.fap", "--size", "32", "-q", "-o", "out.gif", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert not (tmp_path / name).exists()
+    assert (tmp_path / "out.gif").read_bytes()[:6] == b"GIF89a"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["many.fap", "two.fap", "out.gif", *keep])
+
+
+def test_stale_parts_only_of_dead_processes() -> None:
+    import tempfile as tf
+
+    from mpeg4fa.fileio import remove_stale_parts
+
+    dead = subprocess.Popen(["true"])  # a process that has ended: its PID is free
+    dead.wait()
+    alive = subprocess.Popen(["sleep", "30"])
+    try:
+        with tf.TemporaryDirectory() as folder:
+            names = [f".t.wav.{dead.pid}.abc_1234.part", f".t.wav.{alive.pid}.abc_1234.part", ".t.wav.0.abc_1234.part"]
+            for n in names:
+                Path(folder, n).write_bytes(b"")
+            assert remove_stale_parts(Path(folder, "t.wav")) == [names[0]]
+            assert sorted(os.listdir(folder)) == sorted(names[1:])
+    finally:
+        alive.kill()
+        alive.wait()
