@@ -40,7 +40,7 @@ from mpeg4fa.systems.flexmux.model import (
 )
 from mpeg4fa.systems.flexmux.sl import packets
 from mpeg4fa.systems.mp4.reader import MAX_BOX_DEPTH, MAX_BOXES
-from mpeg4fa.table.fap_table import MAX_FRAMES, FapTable
+from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import read_table, table_to_bytes
 from mpeg4fa.timing.timeline import timeline_to_json
 from mpeg4fa.vtts.decoder import demux, vtts_path
@@ -475,7 +475,7 @@ def test_cli_vtts_resync_every_plane_lost(tmp_path: Path, kind: str) -> None:
 # -- 5. bad data is exit 1 and names its file, in every command ----------------------------------------------
 def long_ttsi_only() -> bytes:
     """A TTSI-only MP4 whose VTTS parameters ask for 1000 fps over 36 min of prosody: 2,165,760 frames, past
-    the table cap, found by the converter (which does not know the file's name)."""
+    every frame cap, found by the converter (which is not told the file's name)."""
     script = parse_script("<PAUSE 60000>Hello world. " * 36, "<long>")
     data = mp4_bytes(encode_script(script, VttsOptions(), timeline=small_timeline(script)), fap_stream=False)
     return rebuilt(data, b"m4fa", lambda body: body.replace(b'"fps":"25"', b'"fps":"1000"'))
@@ -484,7 +484,8 @@ def long_ttsi_only() -> bytes:
 def test_errors_below_the_decoder_name_the_input() -> None:
     with pytest.raises(InputError) as caught:
         vtts_path(demux(long_ttsi_only(), "long.mp4"), speech=False)
-    assert caught.value.source == "long.mp4" and f"the limit is {MAX_FRAMES}" in caught.value.message
+    e = caught.value
+    assert e.source is not None and e.source.startswith("long.mp4") and "frames; the limit is" in e.message
 
 
 BAD_CONTAINERS: dict[str, Callable[[], bytes]] = {
@@ -532,7 +533,7 @@ CASES: list[tuple[str, tuple[str, ...], str]] = [
     ("raw.ttsi", ("render", "-o", "@OUT.png"), "a raw TTSI stream"),
     ("raw.fba", ("decode", "--path", "vtts", "-o", "@OUT.fap"), "a raw FAP stream has no TTSI stream"),
     ("raw.fba", ("render", "--path", "vtts", "-o", "@OUT.png"), "a raw FAP stream has no TTSI stream"),
-    ("long.mp4", ("decode", "--path", "vtts", "--no-speech", "-o", "@OUT.fap"), f"the limit is {MAX_FRAMES}"),
+    ("long.mp4", ("decode", "--path", "vtts", "--no-speech", "-o", "@OUT.fap"), "frames; the limit is"),
     ("bad.fap", ("plot", "-o", "@OUT.png"), "1:1"),
     ("bad.csv", ("plot", "-o", "@OUT.png"), "1:7"),
     ("bad.fap", ("render", "-o", "@OUT.png"), "1:1"),
