@@ -90,6 +90,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # The interrupt handlers span the whole run, parser building included: Ctrl-C or SIGTERM at any
+    # moment after main() starts is a clean exit, never a traceback.
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    try:
+        return _run(argv)
+    except Terminated:
+        print("mpeg4fa: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print("mpeg4fa: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -98,8 +116,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "run", None):
         parser.print_help(sys.stderr)
         return EXIT_USAGE
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         # --max-duration and --max-frames (cli/options.py add_max_frames_arg), where a command has them
         # and the outputs appear together, only if the command succeeds (fileio.output_group)
@@ -115,14 +131,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Mpeg4faError as e:
         print(f"mpeg4fa: {e}", file=sys.stderr)
         return next((code for kind, code in _EXIT_CODES if isinstance(e, kind)), EXIT_INPUT)
-    except Terminated:
-        print("mpeg4fa: terminated (SIGTERM)", file=sys.stderr)
-        return EXIT_TERMINATED
-    except KeyboardInterrupt:
-        print("mpeg4fa: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
     except BrokenPipeError:
         return EXIT_OK
-    finally:
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
