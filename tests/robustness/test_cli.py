@@ -149,6 +149,11 @@ def _big_table(tmp_path: Path, frames: int = 60_000) -> Path:
     return path
 
 
+# A run started in the background (`make test &`, nohup) hands its children SIGINT ignored, and Python then
+# installs no KeyboardInterrupt handler: the child scripts put Ctrl-C's usual meaning back first.
+_SIGINT_NOTE = "Ctrl-C raises KeyboardInterrupt, also when the test run ignores SIGINT"
+
+
 def test_ctrl_c_while_the_output_is_written(tmp_path: Path) -> None:
     """SIGINT after the temporary file is full but before the rename: it goes, the old file stays."""
     source = _big_table(tmp_path, 5000)
@@ -156,7 +161,8 @@ def test_ctrl_c_while_the_output_is_written(tmp_path: Path) -> None:
     out.write_bytes(OLD)
     # Slow down only the fsync of the output, so that the interrupt lands inside write_output_bytes.
     script = textwrap.dedent(f"""
-        import os, sys, time
+        import os, signal, sys, time
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # {_SIGINT_NOTE}
         from mpeg4fa.cli import main
         def slow_fsync(fd):
             print("writing", file=sys.stderr, flush=True)
@@ -184,7 +190,8 @@ def test_ctrl_c_at_any_moment_leaves_nothing_partial(tmp_path: Path, delay: floa
     out = tmp_path / "out.json"
     out.write_bytes(OLD)
     # Timed from main(): an interrupt while Python itself starts up is no concern of mpeg4fa's.
-    script = f"""import sys\nfrom mpeg4fa.cli import main\nprint("ready", file=sys.stderr, flush=True)
+    script = f"""import signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)  # {_SIGINT_NOTE}
+from mpeg4fa.cli import main\nprint("ready", file=sys.stderr, flush=True)
 sys.exit(main(["convert", {str(source)!r}, "-o", {str(out)!r}]))"""
     proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
     assert proc.stderr is not None
