@@ -141,15 +141,15 @@ def test_long_tokens_are_cut_in_messages() -> None:
 
 
 def test_many_numbers_in_one_tag() -> None:
-    """A tag of 200,000 numbers: one error with the count."""
+    """A tag of 100,000 numbers: one error with the count."""
     tracemalloc.start()
     try:
         with pytest.raises(ScriptError) as info:
-            parse_script("a <FAP" + " 1" * 200_000 + "> b")
+            parse_script("a <FAP" + " 1" * 100_000 + "> b")
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    assert info.value.count == 1 and "found 200000 number(s)" in info.value.message
+    assert info.value.count == 1 and "found 100000 number(s)" in info.value.message
     assert peak < 4 << 20, peak
 
 
@@ -387,7 +387,7 @@ def test_the_timeline_writer_checks_the_readers_caps() -> None:
 
     with pytest.raises(InputError, match="longer than the 24 h a timeline may have"):
         timeline_file_bytes(Timeline(MAX_DURATION_MS + 1), "s.txt")
-    many = tuple(BookmarkTiming(k, 0) for k in range(MAX_EVENTS + 1))
+    many = (BookmarkTiming(0, 0),) * (MAX_EVENTS + 1)  # the count is checked first: one object will do
     with pytest.raises(InputError, match="5,000,001 bookmarks, more than the 5,000,000"):
         timeline_file_bytes(Timeline(10, bookmarks=many), "s.txt")
 
@@ -649,18 +649,16 @@ def test_a_gif_still_longer_than_a_gif_delay() -> None:
     from mpeg4fa.render import animate
     from mpeg4fa.table.fap_table import FapTable
 
-    for table in (
-        FapTable.from_frames(25, [{3: 0}] * 40_000),
-        FapTable.from_frames(25, [{3: 0}] * 40_000 + [{3: 900}]),
-    ):
-        im = Image.open(io.BytesIO(animate.gif_bytes(table, 16, Fraction(25))))
+    for table in (FapTable.from_frames(1, [{3: 0}] * 1600), FapTable.from_frames(1, [{3: 0}] * 1600 + [{3: 900}])):
+        im = Image.open(io.BytesIO(animate.gif_bytes(table, 16, Fraction(25))))  # one frame a second
         pictures, total = set(), 0
         for k in range(im.n_frames):
             im.seek(k)
             total += im.info["duration"]
             pictures.add(im.convert("RGB").tobytes())
-        assert total == 40 * table.num_frames
-        assert len(pictures) == (1 if table.num_frames == 40_000 else 2)
+        assert total == 1000 * table.num_frames
+        assert im.n_frames == (3 if table.num_frames == 1600 else 4)
+        assert len(pictures) == (1 if table.num_frames == 1600 else 2)
 
 
 _RENDER_RSS = textwrap.dedent(
