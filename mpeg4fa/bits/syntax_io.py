@@ -9,12 +9,13 @@ that ``inspect`` prints (bit offset, width, path, name, value).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 from ..errors import InputError, UsageError
 from .reader import BitReader, EndOfStream
 from .writer import BitWriter
 
-__all__ = ["SyntaxElement", "SyntaxIO", "SyntaxReader", "SyntaxWriter"]
+__all__ = ["ElementSink", "ElementWindow", "SyntaxElement", "SyntaxIO", "SyntaxReader", "SyntaxWriter", "bytes_text"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,12 +30,75 @@ class SyntaxElement:
     note: str = ""
 
 
+class ElementSink(Protocol):
+    """Where a syntax function's trace goes: a plain list, or an :class:`ElementWindow`."""
+
+    def append(self, element: SyntaxElement, /) -> None: ...
+
+
+class ElementWindow:
+    """A trace that keeps what a listing shows: the elements that end after bit ``first_bit``, at most
+    ``limit`` of them (``None``: all), and counts the others.
+
+    Its memory is bounded by ``limit`` whatever the stream holds: arithmetic-coded symbols of a highly
+    probable value take a fraction of a bit each, so a 100 KB FAP stream can hold millions of them.
+    """
+
+    def __init__(self, first_bit: int = 0, limit: int | None = None) -> None:
+        self.first_bit = first_bit
+        self.limit = limit
+        self.elements: list[SyntaxElement] = []
+        self.before = 0  # elements that end at or before first_bit
+        self.after = 0  # elements past the limit
+        self.stopped_at: int | None = None  # the bit where a reader stopped tracing, the window being full
+
+    @property
+    def full(self) -> bool:
+        return self.limit is not None and len(self.elements) >= self.limit
+
+    def stop(self, bit: int) -> None:
+        """Note that the reader stops tracing at ``bit`` (it goes on reading; ``after`` is then a lower
+        bound).  A long stream's listing thus costs its window, not a trace of every element."""
+        self.stopped_at = bit
+
+    def append(self, element: SyntaxElement, /) -> None:
+        if element.bit + (element.nbits or 1) <= self.first_bit:
+            self.before += 1
+        elif self.limit is not None and len(self.elements) >= self.limit:
+            self.after += 1
+        else:
+            self.elements.append(element)
+
+
+TEXT_SHOWN = 256  # bytes of a byte string (TTS_Text, Phoneme_Symbols) shown in a listing
+
+
+def bytes_text(data: bytes, limit: int = TEXT_SHOWN) -> str:
+    """A byte string as a listing shows it: its UTF-8 text in quotes, bytes that are not UTF-8 as ``\\xNN``
+    and unprintable characters escaped (a stream's text must not drive the terminal), cut after ``limit``
+    bytes with the full length."""
+    return (
+        '"'
+        + "".join(map(_shown, data[:limit].decode("utf-8", "surrogateescape")))
+        + '"'
+        + ("" if len(data) <= limit else f"... ({len(data)} bytes)")
+    )
+
+
+def _shown(c: str) -> str:
+    if "\udc80" <= c <= "\udcff":  # a byte that is not UTF-8 (surrogateescape)
+        return f"\\x{ord(c) - 0xDC00:02x}"
+    if c in '"\\':
+        return "\\" + c
+    return c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+
+
 class SyntaxIO:
     """The element operations of a syntax function; see the module docstring."""
 
     writing: bool = False
 
-    def __init__(self, source: str = "<bytes>", trace: list[SyntaxElement] | None = None) -> None:
+    def __init__(self, source: str = "<bytes>", trace: ElementSink | None = None) -> None:
         self.source = source
         self.path: list[str] = []
         self.trace = trace
@@ -85,7 +149,7 @@ class SyntaxReader(SyntaxIO):
 
     writing = False
 
-    def __init__(self, bits: BitReader, trace: list[SyntaxElement] | None = None) -> None:
+    def __init__(self, bits: BitReader, trace: ElementSink | None = None) -> None:
         super().__init__(bits.source, trace)
         self.bits = bits
 
@@ -119,7 +183,7 @@ class SyntaxReader(SyntaxIO):
             self.bits.seek(start + 8 * length)
         else:  # all the bits at once (the count was checked above)
             got = self.bits.read_u(8 * length).to_bytes(length, "big")
-        self.record(start, 8 * length, name, repr(got)[2:-1] if len(got) <= 64 else f"{len(got)} bytes")
+        self.record(start, 8 * length, name, bytes_text(got))
         return got
 
 
@@ -128,7 +192,7 @@ class SyntaxWriter(SyntaxIO):
 
     writing = True
 
-    def __init__(self, bits: BitWriter, trace: list[SyntaxElement] | None = None) -> None:
+    def __init__(self, bits: BitWriter, trace: ElementSink | None = None) -> None:
         super().__init__("<encoder>", trace)
         self.bits = bits
 
@@ -145,7 +209,7 @@ class SyntaxWriter(SyntaxIO):
     def bytes_(self, name: str, length: int, value: bytes = b"") -> bytes:
         if len(value) != length:
             raise UsageError(f"{name}: {len(value)} bytes given, {length} declared")
-        self.record(self.bits.tell(), 8 * length, name, f"{length} bytes")
+        self.record(self.bits.tell(), 8 * length, name, bytes_text(value))
         if length:
             self.bits.write_u(int.from_bytes(value, "big"), 8 * length)
         return value

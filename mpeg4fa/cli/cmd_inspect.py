@@ -9,133 +9,110 @@ printed too (exit code 1).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Callable
-from typing import Any
+from dataclasses import replace
 
-from ..bits.syntax_io import SyntaxElement
-from ..codecs.fba import elements_to_json, format_elements, inspect
+from ..bits.listing import DEFAULT_MAX_ELEMENTS, MAX_ELEMENTS, Listing, Row, capped, write_json, write_text
+from ..bits.syntax_io import ElementWindow, SyntaxElement
+from ..codecs.fba import inspect
+from ..codecs.fba.inspect import fba_rows, fba_summary, listing
 from ..errors import InputError
 from ..fileio import MAX_INPUT_BYTES
 from .cmd_decode import add_kind_arg, read_stream
 from .options import int_arg
 
-Inspector = Callable[[bytes, str, argparse.Namespace], tuple[str, str | None]]  # (listing, the error)
+Inspector = Callable[[bytes, str, argparse.Namespace], Listing]
 
 
-def _inspect_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple[str, str | None]:
-    found = inspect(data, source, resync=args.resync)
-    text = elements_to_json(found, args.offset) if args.json else format_elements(found, args.offset)
-    return text, None if found.error is None else str(found.error)
+def _window(args: argparse.Namespace) -> ElementWindow:
+    return ElementWindow(args.offset, args.max_elements)
 
 
-def _element_rows(elements: list[SyntaxElement], offset: int) -> list[dict[str, Any]]:
-    return [
-        {"bit": e.bit, "bits": e.nbits, "path": e.path, "name": e.name, "value": e.value, "note": e.note}
-        for e in elements
-        if e.nbits is None or e.bit + (e.nbits or 0) > offset
-    ]
+def _inspect_fba(data: bytes, source: str, args: argparse.Namespace) -> Listing:
+    found = inspect(data, source, resync=args.resync, first_bit=args.offset, limit=args.max_elements)
+    return listing(found, source)
 
 
-def _format_rows(rows: list[dict[str, Any]]) -> str:
-    lines = []
-    for r in rows:
-        width = "" if r["bits"] is None else f"{r['bits']:>5}"
-        where = f"{r['path']} -> " if r["path"] else ""
-        lines.append(
-            f"{r['bit']:>9} {width:>5}  {where}{r['name']} = {r['value']}" + (f"   ({r['note']})" if r["note"] else "")
-        )
-    return "\n".join(lines) + "\n"
-
-
-def _render(doc: dict[str, Any], rows: list[dict[str, Any]], args: argparse.Namespace, error: str | None) -> str:
-    if args.json:
-        return json.dumps({**doc, "elements": rows, "error": error}, indent=1, ensure_ascii=False) + "\n"
-    head = "".join(f"{k}: {v}\n" for k, v in doc.items() if not isinstance(v, list))
-    for key, value in doc.items():
-        if isinstance(value, list):
-            head += f"{key}:\n" + "".join(f"  {item}\n" for item in value)
-    text = head + "      bit  bits  element\n" + _format_rows(rows)
-    return text + (f"error: {error}\n" if error else "")
-
-
-def _inspect_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tuple[str, str | None]:
+def _inspect_ttsi(data: bytes, source: str, args: argparse.Namespace) -> Listing:
     from ..codecs.ttsi.inspect import inspect_ttsi
+    from ..codecs.ttsi.rawfile import read_ttsi_file
 
-    error = None
+    window = _window(args)
+    out = Listing(source, "raw TTSI stream (14496-3 TTSI, project framing)", window=window)
     try:
-        elements = inspect_ttsi(data, source)
+        inspect_ttsi(data, source, window)
+        out.summary = f"ok: {len(read_ttsi_file(data, source).access_units)} access unit(s)"
     except InputError as e:
-        elements, error = [], str(e)
-    return _render(
-        {"file": source, "kind": "raw TTSI stream"}, _element_rows(elements, args.offset), args, error
-    ), error
+        out.error = e
+    out.rows = [Row(e, e.note) for e in window.elements]
+    return out
 
 
-def _unit_syntax(kind: str, config: bytes | None, payload: bytes, byte: int, label: str) -> list[SyntaxElement]:
-    """The syntax of one access unit, offsets made absolute (``byte`` = where the payload sits)."""
-    from dataclasses import replace
-
+def _unit_syntax(config: bytes, payload: bytes, label: str, window: ElementWindow) -> None:
+    """A TTSI access unit's syntax into ``window``; offsets within the access unit."""
     from ..codecs.ttsi.syntax import read_audio_specific_config, read_tts_sentence
 
-    trace: list[SyntaxElement] = []
-    if kind == "ttsi" and config is not None:
-        read_tts_sentence(payload, read_audio_specific_config(config).tts_sequence, label, trace)
-    return [replace(e, bit=e.bit + 8 * byte, path=f"{label} -> {e.path}" if e.path else label) for e in trace]
+    trace: list[SyntaxElement] = []  # one sentence: a bounded number of elements (its text is one)
+    read_tts_sentence(payload, read_audio_specific_config(config).tts_sequence, label, trace)
+    for e in trace:
+        window.append(replace(e, path=f"{label} -> {e.path}" if e.path else label))
 
 
-def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> tuple[str, str | None]:
+def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> Listing:
     from ..systems import read_mp4
     from ..vtts.decoder import demux
 
-    doc: dict[str, Any] = {"file": source}
-    rows: list[dict[str, Any]] = []
-    error = None
+    limit = args.max_elements
+    window = _window(args)
+    out = Listing(source, "container", window=window)
     try:
         demuxed = demux(data, source)
-        doc["container"] = demuxed.container
+        out.kind = "MP4 file (14496-14)" if demuxed.container == "mp4" else "FlexMux stream (14496-1)"
         if demuxed.container == "mp4":
-            f = read_mp4(data, source)
-            doc["boxes"] = [f"byte {b.offset:>8}  size {b.size:>8}  {b.path}" for b in f.boxes]
-        doc["parameters"] = demuxed.params.to_bytes().decode() if demuxed.params else None
-        units = []
+            boxes = read_mp4(data, source).boxes
+            out.head.append(
+                ("boxes", capped((f"byte {b.offset:>8}  size {b.size:>8}  {b.path}" for b in boxes), limit, "boxes"))
+            )
+        out.head.append(("parameters", demuxed.params.to_bytes().decode() if demuxed.params else "none"))
+        units: list[str] = []
         for kind, config, aus in (
             ("ttsi", demuxed.ttsi_config, demuxed.ttsi_units),
             ("fba", demuxed.fba_config, demuxed.fba_units),
         ):
             if config is None:
                 continue
-            doc[f"{kind}_decoder_specific_info"] = config.hex(" ")
-            for k, au in enumerate(aus):
-                units.append(
-                    f"{kind}[{k}] dts {au.dts} cts {au.cts} dur {au.duration} x {au.time_base} s"
-                    f"{' RAP' if au.random_access else ''}  {len(au.payload)} bytes"
-                )
-                if kind == "ttsi":  # bit offsets within the access unit
-                    rows += _element_rows(_unit_syntax(kind, config, au.payload, 0, f"ttsi[{k}]"), args.offset)
-        doc["access_units"] = units
-        if demuxed.fba_config is not None:
-            stream = demuxed.fba_stream
-            assert stream is not None
-            found = inspect(stream, f"{source} (FAP stream, reassembled)")
-            rows += [
-                {
-                    "bit": e.bit,
-                    "bits": e.nbits,
-                    "path": "fba (reassembled stream) -> " + e.path,
-                    "name": e.name,
-                    "value": e.value,
-                    "note": e.note,
-                }
-                for e in found.elements
-                if e.bit >= args.offset
-            ]
-            if found.error is not None:
-                error = str(found.error)
+            out.head.append((f"{kind}_decoder_specific_info", config.hex(" ")))
+            units += (
+                f"{kind}[{k}] dts {au.dts} cts {au.cts} dur {au.duration} x {au.time_base} s"
+                f"{' RAP' if au.random_access else ''}  {len(au.payload)} bytes"
+                for k, au in enumerate(aus)
+            )
+        out.head.append(("access_units", capped(units, limit, "access units")))
+        del units
+        if demuxed.ttsi_config is not None:  # bit offsets within each access unit
+            for k, au in enumerate(demuxed.ttsi_units):
+                _unit_syntax(demuxed.ttsi_config, au.payload, f"ttsi[{k}]", window)
+        out.rows = [Row(e, e.note) for e in window.elements]
+        stream = demuxed.fba_stream
+        if stream is not None:
+            room = None if limit is None else max(0, limit - len(window.elements))
+            found = inspect(stream, f"{source} (FAP stream, reassembled)", first_bit=args.offset, limit=room)
+            window.before += found.window.before
+            window.after += found.window.after
+            window.stopped_at = found.window.stopped_at
+            prefix = "fba (reassembled stream) -> "
+            out.rows += [replace(r, element=replace(r.element, path=prefix + r.element.path)) for r in fba_rows(found)]
+            out.error = found.error
+            summary = fba_summary(found)
+            if summary is not None:
+                out.summary, out.summary_json = summary
+        if out.error is None and out.summary is None:
+            out.summary = "ok"
     except InputError as e:
-        error = str(e)
-    return _render(doc, rows, args, error), error
+        out.error = e
+        out.rows = out.rows or [Row(e, e.note) for e in window.elements]
+    return out
 
 
 INSPECTORS: dict[str, Inspector] = {
@@ -148,11 +125,12 @@ INSPECTORS: dict[str, Inspector] = {
 
 def run(args: argparse.Namespace) -> int:
     data, source, kind = read_stream(args)
-    text, error = INSPECTORS[kind](data, source, args)
-    sys.stdout.write(text)
-    if error is not None:  # the listing ends with it too; stderr has it as every command reports errors
-        print(f"mpeg4fa: {error}", file=sys.stderr)
-    return 0 if error is None else 1
+    found = INSPECTORS[kind](data, source, args)
+    del data
+    (write_json if args.json else write_text)(found, sys.stdout)
+    if found.error is not None:  # the listing ends with it too; stderr has it as every command reports errors
+        print(f"mpeg4fa: {found.error}", file=sys.stderr)
+    return 0 if found.error is None else 1
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -170,7 +148,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=int_arg(0, 8 * MAX_INPUT_BYTES),
         default=0,
         metavar="N",
-        help="start at the element holding bit N",
+        help="start at the element holding bit N (in a container: within each access unit's TTSI and the "
+        "reassembled FAP stream)",
+    )
+    p.add_argument(
+        "--max-elements",
+        type=int_arg(1, MAX_ELEMENTS),
+        default=DEFAULT_MAX_ELEMENTS,
+        metavar="N",
+        help=f"list at most N syntax elements, and N of each list of boxes and access units (default "
+        f"{DEFAULT_MAX_ELEMENTS:,}, at most {MAX_ELEMENTS:,}); the listing says how many it left out",
     )
     add_kind_arg(p)
     p.add_argument("--resync", action="store_true", help="(.fba) continue past bad data at the next I plane")

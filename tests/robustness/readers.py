@@ -15,6 +15,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -253,13 +254,15 @@ def read_flexmux_events(data: bytes) -> object:
 
 
 def read_inspect(data: bytes) -> object:
-    """``mpeg4fa inspect`` in-process: it renders whatever it decoded, then the first error."""
+    """``mpeg4fa inspect`` in-process, both forms written to stdout: whatever it decoded, then the first error."""
+    from mpeg4fa.bits.listing import DEFAULT_MAX_ELEMENTS, write_json, write_text
     from mpeg4fa.cli.cmd_decode import input_kind
     from mpeg4fa.cli.cmd_inspect import INSPECTORS
 
     kind = input_kind(data, SOURCE, None)
-    for as_json in (False, True):
-        INSPECTORS[kind](data, SOURCE, argparse.Namespace(json=as_json, offset=0, resync=True))
+    args = argparse.Namespace(offset=0, resync=True, max_elements=DEFAULT_MAX_ELEMENTS)
+    for write in (write_text, write_json):
+        write(INSPECTORS[kind](data, SOURCE, args), sys.stdout)
     return kind
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from mpeg4fa.bits.listing import MAX_ELEMENTS
 from mpeg4fa.cli import build_parser
 from mpeg4fa.fileio import MAX_INPUT_BYTES
 from mpeg4fa.table.fap_table import MAX_FRAMES
@@ -63,6 +64,7 @@ BAD: list[tuple[str, str, list[str]]] = [
     ("encode", "--speech-rate", ["16", "-1", "x"]),
     ("encode", "--language", ["", "12", "engl", "e n", "x" * 5000]),
     ("inspect", "--offset", ["-1", str(8 * MAX_INPUT_BYTES + 1), *NUMBERS]),
+    ("inspect", "--max-elements", ["0", "-1", str(MAX_ELEMENTS + 1), *NUMBERS]),
     ("conform", "--tolerance", ["-1", str((1 << 32) + 1), *NUMBERS]),
     ("render", "--size", ["15", "4097", "0", "-512", *NUMBERS]),
     ("render", "--frame", ["-1", str(MAX_FRAMES), *NUMBERS]),
@@ -196,6 +198,8 @@ def test_good_values_still_pass(inputs: Path, tmp_path: Path) -> None:
         [*BASES["encode"], "--fap-quant", "0", "--mask-type", "2", "--gender", "1", "--language", "deu"],
         [*BASES["encode"], "--timeout", "3600", "--language", "en"],
         [*BASES["inspect"], "--offset", str(8 * MAX_INPUT_BYTES)],
+        [*BASES["inspect"], "--max-elements", "1"],
+        [*BASES["inspect"], "--max-elements", str(MAX_ELEMENTS)],
         [*BASES["render"], "--size", "16", "--frame", "11"],
         [*BASES["animate"], "--tail-ms", "60000", "--audio-duration-ms", "0", "--drop-pauses-over-ms", "1"],
         [*BASES["animate"], "--to", "csv"],

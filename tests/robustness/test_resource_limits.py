@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
+from mpeg4fa.bits.listing import DEFAULT_MAX_ELEMENTS
 from mpeg4fa.table.fap_table import MAX_FRAMES
 
 from .memory_probe import GOOD, Limits, Server
@@ -36,10 +37,15 @@ MAX_INPUT = 100_000  # bytes: every crafted input is at most this long
 LIMITS = Limits(memory=256 << 20, cpu=6.0, message=16 << 10)  # output: see _limits
 
 
-def _limits(data: bytes) -> Limits:
-    """The case's limits: stdout + stderr (and files written) at most 64 KB + 8 bytes per input byte (a
-    listing may grow with its input; an error report may not: ``message`` caps that)."""
-    return replace(LIMITS, output=(64 << 10) + 8 * len(data))
+# What ``inspect`` may print beyond that: its listing in both forms, three lists (elements, boxes, access
+# units) of at most DEFAULT_MAX_ELEMENTS rows each, 512 bytes a row for the text and JSON together.
+LISTING_BYTES = 3 * DEFAULT_MAX_ELEMENTS * 512
+
+
+def _limits(data: bytes, reader: str) -> Limits:
+    """The case's limits: stdout + stderr (and files written) at most 64 KB + 8 bytes per input byte (an
+    error report may not grow with the input: ``message`` caps that), plus a listing's bounded size."""
+    return replace(LIMITS, output=(64 << 10) + 8 * len(data) + (LISTING_BYTES if reader == "inspect" else 0))
 
 
 HUGE = "1e100000000"  # 10^(10^8): an exact reader would compute a 332-million-bit integer
@@ -47,11 +53,7 @@ TINY = "1e-5000"
 NEG = "-1e100000000"
 
 # A case that fails because its fix has not landed names the defect (Case.defect, e.g. "issue 16: frame
-# cap: ..."): a strict xfail, un-marked when the fix lands.  The issue-16 cases of the first round all pass.
-INSPECT_LISTING = (
-    "issue 16 (found by the crafted fuzzer, unassigned): inspect builds the whole listing of a stream in memory, "
-    "about 3 KB per input byte (a valid 100 KB .fba: MemoryError in fba/inspect.py elements_to_json)"
-)
+# cap: ..."): a strict xfail, un-marked when the fix lands.  Every issue-16 case passes today.
 
 
 @dataclass(frozen=True)
@@ -361,7 +363,7 @@ def _cases() -> Iterator[Case]:
     )
     yield Case("inspect-12000-free-boxes", "inspect", lambda: seeds("mp4")[0] + _box(b"free") * 12_000)
     yield Case("fba-repeated-planes", "fba", _fba_planes)
-    yield Case("inspect-fba-repeated-planes", "inspect", _fba_planes, INSPECT_LISTING)
+    yield Case("inspect-fba-repeated-planes", "inspect", _fba_planes)
 
     # error reports of long lines and of many errors
     for reader in ("script", "fap", "csv"):
@@ -435,7 +437,7 @@ def test_every_reader_has_cases() -> None:
 def test_crafted_input_ends_within_the_limits(server: Server, case: Case) -> None:
     data = case.make()
     assert len(data) <= MAX_INPUT, len(data)
-    limits = _limits(data)
+    limits = _limits(data, case.reader)
     r = server.run(case.reader, data, limits)
     shown = {k: v for k, v in r.items() if k != "traceback"}
     detail = f"{case.reader}: {shown}\n{r.get('traceback', '')}"

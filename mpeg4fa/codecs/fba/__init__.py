@@ -9,7 +9,7 @@ rejected as unsupported.
 
 from .decoder import DecodeResult, PlaneInfo, decode, decode_table, reconstruct
 from .encoder import EncodeResult, encode, encode_stream
-from .inspect import Inspection, elements_to_json, format_elements, inspect
+from .inspect import Inspection, inspect
 from .params import EncoderOptions, LostRange, StreamParams
 from .syntax import SyntaxElement
 
@@ -24,10 +24,8 @@ __all__ = [
     "SyntaxElement",
     "decode",
     "decode_table",
-    "elements_to_json",
     "encode",
     "encode_stream",
-    "format_elements",
     "inspect",
     "reconstruct",
 ]

@@ -21,6 +21,7 @@ from array import array
 from fractions import Fraction
 
 from ...bits import BitReader
+from ...bits.syntax_io import ElementSink
 from ...errors import InputError
 from ...table.fap_table import FapTable, frame_limit
 from .constants import (
@@ -32,7 +33,7 @@ from .constants import (
 from .params import StreamParams
 from .planes import PlaneInfo, Rows, Unsent, frames_from_planes
 from .stream_decoder import DecodeResult, StreamDecoder
-from .syntax import SyntaxElement, SyntaxReader, visual_object, visual_object_sequence_start
+from .syntax import SyntaxReader, visual_object, visual_object_sequence_start
 
 __all__ = [
     "DecodeResult",
@@ -54,7 +55,7 @@ def decode(
     resync: bool = False,
     fps: Fraction | None = None,
     source: str = "<bytes>",
-    trace: list[SyntaxElement] | None = None,
+    trace: ElementSink | None = None,
     max_frames: int | None = None,
 ) -> DecodeResult:
     """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.

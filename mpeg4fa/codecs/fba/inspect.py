@@ -2,23 +2,25 @@
 
 Arithmetic-coded symbols are listed with the offset where their code starts (their bits are shared with
 their neighbours, so they have no length) and their decoded level.  The listing stops at the first error,
-which is reported with its offset and syntax path: inspection is lenient where decoding is strict.
+which is reported with its offset and syntax path: inspection is lenient where decoding is strict.  The
+elements are recorded through an :class:`~mpeg4fa.bits.syntax_io.ElementWindow`, so that what is kept is
+bounded by the window, not by the stream.
 """
 
 from __future__ import annotations
 
-import json
 import re
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
+from ...bits.listing import Listing, Row
+from ...bits.syntax_io import ElementWindow
 from ...errors import InputError
 from .constants import FACE_ANIMATION_PROFILES
 from .decoder import DecodeResult, decode
 from .syntax import SyntaxElement
 from .temporal import fps_from_fields
 
-__all__ = ["Inspection", "elements_to_json", "format_elements", "inspect"]
+__all__ = ["Inspection", "fba_rows", "fba_summary", "inspect", "listing"]
 
 _PLANE = re.compile(r"fba_object_plane\[(\d+)\]")
 
@@ -28,29 +30,25 @@ class Inspection:
     elements: tuple[SyntaxElement, ...]
     result: DecodeResult | None
     error: InputError | None
+    window: ElementWindow = field(default_factory=ElementWindow)  # how many elements were left out
 
 
-def inspect(data: bytes, source: str = "<bytes>", *, resync: bool = False) -> Inspection:
-    """Decode ``data`` recording every element; never raises for bad data (the error is returned)."""
-    trace: list[SyntaxElement] = []
+def inspect(
+    data: bytes,
+    source: str = "<bytes>",
+    *,
+    resync: bool = False,
+    first_bit: int = 0,
+    limit: int | None = None,
+) -> Inspection:
+    """Decode ``data`` recording its elements (those ending after ``first_bit``, at most ``limit``; the
+    others are counted); never raises for bad data (the error is returned)."""
+    window = ElementWindow(first_bit, limit)
     try:
-        result = decode(data, source=source, trace=trace, resync=resync, unsent="drop")
+        result = decode(data, source=source, trace=window, resync=resync, unsent="drop")
     except InputError as e:
-        return Inspection(tuple(trace), None, e)
-    return Inspection(tuple(trace), result, None)
-
-
-def _value_text(element: SyntaxElement) -> str:
-    value = element.value
-    if isinstance(value, int) and (
-        element.name.endswith("start_code") or element.name.endswith("end_code") or element.name == "start_code"
-    ):
-        return f"0x{value:08X}"
-    if isinstance(value, int) and element.name == "stuffing" and element.nbits:
-        return f"{value:0{element.nbits}b}"
-    if element.name == "profile_and_level_indication" and isinstance(value, int):
-        return f"0x{value:02X}"
-    return str(value)
+        return Inspection(tuple(window.elements), None, e, window)
+    return Inspection(tuple(window.elements), result, None, window)
 
 
 def _notes(elements: tuple[SyntaxElement, ...]) -> list[str]:
@@ -74,83 +72,47 @@ def _frames(inspection: Inspection) -> dict[int, int]:
     return {p.plane: p.frame for p in inspection.result.planes}
 
 
-def format_elements(inspection: Inspection, offset: int = 0) -> str:
-    """The listing as text, from the element that holds bit ``offset`` on."""
-    elements = inspection.elements
-    notes = _notes(elements)
-    frames = _frames(inspection)
-    lines = [f"{'bit':>9} {'byte.bit':>10} {'len':>4}  element = value"]
-    current = None
-    for element, note in zip(elements, notes):
-        end = element.bit + (element.nbits or 1)
-        if end <= offset:
-            continue
-        if element.path != current:
-            current = element.path
-            header = element.path or "(stream)"
-            match = _PLANE.search(element.path)
-            if match and int(match.group(1)) in frames:
-                header += f"    [frame {frames[int(match.group(1))]}]"
-            lines.append(header)
-        size = "-" if element.nbits is None else str(element.nbits)
-        where = f"{element.bit:>9} {element.bit // 8:>8}.{element.bit % 8} {size:>4}"
-        text = f"{where}  {element.name} = {_value_text(element)}"
-        if note:
-            text += f"    ({note})"
-        lines.append(text)
-    lines.append(_summary(inspection))
-    return "\n".join(lines) + "\n"
+def fba_rows(inspection: Inspection) -> list[Row]:
+    """The recorded elements with their derived notes and the frame of their plane."""
+    frames = {} if inspection.result is None else {p.plane: p.frame for p in inspection.result.planes}
+    rows = []
+    for element, note in zip(inspection.elements, _notes(inspection.elements)):
+        match = _PLANE.search(element.path)
+        rows.append(Row(element, note, frames.get(int(match.group(1))) if match else None))
+    return rows
 
 
-def _summary(inspection: Inspection) -> str:
-    if inspection.error is not None:
-        return f"error: {inspection.error}"
+def fba_summary(inspection: Inspection) -> tuple[str, dict[str, object]] | None:
+    """The last line of a good stream's listing ("ok: ..."), and the same as JSON; None after an error."""
     result = inspection.result
-    assert result is not None
+    if result is None:
+        return None
     params = result.params
     intra = sum(p.is_intra for p in result.planes)
     text = (
         f"ok: {len(result.planes)} plane(s) ({intra} I), {params.num_frames} frame(s) at {params.fps} fps, "
         f"header {params.header}"
     )
-    for warning in result.warnings:
-        text += f"\nwarning: {warning}"
-    return text
+    text += "".join(f"\nwarning: {w}" for w in result.warnings)
+    doc: dict[str, object] = {
+        "planes": params.num_planes,
+        "frames": params.num_frames,
+        "fps": str(params.fps),
+        "frame_types": params.frame_types(),
+        "warnings": list(result.warnings),
+    }
+    return text, doc
 
 
-def elements_to_json(inspection: Inspection, offset: int = 0) -> str:
-    """The listing as JSON: ``{"elements": [...], "error": ..., "summary": ...}``."""
-    notes = _notes(inspection.elements)
-    frames = _frames(inspection)
-    rows: list[dict[str, Any]] = []
-    for element, note in zip(inspection.elements, notes):
-        if element.bit + (element.nbits or 1) <= offset:
-            continue
-        match = _PLANE.search(element.path)
-        rows.append(
-            {
-                "bit": element.bit,
-                "byte": element.bit // 8,
-                "nbits": element.nbits,
-                "path": element.path,
-                "name": element.name,
-                "value": element.value,
-                "text": _value_text(element),
-                "note": note,
-                "frame": frames.get(int(match.group(1))) if match else None,
-            }
-        )
-    doc: dict[str, Any] = {"elements": rows}
-    if inspection.error is not None:
-        e = inspection.error
-        doc["error"] = {"message": e.message, "bit": e.bit, "path": list(e.path), "type": type(e).__name__}
-    if inspection.result is not None:
-        p = inspection.result.params
-        doc["summary"] = {
-            "planes": p.num_planes,
-            "frames": p.num_frames,
-            "fps": str(p.fps),
-            "frame_types": p.frame_types(),
-            "warnings": list(inspection.result.warnings),
-        }
-    return json.dumps(doc, indent=1) + "\n"
+def listing(inspection: Inspection, source: str) -> Listing:
+    """The listing of a raw FAP stream (see :mod:`mpeg4fa.bits.listing`)."""
+    summary = fba_summary(inspection)
+    return Listing(
+        source,
+        "raw FAP stream (14496-2 FBA)",
+        rows=fba_rows(inspection),
+        window=inspection.window,
+        error=inspection.error,
+        summary=None if summary is None else summary[0],
+        summary_json=None if summary is None else summary[1],
+    )

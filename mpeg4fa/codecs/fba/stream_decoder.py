@@ -17,6 +17,7 @@ from fractions import Fraction
 from typing import Any
 
 from ...bits import BitReader
+from ...bits.syntax_io import ElementSink, ElementWindow
 from ...errors import InputError, UnsupportedError
 from ...face.tables import NUM_FAPS
 from ...table.fap_table import NUM_FIELDS, FapTable, frame_limit, frame_limit_hint
@@ -36,7 +37,6 @@ from .syntax import (
     CodingState,
     FbaPlane,
     StreamHeader,
-    SyntaxElement,
     SyntaxReader,
     fba_object_plane,
     next_start_code,
@@ -84,7 +84,7 @@ class StreamDecoder(FastPPlanes):
         data: bytes,
         source: str,
         resync: bool,
-        trace: list[SyntaxElement] | None,
+        trace: ElementSink | None,
         max_frames: int | None = None,
     ) -> None:
         self.bits = BitReader(data, source)
@@ -143,6 +143,9 @@ class StreamDecoder(FastPPlanes):
         bits, io = self.bits, self.io
         while True:
             boundary = bits.tell()
+            if isinstance(io.trace, ElementWindow) and io.trace.full:  # the rest decodes untraced (fast)
+                io.trace.stop(boundary)
+                io.trace = None
             code = io.next_bytealigned_code()
             if code is not None and code != FBA_OBJECT_PLANE_START_CODE:
                 self._end(code)

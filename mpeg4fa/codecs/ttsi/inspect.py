@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ...bits.syntax_io import SyntaxElement
+from ...bits.syntax_io import ElementSink, ElementWindow, SyntaxElement
 from .rawfile import HEADER_SIZE, RECORD_HEADER, read_ttsi_file
 from .syntax import read_audio_specific_config, read_tts_sentence
 
@@ -17,30 +17,43 @@ def _shift(elements: list[SyntaxElement], byte_offset: int, prefix: str) -> list
     ]
 
 
-def inspect_ttsi(data: bytes, source: str = "<ttsi>") -> list[SyntaxElement]:
-    """The elements of the file in order: framing, AudioSpecificConfig, then each TTS_Sentence.
+def inspect_ttsi(data: bytes, source: str = "<ttsi>", window: ElementWindow | None = None) -> list[SyntaxElement]:
+    """The elements of the file in order: framing, AudioSpecificConfig, then each TTS_Sentence; with a
+    ``window``, those it keeps (it counts the others).
 
     Raises:
         InputError: as :func:`read_ttsi_file` and the syntax readers.
     """
     raw = read_ttsi_file(data, source)
-    out = [
-        SyntaxElement(0, 32, "ttsi_file", "magic", "TTSI"),
-        SyntaxElement(32, 8, "ttsi_file", "version", 1),
-        SyntaxElement(40, 16, "ttsi_file", "config_length", len(raw.config)),
-    ]
-    trace: list[SyntaxElement] = []
+    out = window if window is not None else ElementWindow()
+    _add(
+        out,
+        [
+            SyntaxElement(0, 32, "ttsi_file", "magic", "TTSI"),
+            SyntaxElement(32, 8, "ttsi_file", "version", 1),
+            SyntaxElement(40, 16, "ttsi_file", "config_length", len(raw.config)),
+        ],
+    )
+    trace: list[SyntaxElement] = []  # one structure's elements: bounded by its syntax (text is one element)
     asc = read_audio_specific_config(raw.config, source, trace)
-    out += _shift(trace, HEADER_SIZE, "ttsi_file")
+    _add(out, _shift(trace, HEADER_SIZE, "ttsi_file"))
     for k, (au, offset) in enumerate(zip(raw.access_units, raw.au_offsets)):
         record = offset - RECORD_HEADER
         prefix = f"access_unit[{k}]"
-        out += [
-            SyntaxElement(8 * record, 32, prefix, "payload_length", len(au.payload)),
-            SyntaxElement(8 * record + 32, 32, prefix, "start_ms", au.start_ms),
-            SyntaxElement(8 * record + 64, 32, prefix, "duration_ms", au.duration_ms),
-        ]
+        _add(
+            out,
+            [
+                SyntaxElement(8 * record, 32, prefix, "payload_length", len(au.payload)),
+                SyntaxElement(8 * record + 32, 32, prefix, "start_ms", au.start_ms),
+                SyntaxElement(8 * record + 64, 32, prefix, "duration_ms", au.duration_ms),
+            ],
+        )
         trace = []
         read_tts_sentence(au.payload, asc.tts_sequence, f"{source} {prefix}", trace)
-        out += _shift(trace, offset, prefix)
-    return out
+        _add(out, _shift(trace, offset, prefix))
+    return out.elements
+
+
+def _add(sink: ElementSink, elements: list[SyntaxElement]) -> None:
+    for e in elements:
+        sink.append(e)

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from ...bits import BitReader, BitWriter
-from ...bits.syntax_io import SyntaxElement, SyntaxIO, SyntaxReader, SyntaxWriter
+from ...bits.syntax_io import ElementSink, SyntaxIO, SyntaxReader, SyntaxWriter
 from ...errors import InputError, UnsupportedError
 
 __all__ = [
@@ -260,7 +260,7 @@ def write_audio_specific_config(asc: AudioSpecificConfig) -> bytes:
 
 
 def read_audio_specific_config(
-    data: bytes, source: str = "<ttsi config>", trace: list[SyntaxElement] | None = None
+    data: bytes, source: str = "<ttsi config>", trace: ElementSink | None = None
 ) -> AudioSpecificConfig:
     """Parse the decoder configuration.
 
@@ -286,7 +286,7 @@ def write_tts_sentence(seq: TtsSequence, sentence: TtsSentence) -> bytes:
 
 
 def read_tts_sentence(
-    data: bytes, seq: TtsSequence, source: str = "<ttsi>", trace: list[SyntaxElement] | None = None
+    data: bytes, seq: TtsSequence, source: str = "<ttsi>", trace: ElementSink | None = None
 ) -> TtsSentence:
     """Parse one access unit.
 
