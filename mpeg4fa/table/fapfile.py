@@ -49,6 +49,7 @@ _RATIO_RE = re.compile(r"[0-9]{1,12}/[0-9]{1,12}")
 _FPS_COMMENT_RE = re.compile(r"#[ \t]*fps[ \t]*=[ \t]*(\S*)[ \t]*")
 _MAX_TOKEN = 40
 _FAP_COLUMNS = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1))) - 1  # mask index of each field
+_FIELD_MASK_INDEX: tuple[int, ...] = tuple(_FAP_COLUMNS.tolist())
 # The single-value forms (VREng, Greta): the value is the first field, the rest take these defaults.
 _VISEME_DEFAULTS = (0, 63, 0)  # viseme_select2, viseme_blend, viseme_def
 _EXPRESSION_DEFAULTS = (63, 0, 0, 0, 0)  # expression_intensity1, select2, intensity2, init_face, def
@@ -88,6 +89,18 @@ def fap_frame_lines(table: FapTable, first_index: int = 0) -> list[str]:
     for k in range(table.num_frames):
         lines.append(" ".join("1" if flag else "0" for flag in mask[k].tolist()))
         lines.append(" ".join([str(first_index + k), *map(str, values[k][field_present[k]].tolist())]))
+    return lines
+
+
+def fap_run_lines(mask: tuple[bool, ...], values: list[int], count: int, first_index: int) -> list[str]:
+    """The lines of ``count`` equal frames (fields as in :class:`FapTable`), numbered from ``first_index``:
+    :func:`fap_frame_lines` of such a table, without building it (the streaming decoder's output)."""
+    head = " ".join("1" if flag else "0" for flag in mask)
+    body = " ".join(str(value) for value, fap in zip(values, _FIELD_MASK_INDEX) if mask[fap])
+    tail = " " + body if body else ""
+    lines: list[str] = []
+    for k in range(first_index, first_index + count):
+        lines += (head, f"{k}{tail}")
     return lines
 
 

@@ -12,11 +12,11 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import BinaryIO, TextIO
 
-from ..codecs.fba.decoder import IncrementalDecoder
+from ..codecs.fba.decoder import FrameRun, IncrementalDecoder
 from ..errors import InputError, UsageError
 from ..systems import AccessUnit, FlexMuxHeader, iter_flexmux
 from ..table.fap_table import FapTable
-from ..table.fapfile import fap_frame_lines, fap_header_lines
+from ..table.fapfile import fap_header_lines, fap_run_lines
 from .naming import named
 
 __all__ = ["iter_fap_frames", "stream_fap_path"]
@@ -31,10 +31,11 @@ def iter_fap_frames(
         InputError: a malformed stream, or one without a FAP stream.
     """
     with named(source):
-        yield from _fap_frames(stream, source, unsent, lr_copy)
+        for run in _fap_runs(stream, source, unsent, lr_copy):
+            yield run.table()
 
 
-def _fap_frames(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iterator[FapTable]:
+def _fap_runs(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iterator[FrameRun]:
     decoder: IncrementalDecoder | None = None
     index = 0
     for event in iter_flexmux(stream, source):
@@ -54,7 +55,7 @@ def _fap_frames(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> It
             continue
         if decoder is None:
             raise InputError("an access unit before the stream header", source=source)
-        yield decoder.push(event.payload, index)
+        yield decoder.push_run(event.payload, index)
         index += 1
 
 
@@ -65,11 +66,12 @@ def stream_fap_path(
     if target != "fap":
         raise UsageError("streamed decoding writes .fap text")
     written = 0
-    for chunk in iter_fap_frames(stream, source):
-        if written == 0 and chunk.num_frames:
-            out.write("\n".join(fap_header_lines(chunk.fps, 0, name or "mpeg4fa")) + "\n")
-        if chunk.num_frames:
-            out.write("\n".join(fap_frame_lines(chunk, written)) + "\n")
-            out.flush()
-        written += chunk.num_frames
+    with named(source):
+        for run in _fap_runs(stream, source, "hold", False):
+            if written == 0 and run.count:
+                out.write("\n".join(fap_header_lines(run.fps, 0, name or "mpeg4fa")) + "\n")
+            if run.count:
+                out.write("\n".join(fap_run_lines(run.mask, run.values, run.count, written)) + "\n")
+                out.flush()
+            written += run.count
     return written

@@ -18,11 +18,14 @@ Here are the entry points: :func:`decode`, :func:`decode_table`, :func:`reconstr
 from __future__ import annotations
 
 from array import array
+from dataclasses import dataclass
 from fractions import Fraction
+
+import numpy as np
 
 from ...bits import BitReader
 from ...bits.syntax_io import ElementSink
-from ...errors import InputError
+from ...errors import InputError, UsageError
 from ...table.fap_table import FapTable, frame_limit
 from .constants import (
     FBA_OBJECT_PLANE_START_CODE,
@@ -31,7 +34,7 @@ from .constants import (
     VISUAL_OBJECT_START_CODE,
 )
 from .params import StreamParams
-from .planes import PlaneInfo, Rows, Unsent, frames_from_planes
+from .planes import PlaneInfo, Rows, Unsent, frames_from_planes, next_row
 from .stream_decoder import DecodeResult, StreamDecoder
 from .syntax import SyntaxReader, visual_object, visual_object_sequence_start
 
@@ -110,6 +113,21 @@ def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold
     return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy)
 
 
+@dataclass(frozen=True)
+class FrameRun:
+    """``count`` equal frames (FAPs ``mask``, fields ``values`` as in :class:`FapTable`) at ``fps``."""
+
+    fps: Fraction
+    mask: tuple[bool, ...]
+    values: list[int]
+    count: int
+
+    def table(self) -> FapTable:
+        return FapTable(
+            self.fps, np.tile(np.array(self.mask, bool), (self.count, 1)), np.tile(self.values, (self.count, 1))
+        )
+
+
 class IncrementalDecoder:
     """Decode a carried FAP stream access unit by access unit (streaming).
 
@@ -142,7 +160,9 @@ class IncrementalDecoder:
         self._carry_bit = 0
         self._started = False
         self._fps = fps
-        self._last: tuple[tuple[bool, ...], list[int]] | None = None  # the previous output frame's state
+        if unsent not in ("hold", "drop"):
+            raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
+        self._last: tuple[tuple[bool, ...], list[int]] | None = None  # the previous output frame
 
     def _header(self, config: bytes) -> None:
         dec = self._dec
@@ -175,6 +195,15 @@ class IncrementalDecoder:
 
     def push(self, payload: bytes, index: int) -> FapTable:
         """Decode access unit ``index``; returns the frames it completes (possibly none).
+
+        Raises:
+            InputError: malformed data (bit offsets relative to this access unit).
+        """
+        return self.push_run(payload, index).table()
+
+    def push_run(self, payload: bytes, index: int) -> FrameRun:
+        """:meth:`push`, the frames as one frame and its count (a plane's frame and the frames it skips
+        are the same frame): no table is built, so a long stream costs its planes' decoding only.
 
         Raises:
             InputError: malformed data (bit offsets relative to this access unit).
@@ -219,12 +248,8 @@ class IncrementalDecoder:
                 source=self.source,
                 hint="give the frame rate (--fps)",
             )
-        rows = Rows()
-        if self._last is not None:
-            rows.add(0, 0, *self._last)  # the state before this plane: no frames of its own
-        rows.add(dec.rows.frames[-1], dec.rows.counts[-1], dec.rows.masks[-1], dec.rows.state(-1))
-        table = frames_from_planes(rate, rows, dec.rows.counts[-1], self.unsent, self.lr_copy)
-        if table.num_frames:
-            self._last = (tuple(bool(x) for x in table.mask[-1]), [int(x) for x in table.values[-1]])
-        dec.rows.keep_last()
-        return table
+        rows = dec.rows
+        self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy)
+        run = FrameRun(rate, *self._last, rows.counts[-1])
+        rows.keep_last()
+        return run

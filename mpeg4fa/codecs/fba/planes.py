@@ -122,6 +122,48 @@ def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsen
     return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
 
 
+# The fields of each FAP (index FAP number - 1), for the per-plane path below.
+_FAP_FIELDS = tuple(tuple(range(field_slice(n).start, field_slice(n).stop)) for n in range(1, NUM_FAPS + 1))
+_LR_COLUMNS = tuple(
+    (left - 1, right - 1, field_slice(left).start, field_slice(right).start) for left, right in LR_PAIRS
+)
+
+
+def next_row(
+    last: tuple[tuple[bool, ...], list[int]] | None,
+    mask: tuple[bool, ...],
+    state: list[int],
+    unsent: Unsent,
+    lr_copy: bool,
+) -> tuple[tuple[bool, ...], list[int]]:
+    """The output frame of one plane after the output frame ``last`` (None: the first): what
+    :func:`frames_from_planes` gives for it, in plain Python for a single plane (the streaming decoder's
+    path, where numpy's set-up per call costs more than the work).  Fields of absent FAPs are 0, as in
+    :class:`~mpeg4fa.table.fap_table.FapTable`."""
+    vals = list(state)
+    for c in _CLAMPED:
+        vals[c] = min(max(vals[c], 0), 63)
+    sent = list(mask)
+    if lr_copy:
+        for li, ri, lc, rc in _LR_COLUMNS:  # the pairs are disjoint: one pass equals the array form
+            if sent[li] and not sent[ri]:
+                vals[rc], sent[ri] = vals[lc], True
+            elif sent[ri] and not sent[li]:
+                vals[lc], sent[li] = vals[rc], True
+    if unsent == "hold" and last is not None:
+        held_mask, held = last
+        for f, fields in enumerate(_FAP_FIELDS):
+            if not sent[f] and held_mask[f]:
+                sent[f] = True
+                for c in fields:
+                    vals[c] = held[c]
+    for f, fields in enumerate(_FAP_FIELDS):
+        if not sent[f]:
+            for c in fields:
+                vals[c] = 0
+    return tuple(sent), vals
+
+
 def too_many_frames(
     source: str, bit: int, plane: int, limit: int = MAX_FRAMES, input_bytes: int | None = None
 ) -> InputError:
