@@ -13,6 +13,7 @@ import sys
 
 from ..errors import ConformanceMismatch, InputError, UsageError
 from ..fileio import display_name, read_input_bytes
+from ..speech.cli_support import add_max_duration_arg
 from .cmd_decode import input_kind
 from .options import add_max_frames_arg, int_arg
 
@@ -101,4 +102,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--update", action="store_true", help="rewrite the suite's MD5s from this decoder, loudly")
     add_max_frames_arg(p)
+    add_max_duration_arg(p)  # the silence and prosody of each TTSI stream
     p.set_defaults(run=run)

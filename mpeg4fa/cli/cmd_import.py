@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from ..fileio import write_output_bytes
+from ..fileio import display_name, write_output_bytes
 from ..interop.cli_support import add_import_args, import_for_cli
 from ..interop.importers import IMPORT_FORMATS
 from ..script import read_script
-from ..timing.timeline import timeline_to_json
+from ..speech.cli_support import timeline_file_bytes
 
 
 def run(args: argparse.Namespace) -> int:
     script = read_script(args.script) if args.script else None
     timeline = import_for_cli(args.file, args.format, script, args)
-    write_output_bytes(args.output, timeline_to_json(timeline).encode("utf-8"))
+    # checked against the timeline reader's caps: import never writes a timeline that mpeg4fa refuses
+    write_output_bytes(args.output, timeline_file_bytes(timeline, display_name(args.file)))
     return 0
 
 

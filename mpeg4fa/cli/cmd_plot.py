@@ -12,6 +12,7 @@ from ..errors import InputError, UsageError
 from ..face.tables import EXPRESSIONS, NUM_FAPS, VISEMES, fap
 from ..fileio import display_name, write_output_bytes
 from ..script import Script, read_script
+from ..speech.cli_support import add_max_duration_arg
 from ..table.fap_table import FapTable
 from ..table.io import read_table
 from ..timing import read_timeline
@@ -130,4 +131,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help=f"with --fap 2: which expression(s), 1..{len(EXPRESSIONS) - 1} (joy .. surprise)",
     )
     add_converter_args(p)
+    add_max_duration_arg(p)  # a script's pauses
     p.set_defaults(run=run)

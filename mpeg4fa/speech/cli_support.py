@@ -28,6 +28,7 @@ from .engine import (
     DEFAULT_RATE,
     DEFAULT_TIMEOUT_S,
     DEFAULT_VOICE,
+    MAX_TIMEOUT_S,
     PITCH_RANGE,
     RATE_RANGE,
     Synthesis,
@@ -60,18 +61,12 @@ def _int_in(low: int, high: int) -> Callable[[str], int]:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected an integer, found {shown(text)}") from None
         if not low <= value <= high:
             raise argparse.ArgumentTypeError(f"expected {low}..{high}, found {value}")
         return value
 
     return parse
-
-
-MAX_TIMEOUT_S = 3600.0
-"""``--timeout`` is at most an hour (a project cap): the workers' deadlines are whole seconds and the
-process and selector timeouts overflow past about 9.2e9 s (1e10 and inf were tracebacks); espeak-ng speaks
-100 times faster than real time, so an hour covers a sentence of days."""
 
 
 def _seconds(text: str) -> float:
@@ -95,12 +90,14 @@ def parse_duration(text: str) -> int:
     more than 0 and at most 24 h."""
     found = _DURATION.fullmatch(text) if len(text) <= 40 else None
     if found is None:
-        raise argparse.ArgumentTypeError(f"expected a duration such as 2h, 90min or 5400 (seconds), found {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a duration such as 2h, 90min or 5400 (seconds), found {shown(text)}"
+        )
     ms = round(float(found.group(1)) * _UNIT_MS[(found.group(2) or "s").lower()])
     if not 0 < ms <= MAX_DURATION_LIMIT_MS:
         raise argparse.ArgumentTypeError(
             f"expected more than 0 and at most {duration_text(MAX_DURATION_LIMIT_MS)} (the longest timeline "
-            f"mpeg4fa reads), found {text!r}"
+            f"mpeg4fa reads), found {shown(text)}"
         )
     return ms
 

@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 from ..errors import InputError, SpeechError, UsageError
+from ..numtext import shown
 from ..script import Script
 from ..script.limits import duration_text, max_duration_in_force, over_duration_message
 from ..timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
@@ -65,6 +66,7 @@ __all__ = [
     "DEFAULT_TIMEOUT_S",
     "DEFAULT_VOICE",
     "ENGINE_NAME",
+    "MAX_TIMEOUT_S",
     "MAX_WORKERS",
     "PITCH_RANGE",
     "RATE_RANGE",
@@ -82,6 +84,10 @@ DEFAULT_VOICE = "en-us"
 DEFAULT_RATE = 175  # words per minute, espeak-ng's normal rate
 DEFAULT_PITCH = 50
 DEFAULT_TIMEOUT_S = 60.0
+MAX_TIMEOUT_S = 3600.0
+"""The longest ``timeout_s`` and ``--timeout`` (a project cap): the workers' deadlines are whole seconds
+and the process and selector timeouts overflow past about 9.2e9 s (1e10 and inf were tracebacks);
+espeak-ng speaks 100 times faster than real time, so an hour covers a sentence of days."""
 RATE_RANGE = (80, 450)  # espeakRATE limits (ttsi.md 4.1)
 PITCH_RANGE = (0, 100)
 MAX_WORKERS = 2  # parallel worker processes
@@ -494,12 +500,15 @@ def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm:
 
 def _check_options(voice: str, rate: int, pitch: int, timeout_s: float, workers: int) -> None:
     if not isinstance(voice, str) or not _VOICE_NAME.match(voice):
-        raise UsageError(f"voice must be a voice name such as 'en-us' (1..64 characters), found {voice!r}")
+        found = shown(voice) if isinstance(voice, str) else type(voice).__name__
+        raise UsageError(f"voice must be a voice name such as 'en-us' (1..64 characters), found {found}")
     for label, value, (low, high) in (("rate", rate, RATE_RANGE), ("pitch", pitch, PITCH_RANGE)):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise UsageError(f"{label} must be an integer {low}..{high}, found {value!r}")
-    if not isinstance(timeout_s, (int, float)) or not timeout_s > 0:
-        raise UsageError(f"timeout_s must be positive, found {timeout_s!r}")
+            raise UsageError(f"{label} must be an integer {low}..{high}, found {shown(repr(value))}")
+    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s <= MAX_TIMEOUT_S:
+        raise UsageError(
+            f"timeout_s must be more than 0 and at most {MAX_TIMEOUT_S:g} s, found {shown(repr(timeout_s))}"
+        )
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise UsageError(f"workers must be a positive integer, found {workers!r}")
 

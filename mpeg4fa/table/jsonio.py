@@ -201,9 +201,11 @@ def read_json_text(
 
 
 def _line_of(text: str, line: int) -> str | None:
-    # Only for the excerpt of a decode error; None when the line is too long to be useful.
-    lines = text.split("\n")
-    if not 1 <= line <= len(lines):
-        return None
-    shown = lines[line - 1].rstrip("\r")
-    return shown.replace("\t", " ") if len(shown) <= 200 else None
+    """Line ``line`` (1-based) for the excerpt of an error (InputError cuts it to a window around the column)."""
+    start = 0
+    for _ in range(line - 1):
+        start = text.find("\n", start) + 1
+        if start == 0:
+            return None
+    end = text.find("\n", start)
+    return text[start : len(text) if end < 0 else end].rstrip("\r").replace("\t", " ")
