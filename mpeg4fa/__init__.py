@@ -5,8 +5,7 @@ parameters (FAPs), following Ostermann et al., "Integration of talking heads and
 synthesizers for visual TTS".  The public API is re-exported here.
 """
 
-__version__ = "0.1.0"
-
+from ._version import __version__
 from .errors import ConformanceMismatch, Diagnostic, InputError, Mpeg4faError, ScriptError, UsageError
 from .face import FAPS, Fapu, FapuKind, fap
 from .table.fap_table import FapFrame, FapTable, parse_fps

@@ -10,6 +10,7 @@ mpeg4fa stays out of sight).
 
 from __future__ import annotations
 
+import re
 import shutil
 import site
 import subprocess
@@ -44,7 +45,7 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.Complete
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]]:
     """A fresh venv with the wheel installed: (its bin folder, the tracked files under mpeg4fa/)."""
-    pytest.importorskip("setuptools", minversion="68")
+    pytest.importorskip("setuptools", minversion="77")  # PEP 639 license fields (pyproject.toml)
     pytest.importorskip("wheel")
     tmp = tmp_path_factory.mktemp("packaging")
     tracked = _tracked_files()
@@ -113,3 +114,20 @@ def test_the_command_line_runs_from_outside_the_checkout(installed: tuple[Path, 
     _run([mpeg4fa, "conform", "s.mp4"], cwd=tmp_path)
     _run([mpeg4fa, "render", "--sheet", "visemes", "-o", "sheet.png"], cwd=tmp_path)
     assert (tmp_path / "sheet.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_wheel_carries_the_version_and_the_license(installed: tuple[Path, list[str]], tmp_path: Path) -> None:
+    bindir, _ = installed
+    (source_version,) = re.findall(
+        r'^__version__ = "([^"]+)"$', (ROOT / "mpeg4fa/_version.py").read_text(), re.MULTILINE
+    )
+    code = (
+        "import importlib.metadata as m, mpeg4fa\n"
+        "d = m.distribution('mpeg4fa')\n"
+        "licenses = [str(f) for f in d.files or () if str(f).endswith('.dist-info/licenses/LICENSE')]\n"
+        "print(d.version, mpeg4fa.__version__, d.metadata['License-Expression'], len(licenses))\n"
+    )
+    out = _run([str(bindir / "python"), "-c", code], cwd=tmp_path).stdout.split()
+    assert out == [source_version, source_version, "MIT", "1"]
+    version = _run([str(bindir / "mpeg4fa"), "--version"], cwd=tmp_path).stdout
+    assert version == f"mpeg4fa {source_version}\n"
