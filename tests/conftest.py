@@ -20,6 +20,7 @@ from tests.worktree import pytest_sessionfinish, pytest_sessionstart, pytest_ter
 __all__ = [
     "SLOW_FIRST",
     "pytest_collection_modifyitems",
+    "pytest_configure",
     "pytest_sessionfinish",
     "pytest_sessionstart",
     "pytest_terminal_summary",
@@ -75,3 +76,11 @@ SLOW_FIRST = (
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     rank = {name: k for k, name in enumerate(SLOW_FIRST)}
     items.sort(key=lambda item: rank.get(item.nodeid.split("[", 1)[0], len(rank)))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The summary line of skips for missing system tools (tests/system_tools.py), in the controller only."""
+    from tests import system_tools
+
+    if not hasattr(config, "workerinput"):
+        config.pluginmanager.register(system_tools, "mpeg4fa-system-tools")

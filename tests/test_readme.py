@@ -1,9 +1,10 @@
-"""The README's library example runs as printed, in a temporary folder (it writes ``joy.fap`` where it runs)."""
+"""The README's library example runs as printed and writes ``joy.fap`` into a temporary folder of its own."""
 
 from __future__ import annotations
 
 import re
 import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -25,8 +26,13 @@ def test_the_library_example_runs_in_a_temporary_folder(
 ) -> None:
     code = library_example()
     shutil.copytree(ROOT / "examples", tmp_path / "examples", ignore=shutil.ignore_patterns("out"))
-    monkeypatch.chdir(tmp_path)  # its paths are relative to the checkout: examples/..., joy.fap
+    monkeypatch.chdir(tmp_path)  # its inputs are relative to the checkout: examples/...
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))  # where tempfile.mkdtemp() makes its folder
     exec(compile(code, "README.md (library example)", "exec"), {"__name__": "readme_example"})  # noqa: S102
-    assert (tmp_path / "joy.fap").read_text().startswith("2.1 ")
+    (written,) = temp.glob("*/joy.fap")  # in a temporary folder of its own
+    assert written.read_text().startswith("2.1 ")
     assert capsys.readouterr().out.strip()  # it prints FAP 2's first rows
+    assert not (tmp_path / "joy.fap").exists()
     assert not (ROOT / "joy.fap").exists()
