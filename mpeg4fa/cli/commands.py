@@ -20,6 +20,7 @@ from .cmd_inspect import register as register_inspect
 from .cmd_plot import register as register_plot
 from .cmd_render import register as register_render
 from .cmd_speak import register as register_speak
+from .cmd_ssml import register as register_ssml
 from .cmd_tables import register as register_tables
 from .cmd_voices import register as register_voices
 
@@ -38,5 +39,6 @@ REGISTRY: list[Register] = [
     register_inspect,
     register_conform,
     register_import,
+    register_ssml,
     register_render,
 ]
