@@ -107,7 +107,7 @@ class _Canvas:
         xy = np.empty_like(mm)
         xy[:, 0] = (mm[:, 0] - self.x0) * self.scale
         xy[:, 1] = (self.y1 - mm[:, 1]) * self.scale
-        return [(float(a), float(b)) for a, b in xy]
+        return [(a, b) for a, b in xy.tolist()]  # tolist: the same Python floats, without a call per number
 
     def width(self, mm: float) -> int:
         return max(1, round(mm * self.scale))
