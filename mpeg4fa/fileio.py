@@ -19,7 +19,7 @@ import re
 import shutil
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
@@ -292,6 +292,37 @@ def open_output(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     except BaseException:
         pending.discard()
         raise
+
+
+def check_output_place(path: str | os.PathLike[str], inputs: Sequence[str | os.PathLike[str] | None] = ()) -> None:
+    """Before any work: output ``path`` can be made (its folder exists and can be written, it is not a
+    folder) and is none of ``inputs`` (the same file by device and inode, whatever the names).  ``-`` is
+    stdout and always fine.
+
+    Raises:
+        InputError: the place cannot be written (exit 1, as a write that fails later: the file system, not the
+            command line, says no), naming the output.
+        UsageError: the output is an input (what the command line alone got wrong).
+    """
+    if str(path) == "-":
+        return
+    target = Path(path)
+    folder = target.parent
+    if target.is_dir():
+        raise InputError("cannot write: it is a folder", source=str(path))
+    if not folder.is_dir():
+        raise InputError(f"cannot write: there is no folder {str(folder)!r}", source=str(path))
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write: the folder {str(folder)!r} is not writable", source=str(path))
+    for other in inputs:
+        if other is None or str(other) == "-":
+            continue
+        try:
+            same = os.path.samefile(target, other)
+        except OSError:  # one of them does not exist (yet)
+            continue
+        if same:
+            raise UsageError(f"{path}: the output is also an input ({other}): refusing to overwrite it")
 
 
 def write_output_bytes(path: str | os.PathLike[str], data: bytes) -> None:

@@ -25,6 +25,7 @@ from ..fileio import output_group
 from ..script.limits import duration_cap
 from ..table.fap_table import frame_cap
 from . import commands
+from .options import check_file_roles
 
 __all__ = [
     "EXIT_INPUT",
@@ -124,6 +125,7 @@ def _run(argv: Sequence[str] | None) -> int:
             frame_cap(getattr(args, "max_frames", None)),
             output_group() as outputs,
         ):
+            check_file_roles(args)  # an output that cannot be made, or is an input: before any work
             code = int(args.run(args))
             if code != EXIT_OK:
                 outputs.discard()

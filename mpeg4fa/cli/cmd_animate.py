@@ -6,16 +6,15 @@ import argparse
 import sys
 
 from ..converter import convert
-from ..fileio import open_output
+from ..fileio import display_name, open_output, read_input_bytes
 from ..interop.cli_support import add_import_args, import_for_cli, timing_format_choices
-from ..script import read_script
 from ..table.io import FORMATS, write_table
 from ..timing import read_timeline
-from .options import add_script_args, converter_options
+from .options import add_script_args, converter_options, file_roles, spoken_script
 
 
 def run(args: argparse.Namespace) -> int:
-    script = read_script(args.script)
+    script = spoken_script(read_input_bytes(args.script), display_name(args.script))
     if args.timing and args.timing_format != "mpeg4fa":
         timeline = import_for_cli(args.timing, args.timing_format, script, args)
     elif args.timing:
@@ -58,4 +57,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     add_script_args(p)
     add_import_args(p)
+    file_roles(p, inputs=("script", "timing"), outputs=("output", "audio"))
     p.set_defaults(run=run)

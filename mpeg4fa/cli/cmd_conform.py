@@ -27,12 +27,12 @@ def _one(args: argparse.Namespace) -> int:
     decoded = decode_paths(data, source, speech=not args.no_speech)
     for note in decoded.notes:
         print(f"mpeg4fa: note: {note}", file=sys.stderr)
+    c = decoded.comparison
+    if c is None or decoded.fap_md5 is None or decoded.vtts_md5 is None:
+        missing = "FAP (FBA) stream: no FAP path" if decoded.fap_md5 is None else "TTSI stream: no VTTS path"
+        raise InputError(f"conform compares the two decoding paths, and the input has no {missing}", source=source)
     print(f"fap path  md5 {decoded.fap_md5}")
     print(f"vtts path md5 {decoded.vtts_md5}")
-    c = decoded.comparison
-    if c is None:
-        print("one decoding path only: nothing to compare")
-        return 0
     print(c.report())
     if c.identical:
         return 0

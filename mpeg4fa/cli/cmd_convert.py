@@ -14,7 +14,7 @@ from ..interop.cli_support import (
 )
 from ..table.fap_table import parse_fps
 from ..table.io import FORMATS, FRAME_NUMBER_MODES, format_for, read_table, write_table
-from .options import add_input_output, fps_arg
+from .options import add_input_output, file_roles, fps_arg
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,4 +61,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "or detect (auto, the default)",
     )
     add_table_output_args(p)
+    file_roles(p, inputs=("input",), outputs=("output",))
     p.set_defaults(run=run)

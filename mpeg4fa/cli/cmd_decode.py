@@ -3,8 +3,11 @@
 IN is an MP4 file, a FlexMux stream, or a raw FAP (.fba) or TTSI (.ttsi) elementary stream, recognised by
 its first bytes.  ``--path fap`` decodes the transmitted FAP stream; ``--path vtts`` decodes the TTSI
 stream, takes the timing from its prosody (or speaks it with espeak-ng), runs the converter with the
-encoder's parameters and codes the result with the FAP stream's plane pattern.  A FlexMux stream read from
-a pipe is decoded as it arrives (FAP path): frames are written before the input ends.
+encoder's parameters and codes the result with the FAP stream's plane pattern.  Without ``--path``, the FAP
+path when the input has a FAP stream, else the VTTS path (a note says so).  With ``--stream``, a FlexMux
+stream read from a pipe is decoded as it arrives (FAP path, .fap to stdout): frames are written before the
+input ends, and the header's frame count is 0 (not known yet); without it the table is written whole, its
+count right.
 """
 
 from __future__ import annotations
@@ -17,12 +20,12 @@ from typing import TYPE_CHECKING
 
 from ..codecs import sniff
 from ..codecs.fba import DecodeResult, decode
-from ..errors import InputError
+from ..errors import InputError, UsageError
 from ..fileio import display_name, open_output, read_input_bytes
 from ..speech.cli_support import add_max_duration_arg
 from ..table.fap_table import FapTable, parse_fps
 from ..table.io import FORMATS, format_for, write_table
-from .options import add_input_output, fps_arg
+from .options import add_input_output, file_roles, fps_arg
 
 if TYPE_CHECKING:
     from ..vtts.decoder import Demuxed
@@ -73,6 +76,8 @@ def _fba_notes(result: DecodeResult) -> list[str]:
 def _decode_raw_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple[FapTable, list[str]]:
     if args.path == "vtts":
         raise InputError("a raw FAP stream has no TTSI stream: only --path fap decodes it", source=source)
+    if args.stream:
+        raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
     fps = parse_fps(args.fps) if args.fps is not None else None
     result = decode(data, source=source, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync, fps=fps)
     return result.table, _fba_notes(result)
@@ -87,6 +92,8 @@ def _decode_raw_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tupl
 
     if args.path == "fap":
         raise InputError("a raw TTSI stream has no FAP stream: decode it with --path vtts", source=source)
+    if args.stream:
+        raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
     raw = read_ttsi_file(data, source)
     fps = parse_fps(args.fps if args.fps is not None else 25)
     units = tuple(
@@ -96,7 +103,10 @@ def _decode_raw_ttsi(data: bytes, source: str, args: argparse.Namespace) -> tupl
     demuxed = Demuxed(
         "ttsi", source, ttsi_config=raw.config, ttsi_units=units, params=VttsParams(ConverterOptions(fps=fps))
     )
-    return _run_vtts(demuxed, args, None)
+    table, notes = _run_vtts(demuxed, args, None)
+    if args.path is None:
+        notes.insert(0, "a raw TTSI stream: decoded along the VTTS path (--path vtts)")
+    return table, notes
 
 
 def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | None) -> tuple[FapTable, list[str]]:
@@ -135,12 +145,19 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
         if demuxed.fba_config is not None
         else None
     )
+    if args.stream:
+        raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
     if args.path == "fap" and fap is None:  # with --audio too (that was an AssertionError, the WAV written)
         raise InputError("the container has no FAP stream: decode it with --path vtts", source=source)
+    chosen = args.path is None and fap is None
+    if args.path is None:  # VTTS when there is no FAP stream: the paper's transmission, text and bookmarks
+        args.path = "fap" if fap is not None else "vtts"
     if args.path == "fap" and not args.audio:
         assert fap is not None
         return fap.table, _fba_notes(fap)
     table, notes = _run_vtts(demuxed, args, fap)
+    if chosen:
+        notes.insert(0, "no FAP stream: decoded along the VTTS path (--path vtts)")
     if args.path == "fap":
         assert fap is not None
         return fap.table, _fba_notes(fap) + notes
@@ -175,7 +192,11 @@ def run(args: argparse.Namespace) -> int:
     plain = (
         args.visemes is None and args.fap_dialect == "standard" and not (args.expand_visemes or args.expand_expressions)
     )
-    if plain and args.input == "-" and args.output == "-" and args.path == "fap" and not args.audio and target == "fap":
+    if args.stream:
+        if not (plain and args.input == "-" and args.output == "-" and target == "fap"):
+            raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
+        if args.path == "vtts" or args.audio:
+            raise UsageError("--stream decodes along the FAP path (the VTTS path streams with issue 19's receiver)")
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
             return _stream_flexmux(args, target)
@@ -205,7 +226,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_input_output(p, "MP4, FlexMux, .fba or .ttsi; - for stdin", "table file, or - for stdout")
     p.add_argument("--to", dest="to_format", choices=FORMATS, help="table format (default: from OUT's extension)")
     add_kind_arg(p)
-    p.add_argument("--path", choices=("fap", "vtts"), default="fap", help="which decoding path (default fap)")
+    p.add_argument(
+        "--path",
+        choices=("fap", "vtts"),
+        default=None,
+        help="which decoding path (default: fap when IN has a FAP stream, else vtts)",
+    )
+    p.add_argument(
+        "--stream",
+        action="store_true",
+        help="FlexMux from a pipe to .fap on stdout: write each frame as its access unit arrives; the .fap "
+        "header then says 0 frames (the count is not known yet). Without it the table is written whole",
+    )
     p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")
     p.add_argument("--no-speech", action="store_true", help="never run espeak-ng (needs prosody in the stream)")
@@ -226,4 +258,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ..interop.cli_support import add_table_output_args
 
     add_table_output_args(p)
+    file_roles(p, inputs=("input",), outputs=("output", "audio"))
     p.set_defaults(run=run)

@@ -23,14 +23,23 @@ from ..converter import convert
 from ..errors import UsageError
 from ..fileio import display_name, write_output_bytes
 from ..numtext import shown
-from ..script import read_script
 from ..table.fap_table import MAX_FRAMES, FapTable, parse_fps
-from ..table.io import FORMATS, read_table
+from ..table.loaded import LoadedTable
 from ..timing import read_timeline
-from .options import add_input_output, add_script_args, converter_options, int_arg
+from ..vtts.encoder import Encoded
+from .options import (
+    add_from_arg,
+    add_input_output,
+    add_script_args,
+    converter_options,
+    file_roles,
+    int_arg,
+    read_table_input,
+    refuse_converter_options,
+    spoken_script,
+)
 
 CONTAINERS = {".mp4": "mp4", ".m4fx": "flexmux", ".fba": "fba", ".ttsi": "ttsi"}
-TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
 
 
 def language_arg(text: str) -> str:
@@ -82,6 +91,18 @@ def _bitrate(nbytes: int, seconds: Fraction) -> str:
     return f"{nbytes} bytes, {float(nbytes * 8 / seconds) if seconds else 0:.0f} bit/s"
 
 
+def _carried(encoded: Encoded) -> int:
+    """The FAP stream's size as every report states it (the demo, ``encode``, the benchmark): its decoder
+    configuration and access units, as carried; a raw ``.fba`` adds the 4-byte end code."""
+    return len(encoded.fba_config) + sum(len(u.payload) for u in encoded.fba_units)
+
+
+def _frames_s(encoded: Encoded) -> Fraction:
+    """A FAP stream's duration: its frames at its frame rate (a TTSI stream's: its speech)."""
+    frames = encoded.table.num_frames if encoded.table else 0
+    return Fraction(frames) / encoded.fps
+
+
 def _report(args: argparse.Namespace, text: str) -> None:
     if not args.quiet:
         print(f"mpeg4fa: {text}", file=sys.stderr)
@@ -109,11 +130,11 @@ def _encode_table(args: argparse.Namespace, kind: str, table: FapTable) -> bytes
     return mp4_bytes(encoded, args.fba_sample_entry) if kind == "mp4" else flexmux_bytes(encoded)
 
 
-def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
+def _encode_script(args: argparse.Namespace, kind: str, data: bytes) -> bytes | None:
     from ..speech.cli_support import speak_for_cli
     from ..vtts.encoder import VttsOptions, encode_script, mp4_bytes, write_flexmux_stream
 
-    script = read_script(args.input)
+    script = spoken_script(data, display_name(args.input))
     timeline = read_timeline(args.timing) if args.timing else speak_for_cli(script, args)
     if kind == "ttsi":
         return write_ttsi_file(encode_ttsi(script, timeline, _ttsi_options(args)))
@@ -138,7 +159,9 @@ def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
         f"{len(script.sentences)} sentence(s), {timeline.duration_ms} ms, "
         f"{encoded.table.num_frames if encoded.table else 0} frames at {encoded.fps} fps; "
         f"TTSI {_bitrate(ttsi_bytes, seconds)}; "
-        + ("FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(len(encoded.fba.data), seconds)}"),
+        + (
+            "FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(_carried(encoded), _frames_s(encoded))}"
+        ),
     )
     fap_stream = not args.no_fap_stream
     if kind == "flexmux" and str(args.output) == "-":
@@ -154,14 +177,16 @@ def _encode_script(args: argparse.Namespace, kind: str) -> bytes | None:
 
 def run(args: argparse.Namespace) -> int:
     kind = _container(args)  # before reading, so that a usage error never consumes stdin
-    if Path(str(args.input)).suffix.lower() in TABLE_SUFFIXES or args.from_format:
-        default_fps = parse_fps(args.fps) if args.fps is not None else 25
-        loaded = read_table(args.input, args.from_format, default_fps=default_fps)
-        for note in loaded.notes:
+    got = read_table_input(args, parse_fps(args.fps) if args.fps is not None else 25)
+    if isinstance(got, LoadedTable):
+        if args.timing:
+            raise UsageError("--timing times a script; IN is a FAP table (its frames are its timing)")
+        refuse_converter_options(args, "IN is a FAP table (encoded as it is)", allow=("fps",))
+        for note in got.notes:
             print(f"mpeg4fa: note: {note}", file=sys.stderr)
-        data: bytes | None = _encode_table(args, kind, loaded.table)
+        data: bytes | None = _encode_table(args, kind, got.table)
     else:
-        data = _encode_script(args, kind)
+        data = _encode_script(args, kind, got)
     if data is not None:
         write_output_bytes(args.output, data)
     return 0
@@ -183,7 +208,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         p, "script, or FAP table (.fap .csv .json .npz); - = stdin", "output (.mp4 .m4fx .fba .ttsi), - = stdout"
     )
     p.add_argument("--container", choices=sorted(set(CONTAINERS.values())), help="output kind (default: extension)")
-    p.add_argument("--from", dest="from_format", choices=FORMATS, help="IN is a table in this format")
+    add_from_arg(p)
     p.add_argument("--timing", help="timeline JSON for a script, instead of speaking it")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     p.add_argument(
@@ -245,4 +270,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     t.add_argument(
         "--speech-rate", type=int_arg(0, 15), metavar="0..15", help="send Speech_Rate (code r = 100 + 25 r wpm)"
     )
+    file_roles(p, inputs=("input", "timing"), outputs=("output",))
     p.set_defaults(run=run)

@@ -9,6 +9,7 @@ from ..interop.cli_support import add_import_args, import_for_cli
 from ..interop.importers import IMPORT_FORMATS
 from ..script import read_script
 from ..speech.cli_support import timeline_file_bytes
+from .options import file_roles
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,4 +35,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("-o", "--output", required=True, metavar="TIMING.json", help="timeline file, - for stdout")
     p.add_argument("--script", metavar="SCRIPT", help="the script the timing was made from (pairs bookmarks)")
     add_import_args(p)
+    file_roles(p, inputs=("file", "script"), outputs=("output",))
     p.set_defaults(run=run)

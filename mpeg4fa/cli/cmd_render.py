@@ -15,15 +15,25 @@ from typing import TYPE_CHECKING
 
 from ..errors import InputError, UsageError
 from ..fileio import display_name, open_output, read_input_bytes, write_output_bytes
+from ..speech.wav import check_wav
 from ..table.fap_table import MAX_FRAMES, FapTable, parse_fps
-from ..table.io import FORMATS, read_table
-from .options import add_input_output, add_script_args, converter_options, int_arg
+from ..table.loaded import LoadedTable
+from .options import (
+    add_from_arg,
+    add_input_output,
+    add_script_args,
+    converter_options,
+    file_roles,
+    int_arg,
+    read_table_input,
+    refuse_converter_options,
+    spoken_script,
+)
 
 if TYPE_CHECKING:
     from ..render.animate import Sound
 
 OUTPUTS = ("png", "apng", "gif", "mp4")
-TABLE_SUFFIXES = {f".{f}" for f in FORMATS}
 
 
 def _note(args: argparse.Namespace, text: str) -> None:
@@ -80,11 +90,10 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
 
 def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, Sound | None]:
     from ..converter import convert
-    from ..script import parse_script_bytes
 
     if args.path is not None:
         raise UsageError("--path is for MP4 / FlexMux input; a script is spoken and converted")
-    script = parse_script_bytes(data, display_name(args.input))
+    script = spoken_script(data, display_name(args.input))
     wav: Sound | None = None
     if args.timing:
         from ..timing import read_timeline
@@ -109,13 +118,18 @@ def load_input(args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, So
     from ..codecs import sniff
     from ..vtts.decoder import container_kind
 
-    if Path(str(args.input)).suffix.lower() in TABLE_SUFFIXES:
+    got = read_table_input(args)
+    if isinstance(got, LoadedTable):
         if args.path is not None:
             raise UsageError("--path is for MP4 / FlexMux input, not for a FAP table")
-        return read_table(args.input).table, None
-    data = read_input_bytes(args.input)
+        if args.timing:
+            raise UsageError("--timing times a script; IN is a FAP table (its frames are its timing)")
+        refuse_converter_options(args, "IN is a FAP table (it is drawn as it is)")
+        return got.table, None
+    data = got
     kind = container_kind(data) or sniff(data)
     if kind is not None:
+        refuse_converter_options(args, "IN is a stream (decoded with the encoder's parameters)")
         return _from_stream(data, kind, args, want_audio)
     return _from_script(data, args)
 
@@ -152,11 +166,15 @@ def run(args: argparse.Namespace) -> int:
             "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead"
         )
     want_audio = kind == "mp4" and not args.mute and args.audio is None
+    user_wav = None
+    if args.audio is not None and kind == "mp4" and not args.mute:  # checked before any speech or drawing
+        user_wav = read_input_bytes(args.audio)
+        check_wav(user_wav, display_name(args.audio))
     table, wav = load_input(args, want_audio)
     if table.num_frames == 0:  # what IN holds, not the command line: bad input (exit 1)
         raise InputError("the table has no frames to draw", source=display_name(args.input))
-    if args.audio is not None and kind == "mp4" and not args.mute:
-        wav = read_input_bytes(args.audio)
+    if user_wav is not None:
+        wav = user_wav
     progress = None if args.quiet else animate.FrameProgress(sys.stderr)
 
     if kind == "png":
@@ -253,6 +271,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="for MP4 / FlexMux input: the FAP stream (default) or the VTTS path (TTSI + converter)",
     )
     p.add_argument("--timing", metavar="JSON", help="for a script: a timeline JSON instead of speaking it")
+    add_from_arg(p)
     p.add_argument(
         "--audio",
         metavar="WAV",
@@ -261,4 +280,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--mute", action="store_true", help="for .mp4: no sound track")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or notes on stderr")
     add_script_args(p)
+    file_roles(p, inputs=("input", "timing", "audio"), outputs=("output",))
     p.set_defaults(run=run, voice=None)

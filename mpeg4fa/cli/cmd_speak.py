@@ -5,15 +5,15 @@ from __future__ import annotations
 import argparse
 
 from ..errors import UsageError
-from ..fileio import open_output, write_output_bytes
-from ..script import read_script
+from ..fileio import display_name, open_output, read_input_bytes, write_output_bytes
 from ..speech.cli_support import add_speech_args, synthesize_for_cli, timeline_file_bytes
+from .options import file_roles, spoken_script
 
 
 def run(args: argparse.Namespace) -> int:
     if args.output == "-" and args.audio == "-":
         raise UsageError("only one of -o and --audio can be - (stdout)")
-    script = read_script(args.script)
+    script = spoken_script(read_input_bytes(args.script), display_name(args.script))
     result = synthesize_for_cli(script, args)
     write_output_bytes(args.output, timeline_file_bytes(result.timeline, script.source))
     if args.audio:
@@ -36,4 +36,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--audio", metavar="OUT.wav", help="also write the speech as WAV (- for stdout)")
     add_speech_args(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary on stderr")
+    file_roles(p, inputs=("script",), outputs=("output", "audio"))
     p.set_defaults(run=run)

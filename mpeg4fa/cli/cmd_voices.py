@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     plain = [v for v in voices if not v.variant]
     variants = [v for v in voices if v.variant]
     width = max((len(v.name) for v in voices), default=4)
+    lines.append("--voice takes a voice or one of its languages (en-gb: the voice that lists it first)")
     lines.append(f"{'voice'.ljust(width)}  {'languages'.ljust(16)}  {'gender'.ljust(11)}  description")
     for v in plain:
         lines.append(f"{v.name.ljust(width)}  {' '.join(v.languages).ljust(16)}  {v.gender.ljust(11)}  {v.description}")

@@ -5,16 +5,23 @@ commands that speak a script and convert it (animate, encode, render)."""
 from __future__ import annotations
 
 import argparse
+import os
+import re
+import sys
 from collections.abc import Callable
 from fractions import Fraction
 
 from ..converter import Coarticulation, ConverterOptions, Transition
 from ..converter.convert import MAX_LAMBDA, MIN_LAMBDA
 from ..converter.visemes import MAX_REACH_MS
-from ..errors import UsageError
+from ..errors import InputError, UsageError
+from ..fileio import check_output_place, display_name, read_input_bytes
 from ..numtext import NumberError, parse_integer, parse_number, shown
+from ..script import Script, parse_script_bytes
 from ..speech.cli_support import add_speech_args
 from ..table.fap_table import FRAME_BUDGET_BASE, FRAMES_PER_INPUT_BYTE, MAX_FRAMES, parse_fps
+from ..table.io import FORMATS, read_table, read_table_bytes, sniff_table
+from ..table.loaded import LoadedTable
 
 # -- option types: every number given as text goes through mpeg4fa.numtext (a bad one is exit 2) --------
 
@@ -58,6 +65,76 @@ def int_arg(low: int, high: int) -> Callable[[str], int]:
     return parse
 
 
+TABLE_SUFFIXES = frozenset({".fap", ".csv", ".json", ".npz"})
+
+
+def add_from_arg(p: argparse.ArgumentParser) -> None:
+    """``--from FORMAT``: IN is a FAP table in this format (see :func:`read_table_input`)."""
+    p.add_argument(
+        "--from",
+        dest="from_format",
+        choices=FORMATS,
+        help="IN is a FAP table in this format (default: by its extension; stdin by its first bytes)",
+    )
+
+
+def read_table_input(args: argparse.Namespace, default_fps: Fraction | int = 25) -> LoadedTable | bytes:
+    """IN (``args.input``) as a FAP table when it is one, else its bytes (a script or a stream).
+
+    A table by ``--from``, by its extension, or, for stdin (no extension), by its first bytes
+    (:func:`~mpeg4fa.table.io.sniff_table`), as ``decode`` recognises streams: a table piped into
+    ``render -`` was read as a script and its numbers spoken.
+    """
+    from_format = getattr(args, "from_format", None)
+    if from_format or os.path.splitext(str(args.input))[1].lower() in TABLE_SUFFIXES:
+        return read_table(args.input, from_format, default_fps=default_fps)
+    data = read_input_bytes(args.input)
+    fmt = sniff_table(data) if str(args.input) == "-" else None
+    if fmt is None:
+        return data
+    return read_table_bytes(data, fmt, display_name(args.input), default_fps=default_fps)
+
+
+def spoken_script(data: bytes, source: str) -> Script:
+    """IN as a script a command will speak or time: refused when it says nothing (no word, no pause),
+    with a warning when nine words in ten are numbers (a FAP table given as a script?)."""
+    script = parse_script_bytes(data, source)
+    words = script.words
+    if not words and not any(s.pause_ms for s in script.sentences):
+        raise InputError("the script has no words to speak (and no <PAUSE>): nothing to animate", source=source)
+    if len(words) >= 8 and 10 * sum(bool(_NUMBER_WORD.fullmatch(w.text)) for w in words) >= 9 * len(words):
+        print(
+            f"mpeg4fa: warning: {source}: the script's words are numbers: is it a FAP table? "
+            "(give it a table extension, or --from fap|csv|json|npz)",
+            file=sys.stderr,
+        )
+    return script
+
+
+_NUMBER_WORD = re.compile(r"[-+]?[\d.,/]+")
+
+
+def file_roles(p: argparse.ArgumentParser, *, inputs: tuple[str, ...], outputs: tuple[str, ...]) -> None:
+    """Name the arguments that are files the command reads and writes: before any work, ``main`` checks
+    that each output can be made and is none of the inputs (:func:`mpeg4fa.fileio.check_output_place`)."""
+    p.set_defaults(file_inputs=inputs, file_outputs=outputs)
+
+
+def check_file_roles(args: argparse.Namespace) -> None:
+    """The checks :func:`file_roles` asks for (a no-op for commands that write no file)."""
+    inputs = [getattr(args, name, None) for name in getattr(args, "file_inputs", ())]
+    seen: dict[str, str] = {}
+    for name in getattr(args, "file_outputs", ()):
+        path = getattr(args, name, None)
+        if path is None:
+            continue
+        check_output_place(path, inputs)
+        where = "-" if path == "-" else os.path.realpath(path)
+        if where in seen and where != "-":
+            raise UsageError(f"{path}: named for two outputs ({seen[where]} and --{name})")
+        seen[where] = f"--{name}"
+
+
 def add_input_output(
     p: argparse.ArgumentParser, input_help: str, output_help: str, *, optional_input: bool = False
 ) -> None:
@@ -89,11 +166,11 @@ def add_max_frames_arg(p: argparse.ArgumentParser) -> None:
 def add_converter_args(p: argparse.ArgumentParser) -> None:
     add_max_frames_arg(p)
     g = p.add_argument_group("converter")
-    g.add_argument("--fps", type=fps_arg, default="25", help="frame rate, exact: 25, 30000/1001, 29.97 (default 25)")
+    g.add_argument("--fps", type=fps_arg, default=None, help="frame rate, exact: 25, 30000/1001, 29.97 (default 25)")
     g.add_argument(
         "--transition",
         choices=[t.value for t in Transition],
-        default="hermite",
+        default=None,
         help="bookmark transition function (the paper's eq. 1-4; default hermite)",
     )
     g.add_argument(
@@ -104,23 +181,61 @@ def add_converter_args(p: argparse.ArgumentParser) -> None:
         help="rate of the exponential (default 1) / steepness of the logistic (default 10)",
     )
     reach = int_arg(1, MAX_REACH_MS)
-    g.add_argument("--anticipation-ms", type=reach, default=80, help="viseme dominance reach before a segment")
-    g.add_argument("--carryover-ms", type=reach, default=60, help="viseme dominance reach after a segment")
     g.add_argument(
-        "--min-hold-ms", type=int_arg(0, MAX_REACH_MS), default=60, help="shortest viseme core (anti-jitter)"
+        "--anticipation-ms", type=reach, default=None, help="viseme dominance reach before a segment (default 80)"
+    )
+    g.add_argument(
+        "--carryover-ms", type=reach, default=None, help="viseme dominance reach after a segment (default 60)"
+    )
+    g.add_argument(
+        "--min-hold-ms",
+        type=int_arg(0, MAX_REACH_MS),
+        default=None,
+        help="shortest viseme core, anti-jitter (default 60)",
     )
     g.add_argument("--no-visemes", action="store_true", help="bookmark FAPs only, no FAP 1 from the phonemes")
 
 
+# The converter options' defaults: None in the parser, so that an option given can be told from one not
+# given (a table input refuses them: it is not converted).
+_CONVERTER_DEFAULTS = {
+    "fps": "25",
+    "transition": "hermite",
+    "anticipation_ms": 80,
+    "carryover_ms": 60,
+    "min_hold_ms": 60,
+}
+_CONVERTER_FLAGS = {
+    "fps": "--fps",
+    "transition": "--transition",
+    "lam": "--lambda",
+    "anticipation_ms": "--anticipation-ms",
+}
+_CONVERTER_FLAGS |= {"carryover_ms": "--carryover-ms", "min_hold_ms": "--min-hold-ms", "no_visemes": "--no-visemes"}
+
+
+def refuse_converter_options(args: argparse.Namespace, why: str, *, allow: tuple[str, ...] = ()) -> None:
+    """A UsageError naming the converter options given when they cannot apply (``why``: the input's kind)."""
+    given = [flag for dest, flag in _CONVERTER_FLAGS.items() if dest not in allow and getattr(args, dest, None)]
+    if given:
+        raise UsageError(f"{', '.join(given)}: {why}, so converter options do not apply")
+
+
+def _converter_value(args: argparse.Namespace, dest: str) -> object:
+    value = getattr(args, dest)
+    return _CONVERTER_DEFAULTS[dest] if value is None else value
+
+
 def converter_options(args: argparse.Namespace) -> ConverterOptions:
     lam = args.lam  # a Fraction from lambda_arg (or None)
+    reaches = [_converter_value(args, d) for d in ("anticipation_ms", "carryover_ms", "min_hold_ms")]
     try:
-        coart = Coarticulation(args.anticipation_ms, args.carryover_ms, args.min_hold_ms)
+        coart = Coarticulation(*reaches)  # type: ignore[arg-type]
     except ValueError as e:
         raise UsageError(str(e)) from None
     return ConverterOptions(
-        fps=parse_fps(args.fps),
-        transition=Transition(args.transition),
+        fps=parse_fps(_converter_value(args, "fps")),  # type: ignore[arg-type]
+        transition=Transition(_converter_value(args, "transition")),
         lam=lam,
         coarticulation=coart,
         visemes=not args.no_visemes,

@@ -2,7 +2,7 @@
 
 ``add_speech_args`` adds --voice, --rate, --pitch, --timeout and --max-duration; ``synthesize_for_cli``
 reads them (the defaults when a command did not add them), shows "sentence k/n" progress on stderr for
-scripts of more than a few sentences and a summary with the real-time factor, both silenced by
+scripts of more than a few sentences and a summary with the speed (N x real time), both silenced by
 ``args.quiet``.  ``--max-duration`` (``add_max_duration_arg``, also on commands that read a script or a
 TTSI stream without speaking it) is applied by the command line around the whole command
 (``mpeg4fa.script.limits.duration_cap``).  ``timeline_file_bytes`` is what ``speak`` writes: a timeline
@@ -159,11 +159,14 @@ def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
     elapsed = time.perf_counter() - started
     if not quiet:
         audio = result.audio_seconds
-        factor = f", real-time factor {elapsed / audio:.4f}" if audio > 0 else ""
+        # as the README and the benchmark define it: media time / processing time
+        factor = f", {audio / elapsed:.0f}x real time" if audio > 0 and elapsed > 0 else ""
         engine = result.timeline.engine
+        used = str(engine.get("voice"))
+        named = used if used == voice else f"{used} for --voice {voice}"
         print(
             f"speech: {count} sentence(s), {len(script.words)} word(s), {audio:.2f} s of speech in "
-            f"{elapsed:.2f} s{factor} ({engine.get('name')} {engine.get('version')}, voice {voice})",
+            f"{elapsed:.2f} s{factor} ({engine.get('name')} {engine.get('version')}, voice {named})",
             file=sys.stderr,
         )
     return result

@@ -76,6 +76,7 @@ __all__ = [
     "VoiceInfo",
     "engine_info",
     "list_voices",
+    "resolve_voice",
     "synthesize",
 ]
 
@@ -357,6 +358,24 @@ def list_voices() -> list[VoiceInfo]:
     return list(_describe_engine()[1])
 
 
+def resolve_voice(voice: str) -> str:
+    """The espeak-ng voice ``--voice`` names: a voice as ``mpeg4fa voices`` lists it (``en-us``, with an
+    optional ``+variant``), else a language that voices list (``en-gb``: espeak-ng's voices are named by file,
+    its languages are what users type), which takes the voice that lists it first, then by name: ``en-gb``
+    -> ``en`` (English, Great Britain).  A name that is neither is left for the engine to refuse."""
+    base, plus, variant = voice.partition("+")
+    key = base.lower()
+    voices = [v for v in list_voices() if not v.variant]
+    if not key or any(v.name == key for v in voices):
+        return voice
+    ranked = [
+        ([lang.lower() for lang in v.languages].index(key), v.name)
+        for v in voices
+        if key in (lang.lower() for lang in v.languages)
+    ]
+    return min(ranked)[1] + plus + variant if ranked else voice
+
+
 # --- one sentence -------------------------------------------------------------------------------------
 
 
@@ -528,7 +547,8 @@ def synthesize(
     """Speak ``script`` with espeak-ng: its timeline and audio.
 
     Args:
-        voice, rate, pitch: an espeak-ng voice name (``mpeg4fa voices``), words per minute, 0..100.
+        voice, rate, pitch: an espeak-ng voice name or one of its languages (``mpeg4fa voices``,
+            :func:`resolve_voice`), words per minute, 0..100.
         timeout_s: the longest one sentence may take; a worker past it is killed.
         progress: called with (done, total) after each sentence, in order.
         workers: how many worker processes run at once.
@@ -544,6 +564,8 @@ def synthesize(
             (no worker is left running).
     """
     _check_options(voice, rate, pitch, timeout_s, workers)
+    if voice != DEFAULT_VOICE:  # a language (en-gb) is taken as the voice that speaks it
+        voice = resolve_voice(voice)
     cap = max_duration_in_force() if max_duration_ms is None else max_duration_ms
     total = len(script.sentences)
     pool = _Workers(timeout_s, _started)

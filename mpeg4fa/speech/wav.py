@@ -11,11 +11,12 @@ import struct
 from collections.abc import Iterable, Sequence
 from typing import BinaryIO
 
-from ..errors import UsageError
+from ..errors import InputError, UsageError
 
 __all__ = [
     "MAX_WAV_DATA_BYTES",
     "Segment",
+    "check_wav",
     "samples_to_ms",
     "segment_samples",
     "wav_bytes",
@@ -81,3 +82,24 @@ def wav_bytes(pcm: bytes, sample_rate: int) -> bytes:
     if len(pcm) % 2:
         raise UsageError(f"16-bit PCM needs an even number of bytes, found {len(pcm)}")
     return wav_header(len(pcm) // 2, sample_rate) + pcm
+
+
+def check_wav(data: bytes, source: str) -> None:
+    """That ``data`` is a WAV file (RIFF ``WAVE`` with a ``fmt `` and a ``data`` chunk), before any work is
+    done with it (``render --audio``: ffmpeg would otherwise fail at the end, naming a temporary file).
+
+    Raises:
+        InputError: naming ``source``, at the byte where the file stops being a WAV file.
+    """
+    if len(data) < 12 or data[:4] != b"RIFF" or data[8:12] != b"WAVE":
+        raise InputError("not a WAV file: expected 'RIFF' and 'WAVE' in its first 12 bytes", source=source, bit=0)
+    pos, found = 12, set[bytes]()
+    while pos + 8 <= len(data) and not {b"fmt ", b"data"} <= found:
+        kind, size = data[pos : pos + 4], struct.unpack_from("<I", data, pos + 4)[0]
+        if kind == b"fmt " and size < 16:
+            raise InputError(f"a 'fmt ' chunk of {size} bytes: at least 16 expected", source=source, bit=8 * pos)
+        found.add(kind)
+        pos += 8 + size + (size & 1)  # chunks are padded to an even size
+    for kind in (b"fmt ", b"data"):
+        if kind not in found:
+            raise InputError(f"not a WAV file: no {kind.decode()!r} chunk", source=source, bit=8 * min(pos, len(data)))

@@ -14,6 +14,7 @@ caller can show the user what was guessed.
 from __future__ import annotations
 
 import os
+import re
 
 from ..errors import InputError, UsageError
 from ..fileio import display_name, read_input_bytes, write_output_bytes
@@ -33,6 +34,7 @@ __all__ = [
     "format_for",
     "read_table",
     "read_table_bytes",
+    "sniff_table",
     "table_to_bytes",
     "write_table",
 ]
@@ -61,6 +63,26 @@ def format_for(path: str | os.PathLike[str], format: str | None) -> str:
             f"(expected .fap, .csv, .json or .npz, or give the format explicitly)"
         )
     return ext
+
+
+_FAP_HEADER = re.compile(rb"\s*\d+(?:\.\d+)?[ \t]+\S+[ \t]+\d+(?:\.\d+)?(?:/\d+)?[ \t]+\d+[ \t]*\r?\n")
+
+
+def sniff_table(data: bytes) -> str | None:
+    """The table format ``data`` starts like (stdin has no extension), or None: a zip (``.npz``), JSON
+    naming the table format, the CSV header of :mod:`.csvio`, a ``.fap`` header line (version, name, fps,
+    frame count).  A script never starts like one of them: a sentence is not four such tokens."""
+    head = data[:4096]
+    if head.startswith(b"PK\x03\x04"):
+        return "npz"
+    stripped = head.lstrip()
+    if stripped.startswith(b"{") and b'"mpeg4fa-fap-table"' in head:
+        return "json"
+    if stripped.startswith((b"# mpeg4fa fap table", b"frame,")):
+        return "csv"
+    if _FAP_HEADER.match(head):
+        return "fap"
+    return None
 
 
 def decode_text(data: bytes, source: str) -> str:

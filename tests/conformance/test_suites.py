@@ -102,7 +102,9 @@ def test_conform_file_and_tolerance(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert main(["conform", str(vector)]) == 0
     assert "identical" in capsys.readouterr().out
     fap_only = ROOT / "conformance" / "vectors" / "fap_ntsc_mp4.mp4"
-    assert main(["conform", str(fap_only)]) == 0
+    assert main(["conform", str(fap_only)]) == 1  # one path only: nothing to compare is an error, named
+    err = capsys.readouterr()
+    assert "no TTSI stream: no VTTS path" in err.err and "fap_ntsc_mp4.mp4" in err.err and "None" not in err.out
 
 
 def test_compare_reports_mismatches_value_error_and_timing_offset() -> None:

@@ -3,8 +3,6 @@ commands that read scripts or TTSI streams without speaking them (plot, conform)
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,19 +10,7 @@ import pytest
 from mpeg4fa.errors import UsageError
 from mpeg4fa.script import parse_script
 from mpeg4fa.speech.engine import MAX_TIMEOUT_S, synthesize
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def cli(*args: str | Path, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+from tests.cli_run import run_mpeg4fa_text as cli
 
 
 @pytest.mark.parametrize("timeout", [1e10, float("inf"), float("nan"), 0, -1, MAX_TIMEOUT_S + 1, True])

@@ -23,22 +23,15 @@ from mpeg4fa.codecs.ttsi.rawfile import write_ttsi_file
 from mpeg4fa.script import parse_script
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import write_table
+from tests.cli_run import run_mpeg4fa_text
 
 from .readers import FBA_END_CODE, FBA_PLANE_START
 
-ROOT = Path(__file__).resolve().parents[2]
 HEADER = f"{'bit':>9} {'byte.bit':>10} {'len':>4}  element = value"
 
 
 def inspect_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", "inspect", *map(str, args)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    return run_mpeg4fa_text("inspect", *args)
 
 
 @pytest.fixture(scope="module")

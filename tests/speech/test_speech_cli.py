@@ -54,7 +54,7 @@ def test_progress_and_summary_on_stderr(tmp_path: Path) -> None:
     assert (engine["voice"], engine["rate"], engine["pitch"]) == ("de", "200", "40")
     err = done.stderr.decode()
     assert "sentence 1/5" in err and "sentence 5/5" in err
-    assert "real-time factor" in err and "espeak-ng 1.52" in err and "voice de" in err
+    assert "x real time" in err and "espeak-ng 1.52" in err and "voice de" in err
 
 
 def test_speak_errors(tmp_path: Path) -> None:

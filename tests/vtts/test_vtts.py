@@ -111,9 +111,11 @@ def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Pa
         with pytest.raises(InputError, match="no FAP"):
             fap_path(alone)
         assert vtts_path(alone, speech=False).table == vtts_path(both, speech=False).raw
-        assert main(["decode", str(out), "-o", str(tmp_path / "x.fap")]) == 1  # no FAP path: told to use vtts
+        assert main(["decode", str(out), "--path", "fap", "-o", str(tmp_path / "x.fap")]) == 1  # no FAP path
         assert not (tmp_path / "x.fap").exists()
         assert main(["decode", str(out), "--path", "vtts", "-o", str(tmp_path / "y.fap")]) == 0
+        assert main(["decode", str(out), "-o", str(tmp_path / "auto.fap")]) == 0  # no --path: the VTTS path
+        assert (tmp_path / "auto.fap").read_bytes() == (tmp_path / "y.fap").read_bytes()
     table = tmp_path / "t.fap"
     assert main(["decode", str(hello), "-o", str(table)]) == 0
     assert main(["encode", str(table), "--no-fap-stream", "-o", str(tmp_path / "z.mp4"), "-q"]) == 2
@@ -172,7 +174,7 @@ def test_flexmux_pipe_streams_frames_before_the_input_ends(tmp_path: Path, speec
     assert main(["encode", str(HELLO), "--timing", str(_hello_timing(speech)), "-o", str(data), "-q"]) == 0
     payload = data.read_bytes()
     proc = subprocess.Popen(
-        [*CLI, "decode", "-", "-o", "-", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=ROOT
+        [*CLI, "decode", "-", "-o", "-", "--stream", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=ROOT
     )
     assert proc.stdin is not None and proc.stdout is not None
     half = len(payload) // 2
