@@ -26,6 +26,7 @@ are saved the same way.  The default engine needs nothing beyond the project and
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import os
 import random
@@ -49,7 +50,17 @@ for _name, _value in (("OPENBLAS_NUM_THREADS", "1"), ("OMP_NUM_THREADS", "1"), (
 
 # after the sys.path setup
 from tests.robustness.memory_probe import Limits, preload, run_limited
-from tests.robustness.readers import EXTRA_READERS, READERS, Hang, Reader, length_fields, on_alarm, run_one, vectors
+from tests.robustness.readers import (
+    EXTRA_READERS,
+    INSPECT_LISTING_BYTES,
+    READERS,
+    Hang,
+    Reader,
+    length_fields,
+    on_alarm,
+    run_one,
+    vectors,
+)
 from tests.robustness.readers import reader as find_reader
 
 CORPUS = ROOT / "tests" / "data" / "regressions"
@@ -554,7 +565,10 @@ def crafted_limits(timeout: float, memory: int) -> Limits:
 
 
 def _run_crafted(reader: Reader, data: bytes, limits: Limits) -> tuple[str, str | None, str]:
-    """(outcome, signature of a finding, its note) of one input in a forked child under ``limits``."""
+    """(outcome, signature of a finding, its note) of one input in a forked child under ``limits`` (the
+    inspect reader's output may add its bounded listing, ``INSPECT_LISTING_BYTES``)."""
+    if reader.name == "inspect":
+        limits = dataclasses.replace(limits, output=limits.output + INSPECT_LISTING_BYTES)
     r = run_limited(reader, data, limits)
     outcome = str(r["outcome"])
     if outcome == "ok" and r.get("exit") in (1, 2, 3):  # the cli reader: the command refused its input

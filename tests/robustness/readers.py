@@ -253,6 +253,12 @@ def read_flexmux_events(data: bytes) -> object:
     return sum(1 for _ in iter_flexmux(io.BytesIO(data), SOURCE))
 
 
+# What the inspect reader may print beyond an error report: its listing in both forms, three lists
+# (elements, boxes, access units) of at most DEFAULT_MAX_ELEMENTS rows each, 512 bytes a row for the text
+# and JSON together (the fuzzer's and test_resource_limits' output allowance for it).
+INSPECT_LISTING_BYTES = 3 * 10_000 * 512
+
+
 def read_inspect(data: bytes) -> object:
     """``mpeg4fa inspect`` in-process, both forms written to stdout: whatever it decoded, then the first error."""
     from mpeg4fa.bits.listing import DEFAULT_MAX_ELEMENTS, write_json, write_text

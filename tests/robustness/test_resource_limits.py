@@ -31,15 +31,14 @@ from mpeg4fa.bits.listing import DEFAULT_MAX_ELEMENTS
 from mpeg4fa.table.fap_table import MAX_FRAMES
 
 from .memory_probe import GOOD, Limits, Server
-from .readers import EXTRA_READERS, READERS, cli_input, seeds, small_script, small_timeline
+from .readers import EXTRA_READERS, INSPECT_LISTING_BYTES, READERS, cli_input, seeds, small_script, small_timeline
 
 MAX_INPUT = 100_000  # bytes: every crafted input is at most this long
 LIMITS = Limits(memory=256 << 20, cpu=6.0, message=16 << 10)  # output: see _limits
 
 
-# What ``inspect`` may print beyond that: its listing in both forms, three lists (elements, boxes, access
-# units) of at most DEFAULT_MAX_ELEMENTS rows each, 512 bytes a row for the text and JSON together.
-LISTING_BYTES = 3 * DEFAULT_MAX_ELEMENTS * 512
+LISTING_BYTES = INSPECT_LISTING_BYTES  # what inspect may print beyond that (readers.py)
+assert INSPECT_LISTING_BYTES == 3 * DEFAULT_MAX_ELEMENTS * 512
 
 
 def _limits(data: bytes, reader: str) -> Limits:
