@@ -9,6 +9,10 @@ has always used.  ``nightly`` runs ten times as many, for the long robustness ru
 The profile is chosen by ``--hypothesis-profile NAME`` (hypothesis' own pytest option) or by the
 ``HYPOTHESIS_PROFILE`` environment variable; the option wins.  Tests write
 ``@settings(max_examples=examples(60), ...)``: 60 under ``default``, 600 under ``nightly``.
+
+The exhaustive loops (a cut at every byte, every bit flipped) run a fast default that still covers each
+input's structure: every byte of its head, tail and unit headers, an even stride elsewhere.
+:func:`exhaustive` is true under ``nightly`` or with ``MPEG4FA_FULL_ROBUSTNESS=1``: they then run in full.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import os
 
 from hypothesis import settings
 
-__all__ = ["BASE_EXAMPLES", "PROFILES", "examples"]
+__all__ = ["BASE_EXAMPLES", "PROFILES", "examples", "exhaustive"]
 
 BASE_EXAMPLES = 100  # hypothesis' own default max_examples: the default profile's, and the unit of scaling
 
@@ -40,3 +44,11 @@ def examples(count: int) -> int:
     Read when the test module is imported, i.e. after ``--hypothesis-profile`` has been applied.
     """
     return max(1, count * settings.default.max_examples // BASE_EXAMPLES)
+
+
+def exhaustive() -> bool:
+    """Whether the exhaustive loops run in full: under ``nightly`` or with ``MPEG4FA_FULL_ROBUSTNESS=1``.
+
+    Read when the test module is imported, like :func:`examples`.
+    """
+    return os.environ.get("MPEG4FA_FULL_ROBUSTNESS") == "1" or settings.default.max_examples > BASE_EXAMPLES

@@ -29,7 +29,7 @@ from mpeg4fa.codecs.fba.models import FenwickModel, PlainModel
 from mpeg4fa.errors import InputError, UsageError
 from mpeg4fa.table.fap_table import NUM_FIELDS, FapTable
 from mpeg4fa.vtts.encoder import split_encoded, split_fba
-from tests.hypothesis_profiles import examples
+from tests.hypothesis_profiles import examples, exhaustive
 
 from .fba_strategies import encoder_options, fba_tables
 
@@ -121,12 +121,20 @@ def _vtts_like_table(seed: int, n: int = 30) -> FapTable:
 
 
 def test_every_truncation_and_bit_flip_of_one_stream() -> None:
+    """Three streams of one layout (30 frames, a start code every plane), cut and bit-flipped.
+
+    Every 3rd cut and every 7th bit of the layout (every bit position of a byte, in turn), each on one of
+    the three streams: stream k takes the cuts 3k, 3k + 9, ... and the bits 7k, 7k + 21, ...  Under the
+    ``nightly`` profile or ``MPEG4FA_FULL_ROBUSTNESS=1`` (``exhaustive()``) every stream is cut at every byte
+    and has every bit flipped.
+    """
+    full = exhaustive()
     for seed in range(3):
         data = encode_stream(_vtts_like_table(seed), EncoderOptions(plane_start_codes="all")).data
-        for cut in range(0, len(data) + 1, 3):
+        for cut in range(len(data) + 1) if full else range(3 * seed, len(data) + 1, 9):
             fast, ref = both(lambda data=data, cut=cut: decoded(data[:cut], resync=True))
             assert fast == ref
-        for bit in range(0, len(data) * 8, 7):
+        for bit in range(len(data) * 8) if full else range(7 * seed, len(data) * 8, 21):
             bad = bytearray(data)
             bad[bit >> 3] ^= 0x80 >> (bit & 7)
             fast, ref = both(lambda bad=bad: decoded(bytes(bad)))

@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.hypothesis_profiles import examples
+from tests.hypothesis_profiles import examples, exhaustive
 
 from .readers import READERS, Hang, length_fields, on_alarm, run_one, seeds
 
@@ -27,6 +27,34 @@ WALL_TIMEOUT = 60.0  # wall-clock seconds (ITIMER_REAL, run_one's alarm) per inp
 NAMES = sorted(READERS)
 BOUNDARY = (0, 1, 0x7F, 0x80, 0xFF, 0xFFFF, 0xFFFFFFFF)
 SLOW = {"inspect"}  # every 2nd cut, every 3rd field only
+# every 3rd field only: the VTTS decoder behind the MP4 and FlexMux readers, which take every field themselves
+SLOW_FIELDS = SLOW | {"vtts"}
+FULL = exhaustive()  # every cut of every seed and vector (``cuts``), every field of every seed
+START_CODED = {"fba", "fba_inspect", "fba_resync", "fba_incremental"}  # raw FAP streams: start codes
+START_CODE = b"\x00\x00\x01"
+
+
+def _start_codes(data: bytes) -> set[int]:
+    """The offsets of each start code's 4 bytes and of the byte after it (a plane's or object's header)."""
+    found: set[int] = set()
+    at = data.find(START_CODE)
+    while at != -1:
+        found.update(range(at, min(at + 5, len(data))))
+        at = data.find(START_CODE, at + 1)
+    return found
+
+
+def cuts(data: bytes, structure: bool, head: int = 256, tail: int = 32, between: int = 60) -> list[int]:
+    """Where to cut ``data``: at every byte of its first ``head`` and last ``tail`` bytes, of each start
+    code when ``structure`` (a raw FAP stream), and at ``between`` evenly spaced places in between; at every
+    byte when it is not longer than those together, or under ``exhaustive()``.  A cut costs about what
+    reading the prefix does: the full loop's cost was mostly the cuts near the end of long inputs."""
+    size = len(data)
+    if FULL or size <= head + tail + between:
+        return list(range(size))
+    middle = range(head, size - tail, max(1, (size - head - tail) // between))
+    codes = _start_codes(data) if structure else set()
+    return sorted({*range(head), *middle, *codes, *range(size - tail, size)})
 
 
 @cache
@@ -110,19 +138,33 @@ def test_mutated_seeds(name: str, data: st.DataObject) -> None:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_truncation_at_every_byte(name: str) -> None:
-    step = 2 if name in SLOW else 1
+    """Each seed cut at every byte (``cuts``: for a seed longer than 348 bytes, every byte of its head, tail
+    and start codes and 60 between, every byte under ``exhaustive()``); every 2nd cut for ``SLOW``.  A
+    prefix two seeds share is read once."""
+    step = 2 if name in SLOW and not FULL else 1
+    done: set[bytes] = set()
     for seed in _seeds(name):
-        for cut in range(0, len(seed), step):
-            check(name, seed[:cut])
+        for cut in cuts(seed, name in START_CODED)[::step]:
+            if seed[:cut] not in done:
+                done.add(seed[:cut])
+                check(name, seed[:cut])
 
 
 @pytest.mark.parametrize("name", [n for n in NAMES if any(length_fields(n, s) for s in _seeds(n))])
 def test_boundary_values_in_every_length_field(name: str) -> None:
-    """0, 1, 0x7F, 0xFF, 0xFFFF, 0xFFFFFFFF (cut to the field's width) in each length and count field."""
-    step = 3 if name in SLOW else 1
+    """0, 1, 0x7F, 0xFF, 0xFFFF, 0xFFFFFFFF (cut to the field's width) in each length and count field
+    (every 3rd for ``SLOW_FIELDS``, each under ``exhaustive()``).
+
+    A value the field's width makes equal to another (0xFFFF in one byte is 0xFF), or the seed's own value
+    (the seed itself, read by ``test_seeds_decode``), gives an input read already: it is not read again.
+    """
+    step = 3 if name in SLOW_FIELDS and not FULL else 1
+    done = set(_seeds(name))
     for seed in _seeds(name):
         for offset, width in length_fields(name, seed)[::step]:
             for value in BOUNDARY:
                 damaged = bytearray(seed)
                 damaged[offset : offset + width] = (value & ((1 << (8 * width)) - 1)).to_bytes(width, "big")
-                check(name, bytes(damaged))
+                if bytes(damaged) not in done:
+                    done.add(bytes(damaged))
+                    check(name, bytes(damaged))

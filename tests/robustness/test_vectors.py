@@ -1,12 +1,16 @@
 """The conformance vectors, damaged: truncated, bit-flipped, with bytes inserted and deleted.
 
-By default each vector is cut at every byte of its first and last 256 bytes and at about 150 places in
-between; ``MPEG4FA_FULL_ROBUSTNESS=1`` cuts every vector at every byte (minutes).
+By default each vector is cut at every byte of its first 256 bytes (the headers: MP4's boxes up to the
+first samples, the FBA object and plane headers of the first frames, a table's header lines) and of its
+last 32, at every byte of every start code of a raw FAP stream (cut inside and just after each plane's or
+object's header) and at about 60 evenly spaced places in between.  A cut costs about what decoding the
+prefix does, so the cuts near the end were most of the time (``test_readers.cuts``).  Under the ``nightly``
+hypothesis profile or with ``MPEG4FA_FULL_ROBUSTNESS=1`` (``tests/hypothesis_profiles.exhaustive``) every
+vector is cut at every byte (minutes).
 """
 
 from __future__ import annotations
 
-import os
 import signal
 from collections.abc import Iterator
 from functools import cache
@@ -18,9 +22,8 @@ from hypothesis import strategies as st
 from tests.hypothesis_profiles import examples
 
 from .readers import READERS, on_alarm, vectors
-from .test_readers import BOUNDARY, check
+from .test_readers import BOUNDARY, START_CODED, check, cuts
 
-FULL = os.environ.get("MPEG4FA_FULL_ROBUSTNESS") == "1"
 CASES = [(name, label) for name in sorted(READERS) for label, _ in vectors(name)]
 pytestmark = pytest.mark.skipif(not CASES, reason="no conformance vectors in this checkout")
 
@@ -46,18 +49,12 @@ def _vector(name: str, label: str) -> bytes:
 SLOW = {"flexmux_stream", "fba_inspect"}  # decode and render everything up to the cut: a third of the cuts
 
 
-def _cuts(size: int, edge: int = 256, between: int = 150) -> list[int]:
-    if FULL or size <= 2 * edge:
-        return list(range(size))
-    middle = range(edge, size - edge, max(1, (size - 2 * edge) // between))
-    return sorted({*range(edge), *middle, *range(size - edge, size)})
-
-
 @pytest.mark.parametrize(("name", "label"), CASES)
 def test_vector_decodes_and_every_truncation_is_clean(name: str, label: str) -> None:
+    """The vector decodes; each cut of it (``cuts``: all of them under ``exhaustive()``) is clean."""
     data = _vector(name, label)
     assert check(name, data) == "ok"
-    for cut in _cuts(len(data), *((96, 50) if name in SLOW else ())):
+    for cut in cuts(data, name in START_CODED, *((96, 32, 30) if name in SLOW else ())):
         check(name, data[:cut])
 
 
