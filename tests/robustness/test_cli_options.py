@@ -3,18 +3,17 @@
 
 The command lines run as a user runs them: ``python -m mpeg4fa ...`` in its own process.  So that a hundred
 of them do not each pay the interpreter's and numpy's start-up, one runner process imports mpeg4fa once and
-forks a child per command line, which runs ``mpeg4fa/__main__.py`` (``runpy``, as ``python -m`` does) with its
-own stdout and stderr and exits with the command's exit status.  The cases the issue names also run in plain
-subprocesses.
+forks a child per command line (``forked_cli.run_many``), which runs ``mpeg4fa/__main__.py`` (``runpy``, as
+``python -m`` does) with its own stdout and stderr and exits with the command's exit status.  The cases the
+issue names also run in plain subprocesses.  The bad values' tests are one xdist group: their command lines
+run once, in one worker.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -26,9 +25,9 @@ from mpeg4fa.table.fap_table import MAX_FRAMES
 from mpeg4fa.table.io import table_to_bytes
 from mpeg4fa.timing.timeline import MAX_DURATION_MS, timeline_to_json
 
+from .forked_cli import ROOT, run_many
 from .readers import SCRIPT_TEXT, mp4_seeds, small_table, small_timeline
 
-ROOT = Path(__file__).resolve().parents[2]
 LONG = "9" * 5000  # past int()'s 4300 digits
 BIG_EXPONENT = "1e100000000"  # a 10^8-digit integer if anything converted it exactly
 
@@ -98,53 +97,6 @@ def _argv(base: str, option: str, value: str) -> list[str]:
     return [*BASES[base], f"{option}={value}"]  # --opt=value: a value that starts with '-' stays a value
 
 
-_RUNNER = textwrap.dedent(
-    """
-    import json, os, runpy, sys, traceback
-    import mpeg4fa.cli  # imported once; each command line runs in a forked child
-
-    for argv in json.loads(sys.argv[1]):
-        err = os.open("stderr.txt", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
-        pid = os.fork()
-        if pid == 0:
-            os.dup2(err, 2)
-            out = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(out, 1)
-            sys.argv = ["mpeg4fa", *argv]
-            code = 0
-            try:
-                runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
-            except SystemExit as e:
-                code = 0 if e.code is None else e.code if isinstance(e.code, int) else 1
-            except BaseException:
-                traceback.print_exc()
-                code = 1
-            sys.stderr.flush()
-            os._exit(code)
-        os.close(err)
-        _, status = os.waitpid(pid, 0)
-        with open("stderr.txt", encoding="utf-8", errors="replace") as f:
-            stderr = f.read()
-        print(json.dumps({"exit": os.waitstatus_to_exitcode(status), "stderr": stderr}), flush=True)
-    """
-)
-
-
-def run_many(argvs: list[list[str]], cwd: Path) -> list[dict[str, object]]:
-    run = subprocess.run(
-        [sys.executable, "-c", _RUNNER, json.dumps(argvs)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-    )
-    rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
-    assert len(rows) == len(argvs), (run.returncode, run.stderr[-2000:])
-    return rows
-
-
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("options")
@@ -173,6 +125,7 @@ def results(inputs: Path) -> dict[tuple[str, str, str], dict[str, object]]:
     return dict(zip(CASES, rows))
 
 
+@pytest.mark.xdist_group("cli_options_bad_values")
 @pytest.mark.parametrize(("base", "option", "value"), CASES, ids=[f"{c[1]}={c[2][:12]}" for c in CASES])
 def test_a_bad_option_value_is_a_usage_error(
     results: dict[tuple[str, str, str], dict[str, object]], inputs: Path, base: str, option: str, value: str
@@ -181,6 +134,7 @@ def test_a_bad_option_value_is_a_usage_error(
     assert_usage_error(row["exit"], str(row["stderr"]), option)
 
 
+@pytest.mark.xdist_group("cli_options_bad_values")
 def test_nothing_was_written(results: dict[tuple[str, str, str], dict[str, object]], inputs: Path) -> None:
     assert results  # every case has run
     assert sorted(p.name for p in inputs.iterdir()) == ["s.timing.json", "s.txt", "stderr.txt", "t.fap", "v.mp4"]

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import io
 import json
-import subprocess
-import sys
 import textwrap
 import tracemalloc
 import zipfile
@@ -45,7 +43,8 @@ from mpeg4fa.table.fap_table import (
 from mpeg4fa.table.io import read_table_bytes
 from mpeg4fa.timing.timeline import PhonemeTiming, SentenceTiming, Timeline, WordTiming, timeline_from_json
 
-ROOT = Path(__file__).resolve().parents[2]
+from .forked_cli import run_script
+
 MASK_3 = " ".join(["0", "0", "1"] + ["0"] * 65)  # FAP 3 only
 
 
@@ -295,18 +294,7 @@ _CAPPED = textwrap.dedent(
 
 
 def run_capped(cases: list[list[str]], cwd: Path) -> list[dict[str, object]]:
-    run = subprocess.run(
-        [sys.executable, "-c", _CAPPED, json.dumps(cases)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        check=False,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-    )
-    rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
-    assert len(rows) == len(cases), (run.returncode, run.stderr[-3000:], rows[-1:])
-    return rows
+    return run_script(_CAPPED, cases, cwd, timeout=900)
 
 
 def test_the_reproducers_through_the_command_line(tmp_path: Path) -> None:

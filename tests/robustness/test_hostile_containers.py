@@ -2,7 +2,8 @@
 time, memory or stack.  Each case is built here, small, and must end in a located InputError (or decode),
 with a cost bounded by a documented cap: the tests count what the reader did, never how long it took.
 
-CLI cases run ``mpeg4fa`` in a subprocess, as a user runs it.
+CLI cases run ``mpeg4fa`` in a process of its own, as a user runs it: a subprocess, or for the many bad
+files one child forked per command line from one runner (``forked_cli``).
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from mpeg4fa.timing.timeline import timeline_to_json
 from mpeg4fa.vtts.decoder import demux, vtts_path
 from mpeg4fa.vtts.encoder import Encoded, VttsOptions, encode_script, flexmux_bytes, mp4_bytes
 
+from .forked_cli import run_many
 from .readers import fba_seeds, flexmux_seeds, mp4_seeds, small_script, small_table, small_timeline, ttsi_seeds
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -547,18 +549,39 @@ CASES: list[tuple[str, tuple[str, ...], str]] = [
 ]
 
 
+@pytest.fixture(scope="module")
+def bad_data_runs(
+    bad_files: Path, tmp_path_factory: pytest.TempPathFactory
+) -> dict[tuple[str, tuple[str, ...], str], tuple[Path, subprocess.CompletedProcess[str]]]:
+    """Each case's output folder and run: one process per command line, forked from one runner
+    (``forked_cli``), so that 45 of them do not each pay the interpreter's and numpy's start-up."""
+    argvs, folders = [], []
+    for name, command, _ in CASES:
+        out = tmp_path_factory.mktemp("bad data out")
+        args = [
+            str(out / a[1:]) if a.startswith("@OUT") else str(bad_files / a[1:]) if a[:1] == "@" else a for a in command
+        ]
+        argvs.append([args[0], str(bad_files / name), *args[1:]])
+        folders.append(out)
+    rows = run_many(argvs, tmp_path_factory.mktemp("bad data runner"))
+    return {
+        case: (out, subprocess.CompletedProcess(argv, int(str(row["exit"])), "", str(row["stderr"])))
+        for case, argv, out, row in zip(CASES, argvs, folders, rows)
+    }
+
+
+@pytest.mark.xdist_group("cli_bad_data")  # the runner runs once, in one worker
 @pytest.mark.parametrize(("name", "command", "needle"), CASES, ids=[f"{c[1][0]}-{c[0]}" for c in CASES])
 def test_cli_bad_data_is_exit_1_with_the_file_name(
-    bad_files: Path, tmp_path: Path, name: str, command: tuple[str, ...], needle: str
+    bad_data_runs: dict[tuple[str, tuple[str, ...], str], tuple[Path, subprocess.CompletedProcess[str]]],
+    bad_files: Path,
+    name: str,
+    command: tuple[str, ...],
+    needle: str,
 ) -> None:
-    path = bad_files / name
-    args = [
-        str(tmp_path / a[1:]) if a.startswith("@OUT") else str(bad_files / a[1:]) if a[:1] == "@" else a
-        for a in command
-    ]
-    run = run_cli(args[0], path, *args[1:])
-    assert_input_error(run, f"mpeg4fa: {path}", needle)
-    assert not any(tmp_path.iterdir())  # no output, not even a partial one
+    out, run = bad_data_runs[(name, command, needle)]
+    assert_input_error(run, f"mpeg4fa: {bad_files / name}", needle)
+    assert not any(out.iterdir())  # no output, not even a partial one
 
 
 def test_cli_conform_unmatched_pattern_names_the_suite(tmp_path: Path) -> None:

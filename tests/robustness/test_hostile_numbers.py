@@ -10,8 +10,6 @@ command-line cases run in one subprocess under ``RLIMIT_CPU`` (a hang is killed 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import textwrap
 from dataclasses import replace
 from fractions import Fraction
@@ -29,9 +27,9 @@ from mpeg4fa.vtts.decoder import demux
 from mpeg4fa.vtts.encoder import VttsOptions, encode_script, flexmux_bytes, mp4_bytes
 from mpeg4fa.vtts.params import VttsParams
 
+from .forked_cli import run_script
 from .readers import small_script, small_timeline
 
-ROOT = Path(__file__).resolve().parents[2]
 HUGE = "1e100000000"  # 10^8 digits as an integer
 TINY = "1e-5000"  # 5000 digits in the denominator
 LONG_INT = "1" + "0" * 5000  # past Python's 4300-digit int() limit
@@ -283,18 +281,7 @@ _RUNNER = textwrap.dedent(
 
 
 def run_cli(cases: list[list[str]], cwd: Path) -> list[dict[str, object]]:
-    run = subprocess.run(
-        [sys.executable, "-c", _RUNNER, json.dumps(cases)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-    )
-    rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
-    assert len(rows) == len(cases), (run.returncode, run.stderr[-2000:], rows[-1:])
-    return rows
+    return run_script(_RUNNER, cases, cwd)
 
 
 def test_the_command_line_refuses_exponent_forms(tmp_path: Path) -> None:

@@ -1,0 +1,72 @@
+"""Many ``mpeg4fa`` command lines, each in a process of its own, for the price of one interpreter start-up.
+
+A command line runs as a user runs it, ``python -m mpeg4fa ...`` in its own process: one runner process
+imports mpeg4fa once and forks a child per command line, which runs ``mpeg4fa/__main__.py`` (``runpy``, as
+``python -m`` does) with its own stdout and stderr and exits with the command's exit status.  What a
+command line gives is that status and its stderr.  Starting ``python -m mpeg4fa`` itself (the interpreter
+and numpy, about a second) is what ``test_cli_options`` and ``test_cli`` still do in plain subprocesses.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+__all__ = ["ROOT", "run_many", "run_script"]
+
+ROOT = Path(__file__).resolve().parents[2]
+
+_RUNNER = textwrap.dedent(
+    """
+    import json, os, runpy, sys, traceback
+    import mpeg4fa.cli  # imported once; each command line runs in a forked child
+
+    for argv in json.loads(sys.argv[1]):
+        err = os.open("stderr.txt", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+        pid = os.fork()
+        if pid == 0:
+            os.dup2(err, 2)
+            out = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(out, 1)
+            sys.argv = ["mpeg4fa", *argv]
+            code = 0
+            try:
+                runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
+            except SystemExit as e:
+                code = 0 if e.code is None else e.code if isinstance(e.code, int) else 1
+            except BaseException:
+                traceback.print_exc()
+                code = 1
+            sys.stderr.flush()
+            os._exit(code)
+        os.close(err)
+        _, status = os.waitpid(pid, 0)
+        with open("stderr.txt", encoding="utf-8", errors="replace") as f:
+            stderr = f.read()
+        print(json.dumps({"exit": os.waitstatus_to_exitcode(status), "stderr": stderr}), flush=True)
+    """
+)
+
+
+def run_script(script: str, argvs: list[list[str]], cwd: Path, timeout: float = 600) -> list[dict[str, object]]:
+    """``python -c SCRIPT JSON(argvs)`` in ``cwd``: the JSON line it prints for each command line, in order."""
+    run = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(argvs)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )
+    rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+    assert len(rows) == len(argvs), (run.returncode, run.stderr[-3000:], rows[-1:])
+    return rows
+
+
+def run_many(argvs: list[list[str]], cwd: Path) -> list[dict[str, object]]:
+    """Each command line's ``{"exit": status, "stderr": text}``, run in ``cwd`` (which gets a ``stderr.txt``)."""
+    return run_script(_RUNNER, argvs, cwd)
