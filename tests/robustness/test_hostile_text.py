@@ -679,9 +679,11 @@ _RENDER_RSS = textwrap.dedent(
 
 @pytest.mark.parametrize("kind", ["gif", "apng"])
 def test_animation_memory_does_not_grow_with_frames(kind: str, tmp_path: Path) -> None:
-    """The peak resident memory (the kernel's count, in a subprocess) of 320 distinct frames is that of 40:
-    with every frame kept, 280 more RGB frames of 192 x 192 px were 31 MB more (examples/hello.txt at
-    512 px: 718 MB for the APNG)."""
+    """The peak resident memory (the kernel's count, in a subprocess) of 160 distinct frames is that of 20:
+    with every frame kept, 140 more RGB frames of 192 x 192 px are 15.5 MB more (280 more were 31 MB;
+    examples/hello.txt at 512 px: 718 MB for the APNG).  Without the leak the two peaks are within 2 MB
+    (1, 40 and 200 frames: 47, 49, 49 MB for the GIF, 46, 47, 47 MB for the APNG), so the 8 MB bound tells
+    the two apart with room on both sides; more frames would only take longer to render."""
     pytest.importorskip("PIL")
 
     def peak(frames: int) -> int:
@@ -696,8 +698,8 @@ def test_animation_memory_does_not_grow_with_frames(kind: str, tmp_path: Path) -
         assert run.returncode == 0, run.stderr[-2000:]
         return int(run.stdout.split()[-1]) << 10
 
-    few, many = peak(40), peak(320)
-    assert many - few < 12 << 20, (few, many)
+    few, many = peak(20), peak(160)
+    assert many - few < 8 << 20, (few, many)
 
 
 # --- 5. commands with two outputs: both or neither -----------------------------------------------------------
@@ -712,18 +714,30 @@ def _cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess[bytes]:
     )
 
 
+def _main(*argv: str, cwd: Path) -> int:
+    """``mpeg4fa ARGV`` in this process (``mpeg4fa.cli.main``, what ``python -m mpeg4fa`` runs), from ``cwd``."""
+    from mpeg4fa.cli import main
+
+    before = Path.cwd()
+    os.chdir(cwd)
+    try:
+        return main(list(argv))
+    finally:
+        os.chdir(before)
+
+
 def _no_temporary_files(folder: Path) -> None:
     assert not [p.name for p in folder.rglob("*.part")]
 
 
 @pytest.fixture(scope="module")
 def two_outputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A folder with a script, its MP4 (TTSI and FAP streams) and its TTSI-only MP4, made by the CLI."""
+    """A folder with a script, its MP4 (TTSI and FAP streams) and its TTSI-only MP4, made by the CLI (in
+    this process: they are the tests' inputs)."""
     folder = tmp_path_factory.mktemp("two_outputs")
     (folder / "s.txt").write_text("Hello there. <FAP 2 1 40 500>A fine day.\n", encoding="utf-8")
     for extra, name in (((), "both.mp4"), (("--no-fap-stream",), "ttsi.mp4")):
-        run = _cli("encode", "s.txt", "-q", *extra, "-o", name, cwd=folder)
-        assert run.returncode == 0, run.stderr
+        assert _main("encode", "s.txt", "-q", *extra, "-o", name, cwd=folder) == 0
     return folder
 
 
@@ -733,7 +747,7 @@ def two_outputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
         # the table's folder does not exist: the WAV was written first (decode writes it on the VTTS path)
         (("decode", "both.mp4", "--path", "vtts", "--audio", "a.wav", "-o", "missing/t.fap"), 1, ["a.wav"]),
         # a TTSI-only stream along the FAP path: was an AssertionError traceback after writing the WAV
-        (("decode", "ttsi.mp4", "--audio", "a.wav", "-o", "t.fap"), 1, ["a.wav", "t.fap"]),
+        (("decode", "ttsi.mp4", "--path", "fap", "--audio", "a.wav", "-o", "t.fap"), 1, ["a.wav", "t.fap"]),
         # the WAV's target is a folder: the timeline was written first
         (("speak", "s.txt", "-q", "-o", "t.json", "--audio", "folder"), 1, ["t.json"]),
         # the table's format is unknown: found when it is written, after the WAV
@@ -744,23 +758,29 @@ def two_outputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ],
 )
 def test_two_outputs_both_or_neither(
-    two_outputs: Path, tmp_path: Path, argv: tuple[str, ...], code: int, outputs: list[str]
+    two_outputs: Path,
+    tmp_path: Path,
+    capfd: pytest.CaptureFixture[str],
+    argv: tuple[str, ...],
+    code: int,
+    outputs: list[str],
 ) -> None:
     """A command that fails after producing its first output leaves neither; an earlier file of that name is
-    left as it was."""
+    left as it was.  The command runs in this process (``mpeg4fa.cli.main``: the outputs are its work, not
+    the process's; stdout as an output runs in a subprocess, below)."""
     for name in ("s.txt", "both.mp4", "ttsi.mp4"):
         (tmp_path / name).write_bytes((two_outputs / name).read_bytes())
     (tmp_path / "folder").mkdir()
-    run = _cli(*argv, cwd=tmp_path)
-    assert run.returncode == code, run.stderr
-    assert b"Traceback" not in run.stderr and run.stderr.startswith(b"mpeg4fa: "), run.stderr
+    capfd.readouterr()
+    assert _main(*argv, cwd=tmp_path) == code, capfd.readouterr().err
+    stderr = capfd.readouterr().err
+    assert "Traceback" not in stderr and stderr.startswith("mpeg4fa: "), stderr
     for name in outputs:
         assert not (tmp_path / name).exists(), name
     _no_temporary_files(tmp_path)
     for name in outputs:  # again, over existing files
         (tmp_path / name).write_bytes(OLD_OUTPUT)
-    run = _cli(*argv, cwd=tmp_path)
-    assert run.returncode == code, run.stderr
+    assert _main(*argv, cwd=tmp_path) == code, capfd.readouterr().err
     for name in outputs:
         assert (tmp_path / name).read_bytes() == OLD_OUTPUT, name
     _no_temporary_files(tmp_path)
