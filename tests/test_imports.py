@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ast
 from collections.abc import Iterator, Mapping
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -155,22 +156,27 @@ def _assert_acyclic(graph: Mapping[str, set[str]], what: str) -> None:
 
 
 MODULES = module_files()
-GRAPH = import_graph(MODULES)
+
+
+@cache
+def project_graph() -> dict[str, set[str]]:
+    """``import_graph(MODULES)``, read when a test first needs it (not by every worker's collection)."""
+    return import_graph(MODULES)
 
 
 def test_the_graph_is_read() -> None:
     assert "mpeg4fa.table.io" in MODULES
     assert "mpeg4fa.table" in MODULES
-    assert "mpeg4fa.table.fap_table" in GRAPH["mpeg4fa.table.io"]
-    assert "mpeg4fa.errors" in GRAPH["mpeg4fa.table.io"]
+    assert "mpeg4fa.table.fap_table" in project_graph()["mpeg4fa.table.io"]
+    assert "mpeg4fa.errors" in project_graph()["mpeg4fa.table.io"]
 
 
 def test_no_module_cycle() -> None:
-    _assert_acyclic(GRAPH, "module")
+    _assert_acyclic(project_graph(), "module")
 
 
 def test_no_package_cycle() -> None:
-    _assert_acyclic(package_graph(GRAPH, MODULES), "package")
+    _assert_acyclic(package_graph(project_graph(), MODULES), "package")
 
 
 def _write(root: Path, files: Mapping[str, str]) -> None:
