@@ -62,13 +62,15 @@ def read_stream(args: argparse.Namespace) -> tuple[bytes, str, str]:
 
 def _fba_notes(result: DecodeResult) -> list[str]:
     notes = list(result.warnings)
+    p = result.params
     for lost in result.lost:
         bound = "" if lost.exact else "at least "
+        ms = f", {bound}{float(lost.num_frames * 1000 / p.fps):.0f} ms" if p.fps else ""
+        kept = "the last good frame held, in time by the container's time stamps" if lost.exact else ""
         notes.append(
-            f"lost {bound}{lost.num_frames} frame(s) from frame {lost.first_frame} "
-            f"(bits {lost.bit_start}..{lost.bit_end}): {lost.reason}"
+            f"lost {bound}{lost.num_frames} frame(s){ms} from frame {lost.first_frame} "
+            f"(bits {lost.bit_start}..{lost.bit_end}){'; ' + kept if kept else ''}: {lost.reason}"
         )
-    p = result.params
     notes.append(f"{p.num_frames} frame(s) at {p.fps} fps from {len(result.planes)} plane(s)")
     return notes
 

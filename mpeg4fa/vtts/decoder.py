@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from ..systems import AccessUnit, FlexMuxHeader, read_flexmux, read_mp4
 from ..table.fap_table import FapTable
 from ..timing.sources import ProsodySource
 from ..timing.timeline import Timeline
-from .encoder import join_fba
+from .encoder import FBA_PLANE_START, join_fba
 from .naming import named
 from .params import FLEXMUX_LOCATION, MP4_LOCATION, USER_DATA_KEY, VttsParams
 
@@ -148,7 +149,25 @@ def fap_path(demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, r
             unsent=unsent,  # type: ignore[arg-type]
             lr_copy=lr_copy,
             resync=resync,
+            plane_times=plane_times(demuxed) if resync else None,
         )
+
+
+def plane_times(demuxed: Demuxed) -> dict[int, Fraction]:
+    """Where each access unit's plane start code is in the reassembled FAP stream (byte offset), and its
+    presentation time in seconds from the first unit's: resynchronisation keeps a lost span in time by it
+    (each unit holds one plane behind its start code; the first one after the fba_object start code)."""
+    times: dict[int, Fraction] = {}
+    if demuxed.fba_config is None or not demuxed.fba_units:
+        return times
+    at = len(demuxed.fba_config)
+    first = demuxed.fba_units[0]
+    for unit in demuxed.fba_units:
+        code = unit.payload.find(FBA_PLANE_START)
+        if code >= 0:
+            times[at + code] = unit.cts * unit.time_base - first.cts * first.time_base
+        at += len(unit.payload)
+    return times
 
 
 def _fit(table: FapTable, frames: int) -> FapTable:

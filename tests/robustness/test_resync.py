@@ -33,7 +33,10 @@ def _damage(data: bytes, plane: int) -> tuple[bytes, int]:
 
 def _lost(stderr: str) -> list[tuple[int, int]]:
     return [
-        (int(first), int(n)) for n, first in re.findall(r"lost (?:at least )?(\d+) frame\(s\) from frame (\d+)", stderr)
+        (int(first), int(n))
+        for n, first in re.findall(
+            r"lost (?:at least )?(\d+) frame\(s\), (?:at least )?\d+ ms from frame (\d+)", stderr
+        )
     ]
 
 

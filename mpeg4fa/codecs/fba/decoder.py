@@ -18,6 +18,7 @@ Here are the entry points: :func:`decode`, :func:`decode_table`, :func:`reconstr
 from __future__ import annotations
 
 from array import array
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -60,6 +61,7 @@ def decode(
     source: str = "<bytes>",
     trace: ElementSink | None = None,
     max_frames: int | None = None,
+    plane_times: Mapping[int, Fraction] | None = None,
 ) -> DecodeResult:
     """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.
 
@@ -72,6 +74,9 @@ def decode(
         trace: a list that receives every syntax element read (see :mod:`.inspect`).
         max_frames: the most frames the stream may code (None: the cap in force, else the stream's budget,
             65,536 + 1 per byte: :func:`~mpeg4fa.table.fap_table.frame_limit`).
+        plane_times: a container's time stamps: the presentation time (seconds from the first plane) of
+            the plane whose start code is at each byte offset; resynchronisation then keeps the lost span in
+            time, its frame count exact (without them, or time codes, the count is a lower bound).
 
     Raises:
         InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated), or
@@ -79,6 +84,7 @@ def decode(
         UnsupportedError: DCT coding, body animation planes, a second FBA object, a frame-rate change.
     """
     dec = StreamDecoder(data, source, resync, trace, max_frames)
+    dec.plane_times = plane_times or {}
     dec.run()
     return dec.result(fps, unsent, lr_copy)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -103,6 +103,7 @@ class StreamDecoder(FastPPlanes):
         self.fps: Fraction | None = None
         self.next_frame = 0
         self.first_time_code: tuple[int, int] | None = None  # (frame, seconds)
+        self.plane_times: Mapping[int, Fraction] = {}  # a container's: byte of a plane start code -> seconds
         self.partial_mask_type = 0  # the first fap_mask_type 1 or 2 seen
         self._fast_run: tuple[object, list[list[Any]], list[list[int]]] | None = None  # see _fast_tables
 
@@ -148,8 +149,17 @@ class StreamDecoder(FastPPlanes):
                 io.trace = None
             code = io.next_bytealigned_code()
             if code is not None and code != FBA_OBJECT_PLANE_START_CODE:
-                self._end(code)
-                return
+                try:
+                    self._end(code)
+                    return
+                except UnsupportedError:
+                    raise
+                except InputError as e:  # a start code no stream has here: damage, with --resync
+                    if not (self.resync and self.infos):
+                        raise
+                    if not self._resynchronise(boundary, e):
+                        return
+                    continue
             rest = bits.remaining()
             if code is None and rest <= 8:
                 # Zero padding or next_start_code() stuffing, and no end code: no plane fits in there.
@@ -160,8 +170,13 @@ class StreamDecoder(FastPPlanes):
                     return
             try:
                 self.next_plane(code == FBA_OBJECT_PLANE_START_CODE)
-            except UnsupportedError:
-                raise
+            except UnsupportedError as e:
+                # Past the first plane, a mask that reads "body animation" is as likely damage as a body
+                # stream: with --resync it is lost data like any other.
+                if not (self.resync and self.infos):
+                    raise
+                if not self._resynchronise(boundary, e):
+                    return
             except InputError as e:
                 if not self.resync:
                     raise
@@ -313,14 +328,12 @@ class StreamDecoder(FastPPlanes):
                 bits.seek(pos)
                 left = max(self.max_frames - self.next_frame - 1, 0)
                 self._plane(FbaPlane(index=len(self.infos), at_start_code=True, skip_limit=left))
-            except UnsupportedError:
-                raise
-            except InputError:
+            except InputError:  # UnsupportedError included: a damaged candidate
                 self.st, self.recon = saved_st, saved_recon
                 passed += 1
                 continue
             info = self.infos[-1]
-            lost = self._lose(first_lost, passed + 1, boundary, pos, error, info.time_code)
+            lost = self._lose(first_lost, passed + 1, boundary, pos, error, info.time_code, self._timed_frame(index))
             if first_lost + lost != info.frame:
                 self._move_last_plane(first_lost + lost)
             self._fill_loss(first_lost, lost)
@@ -330,6 +343,13 @@ class StreamDecoder(FastPPlanes):
         aligned = boundary + 8 - (boundary & 7)
         return aligned if self.bits.peek_u(32, aligned) == FBA_OBJECT_PLANE_START_CODE else None
 
+    def _timed_frame(self, byte: int) -> int | None:
+        """The frame of the plane whose start code is at ``byte``, by the container's time stamps."""
+        seconds = self.plane_times.get(byte)
+        if seconds is None or self.fps is None:
+            return None
+        return math.floor(seconds * self.fps + Fraction(1, 2))
+
     def _lose(
         self,
         first: int,
@@ -338,8 +358,19 @@ class StreamDecoder(FastPPlanes):
         end: int,
         error: InputError,
         time_code: tuple[int, int, int] | None,
+        timed: int | None = None,
     ) -> int:
         count = max(planes, 1)
+        if timed is not None:  # the container's time stamp of the plane that resynchronised: the lost span
+            by_stamp = timed - first
+            if by_stamp < count or by_stamp > count + 4 * (end - start):  # as for time codes, below
+                self.warnings.append(
+                    f"the container's time stamp after bit {start} implies {by_stamp} lost frames, which "
+                    f"{end - start} lost bits cannot code: ignored"
+                )
+            else:
+                self.lost.append(LostRange(first, by_stamp, True, start, end, str(error)))
+                return by_stamp
         if time_code is not None and self.first_time_code is not None and self.fps is not None:
             f0, s0 = self.first_time_code
             by_time = f0 + math.ceil((time_code_seconds(time_code) - s0) * self.fps) - first
