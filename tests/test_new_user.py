@@ -158,3 +158,25 @@ def test_a_language_name_picks_its_voice(work: Path) -> None:
     assert b"voice en for --voice en-gb" in run.stderr and b"x real time" in run.stderr
     run = cli("speak", "s.txt", "--voice", "xx-none", "-o", "none.json", cwd=work)
     assert run.returncode == 2 and b"no voice 'xx-none'" in run.stderr
+
+
+def test_the_encoder_reports_the_stream_as_the_demo_counts_it(work: Path) -> None:
+    """One definition of a FAP stream's size: its decoder configuration and access units (as carried)."""
+    import re
+
+    from mpeg4fa.vtts.decoder import demux
+
+    run = cli("encode", "s.txt", "--timing", "s.timing.json", "-o", "report.mp4", cwd=work)
+    assert run.returncode == 0, run.stderr
+    demuxed = demux((work / "report.mp4").read_bytes())
+    carried = len(demuxed.fba_config or b"") + sum(len(u.payload) for u in demuxed.fba_units)
+    ttsi = sum(len(u.payload) for u in demuxed.ttsi_units)
+    frames = sum(u.duration for u in demuxed.fba_units)
+    match = re.search(rb"TTSI (\d+) bytes, (\d+) bit/s; FAP (\d+) bytes, (\d+) bit/s", run.stderr)
+    assert match is not None, run.stderr
+    assert [int(x) for x in match.groups()] == [
+        ttsi,
+        round(ttsi * 8 * 1000 / sum(u.duration for u in demuxed.ttsi_units)),
+        carried,
+        round(carried * 8 * 25 / frames),
+    ]
