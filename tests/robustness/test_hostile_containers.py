@@ -529,9 +529,9 @@ CONTAINER_COMMANDS: list[tuple[str, ...]] = [  # OUT as @OUT.ext, another input 
 
 CASES: list[tuple[str, tuple[str, ...], str]] = [
     *((name, cmd, "") for name in BAD_CONTAINERS for cmd in CONTAINER_COMMANDS),
-    ("ttsi only.mp4", ("decode", "-o", "@OUT.fap"), "has no FAP stream"),
+    ("ttsi only.mp4", ("decode", "--path", "fap", "-o", "@OUT.fap"), "has no FAP stream"),
     ("ttsi only.mp4", ("render", "--path", "fap", "-o", "@OUT.png"), "has no FAP stream"),
-    ("raw.ttsi", ("decode", "-o", "@OUT.fap"), "a raw TTSI stream has no FAP stream"),
+    ("raw.ttsi", ("decode", "--path", "fap", "-o", "@OUT.fap"), "a raw TTSI stream has no FAP stream"),
     ("raw.ttsi", ("render", "-o", "@OUT.png"), "a raw TTSI stream"),
     ("raw.fba", ("decode", "--path", "vtts", "-o", "@OUT.fap"), "a raw FAP stream has no TTSI stream"),
     ("raw.fba", ("render", "--path", "vtts", "-o", "@OUT.png"), "a raw FAP stream has no TTSI stream"),
