@@ -167,6 +167,7 @@ class _Reader:
         self.header_seen = False
         self.header_fps: Token | None = None
         self.header_fps_line: tuple[int, str] = (0, "")
+        self.single_header: Fraction | None = None  # a header of one number (a rate, or SEMAINE's start ms)
         self.comment_fps: Fraction | None = None
         # per-record data
         self.masks = bytearray()
@@ -291,9 +292,13 @@ class _Reader:
             return
         column, text = self.header_fps
         line_no, line = self.header_fps_line
-        if self.header_frames is None:
-            self.notes.append(f"header is a single number: taken as the frame rate {text}")
         raw = _rate_value(text)
+        if self.header_frames is None:
+            self.single_header = raw  # SEMAINE's start time in ms, perhaps: the frame numbers decide
+            if raw is not None and raw > _MAX_RATE and self.mode == "auto":
+                self.fps = Fraction(25)  # not a frame rate; frame_indices() checks SEMAINE's grid
+                return
+            self.notes.append(f"header is a single number: taken as the frame rate {text}")
         if comment is not None and raw is not None and abs(raw - comment) <= Fraction(1, 100):
             self.fps = comment
             # Quiet when the header is the comment's rate rounded to 3 decimals, as the writer puts it.
@@ -456,6 +461,10 @@ class _Reader:
                     line,
                 )
         mode = self.mode
+        if mode == "auto" and self.single_header is not None:
+            semaine = self.semaine_grid(numbers)
+            if semaine is not None:
+                return semaine
         if mode == "auto":
             mode = "index0"
             if numbers and numbers[0] == 1:
@@ -502,6 +511,46 @@ class _Reader:
             indices.append(index)
         return indices
 
+    def semaine_grid(self, numbers: list[Fraction | int]) -> list[int] | None:
+        """The frames of SEMAINE's dialect (its "dummy" components' example2.fap and example3.fap): a header of
+        one number, the start time in ms, and frame numbers that are times in ms on a 40 ms grid (SEMAINE's
+        own reader replaces them with a running time). Read as 25 fps from the first frame; None when the
+        numbers are not on that grid (then a header above any frame rate is refused, as before)."""
+        header = self.single_header
+        assert header is not None
+        grid = len(numbers) >= 2 and all(
+            n.denominator == 1 and (n - numbers[0]) % _SEMAINE_STEP_MS == 0 for n in numbers
+        )
+        if not grid or not (header > _MAX_RATE or numbers[0] == header or numbers[0] >= _SEMAINE_STEP_MS):
+            if header > _MAX_RATE:
+                line_no, line = self.header_fps_line
+                raise self.error(
+                    f"expected a frame rate in (0, {_MAX_RATE}], found {self.header_fps[1] if self.header_fps else header}"
+                    " (a single-number header: SEMAINE's start time in ms only with frame numbers on a 40 ms grid)",
+                    line_no,
+                    self.header_fps[0] if self.header_fps else 1,
+                    line,
+                )
+            return None
+        if header <= _MAX_RATE:
+            self.notes[:] = [n for n in self.notes if not n.startswith("header is a single number")]
+        self.fps = Fraction(25)
+        self.notes.append(
+            f"SEMAINE's dialect: the single-number header ({header}) is a start time in ms and the frame numbers "
+            f"are times in ms on a 40 ms grid: read as 25 fps from the first frame ({numbers[0]} ms)"
+        )
+        indices = [int(n - numbers[0]) // _SEMAINE_STEP_MS for n in numbers]
+        if indices[-1] >= self.limit:
+            line_no, text, line = self.number_at[-1]
+            raise self.error(
+                f"expected at most {self.limit} frames, found frame number {text} (frame {indices[-1]})",
+                line_no,
+                _column(line, 0),
+                line,
+                hint=frame_limit_hint(self.limit, len(self.text)),
+            )
+        return indices
+
     def build(self) -> LoadedTable:
         fps = self.fps
         assert fps is not None
@@ -524,6 +573,8 @@ class _Reader:
                 f"(first: {text} at line {line_no})"
             )
         indices = self.frame_indices(fps)
+        fps = self.fps  # SEMAINE's dialect sets it from the frame numbers
+        assert fps is not None
         count = len(indices)
         total = indices[-1] + 1 if indices else 0
         mask = np.zeros((total, NUM_FAPS), dtype=bool)
@@ -546,6 +597,10 @@ class _Reader:
         if self.header_frames is not None and self.header_frames != total:
             self.notes.append(f"header says {_plural(self.header_frames, 'frame')}, file has {total}")
         return LoadedTable(FapTable(fps, mask, values), tuple(self.notes), self.name)
+
+
+_MAX_RATE = 1000  # the highest frame rate parse_fps accepts
+_SEMAINE_STEP_MS = 40  # SEMAINE's frames: 25 fps
 
 
 def _try_fps(text: str) -> Fraction | None:

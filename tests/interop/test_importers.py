@@ -221,6 +221,12 @@ def test_mbrola_errors(line: str, column: int, text: str) -> None:
     assert (e.line, e.column) == (3, column) and text in e.message
 
 
+def test_mbrola_runs_of_carriage_returns_are_line_ends() -> None:
+    """The numediart MBROLA voices' .pho files end lines with ``\r\r\r\r\r\n``: a line of CRs is blank."""
+    crlf = import_timing("mbrola", "_ 50\r\r\r\r\r\na 40 50 120\r\r\n\r\r\r\r\nb 30\r\n").timeline
+    assert crlf == import_timing("mbrola", "_ 50\na 40 50 120\n\nb 30\n").timeline
+
+
 def test_mbrola_empty_and_unknown_symbols() -> None:
     assert "found none" in _error("mbrola", "; only a comment\n\n").message
     result = import_timing("mbrola", "a 10\nQ! 10\n")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from mpeg4fa.errors import InputError
 from mpeg4fa.table.fap_table import FapTable, FapValue
 from mpeg4fa.table.fapfile import read_fap_text
 from mpeg4fa.table.io import read_table, read_table_bytes
@@ -194,3 +195,34 @@ def test_sparse_zero_based_numbers_are_not_ms() -> None:
     # Steps of 1: never milliseconds, whatever the frame rate.
     text = "2.1 x 1000 3\n" + "\n".join(f"{' '.join(['0'] * 68)}\n{k}" for k in range(3)) + "\n"
     assert read_fap_text(text).notes == ()
+
+
+def _semaine(header: str, times: list[int]) -> str:
+    """A file as SEMAINE's "dummy" components ship them: a one-number header (the start time in ms), then
+    per frame the mask and a value line whose first number is the frame's time in ms."""
+    mask = " ".join("1" if n == 3 else "0" for n in range(1, 69))
+    return header + "\n" + "".join(f"{mask}\n{t} {10 + k}\n" for k, t in enumerate(times))
+
+
+@pytest.mark.parametrize(
+    "header,times",
+    [
+        ("65080", [65080, 65120, 65160, 65200]),  # was refused: "frame rate 65080"
+        ("960", [960, 1000, 1040, 1080]),  # was 960 fps with empty frames between
+        ("65080", [65080, 65120, 65200]),  # a frame missing: held, on the grid
+    ],
+)
+def test_semaine_dialect_is_read_at_25_fps_from_its_first_frame(header: str, times: list[int]) -> None:
+    loaded = read_fap_text(_semaine(header, times), "example2.fap")
+    frames = [(t - times[0]) // 40 for t in times]
+    assert loaded.table.fps == 25 and loaded.table.num_frames == frames[-1] + 1
+    values = loaded.table.fap_values(3)
+    assert [int(values[f]) for f in frames] == [10 + k for k in range(len(times))]
+    (semaine,) = [n for n in loaded.notes if n.startswith("SEMAINE's dialect")]
+    assert f"({header})" in semaine and not any("taken as the frame rate" in n for n in loaded.notes)
+
+
+def test_a_single_number_header_stays_a_rate_off_the_semaine_grid() -> None:
+    assert read_fap_text(_semaine("25", [0, 1, 2])).table.num_frames == 3
+    with pytest.raises(InputError, match="SEMAINE's start time in ms only with frame numbers on a 40 ms grid"):
+        read_fap_text(_semaine("65080", [0, 1, 2]))

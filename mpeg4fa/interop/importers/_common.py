@@ -166,9 +166,10 @@ class JsonSpot(Spot):
 
 
 def split_lines(text: str) -> Iterator[tuple[int, str]]:
-    """(1-based number, line without CR/LF) for every line."""
+    """(1-based number, line without CR/LF) for every line; a run of carriage returns before the LF is one
+    line end (``\r\r\r\r\r\n`` in the numediart MBROLA voices' .pho files): a line of them is blank."""
     for number, raw in enumerate(text.split("\n"), 1):
-        yield number, raw.removesuffix("\r")
+        yield number, raw.rstrip("\r")
 
 
 def tokens(line: str) -> list[tuple[int, str]]:
