@@ -231,7 +231,7 @@ def _vtts_path(
     assert demuxed.ttsi_config is not None
     ttsi = decode_ttsi(demuxed.ttsi_config, [u.payload for u in demuxed.ttsi_units], f"{demuxed.source} (TTSI)")
     params = demuxed.params or VttsParams()
-    notes: list[str] = []
+    notes: list[str] = [*ttsi.notes]
     if demuxed.params is None:
         notes.append("no m4fa parameters in the container: default converter options")
     options = params.converter

@@ -274,3 +274,19 @@ def test_missing_sentence_and_bad_framing() -> None:
     grown[5:7] = (60000).to_bytes(2, "big")
     with pytest.raises(InputError, match="past the end"):
         read_ttsi_file(bytes(grown))
+
+
+@pytest.mark.parametrize("code", [0x0656E, (1 << 18) - 1, 27 << 12])
+def test_every_language_code_is_accepted_one_not_known_with_a_note(code: int) -> None:
+    """Language_Code is 18 bits, uimsbf (ttsi.md s1.1): every value is legal. 0x0656E (ttsi.md's mediainfo
+    example) is no packing of three 6-bit letters: decoded, language undetermined, with a note."""
+    seq = TtsSequence(language_code=code)
+    config = write_audio_specific_config(AudioSpecificConfig(seq))
+    decoded = decode_ttsi(config, [write_tts_sentence(seq, TtsSentence(0, text=b"Hello there."))])
+    assert decoded.language == "und" and decoded.script.text == "Hello there."
+    (note,) = decoded.notes
+    assert f"Language_Code 0x{code:05X} is not a packing mpeg4fa knows" in note and "--voice" in note
+    known = TtsSequence(language_code=pack_language("deu"))
+    config = write_audio_specific_config(AudioSpecificConfig(known))
+    plain = decode_ttsi(config, [write_tts_sentence(known, TtsSentence(0, text=b"Hallo."))])
+    assert plain.language == "deu" and plain.notes == ()

@@ -32,6 +32,7 @@ class DecodedTtsi:
     sentences: tuple[tuple[TtsSentence, ...], ...]  # the access units of each script sentence
     script: Script
     timeline: Timeline | None  # None without prosody (or without durations): a TTS must speak the script
+    notes: tuple[str, ...] = ()  # what a decoder should say (a Language_Code it does not know)
 
     @property
     def lip_shapes(self) -> tuple[tuple[tuple[int, int], ...], ...]:
@@ -47,12 +48,11 @@ class TtsiDecoder:
         self.config = read_audio_specific_config(config, f"{source} (decoder configuration)")
         self.sequence = self.config.tts_sequence
         language = unpack_language(self.sequence.language_code)
-        if language is None:
-            raise InputError(
-                f"Language_Code 0x{self.sequence.language_code:05x} is not three letters a-z",
-                source=source,
-                path=["AudioSpecificConfig", "TTS_Sequence", "Language_Code"],
-                hint="mpeg4fa packs ISO 639-2 as three 6-bit letters (spec_notes.md)",
+        self.notes: list[str] = []
+        if language is None:  # every 18-bit value is legal: one mpeg4fa cannot read names no language
+            self.notes.append(
+                f"Language_Code 0x{self.sequence.language_code:05X} is not a packing mpeg4fa knows (three 6-bit "
+                "letters a-z, spec_notes.md): language undetermined, the default voice used (--voice chooses one)"
             )
         self.language = language or "und"
         self.groups: list[list[TtsSentence]] = []
@@ -111,7 +111,8 @@ class TtsiDecoder:
         except ScriptError as e:
             raise InputError(f"TTS_Text: {e}", source=self.source, path=["TTS_Sentence", "TTS_Text"]) from None
         timeline = self._timeline(script) if self.sequence.prosody_enable else None
-        return DecodedTtsi(self.config, self.language, tuple(tuple(g) for g in self.groups), script, timeline)
+        groups = tuple(tuple(g) for g in self.groups)
+        return DecodedTtsi(self.config, self.language, groups, script, timeline, tuple(self.notes))
 
     def _timeline(self, script: Script) -> Timeline | None:
         if any(not p.dur_enable for parts in self.groups for p in parts if not p.silence):
