@@ -1,7 +1,8 @@
 """High-level FAPs to low-level FAPs, for players that ignore FAP 1 (viseme) and FAP 2 (expression).
 
 Tables (project-designed, ``interop/data/viseme_faps.csv`` and ``expression_faps.csv``): per viseme the
-values of FAPs 3-18 and 51-60 at full weight; per expression a set of low-level FAPs at intensity 63.
+values of FAPs 3-18, 51-60 and the tongue's 44-46 at full weight; per expression a set of low-level FAPs at
+intensity 63.
 
 - visemes: ``pose(select1) * blend / 63 + pose(select2) * (63 - blend) / 63`` (fba.md s4);
 - expressions: ``pose(select1) * intensity1 / 63 + pose(select2) * intensity2 / 63`` (fba.md s4);
@@ -84,7 +85,7 @@ def _apply(table: FapTable, high: int, numbers: tuple[int, ...], add: npt.NDArra
 
 
 def expand_visemes(table: FapTable, *, keep: bool = False) -> FapTable:
-    """FAP 1 written out as FAPs 3-18 and 51-60 (see the module notes); FAP 1 dropped unless ``keep``."""
+    """FAP 1 written out as FAPs 3-18, 51-60 and 44-46 (see the module notes); FAP 1 dropped unless ``keep``."""
     v = table.values.astype(np.int64)
     blend = v[:, 2:3]
     add = _round63(_VIS_POSES[v[:, 0]] * blend + _VIS_POSES[v[:, 1]] * (_FULL - blend))

@@ -21,6 +21,9 @@ Array = npt.NDArray[np.float64]
 
 SAMPLES = 10
 """Samples per spline span: enough for a smooth 2048 px supersampled curve of a few hundred points."""
+TEETH_REACH = 1.1
+"""Half-width of the drawn tooth rows as a share of the neutral lip corner's x: out to the premolars, so a
+mouth stretched wide (joy, E, ih) shows teeth to its corners, not a dark gap beside the front teeth."""
 
 
 def _basis(samples: int) -> Array:
@@ -107,13 +110,14 @@ class Contours:
     tooth_gaps: tuple[Array, ...]
     tongue: Array
     cheeks: Array  # (2, 2) blush centres
+    tongue_out: bool = False  # the tongue tip is in front of the lower incisors (drawn over them: TH)
 
 
 def _teeth(pose: Pose, edge: str, root: str, lower: bool) -> tuple[Array, tuple[Array, ...]]:
     """A row of front teeth in the head frame, edge (biting line) to root, arched toward the corners."""
     ix = pose.model.index
     e, r = pose.local[ix[edge]], pose.local[ix[root]]
-    half = 0.78 * abs(pose.model.neutral[ix["2.4"], 0])
+    half = TEETH_REACH * abs(pose.model.neutral[ix["2.4"], 0])
     arch = 1.0 if lower else -1.0  # the biting line curves away from the other row at the sides
     xs = np.linspace(-half, half, 9)
     rim = np.stack([e[0] + xs, e[1] + arch * 2.2 * (xs / half) ** 2, np.full_like(xs, e[2])], axis=1)
@@ -262,4 +266,6 @@ def face_contours(pose: Pose) -> Contours:
         tooth_gaps=upper_gaps + lower_gaps,
         tongue=spline(pose.project(tongue_local), closed=True),
         cheeks=p("5.1", "5.2"),
+        # thrust_tongue_tip (FAP 45) moves 6.1 forward; past the lower teeth's edge 9.11 the tip lies over them
+        tongue_out=bool(pose.local[ix["6.1"], 2] > pose.local[ix["9.11"], 2]),
     )

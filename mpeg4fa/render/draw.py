@@ -27,6 +27,7 @@ except ImportError:  # pragma: no cover - exercised only without the extra
 __all__ = [
     "FACE_VIEW",
     "HEAD_VIEW",
+    "LOWER_FACE_VIEW",
     "STYLE",
     "Image",
     "ImageChops",
@@ -56,7 +57,9 @@ class View:
 HEAD_VIEW = View(0.0, -10.0, 300.0)
 """Head and shoulders."""
 FACE_VIEW = View(0.0, 4.0, 270.0)
-"""Tighter, for contact sheets."""
+"""Tighter, for the expression sheet: the whole head."""
+LOWER_FACE_VIEW = View(0.0, -30.0, 170.0)
+"""Brows to chin, for the viseme sheet: the mouth is 1.6 times as large as in FACE_VIEW."""
 
 
 @dataclass(frozen=True)
@@ -236,10 +239,16 @@ def draw_contours(
 
     def paint_mouth(d: ImageDraw.ImageDraw, at: tuple[int, int]) -> None:
         d.polygon(cv.offset(c.inner_mouth, at), fill=s.mouth)
-        d.polygon(cv.offset(c.tongue, at), fill=s.tongue)
-        for teeth in (c.lower_teeth, c.upper_teeth):
-            d.polygon(cv.offset(teeth, at), fill=s.teeth)
-        for gap in c.tooth_gaps:
+        lower_gaps, upper_gaps = c.tooth_gaps[len(c.tooth_gaps) // 2 :], c.tooth_gaps[: len(c.tooth_gaps) // 2]
+        if not c.tongue_out:
+            d.polygon(cv.offset(c.tongue, at), fill=s.tongue)
+        d.polygon(cv.offset(c.lower_teeth, at), fill=s.teeth)
+        for gap in lower_gaps:
+            d.line(cv.offset(gap, at), fill=s.tooth_gap, width=cv.width(0.35))
+        if c.tongue_out:  # the tip thrust between the teeth lies over the lower incisors, under the upper ones
+            d.polygon(cv.offset(c.tongue, at), fill=s.tongue)
+        d.polygon(cv.offset(c.upper_teeth, at), fill=s.teeth)
+        for gap in upper_gaps:
             d.line(cv.offset(gap, at), fill=s.tooth_gap, width=cv.width(0.35))
 
     if _area_px(cv, c.inner_mouth) > 1.0:

@@ -12,11 +12,13 @@ from ..errors import UsageError
 from ..face.tables import EXPRESSIONS, VISEMES
 from ..table.fap_table import FapTable
 from .deform import deform, low_level_faps
-from .draw import FACE_VIEW, STYLE, Image, ImageDraw, ImageFont, draw_pose, montage
+from .draw import FACE_VIEW, LOWER_FACE_VIEW, STYLE, Image, ImageDraw, ImageFont, View, draw_pose, montage
 
-__all__ = ["SHEETS", "contact_sheet", "sheet_table"]
+__all__ = ["SHEETS", "SHEET_VIEWS", "contact_sheet", "sheet_cells", "sheet_table"]
 
 SHEETS = ("visemes", "expressions")
+SHEET_VIEWS: dict[str, View] = {"visemes": LOWER_FACE_VIEW, "expressions": FACE_VIEW}
+"""The visemes are drawn brows to chin (the mouth is what differs), the expressions as the whole head."""
 _LABEL_TEXT: tuple[int, int, int] = (52, 60, 72)
 _NOTE_TEXT: tuple[int, int, int] = (110, 118, 130)
 
@@ -50,6 +52,12 @@ def _centred(d: ImageDraw.ImageDraw, x: float, y: float, text: str, font: Font, 
     d.text((x - d.textlength(text, font=font) / 2, y), text, fill=fill, font=font)
 
 
+def sheet_cells(kind: str, cell: int = 256) -> list[Image.Image]:
+    """The faces of the sheet ``kind``, ``cell`` px square, without their labels (the tests measure these)."""
+    table, _ = sheet_table(kind)
+    return [draw_pose(deform(np.asarray(faps)), cell, view=SHEET_VIEWS[kind]) for faps in low_level_faps(table)]
+
+
 def contact_sheet(kind: str, cell: int = 256, columns: int | None = None) -> Image.Image:
     """The sheet ``kind`` ("visemes" or "expressions"), ``cell`` px per face.
 
@@ -58,13 +66,12 @@ def contact_sheet(kind: str, cell: int = 256, columns: int | None = None) -> Ima
     """
     if not 64 <= cell <= 1024:
         raise UsageError(f"sheet cell size must be 64..1024 px, got {cell}")
-    table, labels = sheet_table(kind)
+    _, labels = sheet_table(kind)
     columns = columns or (5 if kind == "visemes" else 3)
     strip = max(18, round(cell * 0.17))
     big, small = _font(max(10, round(strip * 0.46))), _font(max(8, round(strip * 0.34)))
     cells = []
-    for faps, (label, note) in zip(low_level_faps(table), labels):
-        face = draw_pose(deform(np.asarray(faps)), cell, view=FACE_VIEW)
+    for face, (label, note) in zip(sheet_cells(kind, cell), labels):
         framed = Image.new("RGB", (cell, cell + strip), STYLE.background)
         framed.paste(face, (0, 0))
         d = ImageDraw.Draw(framed)
