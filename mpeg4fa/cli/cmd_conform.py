@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..conformance.external import DEFAULT_TIMEOUT_S
 from ..errors import ConformanceMismatch, InputError, UsageError
 from ..fileio import display_name, read_input_bytes
 from ..speech.cli_support import add_max_duration_arg
@@ -46,6 +47,8 @@ def _suite(args: argparse.Namespace) -> int:
     from ..conformance import Result, load_suite, run_suite, save_suite
     from ..conformance.suite import update_suite
 
+    if args.decoder is not None and args.update:
+        raise UsageError("--update rewrites the suite from mpeg4fa's own decoder: not with --decoder")
     suite = load_suite(args.suite)
     if args.update:
         log: list[str] = []
@@ -55,7 +58,13 @@ def _suite(args: argparse.Namespace) -> int:
             print(f"UPDATED {line}")
         print(f"{len(log)} vector(s) of {suite.name} changed" if log else f"{suite.name}: nothing changed")
         return 0
-    outcomes = run_suite(suite, args.k, speech=not args.no_speech)
+    if args.decoder is not None:
+        from ..conformance.external import decoder_command, run_suite_with
+
+        command = decoder_command(args.decoder)
+        outcomes = run_suite_with(suite, command, args.k, args.decoder_path, args.decoder_timeout)
+    else:
+        outcomes = run_suite(suite, args.k, speech=not args.no_speech)
     if not outcomes:
         raise InputError(f"no vector of {suite.name} matches -k {args.k!r}", source=display_name(args.suite))
     width = max(len(o.vector.name) for o in outcomes)
@@ -75,6 +84,8 @@ def _suite(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if (args.file is None) == (args.suite is None):
         raise UsageError("give either FILE or --suite SUITE.json")
+    if args.decoder is not None and args.suite is None:
+        raise UsageError("--decoder runs a suite: give --suite SUITE.json")
     return _suite(args) if args.suite else _one(args)
 
 
@@ -85,7 +96,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Decode both paths and compare every frame and FAP field (exit 0 identical, 3 mismatch), "
         "or run a conformance suite of vectors with MD5s.",
         epilog="examples:\n  mpeg4fa conform examples/out/hello.mp4\n"
-        "  mpeg4fa conform --suite conformance/suites/mpeg4fa-vtts.json -k silence",
+        "  mpeg4fa conform --suite conformance/suites/mpeg4fa-vtts.json -k silence\n"
+        "  mpeg4fa conform --suite conformance/suites/mpeg4fa-fap.json --decoder 'mydec {input} -o {output}'",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", nargs="?", help="an MP4 file or FlexMux stream with both streams")
@@ -101,6 +113,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--no-speech", action="store_true", help="never run espeak-ng (vectors without prosody are then not supported)"
     )
     p.add_argument("--update", action="store_true", help="rewrite the suite's MD5s from this decoder, loudly")
+    g = p.add_argument_group("another decoder (--suite)")
+    g.add_argument(
+        "--decoder",
+        metavar="CMD",
+        help="run this command on every vector instead of mpeg4fa: {input} is the vector, {output} the .fap it "
+        "must write as canonical text (conformance/README.md); e.g. 'mydec {input} -o {output}'",
+    )
+    g.add_argument(
+        "--decoder-path",
+        choices=("fap", "vtts"),
+        default="fap",
+        help="which expected MD5 the decoder's output is compared with (default fap)",
+    )
+    g.add_argument(
+        "--decoder-timeout",
+        type=int_arg(1, 3600),
+        default=DEFAULT_TIMEOUT_S,
+        metavar="S",
+        help=f"whole seconds a vector may take (default {DEFAULT_TIMEOUT_S})",
+    )
     add_max_frames_arg(p)
     add_max_duration_arg(p)  # the silence and prosody of each TTSI stream
     p.set_defaults(run=run)

@@ -23,6 +23,7 @@ from ..errors import InputError, Mpeg4faError
 from ..fileio import read_input_bytes, write_output_bytes
 from ..numtext import NumberError, load_json, shown
 from ..strictjson import DuplicateKey, lone_surrogate, unique_keys
+from ..table.fap_table import FapTable
 from .compare import Comparison, canonical_md5, compare_tables, md5_of
 
 __all__ = [
@@ -237,6 +238,8 @@ class Decoded:
     vtts_md5: str | None
     comparison: Comparison | None  # fap vs vtts, when both exist
     notes: tuple[str, ...] = ()
+    fap_table: FapTable | None = field(default=None, compare=False)
+    vtts_table: FapTable | None = field(default=None, compare=False)
 
 
 def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
@@ -252,15 +255,18 @@ def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
     if container_kind(data) is None:
         if sniff(data) != "fba":
             raise InputError("a conformance input is an MP4 file, a FlexMux stream or a raw .fba stream", source=source)
-        return Decoded(canonical_md5(decode(data, source=source).table), None, None)
+        table = decode(data, source=source).table
+        return Decoded(canonical_md5(table), None, None, fap_table=table)
     demuxed = demux(data, source)
     fap = fap_path(demuxed) if demuxed.fba_config is not None else None
     if demuxed.ttsi_config is None:
         assert fap is not None
-        return Decoded(canonical_md5(fap.table), None, None)
+        return Decoded(canonical_md5(fap.table), None, None, fap_table=fap.table)
     vtts = vtts_path(demuxed, fap=fap, speech=speech)
     comparison = compare_tables(fap.table, vtts.table) if fap is not None else None
-    return Decoded(canonical_md5(fap.table) if fap else None, canonical_md5(vtts.table), comparison, vtts.notes)
+    fap_md5 = canonical_md5(fap.table) if fap else None
+    tables = {"fap_table": fap.table if fap else None, "vtts_table": vtts.table}
+    return Decoded(fap_md5, canonical_md5(vtts.table), comparison, vtts.notes, **tables)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,83 @@
+"""``conform --suite S --decoder 'CMD {input} {output}'``: the suite run on another decoder, as fluster does.
+
+The decoder here is mpeg4fa's own command line behind a wrapper (the suite must pass), and wrappers that
+are wrong on purpose: a changed value, non-canonical text, a failure, no output, a hang.
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+from tests.cli_run import ROOT, run_mpeg4fa_text
+
+FAP_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-fap.json"
+VTTS_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json"
+DECODE = f"{shlex.quote(sys.executable)} -m mpeg4fa decode {{input}} -o {{output}} -q"
+
+
+def _wrapper(tmp_path: Path, body: str) -> str:
+    """A decoder command: a Python script that decodes with mpeg4fa into ``text`` and then runs ``body``."""
+    script = tmp_path / "wrapper.py"
+    script.write_text(
+        "import sys, subprocess\n"
+        "source, target = sys.argv[1], sys.argv[2]\n"
+        "text = subprocess.run([sys.executable, '-m', 'mpeg4fa', 'decode', source, '-o', '-', '-q'],\n"
+        "                      capture_output=True, check=True).stdout.decode()\n" + body
+    )
+    return f"{shlex.quote(sys.executable)} {shlex.quote(str(script))} {{input}} {{output}}"
+
+
+def test_mpeg4fa_behind_a_wrapper_passes_the_suites() -> None:
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", DECODE)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert run.stdout.rstrip().endswith("3 pass")
+    vtts = DECODE.replace("decode {input}", "decode {input} --path vtts")
+    run = run_mpeg4fa_text(
+        "conform", "--suite", VTTS_SUITE, "-k", "hermite", "--decoder", vtts, "--decoder-path", "vtts"
+    )
+    assert run.returncode == 0 and " pass" in run.stdout, run.stdout + run.stderr
+
+
+def test_a_wrong_value_fails_with_the_first_difference(tmp_path: Path) -> None:
+    changed = _wrapper(
+        tmp_path,
+        "lines = text.split('\\n')\n"
+        "values = lines[8].split()\n"  # frame 3's value line: its first value, one more
+        "values[1] = str(int(values[1]) + 1)\n"
+        "lines[8] = ' '.join(values)\n"
+        "open(target, 'w').write('\\n'.join(lines))\n",
+    )
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", changed)
+    assert run.returncode == 3, run.stdout + run.stderr
+    assert "fail" in run.stdout and "the tables differ" in run.stdout and "frame 3" in run.stdout, run.stdout
+
+
+def test_non_canonical_text_fails_and_says_so(tmp_path: Path) -> None:
+    crlf = _wrapper(tmp_path, "open(target, 'w', newline='').write(text.replace('\\n', '\\r\\n'))\n")
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", crlf)
+    assert run.returncode == 3 and "not written as canonical .fap text" in run.stdout, run.stdout
+
+
+def test_a_failing_silent_or_hanging_decoder_is_an_error(tmp_path: Path) -> None:
+    for body, needle, extra in (
+        ("sys.stderr.write('bad stream\\n'); sys.exit(4)\n", "the decoder exited 4: bad stream", []),
+        ("pass\n", "the decoder wrote no {output} file", []),
+        ("import time; time.sleep(30)\n", "did not finish within 1 s", ["--decoder-timeout", "1"]),
+    ):
+        run = run_mpeg4fa_text(
+            "conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", _wrapper(tmp_path, body), *extra
+        )
+        assert run.returncode == 3 and "error" in run.stdout and needle in run.stdout, (body, run.stdout)
+
+
+def test_the_command_is_checked_before_any_vector() -> None:
+    for command, needle in (
+        ("mydec {input}", "must name {output}"),
+        ("mydec 'unclosed {input} {output}", "No closing quotation"),
+    ):
+        run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", command)
+        assert run.returncode == 2 and needle in run.stderr, run.stderr
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", DECODE, "--update")
+    assert run.returncode == 2 and "not with --decoder" in run.stderr
