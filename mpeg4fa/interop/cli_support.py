@@ -105,7 +105,7 @@ def add_table_output_args(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--expand-visemes",
         action="store_true",
-        help="write FAP 1 as low-level FAPs 3-18, 51-60 (for players that ignore FAP 1)",
+        help="write FAP 1 as low-level FAPs 3-18, 51-60 and the tongue's 44-46 (for players that ignore FAP 1)",
     )
     g.add_argument(
         "--expand-expressions",
