@@ -12,7 +12,7 @@ from collections.abc import Callable
 from fractions import Fraction
 
 from ..converter import Coarticulation, ConverterOptions, Transition
-from ..converter.convert import MAX_LAMBDA, MIN_LAMBDA
+from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES
 from ..converter.visemes import MAX_REACH_MS
 from ..errors import InputError, UsageError
 from ..fileio import check_output_place, display_name, read_input_bytes
@@ -194,6 +194,21 @@ def add_converter_args(p: argparse.ArgumentParser) -> None:
         help="shortest viseme core, anti-jitter (default 60)",
     )
     g.add_argument("--no-visemes", action="store_true", help="bookmark FAPs only, no FAP 1 from the phonemes")
+    g.add_argument(
+        "--overshoot",
+        choices=OVERSHOOT_RULES,
+        default=None,
+        help="limit: an interrupted Hermite transition keeps its slope but stays within its start and target "
+        "plus 1/8 of the largest displacement; "
+        "allow: the paper's curve as it is, the rule of 0.1.0 and streams without the m4fa key (default limit)",
+    )
+    g.add_argument(
+        "--expression-slots",
+        choices=EXPRESSION_SLOT_RULES,
+        default=None,
+        help="fade: FAP 2 expressions entering and leaving its two slots fade over 200 ms; "
+        "rank: each frame's two strongest, the rule of 0.1.0 (default fade)",
+    )
 
 
 # The converter options' defaults: None in the parser, so that an option given can be told from one not
@@ -204,6 +219,8 @@ _CONVERTER_DEFAULTS = {
     "anticipation_ms": 80,
     "carryover_ms": 60,
     "min_hold_ms": 60,
+    "overshoot": "limit",
+    "expression_slots": "fade",
 }
 _CONVERTER_FLAGS = {
     "fps": "--fps",
@@ -212,6 +229,7 @@ _CONVERTER_FLAGS = {
     "anticipation_ms": "--anticipation-ms",
 }
 _CONVERTER_FLAGS |= {"carryover_ms": "--carryover-ms", "min_hold_ms": "--min-hold-ms", "no_visemes": "--no-visemes"}
+_CONVERTER_FLAGS |= {"overshoot": "--overshoot", "expression_slots": "--expression-slots"}
 
 
 def refuse_converter_options(args: argparse.Namespace, why: str, *, allow: tuple[str, ...] = ()) -> None:
@@ -239,6 +257,8 @@ def converter_options(args: argparse.Namespace) -> ConverterOptions:
         lam=lam,
         coarticulation=coart,
         visemes=not args.no_visemes,
+        overshoot=str(_converter_value(args, "overshoot")),
+        expression_slots=str(_converter_value(args, "expression_slots")),
     )
 
 

@@ -35,10 +35,14 @@ from .visemes import (
 )
 
 __all__ = [
+    "EXPRESSION_FADE_MS",
+    "EXPRESSION_SLOT_RULES",
     "MAX_LAMBDA",
     "MIN_LAMBDA",
+    "OVERSHOOT_RULES",
     "Conversion",
     "ConverterOptions",
+    "ExpressionSlots",
     "convert",
     "expression_rows",
     "frame_count",
@@ -53,6 +57,15 @@ MAX_LAMBDA = Fraction(1000)
 """lambda's range: flatter than 1/1000 is a straight line and steeper than 1000 a step at 1 ms, and out of
 it the 34-digit ``exp`` of the curves overflows or divides by zero (project decision, spec_notes.md)."""
 
+OVERSHOOT_RULES = ("allow", "limit")
+"""``allow``: the paper's (4) with the inherited g_s as it is (the rule before the limit, issue 17);
+``limit``: a Hermite curve stays within its start-to-target range plus a margin (curves.brake_span)."""
+EXPRESSION_SLOT_RULES = ("rank", "fade")
+"""FAP 2's two slots. ``rank``: each frame's two strongest expressions (the rule before issue 17);
+``fade``: expressions entering and leaving the slots fade (:class:`ExpressionSlots`)."""
+EXPRESSION_FADE_MS = 200
+"""How long a slot fade from intensity 63 to 0 (or back) takes at most."""
+
 
 @dataclass(frozen=True)
 class ConverterOptions:
@@ -64,6 +77,9 @@ class ConverterOptions:
         lam: lambda of the exponential/logistic forms (None: their defaults).
         coarticulation: the viseme dominance model's parameters.
         visemes: drive FAP 1 from the phonemes (off gives bookmark FAPs only).
+        overshoot: ``"limit"`` (default) or ``"allow"``, the rule before issue 17 (:data:`OVERSHOOT_RULES`).
+        expression_slots: ``"fade"`` (default) or ``"rank"``, the rule before issue 17
+            (:data:`EXPRESSION_SLOT_RULES`).
     """
 
     fps: Fraction = Fraction(25)
@@ -71,9 +87,17 @@ class ConverterOptions:
     lam: Fraction | None = None
     coarticulation: Coarticulation = field(default_factory=Coarticulation)
     visemes: bool = True
+    overshoot: str = "limit"
+    expression_slots: str = "fade"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fps", parse_fps(self.fps))
+        if self.overshoot not in OVERSHOOT_RULES:
+            raise UsageError(f"overshoot must be one of {', '.join(OVERSHOOT_RULES)}, got {self.overshoot!r}")
+        if self.expression_slots not in EXPRESSION_SLOT_RULES:
+            raise UsageError(
+                f"expression_slots must be one of {', '.join(EXPRESSION_SLOT_RULES)}, got {self.expression_slots!r}"
+            )
         if self.lam is not None and not MIN_LAMBDA <= Fraction(self.lam) <= MAX_LAMBDA:
             raise UsageError(f"lambda must be in {MIN_LAMBDA}..{MAX_LAMBDA}, got {self.lam}")
 
@@ -274,6 +298,63 @@ def expression_rows(amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
     return out
 
 
+def fade_step(fps: Fraction) -> int:
+    """The most a slot fade changes an expression's intensity per frame: 63 over EXPRESSION_FADE_MS, rounded
+    up (13 at 25 fps, 11 at 30000/1001, 6 at 60)."""
+    return max(1, -(-MAX_INTENSITY * 1000 * fps.denominator // (fps.numerator * EXPRESSION_FADE_MS)))
+
+
+class ExpressionSlots:
+    """FAP 2's two slots under the ``fade`` rule, frame by frame (state carries over between calls).
+
+    Per frame, with amp[s] the expression tracks' values:
+
+    1. the wanted expressions are the two strongest non-zero ones (ties: the lower number), as ``rank``;
+    2. a held expression that is wanted raises its cap by ``step`` (up to 63); one that is not is leaving:
+       its cap becomes (what it showed last frame) - step; at 0 its slot is free (in this frame already);
+    3. a wanted expression without a slot takes a free one, in rank order: with cap 63 if its track was 0
+       on the previous frame (it starts from 0 on its own), else with cap ``step`` (it was waiting);
+    4. a held expression shows min(amp, cap); the held ones go to select1/intensity1 and select2/intensity2
+       by what they show (larger first, ties: the lower number), as ``rank`` orders them.
+
+    So a shown intensity changes per frame by at most max(its track's change, step), and with at most two
+    expressions active at a time the output is ``rank``'s.  Integers only.
+    """
+
+    def __init__(self, step: int) -> None:
+        self.step = step
+        self.caps: dict[int, int] = {}  # held expression -> cap
+        self.shown: dict[int, int] = {}  # held expression -> intensity shown on the last frame
+        self.previous = [0] * 7  # the tracks' values on the last frame
+
+    def frame(self, amp: Sequence[int]) -> tuple[int, int, int, int, int, int]:
+        ranked = sorted((s for s in range(1, 7) if amp[s] > 0), key=lambda s: (-amp[s], s))
+        wanted = ranked[:2]
+        for s in list(self.caps):
+            if s in wanted:
+                self.caps[s] = min(MAX_INTENSITY, self.caps[s] + self.step)
+            else:
+                self.caps[s] = max(0, min(self.caps[s], self.shown[s]) - self.step)
+            if self.caps[s] == 0 or amp[s] == 0:
+                del self.caps[s], self.shown[s]
+        for s in wanted:
+            if s not in self.caps and len(self.caps) < 2:
+                self.caps[s] = MAX_INTENSITY if self.previous[s] == 0 else self.step
+        for s, cap in self.caps.items():
+            self.shown[s] = min(amp[s], cap)
+        self.previous = [int(v) for v in amp]
+        held = sorted(self.caps, key=lambda s: (-self.shown[s], s))
+        out = [0] * 6
+        for slot, s in enumerate(held):
+            out[2 * slot], out[2 * slot + 1] = s, self.shown[s]
+        return out[0], out[1], out[2], out[3], out[4], out[5]
+
+    def rows(self, amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+        """FAP 2's six fields for the next frames (the (frames, 7) expression amplitudes)."""
+        out = [self.frame(row) for row in amplitudes.tolist()]
+        return np.array(out, np.int64).reshape(amplitudes.shape[0], 6)
+
+
 def track_range(key: TrackKey) -> tuple[int, int]:
     """The legal values of a track: expression intensities 0..63, else the FAP's range."""
     return (0, MAX_INTENSITY) if key[0] == 2 else fap(key[0]).value_range()
@@ -287,8 +368,12 @@ def _fill(
     k_start: int,
     k_end: int,
     options: ConverterOptions,
+    slots: ExpressionSlots | None = None,
 ) -> None:
-    """Write the bookmark-driven FAPs of frames k_start..k_end-1 into rows 0.. of mask/values."""
+    """Write the bookmark-driven FAPs of frames k_start..k_end-1 into rows 0.. of mask/values.
+
+    ``slots``: FAP 2's slot state under the ``fade`` rule, carried from the frames before k_start (None: a
+    fresh one, for a conversion from frame 0)."""
     lam = options.effective_lambda
     amplitudes = np.zeros((k_end - k_start, 7), np.int64)
     for key, segments in tracks.items():
@@ -301,7 +386,11 @@ def _fill(
             values[:, field_slice(key[0]).start] = column
     if any(key[0] == 2 for key in tracks):
         mask[:, 1] = True
-        values[:, field_slice(2)] = expression_rows(amplitudes)
+        if options.expression_slots == "rank":
+            values[:, field_slice(2)] = expression_rows(amplitudes)
+        else:
+            slots = slots if slots is not None else ExpressionSlots(fade_step(options.fps))
+            values[:, field_slice(2)] = slots.rows(amplitudes)
 
 
 def convert(
@@ -326,6 +415,7 @@ def convert(
         ((bms[i].track, times[i], bms[i].transition_ms, bms[i].amplitude, i) for i in order),
         options.transition,
         options.effective_lambda,
+        limit=options.overshoot == "limit",
     )
     mask = np.zeros((n, NUM_FAPS), bool)
     values = np.zeros((n, NUM_FIELDS), np.int64)

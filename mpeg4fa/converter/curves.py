@@ -26,7 +26,9 @@ __all__ = [
     "STATE_BITS",
     "Segment",
     "Transition",
+    "brake_span",
     "evaluate",
+    "overshoot_margin",
     "round_div",
     "start_state",
 ]
@@ -65,6 +67,7 @@ class Segment:
     a_s: int = 0
     g_s: int = 0
     bookmark: int = -1  # index in the script, for reports
+    brake: Fraction = Fraction(1)  # epsilon of the overshoot limit: the g_s term spans tau in [0, epsilon]
 
 
 def round_div(num: int, den: int) -> int:
@@ -110,9 +113,61 @@ def _shape(transition: Transition, lam: Fraction, u: int, w: int) -> Decimal:
     return c.divide(c.subtract(mid, low), c.subtract(high, low))
 
 
+def _braked(seg: Segment, tau: Fraction) -> tuple[Fraction, Fraction]:
+    """Value and slope (per unit tau), in fixed point, of the limited Hermite curve (brake epsilon < 1).
+
+    f = a_s + (a - a_s)(3 tau^2 - 2 tau^3) + g_s eps b(tau / eps), b(s) = s (1 - s)^2 for s < 1, else 0:
+    the paper's (4) with its g_s term compressed into [0, eps].  b(0) = 0, b'(0) = 1, b(1) = b'(1) = 0, so
+    f(0) = a_s, f'(0) = g_s, f(1) = a, f'(1) = 0 and the curve is C1 at eps too.
+    """
+    d = seg.target * ONE - seg.a_s
+    value = seg.a_s + d * (3 * tau**2 - 2 * tau**3)
+    slope = d * (6 * tau - 6 * tau**2)
+    eps = seg.brake
+    if tau < eps:
+        s = tau / eps
+        value += seg.g_s * eps * s * (1 - s) ** 2
+        slope += seg.g_s * (1 - s) * (1 - 3 * s)
+    return value, slope
+
+
+def overshoot_margin(a_s: int, target: int) -> Fraction:
+    """The documented margin M of the overshoot limit, in FAPU (a_s fixed point, target an integer):
+    an eighth of the largest of |a_s|, |a|, |a - a_s|, at least 1."""
+    a_fixed = target * ONE
+    return max(Fraction(max(abs(a_s), abs(a_fixed), abs(a_fixed - a_s)), 8 * ONE), Fraction(1))
+
+
+def brake_span(a_s: int, g_s: int, target: int) -> Fraction:
+    """epsilon of the overshoot limit (``overshoot="limit"``) for a Hermite segment from (a_s, g_s) to a.
+
+    1 (the paper's curve (4) unchanged) when that curve stays within [min(a_s, a) - M, max(a_s, a) + M]
+    (M: :func:`overshoot_margin`); else 27 M / (4 |g_s|) < 1, which keeps the limited curve within those
+    bounds: its g_s term is at most |g_s| eps 4/27 = M (max of s (1 - s)^2 is 4/27) and the rest lies
+    between a_s and a.  Exact rationals, no rounding.
+    """
+    if g_s == 0:
+        return Fraction(1)
+    a0, a1, g = Fraction(a_s, ONE), Fraction(target), Fraction(g_s, ONE)
+    d = a1 - a0
+    margin = overshoot_margin(a_s, target)
+    # f'(t) = (1 - t)(6 d t + g (1 - 3 t)): the only turning point inside (0, 1) is t* = g / (3 g - 6 d).
+    lo, hi = min(a0, a1), max(a0, a1)
+    if 3 * g != 6 * d:
+        t = g / (3 * g - 6 * d)
+        if 0 < t < 1:
+            peak = a0 + d * (3 * t**2 - 2 * t**3) + g * (t**3 - 2 * t**2 + t)
+            if not lo - margin <= peak <= hi + margin:
+                return 27 * margin / (4 * abs(g))
+    return Fraction(1)
+
+
 def _value_fixed(seg: Segment, transition: Transition, lam: Fraction, u: int, w: int) -> tuple[int, int]:
     """f(tau) as an exact fraction (numerator, denominator); for (2) and (3) rounded to 1/ONE first."""
     a_fixed = seg.target * ONE
+    if transition is Transition.HERMITE and seg.brake != 1:
+        value = _braked(seg, Fraction(u, w))[0]
+        return value.numerator, value.denominator * ONE
     if transition is Transition.HERMITE:
         # (4): f = a_s + (a - a_s)(3 tau^2 - 2 tau^3) + g_s (tau^3 - 2 tau^2 + tau), times W^3.
         num = (
@@ -150,6 +205,9 @@ def start_state(prev: Segment, transition: Transition, lam: Fraction, t0: int, d
     a_s = round_div(num * ONE, den)
     if transition is not Transition.HERMITE:
         return a_s, 0
+    if prev.brake != 1:  # the limited curve's slope at tau, rescaled as (5)'s below
+        slope = _braked(prev, Fraction(u, w))[1]
+        return a_s, round_div(slope.numerator * duration, slope.denominator * prev.duration)
     # (5): g(tau) = (6 tau^2 - 6 tau)(a_s - a) + (3 tau^2 - 4 tau + 1) g_s, times W^2.
     g_num = (6 * u * u - 6 * u * w) * (prev.a_s - prev.target * ONE) + (3 * u * u - 4 * u * w + w * w) * prev.g_s
     g_s = round_div(g_num * duration, w * w * prev.duration)

@@ -24,7 +24,7 @@ from ..face.tables import NUM_FAPS
 from ..script import Script
 from ..table.fap_table import NUM_FIELDS, FapTable
 from ..timing.timeline import PhonemeTiming
-from .convert import ConverterOptions, _fill, frame_count, viseme_rows
+from .convert import ConverterOptions, ExpressionSlots, _fill, fade_step, frame_count, viseme_rows
 from .curves import Segment
 from .tracks import TrackKey, append_bookmark
 from .visemes import PP, Dominance, TickClock, VisemeSegment, closure_frame, visemes_of_phonemes
@@ -52,6 +52,7 @@ class StreamingConverter:
         self._next_frame = 0
         self._finished = False
         self.unknown_phonemes: set[str] = set()
+        self._slots = ExpressionSlots(fade_step(self.options.fps))  # FAP 2's slots, across chunks
 
     # -- events ---------------------------------------------------------------------------------------
     def _advance(self, time_ms: int, what: str) -> None:
@@ -111,6 +112,7 @@ class StreamingConverter:
             self.options.transition,
             self.options.effective_lambda,
             index,
+            self.options.overshoot == "limit",
         )
         self._next_bookmark += 1
 
@@ -160,7 +162,7 @@ class StreamingConverter:
                 mask[:, 0] = True
                 values[:, 0:3] = viseme_rows(self._segments, self.clock, self.dominance, k0, k1, self._closures)
             tracks = {key: self._trim(track, k0) for key, track in self._tracks.items() if track}
-            _fill(mask, values, tracks, self.clock, k0, k1, self.options)
+            _fill(mask, values, tracks, self.clock, k0, k1, self.options, self._slots)
             for key in self._tracks:  # a track with no bookmark yet is still present, at 0
                 if key[0] == 2:
                     mask[:, 1] = True

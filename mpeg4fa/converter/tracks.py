@@ -12,7 +12,7 @@ from fractions import Fraction
 import numpy as np
 import numpy.typing as npt
 
-from .curves import Segment, Transition, evaluate, start_state
+from .curves import Segment, Transition, brake_span, evaluate, start_state
 from .visemes import TickClock
 
 __all__ = ["TrackKey", "append_bookmark", "build_tracks", "track_values"]
@@ -29,24 +29,34 @@ def append_bookmark(
     transition: Transition,
     lam: Fraction,
     bookmark: int = -1,
+    limit: bool = False,
 ) -> Segment:
-    """Add the next bookmark of a track, with its start state from the paper's three cases."""
+    """Add the next bookmark of a track, with its start state from the paper's three cases.
+
+    ``limit``: the overshoot limit (``ConverterOptions.overshoot == "limit"``): a Hermite segment whose
+    curve (4) would leave its start-to-target range by more than the margin gets a brake (:func:`brake_span`).
+    """
     if not track:
         a_s, g_s = 0, 0  # the first bookmark of this FAP starts from 0
     else:
         a_s, g_s = start_state(track[-1], transition, lam, t0, duration)
-    seg = Segment(t0, duration, target, a_s, g_s, bookmark)
+    brake = brake_span(a_s, g_s, target) if limit and transition is Transition.HERMITE and duration else Fraction(1)
+    seg = Segment(t0, duration, target, a_s, g_s, bookmark, brake)
     track.append(seg)
     return seg
 
 
 def build_tracks(
-    events: Iterable[tuple[TrackKey, int, int, int, int]], transition: Transition, lam: Fraction
+    events: Iterable[tuple[TrackKey, int, int, int, int]],
+    transition: Transition,
+    lam: Fraction,
+    *,
+    limit: bool = False,
 ) -> dict[TrackKey, list[Segment]]:
-    """Tracks from (key, t0, T, a, bookmark index) in time order."""
+    """Tracks from (key, t0, T, a, bookmark index) in time order (``limit``: see :func:`append_bookmark`)."""
     tracks: dict[TrackKey, list[Segment]] = {}
     for key, t0, duration, target, index in events:
-        append_bookmark(tracks.setdefault(key, []), t0, duration, target, transition, lam, index)
+        append_bookmark(tracks.setdefault(key, []), t0, duration, target, transition, lam, index, limit)
     return tracks
 
 
@@ -62,7 +72,8 @@ def track_values(
 ) -> npt.NDArray[np.int64]:
     """The track's values for frames k_start..k_end-1, clamped to [low, high].
 
-    Hermite with g_s != 0 can overshoot its end points; the clamp keeps every value legal for its FAP.
+    Hermite with g_s != 0 can overshoot its end points (by at most the margin with the overshoot limit);
+    the clamp keeps every value legal for its FAP.
     """
     out = np.zeros(k_end - k_start, np.int64)
     for i, seg in enumerate(segments):

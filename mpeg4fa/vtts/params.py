@@ -17,7 +17,7 @@ from fractions import Fraction
 from typing import Any
 
 from ..converter import Coarticulation, ConverterOptions, Transition
-from ..converter.convert import MAX_LAMBDA, MIN_LAMBDA
+from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES
 from ..converter.visemes import MAX_REACH_MS, MAX_WEIGHT
 from ..errors import InputError, UsageError
 from ..numtext import NumberError, load_json, parse_integer, parse_number, shown
@@ -43,19 +43,25 @@ class VttsParams:
 
     def to_bytes(self) -> bytes:
         c = self.converter
+        converter: dict[str, Any] = {
+            "fps": format_fps(c.fps),
+            "transition": c.transition.value,
+            "lambda": None if c.lam is None else str(Fraction(c.lam)),
+            "anticipation_ms": c.coarticulation.anticipation_ms,
+            "carryover_ms": c.coarticulation.carryover_ms,
+            "min_hold_ms": c.coarticulation.min_hold_ms,
+            "weights": list(c.coarticulation.weights),
+            "visemes": c.visemes,
+        }
+        # The rules added by issue 17, only when they are not the old ones: a document without them means
+        # the old rules, so an encode with the old rules writes the bytes 0.1.0 wrote (and 0.1.0 reads it right).
+        for key, (legacy, _) in _LEGACY_RULES.items():
+            if getattr(c, key) != legacy:
+                converter[key] = getattr(c, key)
         doc = {
             "format": PARAMS_FORMAT,
             "version": 1,
-            "converter": {
-                "fps": format_fps(c.fps),
-                "transition": c.transition.value,
-                "lambda": None if c.lam is None else str(Fraction(c.lam)),
-                "anticipation_ms": c.coarticulation.anticipation_ms,
-                "carryover_ms": c.coarticulation.carryover_ms,
-                "min_hold_ms": c.coarticulation.min_hold_ms,
-                "weights": list(c.coarticulation.weights),
-                "visemes": c.visemes,
-            },
+            "converter": converter,
             "speech": dict(sorted(self.speech.items())),
         }
         return json.dumps(doc, sort_keys=True, separators=(",", ":")).encode("utf-8")
@@ -107,6 +113,9 @@ _CONVERTER_KEYS = (
     "weights",
     "visemes",
 )
+_LEGACY_RULES = {"overshoot": ("allow", OVERSHOOT_RULES), "expression_slots": ("rank", EXPRESSION_SLOT_RULES)}
+"""Converter rules added after version 1 documents were first written (issue 17): optional keys; a document
+without one was written by an encoder that used the old rule, which the decoder then uses too."""
 
 
 class _Reader:
@@ -208,6 +217,12 @@ class _Reader:
         visemes = conv["visemes"]
         if not isinstance(visemes, bool):
             raise self.fail(("converter", "visemes"), f"expected true or false, found {_shown(visemes)}")
+        rules: dict[str, str] = {}
+        for key, (legacy, choices) in _LEGACY_RULES.items():
+            rule = conv.get(key, legacy)
+            if not isinstance(rule, str) or rule not in choices:
+                raise self.fail(("converter", key), f"expected one of {', '.join(choices)}, found {_shown(rule)}")
+            rules[key] = rule
         try:  # every field is checked above; the constructors check again
             return ConverterOptions(
                 fps=fps,
@@ -215,6 +230,8 @@ class _Reader:
                 lam=lam,
                 coarticulation=Coarticulation(*reach, weights),
                 visemes=visemes,
+                overshoot=rules["overshoot"],
+                expression_slots=rules["expression_slots"],
             )
         except (ValueError, UsageError) as e:  # pragma: no cover - the checks above are the constructors'
             raise self.fail(("converter",), str(e)) from None
