@@ -10,14 +10,14 @@ not what the FAP path decodes.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
 
 from ..codecs.fba import DecodeResult, decode, reconstruct
 from ..codecs.ttsi import DecodedTtsi, decode_ttsi, speech_rate_wpm, voice_of_language
-from ..converter import ConverterOptions, convert
+from ..converter import convert
 from ..errors import InputError
 from ..script import Script
 from ..speech import Synthesis, synthesize
@@ -255,13 +255,7 @@ def _vtts_path(
                 f"coded with a plane pattern, on {'the stream' if grid else 'the encoder'}'s frame grid"
             )
     if grid is not None and grid.params.fps != options.fps:
-        options = ConverterOptions(
-            fps=grid.params.fps,
-            transition=options.transition,
-            lam=options.lam,
-            coarticulation=options.coarticulation,
-            visemes=options.visemes,
-        )
+        options = replace(options, fps=grid.params.fps)  # every other option (the rules included) kept
     synthesis = None
     if ttsi.timeline is not None:
         timeline = ProsodySource(ttsi.timeline, demuxed.source).timeline(ttsi.script)

@@ -34,3 +34,17 @@ def test_the_new_rules_change_this_script() -> None:
     suite = load_suite(ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json")
     vector = next(v for v in suite.vectors if v.name == "overlapping_expressions")
     assert vector.result["vtts"] != LEGACY_MD5
+
+
+def test_the_old_rules_hold_when_the_stream_sets_the_frame_grid() -> None:
+    """User data whose frame rate differs from the FAP stream's: the VTTS path converts on the stream's grid
+    and keeps every other option, the old rules included (a field-by-field copy of the options dropped them)."""
+    data = LEGACY.read_bytes()
+    other = data.replace(b'"fps":"25"', b'"fps":"30"', 1)
+    assert other != data and len(other) == len(data)
+    from mpeg4fa.vtts.decoder import vtts_path
+
+    demuxed = demux(other, "other.mp4")
+    assert demuxed.params is not None and demuxed.params.converter.fps == 30
+    result = vtts_path(demuxed, speech=False)
+    assert decode_paths(data, str(LEGACY), speech=False).vtts_table == result.table
