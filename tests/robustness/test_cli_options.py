@@ -64,6 +64,7 @@ BAD: list[tuple[str, str, list[str]]] = [
     ("encode", "--language", ["", "12", "engl", "e n", "x" * 5000]),
     ("inspect", "--offset", ["-1", str(8 * MAX_INPUT_BYTES + 1), *NUMBERS]),
     ("inspect", "--max-elements", ["0", "-1", str(MAX_ELEMENTS + 1), *NUMBERS]),
+    ("conform", "--decoder-timeout", ["0", "-1", "3601", *NUMBERS]),
     ("conform", "--tolerance", ["-1", str((1 << 32) + 1), *NUMBERS]),
     ("render", "--size", ["15", "4097", "0", "-512", *NUMBERS]),
     ("render", "--frame", ["-1", str(MAX_FRAMES), *NUMBERS]),
@@ -190,7 +191,7 @@ def test_the_named_cases_in_a_plain_subprocess(inputs: Path, argv: list[str], op
 
 
 # Options whose values are free text: paths, names, a voice (checked by the engine: exit 2), a pattern.
-FREE_TEXT = {"input", "output", "script", "timing", "audio", "voice", "name", "file", "suite", "k"}
+FREE_TEXT = {"input", "output", "script", "timing", "audio", "voice", "name", "file", "suite", "k", "decoder"}
 
 
 def test_every_option_with_a_value_is_validated_by_argparse() -> None:

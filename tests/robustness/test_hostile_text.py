@@ -568,8 +568,10 @@ def _moving(frames: int) -> object:
 
 _ANIMATIONS = {  # made with the code that kept every frame (Pillow's save_all of the whole list)
     "moving": (
-        "f20046fc575b3c1d1eadf30bc9112296477390b1c1203677d6e643a18804a576",
-        "6cffb2b076029b450c61cf82c1340dd0ca68eac2a118d23b413dc164a00f92b3",
+        # re-pinned after issue 17's renderer change (0f4e627: wider tooth rows, the tongue drawn): the jaw
+        # opens in "moving" and "holds"; "still" and "one" keep their bytes, so the writers did not change
+        "cfbd8faf91c00ee13e9324c971373a29f9c908ae43ad62c0f62c2314aeccbe74",
+        "202ebc47a16fd705c49fdc798b6568fa7af9876240fd3d7199f71cc78a0453ab",
     ),
     "still": (
         "aa11bef6870b383254cdc69e39ce93e24c2ec655722b81a49beea66459c9fca5",
@@ -580,8 +582,8 @@ _ANIMATIONS = {  # made with the code that kept every frame (Pillow's save_all o
         "3c55f15f31072679eb6d7fc68d3e997453c0a516f7134f1ce612d14aebde622a",
     ),
     "holds": (
-        "6cc9ccce75be165cc35fb596b410980f6e731f755a728e31176e57ddcb378219",
-        "c6d64c92fdb3d3789d1394bc11e0a1289d340231900a3ca3bb50628b35ca4302",
+        "a564df45ef62ee2776f3786e031db83031842fb6b9dde26d4358b29736565c72",
+        "b7197be6d2c943f7257712bdd3f849f7ab15938e9a4ff5aa632b3edd55bcf61d",
     ),
 }
 
