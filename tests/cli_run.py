@@ -21,7 +21,7 @@ import textwrap
 import threading
 from pathlib import Path
 
-__all__ = ["ROOT", "run_mpeg4fa", "run_mpeg4fa_text"]
+__all__ = ["ROOT", "run_mpeg4fa", "run_mpeg4fa_text", "server_pids"]
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -121,6 +121,13 @@ class _Server:
 
 
 _server = _Server()
+
+
+def server_pids() -> set[int]:
+    """The fork server's process id while it runs (a child of this process that tests of process hygiene,
+    such as the speech engine's leftover check, must not count as theirs)."""
+    proc = _server.proc
+    return {proc.pid} if proc is not None and proc.poll() is None else set()
 
 
 def run_mpeg4fa(

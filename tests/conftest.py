@@ -1,6 +1,6 @@
 """Suite-wide: the hypothesis profiles, the working-tree check, and a session cache of synthesised speech.
 
-- ``tests/hypothesis_profiles.py`` registers the profiles (``default``, ``nightly``) and loads the one
+- ``tests/hypothesis_profiles.py`` registers the profiles (``default``, ``full``, ``nightly``) and loads the one
   ``HYPOTHESIS_PROFILE`` names, before any test module is imported.
 - ``tests/worktree.py``: the session fails when the tests left a new or changed file in the checkout.
 - ``speech`` (``tests/speech_cache.py``): espeak-ng's timeline and audio for a script, synthesised once per

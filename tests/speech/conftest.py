@@ -8,6 +8,8 @@ from collections.abc import Callable
 
 import pytest
 
+from tests.cli_run import server_pids
+
 
 def _processes() -> dict[int, tuple[int, int, str]]:
     """pid -> (parent pid, process group, state) of every live process, read from /proc."""
@@ -34,12 +36,13 @@ def leftover_processes() -> Callable[[set[int]], list[int]]:
 
     def check(groups: set[int]) -> list[int]:
         me = os.getpid()
+        ours = server_pids()  # tests/cli_run.py's fork server, a child of this process between tests
         deadline = time.monotonic() + 3
         while True:
             left = [
                 pid
                 for pid, (ppid, pgid, state) in _processes().items()
-                if state != "Z" and pid != me and (ppid == me or pgid in groups)
+                if state != "Z" and pid != me and pid not in ours and (ppid == me or pgid in groups)
             ]
             if not left or time.monotonic() > deadline:
                 return left
