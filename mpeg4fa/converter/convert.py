@@ -350,9 +350,40 @@ class ExpressionSlots:
         return out[0], out[1], out[2], out[3], out[4], out[5]
 
     def rows(self, amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-        """FAP 2's six fields for the next frames (the (frames, 7) expression amplitudes)."""
+        """FAP 2's six fields for the next frames (the (frames, 7) expression amplitudes).
+
+        :meth:`frame` per frame where it matters; a run of frames with at most two expressions, entered in a
+        steady state (every held cap 63, every expression of the last frame held), is ``rank``'s output
+        and leaves the state steady (``rows_by_frame`` is the plain loop; tests compare the two).
+        """
+        out = expression_rows(amplitudes)
+        busy = np.flatnonzero((amplitudes[:, 1:] > 0).sum(axis=1) > 2)  # frames with three or more
+        rows = amplitudes.tolist()
+        k, n = 0, len(rows)
+        while k < n:
+            if self._steady():
+                later = busy[np.searchsorted(busy, k) :]
+                end = int(later[0]) if later.size else n
+                if end > k:  # rank's rows; the state as the run's last frame leaves it
+                    last = rows[end - 1]
+                    self.caps = {s: MAX_INTENSITY for s in range(1, 7) if last[s] > 0}
+                    self.shown = {s: last[s] for s in self.caps}
+                    self.previous = [int(v) for v in last]
+                    k = end
+                    continue
+            out[k] = self.frame(rows[k])
+            k += 1
+        return out
+
+    def rows_by_frame(self, amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+        """:meth:`rows` as the plain per-frame loop (the reference of the run-skipping one)."""
         out = [self.frame(row) for row in amplitudes.tolist()]
         return np.array(out, np.int64).reshape(amplitudes.shape[0], 6)
+
+    def _steady(self) -> bool:
+        return all(cap == MAX_INTENSITY for cap in self.caps.values()) and all(
+            s in self.caps for s in range(1, 7) if self.previous[s] > 0
+        )
 
 
 def track_range(key: TrackKey) -> tuple[int, int]:

@@ -330,3 +330,25 @@ def test_cli_convert_overshoot_option(tmp_path: Path) -> None:
         assert done.returncode == 0, done.stderr
         peaks[rule] = int(read_table(out).table.column("raise_l_i_eyebrow").max())
     assert peaks == {"allow": 1364, "limit": 982, None: 982}
+
+
+@settings(max_examples=examples(150), deadline=None)
+@given(
+    st.lists(
+        # two in three 0: frames of at most two expressions (steady runs) and of three or more alternate
+        st.lists(st.just(0) | st.just(0) | st.integers(1, 63), min_size=6, max_size=6).map(lambda r: [0, *r]),
+        min_size=1,
+        max_size=60,
+    ),
+    st.integers(1, 20),
+    st.integers(1, 63),
+)
+def test_skipping_steady_runs_equals_the_frame_by_frame_slots(rows: list[list[int]], cut: int, step: int) -> None:
+    """ExpressionSlots.rows (rank's rows over steady runs) equals the plain per-frame loop, in one call or
+    cut into two (the state carried), whatever the expressions do."""
+    amplitudes = np.array(rows, np.int64)
+    expected = ExpressionSlots(step).rows_by_frame(amplitudes)
+    assert (ExpressionSlots(step).rows(amplitudes) == expected).all()
+    slots = ExpressionSlots(step)
+    halves = [slots.rows(amplitudes[:cut]), slots.rows(amplitudes[cut:])]
+    assert (np.concatenate(halves) == expected).all()
