@@ -352,38 +352,48 @@ class ExpressionSlots:
     def rows(self, amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
         """FAP 2's six fields for the next frames (the (frames, 7) expression amplitudes).
 
-        :meth:`frame` per frame where it matters; a run of frames with at most two expressions, entered in a
-        steady state (every held cap 63, every expression of the last frame held), is ``rank``'s output
-        and leaves the state steady (``rows_by_frame`` is the plain loop; tests compare the two).
+        ``rank``'s rows (vectorised) wherever :meth:`frame` would give them, and :meth:`frame` elsewhere.  In
+        a full state (every held cap 63) a frame is ``rank``'s when its two strongest are the held ones, or
+        when it has at most two expressions and every expression of the last frame is held (one that enters
+        then starts from 0, cap 63); its state is then that of its rank.  ``rows_by_frame`` is the plain
+        loop; tests compare the two.
         """
         out = expression_rows(amplitudes)
-        busy = np.flatnonzero((amplitudes[:, 1:] > 0).sum(axis=1) > 2)  # frames with three or more
+        pairs = np.sort(out[:, [0, 2]], axis=1)
+        counts = (amplitudes[:, 1:] > 0).sum(axis=1)
+        # After a frame given as rank's, the next one is too when its two strongest are the same, or when it
+        # and the last have at most two expressions: the runs of such frames are skipped at once.
+        follows = np.ones(len(out), bool)
+        follows[1:] = (pairs[1:] == pairs[:-1]).all(axis=1) | ((counts[1:] <= 2) & (counts[:-1] <= 2))
+        breaks = np.flatnonzero(~follows)
+        tops = pairs.tolist()
+        counts_list = counts.tolist()
         rows = amplitudes.tolist()
         k, n = 0, len(rows)
         while k < n:
-            if self._steady():
-                later = busy[np.searchsorted(busy, k) :]
-                end = int(later[0]) if later.size else n
-                if end > k:  # rank's rows; the state as the run's last frame leaves it
-                    last = rows[end - 1]
-                    self.caps = {s: MAX_INTENSITY for s in range(1, 7) if last[s] > 0}
-                    self.shown = {s: last[s] for s in self.caps}
-                    self.previous = [int(v) for v in last]
-                    k = end
-                    continue
-            out[k] = self.frame(rows[k])
+            row, caps = rows[k], self.caps
+            top = {s for s in tops[k] if s}
+            if all(cap == MAX_INTENSITY for cap in caps.values()) and (
+                top == caps.keys()
+                or (counts_list[k] <= 2 and all(s in caps for s in range(1, 7) if self.previous[s] > 0))
+            ):
+                later = breaks[np.searchsorted(breaks, k, side="right") :]
+                end = int(later[0]) if later.size else n  # frames k..end-1: rank's
+                last = rows[end - 1]
+                top = {s for s in tops[end - 1] if s}
+                self.caps = dict.fromkeys(top, MAX_INTENSITY)
+                self.shown = {s: last[s] for s in top}
+                self.previous = last
+                k = end
+                continue
+            out[k] = self.frame(row)
             k += 1
         return out
 
     def rows_by_frame(self, amplitudes: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
-        """:meth:`rows` as the plain per-frame loop (the reference of the run-skipping one)."""
+        """:meth:`rows` as the plain per-frame loop (the reference of the fast one)."""
         out = [self.frame(row) for row in amplitudes.tolist()]
         return np.array(out, np.int64).reshape(amplitudes.shape[0], 6)
-
-    def _steady(self) -> bool:
-        return all(cap == MAX_INTENSITY for cap in self.caps.values()) and all(
-            s in self.caps for s in range(1, 7) if self.previous[s] > 0
-        )
 
 
 def track_range(key: TrackKey) -> tuple[int, int]:
