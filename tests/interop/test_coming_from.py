@@ -8,7 +8,6 @@ import re
 import shlex
 import shutil
 import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import pytest
 
 from mpeg4fa.table.io import read_table
 from mpeg4fa.timing import read_timeline
+from tests.cli_run import run_mpeg4fa_text
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "examples" / "coming_from"
@@ -37,15 +37,7 @@ def ran(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[tuple[str,
     runs = []
     for command in readme_commands():
         argv = shlex.split(command)
-        run = subprocess.run(
-            [sys.executable, "-m", "mpeg4fa", *argv[1:]],
-            cwd=work,
-            capture_output=True,
-            text=True,
-            timeout=300,
-            check=False,
-        )
-        runs.append((command, run))
+        runs.append((command, run_mpeg4fa_text(*argv[1:], cwd=work)))  # a process of its own, forked
     return work, runs
 
 

@@ -1,24 +1,18 @@
-"""``mpeg4fa ssml SCRIPT --for polly|azure``, run as a user runs it (the real CLI in a subprocess)."""
+"""``mpeg4fa ssml SCRIPT --for polly|azure``, run as a user runs it (the real CLI, a process of its own: tests/cli_run.py)."""
 
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
+
+from tests.cli_run import run_mpeg4fa_text
 
 SCRIPT = "Tom \\< Jerry & co. <PAUSE 500> <FAP 3 100 200>Bye.\n"
 
 
 def _ssml(tmp_path: Path, *args: str) -> subprocess.CompletedProcess[str]:
     (tmp_path / "s.txt").write_text(SCRIPT, encoding="utf-8")
-    return subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", "ssml", *args],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    return run_mpeg4fa_text("ssml", *args, cwd=tmp_path)
 
 
 def test_polly_on_stdout(tmp_path: Path) -> None:

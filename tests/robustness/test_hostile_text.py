@@ -22,6 +22,7 @@ import pytest
 
 from mpeg4fa.errors import EXCERPT_RADIUS, MAX_REPORTED_ERRORS, InputError, ScriptError
 from mpeg4fa.script import parse_script, parse_script_bytes
+from tests.cli_run import run_mpeg4fa
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -710,10 +711,8 @@ OLD_OUTPUT = b"an earlier output, which a failed command must leave as it was\n"
 
 
 def _cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess[bytes]:
-    """``mpeg4fa ARGV`` as a user runs it: a subprocess of the installed command's module."""
-    return subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", *argv], cwd=cwd, capture_output=True, timeout=300, check=False
-    )
+    """``mpeg4fa ARGV`` as a user runs it: a process of its own (forked, tests/cli_run.py)."""
+    return run_mpeg4fa(*argv, cwd=cwd)
 
 
 def _main(*argv: str, cwd: Path) -> int:

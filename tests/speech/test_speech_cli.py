@@ -12,6 +12,7 @@ from pathlib import Path
 from mpeg4fa.script import parse_script
 from mpeg4fa.speech import synthesize
 from mpeg4fa.timing import read_timeline, timeline_to_json
+from tests.cli_run import run_mpeg4fa
 
 SCRIPT = (
     "<FAP 2 1 40 500>Good morning. The weather is <FAP 31 80 300>fine today!\n"
@@ -21,6 +22,12 @@ SCRIPT = (
 
 
 def mpeg4fa(*args: str) -> subprocess.CompletedProcess[bytes]:
+    """The command line in a process of its own (forked: tests/cli_run.py)."""
+    return run_mpeg4fa(*args, timeout=120)
+
+
+def fresh_mpeg4fa(*args: str) -> subprocess.CompletedProcess[bytes]:
+    """The command line in a fresh interpreter (its own hash seed, nothing imported before)."""
     return subprocess.run([sys.executable, "-m", "mpeg4fa", *args], capture_output=True, timeout=120, check=False)
 
 
@@ -30,7 +37,7 @@ def test_two_fresh_processes_give_identical_bytes(tmp_path: Path) -> None:
     outputs = []
     for run in ("a", "b"):
         timing, audio = tmp_path / f"{run}.json", tmp_path / f"{run}.wav"
-        done = mpeg4fa("speak", str(script), "-o", str(timing), "--audio", str(audio), "--quiet")
+        done = fresh_mpeg4fa("speak", str(script), "-o", str(timing), "--audio", str(audio), "--quiet")
         assert done.returncode == 0, done.stderr
         assert done.stderr == b""
         outputs.append((timing.read_bytes(), audio.read_bytes()))
