@@ -24,6 +24,7 @@ from functools import cache
 from pathlib import Path
 from types import FrameType
 
+from mpeg4fa.bits.listing import DEFAULT_MAX_ELEMENTS
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream, inspect
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
 from mpeg4fa.codecs.ttsi import TtsiOptions, decode_ttsi, encode_ttsi
@@ -469,7 +470,13 @@ READERS: dict[str, Reader] = {
             "bits",
         ),
         Reader("fba_incremental", read_fba_incremental, lambda: fba_seeds()[1:2], "bits"),  # start code on every plane
-        Reader("fba_inspect", lambda d: inspect(d, SOURCE, resync=True), fba_seeds, "bits"),
+        # as `mpeg4fa inspect` runs it: the listing's window (a full trace costs ~50 us per input byte, linear)
+        Reader(
+            "fba_inspect",
+            lambda d: inspect(d, SOURCE, resync=True, limit=DEFAULT_MAX_ELEMENTS),
+            fba_seeds,
+            "bits",
+        ),
         Reader("ttsi", read_ttsi, ttsi_seeds, "bits"),
         Reader("ttsi_inspect", lambda d: inspect_ttsi(d, SOURCE), ttsi_seeds, "bits"),
         Reader("mp4", lambda d: read_mp4(d, SOURCE), mp4_seeds, "bits"),
