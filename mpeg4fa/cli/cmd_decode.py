@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 from ..codecs import sniff
 from ..codecs.fba import DecodeResult, decode
-from ..errors import InputError, UsageError
+from ..errors import MAX_REPORTED_ERRORS, InputError, UsageError
 from ..fileio import display_name, open_output, read_input_bytes
 from ..speech.cli_support import add_max_duration_arg
 from ..table.fap_table import FapTable, parse_fps
@@ -63,7 +63,7 @@ def read_stream(args: argparse.Namespace) -> tuple[bytes, str, str]:
 def _fba_notes(result: DecodeResult) -> list[str]:
     notes = list(result.warnings)
     p = result.params
-    for lost in result.lost:
+    for lost in result.lost[:MAX_REPORTED_ERRORS]:
         bound = "" if lost.exact else "at least "
         ms = f", {bound}{float(lost.num_frames * 1000 / p.fps):.0f} ms" if p.fps else ""
         kept = "the last good frame held, in time by the container's time stamps" if lost.exact else ""
@@ -71,6 +71,9 @@ def _fba_notes(result: DecodeResult) -> list[str]:
             f"lost {bound}{lost.num_frames} frame(s){ms} from frame {lost.first_frame} "
             f"(bits {lost.bit_start}..{lost.bit_end}){'; ' + kept if kept else ''}: {lost.reason}"
         )
+    if len(result.lost) > MAX_REPORTED_ERRORS:
+        rest = result.lost[MAX_REPORTED_ERRORS:]
+        notes.append(f"... and {len(rest):,} more loss(es), {sum(r.num_frames for r in rest):,} frame(s)")
     notes.append(f"{p.num_frames} frame(s) at {p.fps} fps from {len(result.planes)} plane(s)")
     return notes
 

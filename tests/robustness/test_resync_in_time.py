@@ -93,3 +93,23 @@ def test_a_body_animation_mask_mid_stream_is_resynchronised_past() -> None:
     first = _with_body_mask(data, 0)
     with pytest.raises(UnsupportedError):  # the first plane: a body stream, not damage
         decode(first, resync=True)
+
+
+def test_a_warning_every_plane_gives_is_reported_once_with_a_count() -> None:
+    """Time codes that all say 0 s (found by the crafted fuzzer: one warning per plane, a line of output per
+    input byte or more): the first MAX_REPORTED_ERRORS, then how many more."""
+    from mpeg4fa.codecs.fba import encode_stream
+    from mpeg4fa.errors import MAX_REPORTED_ERRORS
+
+    table = FapTable.from_frames(25, [{3: 10 * k} for k in range(100)])
+    options = EncoderOptions(intra_period=1, time_codes=True, skip_frames=False)
+    data = bytearray(encode_stream(table, options).data)
+    fields = [e for e in inspect(bytes(data)).elements if e.name == "time_code_seconds"]
+    for e in fields:  # each 6-bit field to 0
+        for b in range(e.bit, e.bit + 6):
+            data[b // 8] &= ~(0x80 >> (b % 8))
+    warnings = decode(bytes(data)).warnings
+    said = sum("disagrees with its frame time" in w for w in warnings)
+    assert len(fields) == 100
+    assert said + int(warnings[-1].split()[2].replace(",", "")) == 100 - 25  # frames 25.. are past 1 s
+    assert len(warnings) == MAX_REPORTED_ERRORS + 1 and warnings[-1].endswith("more warning(s)")

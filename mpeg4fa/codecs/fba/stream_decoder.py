@@ -18,7 +18,7 @@ from typing import Any
 
 from ...bits import BitReader
 from ...bits.syntax_io import ElementSink, ElementWindow
-from ...errors import InputError, UnsupportedError
+from ...errors import MAX_REPORTED_ERRORS, InputError, UnsupportedError
 from ...face.tables import NUM_FAPS
 from ...table.fap_table import NUM_FIELDS, FapTable, frame_limit, frame_limit_hint
 from .constants import (
@@ -76,6 +76,24 @@ FAST_P_PLANES = True
 the reference)."""
 
 
+class _Warnings(list[str]):
+    """The decoder's warnings: the first MAX_REPORTED_ERRORS, then a count (a warning a plane can give, such as a
+    time code off its frame time, would otherwise repeat for every plane: a line an input byte or more)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.more = 0
+
+    def append(self, text: str, /) -> None:
+        if len(self) < MAX_REPORTED_ERRORS:
+            super().append(text)
+        else:
+            self.more += 1
+
+    def final(self) -> tuple[str, ...]:
+        return (*self, f"... and {self.more:,} more warning(s)") if self.more else tuple(self)
+
+
 class StreamDecoder(FastPPlanes):
     """The state of one stream's decoding: header, coding state, reconstructed values and per-plane rows."""
 
@@ -99,7 +117,7 @@ class StreamDecoder(FastPPlanes):
         self.infos: list[PlaneInfo] = []
         self.infos_dropped = 0  # planes before infos[0] (a streaming decoder keeps no history)
         self.lost: list[LostRange] = []
-        self.warnings: list[str] = []
+        self.warnings = _Warnings()
         self.fps: Fraction | None = None
         self.next_frame = 0
         self.first_time_code: tuple[int, int] | None = None  # (frame, seconds)
@@ -450,7 +468,7 @@ class StreamDecoder(FastPPlanes):
             if not self.lost or _valid_pattern(self.infos)
             else _loose_params(rate, num_frames, self)
         )
-        return DecodeResult(table, params, self.header, tuple(self.infos), tuple(self.lost), tuple(self.warnings))
+        return DecodeResult(table, params, self.header, tuple(self.infos), tuple(self.lost), self.warnings.final())
 
 
 def _valid_pattern(infos: Sequence[PlaneInfo]) -> bool:
