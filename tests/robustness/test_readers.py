@@ -22,7 +22,10 @@ from tests.hypothesis_profiles import examples, exhaustive
 
 from .readers import READERS, Hang, length_fields, on_alarm, run_one, seeds
 
-TIMEOUT = 2.0  # CPU seconds of this process (ITIMER_PROF) per input
+# CPU seconds of this process (ITIMER_PROF) per input: a hang guard, not a speed test. The slowest input (the
+# VTTS path of the 89 KB long_sentence.mp4) takes 0.6 s alone; 2 s tripped once in CI on a 2-core VM whose
+# host ran it at a quarter of its speed, with the other worker and its subprocesses busy.
+TIMEOUT = 5.0
 WALL_TIMEOUT = 60.0  # wall-clock seconds (ITIMER_REAL, run_one's alarm) per input
 NAMES = sorted(READERS)
 BOUNDARY = (0, 1, 0x7F, 0x80, 0xFF, 0xFFFF, 0xFFFFFFFF)
