@@ -354,3 +354,18 @@ def test_bad_utf8_and_bad_options() -> None:
         ImportOptions(tail_ms=-1)
     with pytest.raises(UsageError):
         ImportOptions(phone_set="klingon")
+
+
+@pytest.mark.parametrize(
+    "fmt,text",
+    [
+        ("festival", "#\n" + "9" * 100_000 + " 125 pau\n"),  # the crafted fuzzer's: a 99,763-character report
+        ("mbrola", "a " + "x" * 100_000 + "\n"),
+        ("marytts", "#\n0.1 125 " + "q" * 100_000 + "\n"),
+    ],
+)
+def test_a_huge_token_is_cut_in_the_report(fmt: str, text: str) -> None:
+    try:
+        import_timing(fmt, text)
+    except InputError as e:
+        assert len(str(e)) < 2000, len(str(e))

@@ -221,7 +221,7 @@ def load_json(text: str, source: str, line: int | None = None) -> Any:
             excerpt=excerpt,
         ) from None
     except DuplicateKey as e:
-        raise InputError(f"duplicate key {e.key!r} in a JSON object", source=source, line=line) from None
+        raise InputError(f"duplicate key {shown(e.key)} in a JSON object", source=source, line=line) from None
     except RecursionError:
         raise InputError("JSON nested too deeply", source=source, line=line) from None
     except NumberError as e:  # NaN/Infinity, an exponent out of range, too many digits
@@ -283,7 +283,7 @@ def json_int(
 ) -> int | None:
     if key not in obj:
         if required:
-            raise spot.error(f"missing key {key!r}")
+            raise spot.error(f"missing key {shown(key)}")
         return None
     value = obj[key]
     if isinstance(value, bool) or not isinstance(value, int):
@@ -296,7 +296,7 @@ def json_int(
 def json_str(obj: Mapping[str, Any], key: str, spot: JsonSpot, *, required: bool = True) -> str | None:
     if key not in obj:
         if required:
-            raise spot.error(f"missing key {key!r}")
+            raise spot.error(f"missing key {shown(key)}")
         return None
     value = obj[key]
     if not isinstance(value, str):
@@ -311,7 +311,7 @@ def json_seconds_ms(obj: Mapping[str, Any], key: str, spot: JsonSpot, *, require
     """A JSON number of seconds (>= 0) as integer ms, rounded half up, computed exactly."""
     if key not in obj:
         if required:
-            raise spot.error(f"missing key {key!r}")
+            raise spot.error(f"missing key {shown(key)}")
         return None
     value = obj[key]
     if isinstance(value, bool) or not isinstance(value, (int, Decimal)):
@@ -360,14 +360,14 @@ def pair_marks(marks: Sequence[Mark], script: Script | None) -> tuple[tuple[Book
         index = int(match.group(1))
         if count is not None and index >= count:
             raise mark.spot.error(
-                f"mark {mark.name!r} names bookmark {index}, but the script has {count} bookmark(s)",
+                f"mark {shown(mark.name)} names bookmark {index}, but the script has {count} bookmark(s)",
                 mark.name_key,
                 hint="mark names are b0, b1, ...: the script's bookmarks in order from 0; "
                 "pair the file with the script it was made from",
             )
         if index in found:
             raise mark.spot.error(
-                f"mark {mark.name!r} appears twice (first at {found[index].time_ms} ms)", mark.name_key
+                f"mark {shown(mark.name)} appears twice (first at {found[index].time_ms} ms)", mark.name_key
             )
         found[index] = mark
     previous: Mark | None = None
@@ -375,22 +375,22 @@ def pair_marks(marks: Sequence[Mark], script: Script | None) -> tuple[tuple[Book
         mark = found[index]
         if previous is not None and mark.time_ms < previous.time_ms:
             raise mark.spot.error(
-                f"mark {mark.name!r} at {mark.time_ms} ms comes before {previous.name!r} at {previous.time_ms} ms",
+                f"mark {shown(mark.name)} at {mark.time_ms} ms comes before {shown(previous.name)} at {previous.time_ms} ms",
                 mark.time_key,
                 hint="bookmarks follow script order, so their marks cannot go back in time",
             )
         previous = mark
     notes: list[str] = []
     if ignored:
-        shown = ", ".join(repr(name) for name in ignored[:5]) + (", ..." if len(ignored) > 5 else "")
-        notes.append(f"{len(ignored)} mark(s) not named b<N> ignored: {shown}")
+        listed = ", ".join(shown(name) for name in ignored[:5]) + (", ..." if len(ignored) > 5 else "")
+        notes.append(f"{len(ignored)} mark(s) not named b<N> ignored: {listed}")
     if count is None:
         return tuple(BookmarkTiming(i, found[i].time_ms) for i in sorted(found)), notes
     missing = [i for i in range(count) if i not in found]
     if missing:
-        shown = ", ".join(map(str, missing[:10])) + (", ..." if len(missing) > 10 else "")
+        listed = ", ".join(map(str, missing[:10])) + (", ..." if len(missing) > 10 else "")
         notes.append(
-            f"{len(missing)} bookmark(s) without a mark in the file ({shown}): the converter places "
+            f"{len(missing)} bookmark(s) without a mark in the file ({listed}): the converter places "
             "them at their word when the words match the script, else at the end of speech"
         )
     return tuple(BookmarkTiming(i, found[i].time_ms if i in found else None) for i in range(count)), notes

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from ...numtext import shown
 from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, PhonemeTiming, Timeline
 from ..phonesets import to_ipa
@@ -101,18 +102,18 @@ def import_mbrola(text: str, source: str, script: Script | None, options: Import
             continue
         if len(toks) < 2:
             raise TextSpot(source, number, len(line.rstrip(" \t")) + 1, raw).error(
-                f"expected a duration in ms after the phoneme {toks[0][1]!r}"
+                f"expected a duration in ms after the phoneme {shown(toks[0][1])}"
             )
         column, text_ = toks[1]
         duration = decimal_token(text_)
         if duration is None or duration < 0:
             raise TextSpot(source, number, column, raw).error(
-                f"expected a duration in ms (a number >= 0), found {text_!r}"
+                f"expected a duration in ms (a number >= 0), found {shown(text_)}"
             )
         pairs = toks[2:]
         if len(pairs) % 2:
             raise TextSpot(source, number, len(line.rstrip(" \t")) + 1, raw).error(
-                f"expected a pitch value (Hz) after the position {pairs[-1][1]!r}",
+                f"expected a pitch value (Hz) after the position {shown(pairs[-1][1])}",
                 hint="pitch targets come in pairs: position (% of the duration) and pitch (Hz)",
             )
         for i in range(0, len(pairs), 2):
@@ -120,11 +121,11 @@ def import_mbrola(text: str, source: str, script: Script | None, options: Import
             position = decimal_token(ptext)
             if position is None or not 0 <= position <= 100:
                 raise TextSpot(source, number, pcol, raw).error(
-                    f"expected a position 0..100 (% of the duration), found {ptext!r}"
+                    f"expected a position 0..100 (% of the duration), found {shown(ptext)}"
                 )
             pitch = decimal_token(ftext)
             if pitch is None or pitch <= 0:
-                raise TextSpot(source, number, fcol, raw).error(f"expected a pitch in Hz (> 0), found {ftext!r}")
+                raise TextSpot(source, number, fcol, raw).error(f"expected a pitch in Hz (> 0), found {shown(ftext)}")
         total += duration
         if total > MAX_DURATION_MS:
             raise TextSpot(source, number, column, raw).error(
@@ -162,11 +163,11 @@ def _labels(
         seconds = decimal_token(end_text)
         if seconds is None or seconds < 0 or seconds * 1000 > MAX_DURATION_MS:
             raise TextSpot(source, number, column, line).error(
-                f"expected an end time in seconds (0 or more), found {end_text!r}"
+                f"expected an end time in seconds (0 or more), found {shown(end_text)}"
             )
         if len(fields) == 3 and decimal_token(fields[1][1]) is None:
             raise TextSpot(source, number, fields[1][0], line).error(
-                f"expected a number (the label colour) before the phone, found {fields[1][1]!r}"
+                f"expected a number (the label colour) before the phone, found {shown(fields[1][1])}"
             )
         end = seconds_to_ms(seconds)
         if end < previous:

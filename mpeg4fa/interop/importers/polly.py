@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ...numtext import shown
 from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, SentenceTiming, Timeline, WordTiming
 from ..visemesets import VISEME_SETS
@@ -53,7 +54,7 @@ def import_polly(text: str, source: str, script: Script | None, options: ImportO
         kind = json_str(record, "type", spot)
         assert time is not None and kind is not None
         if kind not in POLLY_TYPES:
-            raise spot.error(f"expected a speech-mark type ({', '.join(POLLY_TYPES)}), found {kind!r}", "type")
+            raise spot.error(f"expected a speech-mark type ({', '.join(POLLY_TYPES)}), found {shown(kind)}", "type")
         value = json_str(record, "value", spot)
         assert value is not None
         start = json_int(record, "start", spot, 0, 2**62, required=False, what="a text offset")
@@ -77,8 +78,8 @@ def import_polly(text: str, source: str, script: Script | None, options: ImportO
             continue
         visemes.append((time, _LETTERS.ipa[letter], letter))
     if unknown:
-        shown = ", ".join(f"{k!r} x{n}" for k, n in sorted(unknown.items())[:8])
-        notes.append(f"viseme letters not in the Polly table dropped (the previous viseme holds): {shown}")
+        listed = ", ".join(f"{shown(k)} x{n}" for k, n in sorted(unknown.items())[:8])
+        notes.append(f"viseme letters not in the Polly table dropped (the previous viseme holds): {listed}")
     if not by_type["viseme"]:
         notes.append("no viseme marks: FAP 1 stays neutral (request the 'viseme' speech-mark type)")
     phonemes = phonemes_from_starts(visemes, duration)

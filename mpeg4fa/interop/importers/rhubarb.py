@@ -15,6 +15,7 @@ The format is detected from the first character (``{`` = JSON).  Rhubarb gives n
 
 from __future__ import annotations
 
+from ...numtext import shown
 from ...script import Script
 from ...timing.timeline import MAX_DURATION_MS, PhonemeTiming, Timeline
 from ..visemesets import VISEME_SETS
@@ -55,7 +56,7 @@ def import_rhubarb(text: str, source: str, script: Script | None, options: Impor
 
 
 def _shape_error(found: str) -> str:
-    return f"expected a mouth shape ({' '.join(_SHAPES.ids)}), found {found!r}"
+    return f"expected a mouth shape ({' '.join(_SHAPES.ids)}), found {shown(found)}"
 
 
 def _tsv(text: str, source: str, options: ImportOptions) -> tuple[Timeline, list[str]]:
@@ -72,7 +73,7 @@ def _tsv(text: str, source: str, options: ImportOptions) -> tuple[Timeline, list
             )
         seconds = decimal_token(toks[0][1])
         if seconds is None or seconds < 0 or seconds * 1000 > MAX_DURATION_MS:
-            raise spot.error(f"expected a start time in seconds (0 or more), found {toks[0][1]!r}")
+            raise spot.error(f"expected a start time in seconds (0 or more), found {shown(toks[0][1])}")
         shape = toks[1][1]
         if shape not in _SHAPES.ipa:
             raise TextSpot(source, number, toks[1][0], line).error(_shape_error(shape))
