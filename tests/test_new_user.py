@@ -123,6 +123,12 @@ def test_plot_of_a_stream_marks_the_bookmarks_of_its_ttsi(work: Path) -> None:
     run = cli("plot", "both.mp4", "-o", "stream.png", "--fap", "2", cwd=work)
     assert run.returncode == 0, run.stderr
     assert (work / "stream.png").read_bytes()[:4] == b"\x89PNG"
+    from mpeg4fa.cli import build_parser
+    from mpeg4fa.cli.cmd_plot import _load
+
+    table, script, times = _load(build_parser().parse_args(["plot", str(work / "both.mp4"), "-o", "x.png"]))
+    assert script is not None and script.text.startswith("Hello") and table.num_frames > 0
+    assert len(times) == len(script.bookmarks) == 1 and 0 < times[0] < table.num_frames * 40  # ms
 
 
 def test_conform_needs_both_paths(work: Path) -> None:
