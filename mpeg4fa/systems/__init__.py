@@ -1,4 +1,4 @@
-"""The systems layer: access units of the TTSI and FBA elementary streams in real containers.
+"""The systems layer: access units of the TTSI, FBA and (private) timeline elementary streams in real containers.
 
 * :mod:`.access_unit`: :class:`AccessUnit` and :func:`interleave` (decoding order across streams).
 * :mod:`.descriptors`: ISO/IEC 14496-1 ES_Descriptor, DecoderConfigDescriptor, DecoderSpecificInfo,
@@ -10,7 +10,7 @@
 
 This layer never looks inside an access unit; of a decoder specific info it reads only the generic header
 fields that say which stream it is (audioObjectType, samplingFrequencyIndex, visual_object_type and the
-visual profile_and_level_indication).
+visual profile_and_level_indication, the timeline's ``m4ft`` magic).
 """
 
 from .access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave

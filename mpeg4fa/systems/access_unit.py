@@ -1,9 +1,10 @@
 """Access units: the unit every container in :mod:`mpeg4fa.systems` stores and every codec produces.
 
 An access unit (ISO/IEC 14496-1 §3 "access unit": the smallest individually accessible part of an
-elementary stream with a time stamp) is one TTS_Sentence of a TTSI stream or one fba_object_plane of an FBA
-stream.  Time stamps are integers on the stream's time base; :meth:`AccessUnit.rescale` moves them to
-another time base only when that is exact, so no container conversion rounds a time stamp silently.
+elementary stream with a time stamp) is one TTS_Sentence of a TTSI stream, one fba_object_plane of an FBA
+stream or one sentence's speech timeline of mpeg4fa's private timeline stream.  Time stamps are integers on
+the stream's time base; :meth:`AccessUnit.rescale` moves them to another time base only when that is exact,
+so no container conversion rounds a time stamp silently.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from ..errors import UsageError
 
 __all__ = ["STREAM_KINDS", "AccessUnit", "StreamKind", "interleave"]
 
-StreamKind = Literal["ttsi", "fba"]
-STREAM_KINDS: tuple[StreamKind, ...] = ("ttsi", "fba")
+StreamKind = Literal["ttsi", "fba", "timeline"]
+STREAM_KINDS: tuple[StreamKind, ...] = ("ttsi", "fba", "timeline")
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,12 +27,13 @@ class AccessUnit:
     """One access unit.
 
     Attributes:
-        stream: ``"ttsi"`` or ``"fba"``.
+        stream: ``"ttsi"``, ``"fba"`` or ``"timeline"`` (a user-private stream: the exact phoneme, bookmark
+            and word times of one sentence, so that a decoder can reproduce the encoder's face).
         dts: decoding time stamp, in ticks of ``time_base``.
         cts: composition time stamp, in ticks of ``time_base``.
         duration: in ticks of ``time_base`` (0 is allowed).
-        time_base: seconds per tick, e.g. ``Fraction(1, 1000)`` for TTSI, ``Fraction(1001, 30000)`` for
-            an FBA stream at 29.97 frames per second with one tick per frame.
+        time_base: seconds per tick, e.g. ``Fraction(1, 1000)`` for TTSI and the timeline,
+            ``Fraction(1001, 30000)`` for an FBA stream at 29.97 frames per second with one tick per frame.
         random_access: the unit can be decoded without any earlier one (an FBA I plane; every TTS_Sentence).
         payload: the access unit's bytes, exactly as the codec wrote them.
     """
@@ -96,7 +98,9 @@ def interleave(tracks: Iterable[Iterable[AccessUnit]]) -> list[AccessUnit]:
     """All units of all ``tracks`` in decoding order: by (dts in seconds, stream name), exactly.
 
     Fractions make the order exact across time bases (a ms TTSI clock against a 30000/1001 FBA clock);
-    the stable sort keeps units of one stream with equal keys in their given order.
+    the stable sort keeps units of one stream with equal keys in their given order.  At one time the names
+    put ``fba`` first, then ``timeline``, then ``ttsi``: a sentence's timeline comes before the sentence, so a
+    streaming decoder has it when the sentence arrives.
     """
     units = [au for track in tracks for au in track]
     return sorted(units, key=lambda au: (au.dts_seconds, au.stream))

@@ -7,7 +7,7 @@ from fractions import Fraction
 from hypothesis import strategies as st
 
 from mpeg4fa.bits import BitWriter
-from mpeg4fa.systems import AccessUnit, TrackSpec
+from mpeg4fa.systems import AccessUnit, StreamKind, TrackSpec
 
 MS = Fraction(1, 1000)
 NTSC_FRAME = Fraction(1001, 30000)  # one tick per plane at 29.97 planes per second
@@ -35,6 +35,10 @@ assert TTSI_DSI == bytes.fromhex("640846 56e000")  # the example of ttsi.md 1.1
 FBA_DSI = bytes.fromhex("000001b0 61 000001b5 23")
 
 
+# The private timeline stream: the systems layer reads only its magic, so any payload will do here.
+TIMELINE_DSI = b"m4ft\x01"
+
+
 def fba_plane(k: int, size: int = 8) -> bytes:
     """Plane k: the first opens with fba_object_start_code, the others with the plane start code."""
     start = b"\x00\x00\x01\xba" if k == 0 else b"\x00\x00\x01\xbb"
@@ -51,6 +55,17 @@ def ttsi_units(durations: list[int], sizes: list[int] | None = None) -> list[Acc
     return units
 
 
+def timeline_units(durations: list[int]) -> list[AccessUnit]:
+    """One unit per sentence on a 1 ms clock, each payload distinct from every TTSI and FBA payload."""
+    units = []
+    t = 0
+    for i, d in enumerate(durations):
+        payload = b"TL" + bytes([i]) + bytes((7 * i + j) % 256 for j in range(5 + 3 * i))
+        units.append(AccessUnit("timeline", t, t, d, MS, True, payload))
+        t += d
+    return units
+
+
 def fba_units(count: int, every: int = 10, size: int = 8) -> list[AccessUnit]:
     return [AccessUnit("fba", k, k, 1, NTSC_FRAME, k % every == 0, fba_plane(k, size)) for k in range(count)]
 
@@ -59,17 +74,21 @@ def two_tracks(ttsi: list[AccessUnit], fba: list[AccessUnit]) -> list[TrackSpec]
     return [TrackSpec("ttsi", 1, TTSI_DSI, ttsi), TrackSpec("fba", 2, FBA_DSI, fba)]
 
 
+def three_tracks(ttsi: list[AccessUnit], fba: list[AccessUnit], timeline: list[AccessUnit]) -> list[TrackSpec]:
+    return [*two_tracks(ttsi, fba), TrackSpec("timeline", 3, TIMELINE_DSI, timeline)]
+
+
 @st.composite
-def unit_lists(draw: st.DrawFn, kind: str, max_units: int = 12) -> list[AccessUnit]:
+def unit_lists(draw: st.DrawFn, kind: StreamKind, max_units: int = 12) -> list[AccessUnit]:
     """Back-to-back units from dts 0: random payloads (0..2000 bytes), durations, RAP flags, CTS offsets."""
-    n = draw(st.integers(0 if kind == "ttsi" else 1, max_units))
+    n = draw(st.integers(1 if kind == "fba" else 0, max_units))
     units = []
     t = 0
     for _ in range(n):
         payload = draw(st.binary(min_size=0, max_size=2000))
-        if kind == "ttsi":
+        if kind in ("ttsi", "timeline"):
             duration = draw(st.integers(1, 5000))
-            units.append(AccessUnit("ttsi", t, t, duration, MS, draw(st.booleans()), payload))
+            units.append(AccessUnit(kind, t, t, duration, MS, draw(st.booleans()), payload))
         else:
             duration = 1001 * draw(st.integers(1, 4))
             offset = 1001 * draw(st.integers(0, 2))

@@ -9,7 +9,7 @@ import pytest
 from mpeg4fa.errors import UsageError
 from mpeg4fa.systems import AccessUnit, interleave
 
-from .support import MS, NTSC_FRAME, fba_units, ttsi_units
+from .support import MS, NTSC_FRAME, fba_units, timeline_units, ttsi_units
 
 
 def test_fields_and_seconds() -> None:
@@ -22,6 +22,7 @@ def test_fields_and_seconds() -> None:
     "kwargs",
     [
         {"stream": "aac"},
+        {"stream": "timelines"},
         {"dts": -1},
         {"cts": 1.5},
         {"duration": True},
@@ -64,3 +65,19 @@ def test_interleave_orders_by_exact_time_then_stream() -> None:
     at_1001 = [au.stream for au in order if au.dts_seconds == Fraction(1001, 1000)]
     assert at_1001 == ["fba", "ttsi"]  # ties: by stream name
     assert order[0].stream == "fba" and order[1].stream == "ttsi"
+
+
+def test_interleave_three_streams() -> None:
+    ttsi = ttsi_units([50, 50])  # at 0 and 50 ms
+    timeline = timeline_units([30, 70])  # at 0 and 30 ms
+    fba = fba_units(3)  # at 0, 33.37 and 66.73 ms
+    order = interleave([ttsi, fba, timeline])
+    # At 0 s the names order the three: the sentence's timeline comes before the sentence itself.
+    assert order == [fba[0], timeline[0], ttsi[0], timeline[1], fba[1], ttsi[1], fba[2]]
+    assert interleave([timeline, ttsi, fba]) == order  # the order of the tracks does not matter
+    assert interleave([timeline]) == timeline
+
+
+def test_timeline_units_are_access_units() -> None:
+    au = AccessUnit("timeline", 1200, 1200, 800, MS, True, b"m4ft payload")
+    assert au.rescale(Fraction(1, 16000)).dts == 19200 and au.duration_seconds == Fraction(4, 5)

@@ -8,6 +8,10 @@ from hypothesis import strategies as st
 
 from mpeg4fa.errors import InputError, UsageError
 from mpeg4fa.systems.descriptors import (
+    OTI_USER_PRIVATE,
+    STREAM_IDS,
+    STREAM_TYPE_USER_PRIVATE,
+    TIMELINE_DSI_MAGIC,
     DecoderConfigDescriptor,
     ESDescriptor,
     InitialObjectDescriptor,
@@ -192,3 +196,16 @@ def test_dsi_sniffing() -> None:
     assert "visual_object_type 1" in stream_kind(0x20, 4, bytes.fromhex("000001b5 09"))[1]
     assert "without a visual object header" in stream_kind(0x20, 4, b"")[1]
     assert stream_kind(0x6B, 5, b"")[0] is None
+    assert stream_kind(0xC0, 0x20, b"m4ft\x01") == ("timeline", "") == stream_kind(0xC0, 0x20, b"m4ft")
+    for oti, stream_type, dsi in (
+        (0xC0, 0x20, b"m4f"),
+        (0xC0, 0x20, b"M4FT\x01"),
+        (0xC1, 0x20, b"m4ft"),
+        (0xC0, 5, b"m4ft"),
+    ):
+        assert stream_kind(oti, stream_type, dsi)[0] is None, (oti, stream_type, dsi)
+    # the first user-private values (14496-1 §7.2.6.6.2 Tables 5 and 6): 0xC0..0xFE and 0x20..0x3F
+    assert (OTI_USER_PRIVATE, STREAM_TYPE_USER_PRIVATE, TIMELINE_DSI_MAGIC) == (0xC0, 0x20, b"m4ft")
+    assert STREAM_IDS == {"ttsi": (0x40, 0x05), "fba": (0x20, 0x04), "timeline": (0xC0, 0x20)}
+    why = stream_kind(0xC0, 0x20, b"\x00" * 1000)[1]
+    assert "user-private" in why and "'m4ft'" in why and len(why) < 200  # a bounded reason for any DSI

@@ -27,14 +27,30 @@ from mpeg4fa.systems.flexmux import reader as fmx_reader
 from mpeg4fa.systems.flexmux.sl import packets as sl_packets
 from tests.hypothesis_profiles import examples
 
-from .support import FBA_DSI, MS, NTSC_FRAME, NTSC_TICK, TTSI_DSI, fba_units, ttsi_units, unit_lists
+from .support import (
+    FBA_DSI,
+    MS,
+    NTSC_FRAME,
+    NTSC_TICK,
+    TIMELINE_DSI,
+    TTSI_DSI,
+    fba_units,
+    timeline_units,
+    ttsi_units,
+    unit_lists,
+)
 
 
-def _streams(ttsi: list[AccessUnit], fba: list[AccessUnit]) -> list[FlexMuxStream]:
-    return [
+def _streams(
+    ttsi: list[AccessUnit], fba: list[AccessUnit], timeline: list[AccessUnit] | None = None
+) -> list[FlexMuxStream]:
+    streams = [
         FlexMuxStream.for_units("ttsi", 1, TTSI_DSI, ttsi, timescale=1000),
         FlexMuxStream.for_units("fba", 2, FBA_DSI, fba, timescale=30000),
     ]
+    if timeline is not None:
+        streams.append(FlexMuxStream.for_units("timeline", 3, TIMELINE_DSI, timeline, timescale=1000))
+    return streams
 
 
 def _on_clock(units: list[AccessUnit], tick: Fraction) -> list[AccessUnit]:
@@ -130,12 +146,14 @@ def test_large_units_are_split_and_empty_ones_kept() -> None:
 
 
 @settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(unit_lists("ttsi"), unit_lists("fba"), st.booleans())
-def test_hypothesis_round_trip(ttsi: list[AccessUnit], fba: list[AccessUnit], with_default: bool) -> None:
-    streams = _streams(ttsi, fba)
+@given(unit_lists("ttsi"), unit_lists("fba"), unit_lists("timeline"), st.booleans())
+def test_hypothesis_round_trip(
+    ttsi: list[AccessUnit], fba: list[AccessUnit], timeline: list[AccessUnit], with_default: bool
+) -> None:
+    streams = _streams(ttsi, fba, timeline)
     if not with_default:
         streams = [FlexMuxStream(s.kind, s.index, s.timescale, s.decoder_specific_info) for s in streams]
-    order = interleave([ttsi, fba])
+    order = interleave([ttsi, fba, timeline])
     data = write_flexmux(streams, order)
     header, units = read_flexmux(data)
     assert header.streams == tuple(streams)
@@ -161,14 +179,15 @@ def test_units_arrive_from_a_pipe_before_the_writer_finishes(buffering: int) -> 
     """The writer sends unit k and then waits until the reader has yielded it: a reader that needed to
     read ahead (or to see the end of input) would stall, and the writer's wait would time out."""
     ttsi, fba = ttsi_units([700, 700]), fba_units(40, size=300)  # 300-byte planes: 2 SL packets each
-    order = interleave([ttsi, fba])
+    timeline = timeline_units([700, 700])
+    order = interleave([ttsi, fba, timeline])
     read_fd, write_fd = os.pipe()
     received: list[threading.Event] = [threading.Event() for _ in order]
     writer_state = {"stalled": False, "closed": False}
 
     def produce() -> None:
         with os.fdopen(write_fd, "wb") as out:
-            writer = FlexMuxWriter(out, _streams(ttsi, fba))
+            writer = FlexMuxWriter(out, _streams(ttsi, fba, timeline))
             for k, au in enumerate(order):
                 writer.write_au(au)
                 if not received[k].wait(timeout=10):
@@ -191,6 +210,7 @@ def test_units_arrive_from_a_pipe_before_the_writer_finishes(buffering: int) -> 
     assert not writer_state["stalled"]
     assert not any(closed_when_seen)  # every unit was in hand before the writer wrote its end message
     assert got == [au.rescale(Fraction(1, 30000)) if au.stream == "fba" else au for au in order]
+    assert [au for au in got if au.stream == "timeline"] == timeline
 
 
 def test_a_writer_that_fails_leaves_a_stream_that_reads_as_cut() -> None:
@@ -334,7 +354,21 @@ def test_malformed_packets_and_messages() -> None:
         .replace(TTSI_DSI, b"\x12\x10\x00\x00\x00\x00")
     )
     err = _error(_join([packets[0], (0, b"\xc0\x02\x01" + not_ours)] + packets[2:]))
-    assert isinstance(err, UnsupportedError) and "neither TTSI nor FBA" in err.message
+    assert isinstance(err, UnsupportedError) and "none of TTSI, FBA and timeline" in err.message
+
+
+def _sample3() -> tuple[bytes, list[FlexMuxStream], list[AccessUnit]]:
+    ttsi, fba, timeline = ttsi_units([300, 200], sizes=[400, 10]), fba_units(8), timeline_units([300, 200])
+    streams = _streams(ttsi, fba, timeline)
+    order = interleave([ttsi, fba, timeline])
+    return write_flexmux(streams, order), streams, order
+
+
+def test_truncation_of_three_streams_at_every_byte_is_an_input_error() -> None:
+    data, _, _ = _sample3()
+    for cut in range(1, len(data)):
+        err = _error(data[:cut])
+        assert err.hint == "the input is truncated" or "cut off" in err.message, (cut, err)
 
 
 def test_oversized_unit(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -346,7 +380,7 @@ def test_oversized_unit(monkeypatch: pytest.MonkeyPatch) -> None:
 @settings(max_examples=examples(300), deadline=None)
 @given(st.data())
 def test_mangled_streams_raise_only_input_errors(data: st.DataObject) -> None:
-    original, _, _ = _sample()
+    original, _, _ = _sample3()
     mangled = bytearray(original)
     for _ in range(data.draw(st.integers(1, 6))):
         mangled[data.draw(st.integers(0, len(mangled) - 1))] = data.draw(st.integers(0, 255))
@@ -369,3 +403,57 @@ def test_user_data_messages_reach_the_header() -> None:
     data = write_flexmux(streams, aus, user_data=[("m4fa", b"{}")])
     header = read_flexmux(data)[0]
     assert isinstance(header, FlexMuxHeader) and header.user_data == (("m4fa", b"{}"),)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The private timeline stream
+
+
+def test_three_streams_round_trip() -> None:
+    ttsi, fba, timeline = ttsi_units([1200, 800, 1500]), fba_units(105), timeline_units([1200, 800, 1500])
+    streams = _streams(ttsi, fba, timeline)
+    assert streams[2] == FlexMuxStream("timeline", 3, 1000, b"m4ft\x01", 800)  # a tie: the shortest duration
+    data = write_flexmux(streams, interleave([ttsi, fba, timeline]))
+    header, units = read_flexmux(data, "s.m4fx")
+    assert header.streams == tuple(streams) and header.stream("timeline").decoder_specific_info == b"m4ft\x01"
+    assert [au for au in units if au.stream == "timeline"] == timeline  # byte for byte, on 1 ms
+    assert [au for au in units if au.stream == "ttsi"] == ttsi
+    assert [au.rescale(NTSC_FRAME) for au in units if au.stream == "fba"] == fba
+    assert [au.stream for au in units[:3]] == ["fba", "timeline", "ttsi"]  # all at 0 s
+    # The stream message of index 3: ES_ID 3, DecoderConfigDescriptor with OTI 0xC0 and streamType 0x20
+    # (0x20 << 2 | upStream 0 | reserved 1 = 0x81), DecoderSpecificInfo tag 5 of 5 bytes.
+    messages = [p[1:] for i, p in _packets(data) if i == 0 and p[1:2] == b"\x02"]
+    timeline_message = next(m for m in messages if m[1] == 3)
+    assert timeline_message[2] == 0x03 and b"\xc0\x81" in timeline_message
+    assert b"\x05\x05m4ft\x01" in timeline_message
+
+
+def test_a_foreign_user_private_stream_is_refused() -> None:
+    data, _, _ = _sample3()
+    at = data.index(b"m4ft\x01")
+    err = _error(data[:at] + b"abcd" + data[at + 4 :])
+    assert isinstance(err, UnsupportedError)
+    assert "stream on index 3 is none of TTSI, FBA and timeline" in err.message and "user-private" in err.message
+    assert "'m4ft'" in err.message and err.path[-1] == "control"
+
+
+def test_one_timeline_stream_at_most() -> None:
+    timeline = timeline_units([100, 100])
+    with pytest.raises(UsageError, match="distinct"):
+        FlexMuxWriter(
+            io.BytesIO(),
+            [
+                FlexMuxStream.for_units("timeline", 1, TIMELINE_DSI, timeline),
+                FlexMuxStream.for_units("timeline", 2, TIMELINE_DSI, timeline),
+            ],
+        )
+    with pytest.raises(UsageError, match="does not describe timeline"):
+        FlexMuxWriter(io.BytesIO(), [FlexMuxStream("timeline", 1, 1000, TTSI_DSI)])
+    data, _, _ = _sample3()
+    packets = _packets(data)
+    third = next(k for k, (i, p) in enumerate(packets) if i == 0 and p[1:3] == b"\x02\x03")
+    again = packets[third][1][:2] + b"\x04" + packets[third][1][3:]  # the same stream on index 4
+    assert packets[0] == (0, b"\xc0\x01M4FX\x01\x03")
+    four = [(0, b"\xc0\x01M4FX\x01\x04")]  # the header announces 4 streams
+    err = _error(_join(four + packets[1:third] + [(0, again)] + packets[third:]))
+    assert isinstance(err, UnsupportedError) and "a second timeline stream (index 3)" in err.message

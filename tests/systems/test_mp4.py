@@ -20,8 +20,11 @@ from .support import (
     MS,
     NTSC_FRAME,
     NTSC_TICK,
+    TIMELINE_DSI,
     TTSI_DSI,
     fba_units,
+    three_tracks,
+    timeline_units,
     ttsi_units,
     two_tracks,
     unit_lists,
@@ -32,6 +35,12 @@ def _sample_file(frames: int = 105) -> tuple[bytes, list[AccessUnit], list[Acces
     ttsi = ttsi_units([1200, 800, 1500])
     fba = fba_units(frames)
     return write_mp4(two_tracks(ttsi, fba)), ttsi, fba
+
+
+def _three_track_file(frames: int = 105) -> tuple[bytes, list[AccessUnit], list[AccessUnit], list[AccessUnit]]:
+    ttsi, timeline = ttsi_units([1200, 800, 1500]), timeline_units([1200, 800, 1500])
+    fba = fba_units(frames)
+    return write_mp4(three_tracks(ttsi, fba, timeline)), ttsi, fba, timeline
 
 
 def _box(f: Mp4File, suffix: str, nth: int = 0) -> BoxInfo:
@@ -116,16 +125,20 @@ def test_deterministic_and_independent_of_track_order() -> None:
 
 
 @settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(unit_lists("ttsi"), unit_lists("fba"), st.booleans())
-def test_hypothesis_round_trip(ttsi: list[AccessUnit], fba: list[AccessUnit], co64: bool) -> None:
+@given(unit_lists("ttsi"), unit_lists("fba"), unit_lists("timeline"), st.booleans())
+def test_hypothesis_round_trip(
+    ttsi: list[AccessUnit], fba: list[AccessUnit], timeline: list[AccessUnit], co64: bool
+) -> None:
     specs = [
         TrackSpec("ttsi", 3, TTSI_DSI, ttsi, timescale=1000, language="eng"),
         TrackSpec("fba", 9, FBA_DSI, fba, timescale=30000),
+        TrackSpec("timeline", 4, TIMELINE_DSI, timeline, timescale=1000),
     ]
     data = write_mp4(specs, force_co64=co64)
     f = read_mp4(data)
     assert list(f.track("ttsi").access_units) == ttsi
     assert list(f.track("fba").access_units) == fba
+    assert list(f.track("timeline").access_units) == timeline
     assert f.track("ttsi").language == "eng"
     assert {b.type for b in f.boxes} >= {"co64" if co64 else "stco"}
     assert write_mp4(specs, force_co64=co64) == data
@@ -202,6 +215,13 @@ def test_writer_refuses_bad_tracks() -> None:
 
 def test_truncation_at_every_byte_is_an_input_error() -> None:
     data, _, _ = _sample_file(6)
+    for cut in range(len(data)):
+        with pytest.raises(InputError):
+            read_mp4(data[:cut])
+
+
+def test_truncation_of_a_three_track_file_at_every_byte_is_an_input_error() -> None:
+    data = _three_track_file(6)[0]
     for cut in range(len(data)):
         with pytest.raises(InputError):
             read_mp4(data[:cut])
@@ -319,7 +339,7 @@ def test_two_tracks_of_one_kind() -> None:
 @settings(max_examples=examples(300), deadline=None)
 @given(st.data())
 def test_mangled_files_raise_only_input_errors(data: st.DataObject) -> None:
-    original, _, _ = _sample_file(8)
+    original = _three_track_file(8)[0]
     mangled = bytearray(original)
     for _ in range(data.draw(st.integers(1, 6))):
         pos = data.draw(st.integers(0, len(mangled) - 1))
@@ -346,3 +366,107 @@ def test_user_data_boxes_round_trip() -> None:
     assert f.user_data == (("m4fa", b'{"x": 1}'), ("abcd", b""))
     assert f.user_data_box("m4fa") == b'{"x": 1}' and f.user_data_box("zzzz") is None
     assert [t.access_units for t in f.tracks] == [t.access_units for t in read_mp4(write_mp4(tracks)).tracks]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The private timeline track
+
+
+def test_timeline_track_round_trip_and_layout() -> None:
+    data, ttsi, fba, timeline = _three_track_file()
+    f = read_mp4(data, "f.mp4", require=("ttsi", "fba", "timeline"))
+    t = f.track("timeline")
+    assert list(t.access_units) == timeline  # on its own 1 ms clock, payloads byte for byte
+    assert [au.rescale(MS) for au in f.track("ttsi").access_units] == ttsi
+    assert [au.rescale(NTSC_FRAME) for au in f.track("fba").access_units] == fba
+    assert (t.track_id, t.timescale, t.duration, t.sample_entry, t.handler_type, t.handler_name) == (
+        3,
+        1000,
+        3500,
+        "mp4s",
+        "gesm",
+        "mpeg4fa timeline",
+    )
+    assert t.decoder_specific_info == b"m4ft\x01"
+    es = t.es_descriptor
+    assert (es.es_id, es.sl_config.predefined) == (0, 2)
+    assert (es.decoder_config.object_type_indication, es.decoder_config.stream_type) == (0xC0, 0x20)
+    trak = "moov -> trak[2] -> mdia -> minf"
+    paths = {b.path for b in f.boxes}
+    assert {f"{trak} -> nmhd", f"{trak} -> stbl -> stsd -> mp4s -> esds"} <= paths
+    assert not {f"{trak} -> vmhd", f"{trak} -> smhd", f"{trak} -> stbl -> stss"} & paths  # every sentence a RAP
+    hdlr = _box(f, "trak[2] -> mdia -> hdlr")
+    assert data[hdlr.offset + 16 : hdlr.offset + 20] == b"gesm"  # after size, type, version+flags, pre_defined
+    nmhd = _box(f, "trak[2] -> mdia -> minf -> nmhd")
+    assert data[nmhd.offset : nmhd.offset + nmhd.size] == b"\x00\x00\x00\x0cnmhd\x00\x00\x00\x00"
+    mp4s = _box(f, "trak[2] -> mdia -> minf -> stbl -> stsd -> mp4s")
+    assert data[mp4s.offset + 8 : mp4s.offset + 16] == bytes(6) + b"\x00\x01"  # reserved, data_reference_index
+    esds = _box(f, "mp4s -> esds")
+    # DecoderConfigDescriptor: OTI 0xC0, then streamType 0x20 << 2 | upStream 0 | reserved 1 = 0x81;
+    # DecoderSpecificInfo: tag 5, 5 bytes, the DSI.
+    body = data[esds.offset : esds.offset + esds.size]
+    assert b"\xc0\x81" in body and b"\x05\x05m4ft\x01" in body
+    # In mdat at 0 s: FBA plane 0, then the timeline of sentence 0, then sentence 0 (interleave's order).
+    at = [data.index(au.payload) for au in (fba[0], timeline[0], ttsi[0])]
+    assert at == sorted(at) and at[1] == at[0] + len(fba[0].payload) and at[2] == at[1] + len(timeline[0].payload)
+    assert f.access_units()[:3] == [f.track("fba").access_units[0], timeline[0], f.track("ttsi").access_units[0]]
+
+
+def test_timeline_track_changes_neither_iods_nor_profiles() -> None:
+    ttsi, fba, timeline = ttsi_units([1200, 800, 1500]), fba_units(105), timeline_units([1200, 800, 1500])
+    two = read_mp4(write_mp4(two_tracks(ttsi, fba)))
+    data = write_mp4(three_tracks(ttsi, fba, timeline))
+    three = read_mp4(data)
+    assert three.iod is not None and three.iod.es_id_incs == (1, 2)  # not track 3: no terminal decodes it
+    assert (three.iod.audio_profile_level, three.iod.visual_profile_level) == (0xFE, 0x61)
+    assert three.iod == two.iod
+    iods = _box(three, "moov -> iods")
+    assert data[iods.offset : iods.offset + iods.size] == bytes.fromhex(
+        "00000021 696f6473 00000000"  # size 33, 'iods', FullBox v0
+        "10 13 004f ff ff fe 61 ff"  # MP4_IOD: ID 1, URL 0, inline 0, 1111; OD, scene, audio, visual, graphics
+        "0e 04 00000001 0e 04 00000002"  # ES_ID_Inc for tracks 1 and 2
+    )
+
+
+def test_timeline_only_file() -> None:
+    timeline = timeline_units([400, 600])
+    f = read_mp4(write_mp4([TrackSpec("timeline", 7, TIMELINE_DSI, timeline)]))
+    assert [t.kind for t in f.tracks] == ["timeline"] and list(f.track("timeline").access_units) == timeline
+    assert f.iod is not None and f.iod.es_id_incs == () and f.access_units() == timeline
+
+
+def test_foreign_user_private_tracks_are_ignored_with_a_reason() -> None:
+    data, _, _, _ = _three_track_file(10)
+    at = data.index(b"m4ft\x01")
+    other = data[:at] + b"abcd" + data[at + 4 :]  # another user-private stream: same OTI and streamType
+    f = read_mp4(other, "f.mp4")
+    assert [t.kind for t in f.tracks] == ["ttsi", "fba"]
+    ignored = f.ignored_tracks[0]
+    assert (ignored.track_id, ignored.handler_type, ignored.sample_entry) == (3, "gesm", "mp4s")
+    assert "user-private" in ignored.reason and "m4ft" in ignored.reason and "abcd" in ignored.reason
+    with pytest.raises(InputError, match="no timeline track") as info:
+        f.track("timeline")
+    assert "track 3: a user-private stream" in (info.value.hint or "")
+    esds = _box(read_mp4(data), "mp4s -> esds")
+    oti = data.index(b"\xc0\x81", esds.offset)
+    for patched, reason in (
+        (_patch(data, oti, ">B", 0xC1), "objectTypeIndication 0xc1, streamType 0x20"),
+        (_patch(data, oti + 1, ">B", 0x85), "objectTypeIndication 0xc0, streamType 0x21"),
+    ):
+        g = read_mp4(patched)
+        assert [t.kind for t in g.tracks] == ["ttsi", "fba"] and g.ignored_tracks[0].reason == reason
+
+
+def test_writer_refuses_bad_timeline_tracks() -> None:
+    timeline = timeline_units([100, 100])
+    with pytest.raises(UsageError, match="does not describe timeline: .*user-private"):
+        write_mp4([TrackSpec("timeline", 1, b"m4fx\x01", timeline)])
+    with pytest.raises(UsageError, match="belongs to stream 'ttsi'"):
+        write_mp4([TrackSpec("timeline", 1, TIMELINE_DSI, ttsi_units([100]))])
+    with pytest.raises(UsageError, match="belongs to stream 'timeline'"):
+        write_mp4([TrackSpec("ttsi", 1, TTSI_DSI, timeline)])
+    two = read_mp4(
+        write_mp4([TrackSpec("timeline", 1, TIMELINE_DSI, timeline), TrackSpec("timeline", 2, TIMELINE_DSI, timeline)])
+    )
+    with pytest.raises(UnsupportedError, match="2 timeline tracks"):
+        two.track("timeline")

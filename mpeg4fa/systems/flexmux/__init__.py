@@ -7,11 +7,12 @@ accessUnitEndFlag.
 
 The SL packet header of every media stream follows one custom SLConfigDescriptor (predefined 0x00, chosen
 here): useAccessUnitStartFlag, useAccessUnitEndFlag, useRandomAccessPointFlag, useTimeStampsFlag = 1,
-timeStampResolution = the stream's clock (1000 Hz for TTSI; e.g. 30000 Hz for FBA at 30000/1001 fps),
-timeStampLength 32, AU_seqNumLength 8 (so that a lost access unit is noticed), everything else 0, and
-durationFlag = 1 with accessUnitDuration = the stream's usual duration when it has one below 2^16.  Each
-access unit carries its compositionTimeStamp, and its decodingTimeStamp only when that differs (DTS = CTS
-when absent, §7.3.2.4 semantics).  A first SL packet header is 6 bytes (10 with a DTS), a continuation 1.
+timeStampResolution = the stream's clock (1000 Hz for TTSI and the timeline; e.g. 30000 Hz for FBA at
+30000/1001 fps), timeStampLength 32, AU_seqNumLength 8 (so that a lost access unit is noticed), everything
+else 0, and durationFlag = 1 with accessUnitDuration = the stream's usual duration when it has one below
+2^16.  Each access unit carries its compositionTimeStamp, and its decodingTimeStamp only when that differs
+(DTS = CTS when absent, §7.3.2.4 semantics).  A first SL packet header is 6 bytes (10 with a DTS), a
+continuation 1.
 
 Stream preamble and control channel (a project decision; MPEG-4 would carry the ES_Descriptors in an
 object descriptor stream announced by an initial object descriptor, which a pipe has no room for):
@@ -20,7 +21,8 @@ flags (a 1-byte header).  A message is a type byte and a body:
 
 * ``0x01`` header: ``"M4FX"``, version 1, the number of streams (1 byte).  It is the first message.
 * ``0x02`` stream: its FlexMux index (1..237), then its ES_Descriptor (ES_ID = the index, OTI/streamType
-  as in MP4, the decoder specific info, the custom SLConfigDescriptor above).  One per stream, right
+  as in MP4, the decoder specific info, the custom SLConfigDescriptor above).  At most one stream of each
+  kind: TTSI, FBA and the private timeline (OTI 0xC0, streamType 0x20, DSI starting ``m4ft``).  One per stream, right
   after the header message; the reader yields a :class:`FlexMuxHeader` after the last one.
 * ``0x03`` duration: a FlexMux index and a 32-bit duration (stream ticks) for the *next* access unit on that
   index, sent only when it differs from the SLConfigDescriptor's accessUnitDuration (SL headers carry no

@@ -14,7 +14,7 @@ import construct as cs
 from ...errors import InputError, UsageError
 from ..access_unit import AccessUnit, StreamKind
 from ..descriptors import DecoderConfigDescriptor, ESDescriptor, SLConfigDescriptor
-from ..kinds import OTI_MPEG4_AUDIO, OTI_MPEG4_VISUAL, STREAM_TYPE_AUDIO, STREAM_TYPE_VISUAL
+from ..kinds import STREAM_IDS
 
 __all__ = [
     "AU_SEQ_NUM_LENGTH",
@@ -77,10 +77,6 @@ CONTROL = cs.Struct(
 )
 CONTROL_SL = SLConfigDescriptor(0, use_access_unit_start_flag=True, use_access_unit_end_flag=True)
 """The fixed, never transmitted SL configuration of index 0: start and end flags only (a 1-byte header)."""
-STREAM_IDS: dict[StreamKind, tuple[int, int]] = {
-    "ttsi": (OTI_MPEG4_AUDIO, STREAM_TYPE_AUDIO),
-    "fba": (OTI_MPEG4_VISUAL, STREAM_TYPE_VISUAL),
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,10 +84,11 @@ class FlexMuxStream:
     """One elementary stream of a FlexMux stream.
 
     Attributes:
-        kind: ``"ttsi"`` or ``"fba"`` (one stream of each kind at most).
+        kind: ``"ttsi"``, ``"fba"`` or ``"timeline"`` (one stream of each kind at most).
         index: its FlexMux channel, 1..237.
         timescale: timeStampResolution in Hz; access units are read back on ``Fraction(1, timescale)``.
-        decoder_specific_info: as for MP4 (AudioSpecificConfig; VOS/VO headers).
+        decoder_specific_info: as for MP4 (AudioSpecificConfig; VOS/VO headers; ``m4ft`` + the timeline
+            codec's bytes).
         default_duration: the duration most units have (ticks, < 2^16), sent once in the SLConfigDescriptor;
             units with another duration get a duration message.  None: every unit gets one.
     """

@@ -282,7 +282,7 @@ class _Demuxer:
         kind, why = stream_kind(config.object_type_indication, config.stream_type, config.decoder_specific_info)
         if kind is None:
             raise self.error(
-                f"stream on index {index} is neither TTSI nor FBA: {why}",
+                f"stream on index {index} is none of TTSI, FBA and timeline: {why}",
                 at + 2,
                 where,
                 "control",
@@ -371,7 +371,7 @@ def iter_flexmux(stream: BinaryIO, source: str | None = None) -> Iterator[FlexMu
         InputError: truncation anywhere (no end message), malformed packets or messages, an unknown
             FlexMux index, units out of decoding order, a lost unit (sequence number), the packets of one
             unit interrupted, a unit larger than :data:`MAX_AU_BYTES`.
-        UnsupportedError: a stream other than TTSI/FBA, another format version or SL configuration.
+        UnsupportedError: a stream other than TTSI/FBA/timeline, another format version or SL configuration.
     """
     return _Demuxer(stream, source or "<stream>").events()
 

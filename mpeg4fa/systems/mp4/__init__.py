@@ -1,4 +1,4 @@
-"""MP4 files (ISO/IEC 14496-12 base media file format, ISO/IEC 14496-14 MP4) with a TTSI and an FBA track.
+"""MP4 files (ISO/IEC 14496-12 base media file format, ISO/IEC 14496-14 MP4) with TTSI, FBA and timeline tracks.
 
 * :mod:`.model`: the public types, :class:`TrackSpec` (what the writer takes) and :class:`Mp4File`,
   :class:`Mp4Track`, :class:`IgnoredTrack`, :class:`BoxInfo` (what the reader gives).

@@ -94,6 +94,8 @@ VMHD = cs.Struct(
     "opcolor" / cs.Array(3, cs.Int16ub),
 )
 SMHD = cs.Struct("version" / cs.Int8ub, "flags" / cs.Int24ub, "balance" / cs.Int16sb, "reserved" / cs.Int16ub)
+# nmhd (§8.4.5.2): the null media header of streams other than visual and audio, a bare FullBox.
+NMHD = FULL_BOX
 
 # dref (§8.7.2) holding one self-contained 'url ' entry (flags 1: the media data is in this file)
 DREF_HEAD = cs.Struct("version" / cs.Int8ub, "flags" / cs.Int24ub, "entry_count" / cs.Int32ub)
@@ -101,7 +103,8 @@ DREF_HEAD = cs.Struct("version" / cs.Int8ub, "flags" / cs.Int24ub, "entry_count"
 # stsd (§8.5.2) head; the entries follow as boxes.
 STSD_HEAD = DREF_HEAD
 
-# SampleEntry (§8.5.2.2) + AudioSampleEntry (§12.2.3) / VisualSampleEntry (§12.1.3) fixed fields.
+# SampleEntry (§8.5.2.2) + AudioSampleEntry (§12.2.3) / VisualSampleEntry (§12.1.3) fixed fields; an
+# MpegSampleEntry 'mp4s' (14496-14 §5.6) is the bare SampleEntry (SAMPLE_ENTRY_HEAD) + esds.
 AUDIO_SAMPLE_ENTRY = cs.Struct(
     "reserved" / cs.Bytes(6),
     "data_reference_index" / cs.Int16ub,

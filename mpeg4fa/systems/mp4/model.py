@@ -31,7 +31,7 @@ MAJOR_BRAND = b"mp42"
 COMPATIBLE_BRANDS = (b"isom", b"mp42")
 """'mp42' = MP4 version 2 (14496-14); 'isom' lets plain ISO base media readers in."""
 
-KIND_NAMES = {"ttsi": "TTSI", "fba": "FBA"}
+KIND_NAMES = {"ttsi": "TTSI", "fba": "FBA", "timeline": "timeline"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,10 +39,11 @@ class TrackSpec:
     """One track to write.
 
     Attributes:
-        kind: ``"ttsi"`` or ``"fba"``.
+        kind: ``"ttsi"``, ``"fba"`` or ``"timeline"``.
         track_id: tkhd track_ID (>= 1, unique in the file).
         decoder_specific_info: TTSI: the AudioSpecificConfig (AOT 12 + TTSSpecificConfig); FBA: the visual
-            object sequence / visual object headers (visual_object_type 4).  Stored verbatim in ``esds``.
+            object sequence / visual object headers (visual_object_type 4); timeline: ``m4ft`` and the
+            timeline codec's bytes.  Stored verbatim in ``esds``.
         access_units: in decoding order; the first at dts 0 and each next one at the previous dts plus its
             duration (an MP4 sample table has no gaps).
         timescale: the media clock in Hz; by default the denominator of the units' time base, so
@@ -54,7 +55,8 @@ class TrackSpec:
         profile_level: this stream's audio/visual profile-level byte in the iods.  By default: for FBA the
             profile_and_level_indication of the visual object sequence header in the decoder specific
             info (mediainfo then names the profile, e.g. "Simple Face Animation" for 0x61), for TTSI 0xFE
-            ("not specified": which audio profile level a TTSI stream needs is not known here).
+            ("not specified": which audio profile level a TTSI stream needs is not known here).  A timeline
+            track has none: it is not in the iods (see :mod:`.writer`).
     """
 
     kind: StreamKind
@@ -87,7 +89,7 @@ class BoxInfo(NamedTuple):
 
 @dataclass(frozen=True, slots=True)
 class Mp4Track:
-    """A TTSI or FBA track read from a file; ``access_units`` are on ``Fraction(1, timescale)``."""
+    """A TTSI, FBA or timeline track read from a file; ``access_units`` are on ``Fraction(1, timescale)``."""
 
     kind: StreamKind
     track_id: int
@@ -115,7 +117,7 @@ class Mp4Track:
 
 @dataclass(frozen=True, slots=True)
 class IgnoredTrack:
-    """A track that is neither TTSI nor FBA, and why."""
+    """A track that is none of TTSI, FBA and timeline, and why."""
 
     track_id: int
     handler_type: str

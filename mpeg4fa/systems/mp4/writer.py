@@ -4,12 +4,17 @@ Writing lays the file out as ``ftyp``, ``moov``, ``mdat``: the movie box comes f
 start before it has the media data, and its chunk offsets are computed after the movie box has been sized.
 Samples are interleaved in ``mdat`` by decoding time; a chunk is a run of consecutive samples of one track.
 
-Per track: ``tkhd``, ``mdia`` (``mdhd``, ``hdlr``, ``minf`` with ``smhd``/``vmhd``, ``dinf``/``dref`` and
-``stbl``: ``stsd``, ``stts``, ``ctts`` when a composition time differs from the decoding time, ``stss`` when
-some sample is not a random access point, ``stsc``, ``stsz``, ``stco`` or ``co64`` when an offset reaches
-2^32).  TTSI: handler ``soun``, ``mp4a`` AudioSampleEntry + ``esds`` (OTI 0x40, streamType 0x05).  FBA:
-handler ``vide``, ``mp4v`` VisualSampleEntry + ``esds`` (OTI 0x20, streamType 0x04).  Both with
-SLConfigDescriptor predefined 0x02 and ES_ID 0, as 14496-14 §3.1.2 requires of a stored ES_Descriptor.
+Per track: ``tkhd``, ``mdia`` (``mdhd``, ``hdlr``, ``minf`` with ``smhd``/``vmhd``/``nmhd``, ``dinf``/``dref``
+and ``stbl``: ``stsd``, ``stts``, ``ctts`` when a composition time differs from the decoding time, ``stss``
+when some sample is not a random access point, ``stsc``, ``stsz``, ``stco`` or ``co64`` when an offset
+reaches 2^32).  TTSI: handler ``soun``, ``mp4a`` AudioSampleEntry + ``esds`` (OTI 0x40, streamType 0x05).  FBA:
+handler ``vide``, ``mp4v`` VisualSampleEntry + ``esds`` (OTI 0x20, streamType 0x04).  Timeline (mpeg4fa's
+private stream): handler ``gesm``, the one the MP4 registration authority gives private MPEG-4 streams,
+media header ``nmhd`` (14496-12 §8.4.5.2: streams other than visual and audio), ``mp4s`` MpegSampleEntry
+(14496-14 §5.6: every stream that is neither visual nor audio) + ``esds`` (OTI 0xC0, streamType 0x20, both
+user private).  All with SLConfigDescriptor predefined 0x02 and ES_ID 0, as 14496-14 §3.1.2 requires of a
+stored ES_Descriptor.  The iods lists the TTSI and FBA tracks only: a timeline track changes neither it nor
+the profiles (an MPEG-4 terminal has no decoder for a private stream and is not asked to open one).
 """
 
 from __future__ import annotations
@@ -21,14 +26,7 @@ from fractions import Fraction
 from ...errors import UsageError
 from ..access_unit import STREAM_KINDS, AccessUnit, StreamKind
 from ..descriptors import DecoderConfigDescriptor, ESDescriptor, InitialObjectDescriptor, SLConfigDescriptor
-from ..kinds import (
-    OTI_MPEG4_AUDIO,
-    OTI_MPEG4_VISUAL,
-    STREAM_TYPE_AUDIO,
-    STREAM_TYPE_VISUAL,
-    audio_sampling_frequency,
-    stream_kind,
-)
+from ..kinds import STREAM_IDS, audio_sampling_frequency, stream_kind
 from ._boxes import (
     AUDIO_SAMPLE_ENTRY,
     BOX_HEADER,
@@ -42,6 +40,7 @@ from ._boxes import (
     LARGE_SIZE,
     MDHD,
     MVHD,
+    NMHD,
     SAMPLE_ENTRY_HEAD,
     SMHD,
     STCO,
@@ -65,7 +64,9 @@ _HANDLERS: dict[StreamKind, tuple[bytes, str, bytes]] = {
     # kind: (handler_type, handler name, sample entry)
     "ttsi": (b"soun", "MPEG-4 TTSI", b"mp4a"),
     "fba": (b"vide", "MPEG-4 FBA", b"mp4v"),
+    "timeline": (b"gesm", "mpeg4fa timeline", b"mp4s"),
 }
+_IN_IODS: tuple[StreamKind, ...] = ("ttsi", "fba")  # the streams an MPEG-4 terminal is asked to open
 _U32 = 1 << 32
 
 
@@ -102,11 +103,7 @@ def _plan(spec: TrackSpec, used_ids: set[int]) -> _Plan:
     if not 1 <= spec.track_id < _U32 or spec.track_id in used_ids:
         raise UsageError(f"{name} track_id {spec.track_id} must be 1..2^32-1 and unique")
     used_ids.add(spec.track_id)
-    kind, why = stream_kind(
-        OTI_MPEG4_AUDIO if spec.kind == "ttsi" else OTI_MPEG4_VISUAL,
-        STREAM_TYPE_AUDIO if spec.kind == "ttsi" else STREAM_TYPE_VISUAL,
-        spec.decoder_specific_info,
-    )
+    kind, why = stream_kind(*STREAM_IDS[spec.kind], spec.decoder_specific_info)
     if kind != spec.kind:
         raise UsageError(f"{name} track {spec.track_id}: decoder_specific_info does not describe {name}: {why}")
     units = list(spec.access_units)
@@ -176,9 +173,7 @@ def _bitrates(plan: _Plan) -> tuple[int, int, int]:
 def _sample_entry(plan: _Plan) -> bytes:
     spec = plan.spec
     buffer_size, max_rate, avg_rate = _bitrates(plan)
-    oti, stream_type = (
-        (OTI_MPEG4_AUDIO, STREAM_TYPE_AUDIO) if spec.kind == "ttsi" else (OTI_MPEG4_VISUAL, STREAM_TYPE_VISUAL)
-    )
+    oti, stream_type = STREAM_IDS[spec.kind]
     es = ESDescriptor(
         0,
         DecoderConfigDescriptor(
@@ -213,7 +208,7 @@ def _sample_entry(plan: _Plan) -> bytes:
             }
         )
         return _box(b"mp4a", fixed, esds)
-    if spec.visual_entry == "mp4s":  # MpegSampleEntry: the generic MPEG-4 stream entry (14496-14 s5.6)
+    if spec.kind == "timeline" or spec.visual_entry == "mp4s":  # MpegSampleEntry (14496-14 s5.6)
         return _box(b"mp4s", SAMPLE_ENTRY_HEAD.build({"reserved": bytes(6), "data_reference_index": 1}), esds)
     if not (0 <= spec.width < 1 << 16 and 0 <= spec.height < 1 << 16):
         raise UsageError(f"FBA width/height {spec.width}x{spec.height} out of range")
@@ -366,8 +361,10 @@ def _trak(plan: _Plan, base: int, co64: bool) -> bytes:
     )
     if spec.kind == "ttsi":
         media_header = _box(b"smhd", SMHD.build({"version": 0, "flags": 0, "balance": 0, "reserved": 0}))
-    else:
+    elif spec.kind == "fba":
         media_header = _box(b"vmhd", VMHD.build({"version": 0, "flags": 1, "graphicsmode": 0, "opcolor": [0, 0, 0]}))
+    else:
+        media_header = _box(b"nmhd", NMHD.build({"version": 0, "flags": 0}))
     dinf = _box(
         b"dinf",
         _box(
@@ -417,7 +414,8 @@ def _moov(plans: list[_Plan], base: int, co64: bool, user_data: Sequence[tuple[s
     )
     audio = next((_profile_level(p.spec) for p in plans if p.spec.kind == "ttsi"), 0xFF)  # 0xFF: none needed
     visual = next((_profile_level(p.spec) for p in plans if p.spec.kind == "fba"), 0xFF)
-    iod = InitialObjectDescriptor(1, 0xFF, 0xFF, audio, visual, 0xFF, es_id_incs=tuple(p.spec.track_id for p in plans))
+    incs = tuple(p.spec.track_id for p in plans if p.spec.kind in _IN_IODS)
+    iod = InitialObjectDescriptor(1, 0xFF, 0xFF, audio, visual, 0xFF, es_id_incs=incs)
     iods = _box(b"iods", FULL_BOX.build({"version": 0, "flags": 0}), iod.to_bytes())
     udta = [_box(b"udta", *(_box(key.encode("latin-1"), value) for key, value in user_data))] if user_data else []
     return _box(b"moov", mvhd, iods, *(_trak(p, base, co64) for p in plans), *udta)
