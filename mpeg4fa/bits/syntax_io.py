@@ -15,7 +15,16 @@ from ..errors import InputError, UsageError
 from .reader import BitReader, EndOfStream
 from .writer import BitWriter
 
-__all__ = ["ElementSink", "ElementWindow", "SyntaxElement", "SyntaxIO", "SyntaxReader", "SyntaxWriter", "bytes_text"]
+__all__ = [
+    "ElementSink",
+    "ElementWindow",
+    "SyntaxElement",
+    "SyntaxIO",
+    "SyntaxReader",
+    "SyntaxWriter",
+    "bytes_text",
+    "need_bits",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,3 +222,12 @@ class SyntaxWriter(SyntaxIO):
         if length:
             self.bits.write_u(int.from_bytes(value, "big"), 8 * length)
         return value
+
+
+def need_bits(io: SyntaxIO, count: int, bits_each: int, name: str) -> None:
+    """Refuse a declared count whose data cannot be there, before anything is allocated for it (reading only:
+    ``count`` items of at least ``bits_each`` bits each must fit in the bits left)."""
+    if isinstance(io, SyntaxReader) and count * bits_each > io.bits.remaining():
+        raise io.error(
+            f"{name} = {count} needs at least {count * bits_each} bits, only {io.bits.remaining()} are left", name=name
+        )

@@ -33,8 +33,14 @@ def _one(args: argparse.Namespace) -> int:
         missing = "FAP (FBA) stream: no FAP path" if decoded.fap_md5 is None else "TTSI stream: no VTTS path"
         raise InputError(f"conform compares the two decoding paths, and the input has no {missing}", source=source)
     print(f"fap path  md5 {decoded.fap_md5}")
-    print(f"vtts path md5 {decoded.vtts_md5}")
+    timed = "timed by its timeline stream" if decoded.carried else "timed by the decoder's TTS"
+    print(f"vtts path md5 {decoded.vtts_md5} ({timed})")
     print(c.report())
+    if decoded.carried and decoded.vtts_tts_table is not None and decoded.fap_table is not None:
+        from ..conformance import compare_tables
+
+        own = compare_tables(decoded.fap_table, decoded.vtts_tts_table)  # another TTS may differ: information
+        print(f"vtts path md5 {decoded.vtts_tts_md5} (timed by the decoder's TTS): {own.report()}")
     if c.identical:
         return 0
     if args.tolerance is not None and c.frames[0] == c.frames[1] and c.max_value_error <= args.tolerance:
@@ -122,7 +128,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     g.add_argument(
         "--decoder-path",
-        choices=("fap", "vtts"),
+        choices=("fap", "vtts", "vtts_tts"),
         default="fap",
         help="which expected MD5 the decoder's output is compared with (default fap)",
     )

@@ -125,12 +125,15 @@ def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | No
         audio=bool(args.audio),
         unsent=args.unsent,
         lr_copy=args.lr_copy,
+        timing=args.timing_from,
     )
     if args.audio:
         assert result.synthesis is not None
         with open_output(args.audio) as f:  # sentence by sentence: pauses are never held as samples
             result.synthesis.write_wav(f)
-    source = "transmitted prosody" if result.ttsi.timeline is not None else "espeak-ng"
+    source = {"timeline": "the timeline stream", "prosody": "the TTSI prosody (mpeg4fa 0.1)"}.get(
+        result.timing, "the decoder's TTS (espeak-ng)"
+    )
     notes = [
         *result.notes,
         (
@@ -221,8 +224,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "decode",
         help="MP4 / FlexMux / raw stream -> per-frame FAP table (FAP or VTTS path)",
         description="Decode to a FAP table (.fap .csv .json .npz). --path fap (default) decodes the FAP stream; "
-        "--path vtts runs the converter on the TTSI stream (timing from its prosody, else espeak-ng) and codes it "
-        "like the FAP stream. Bad data is an error with its bit or byte offset and syntax path.",
+        "--path vtts runs the converter on the TTSI stream (timing from the timeline stream when the container "
+        "carries one, else from espeak-ng: --timing-from) and codes it like the FAP stream. Bad data is an error with its bit or byte offset and syntax path.",
         epilog="examples:\n  mpeg4fa decode hello.mp4 -o hello.fap\n"
         "  mpeg4fa decode hello.mp4 --path vtts --audio hello.wav -o hello_vtts.fap\n"
         "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -",
@@ -245,7 +248,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")
-    p.add_argument("--no-speech", action="store_true", help="never run espeak-ng (needs prosody in the stream)")
+    p.add_argument(
+        "--no-speech", action="store_true", help="never run espeak-ng (needs a timeline carried in the container)"
+    )
+    p.add_argument(
+        "--timing-from",
+        choices=("auto", "carried", "tts"),  # vtts.decoder.TIMING_MODES (not imported: the CLI starts light)
+        default="auto",
+        help="the VTTS path's timing: the timeline the container carries (carried: its timeline stream, or "
+        "mpeg4fa 0.1's TTSI prosody), the decoder's own TTS (tts: espeak-ng, the paper's receiver), or the "
+        "first that there is (auto, default)",
+    )
     add_max_duration_arg(p)
     p.add_argument(
         "--unsent",

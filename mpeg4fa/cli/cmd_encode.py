@@ -77,8 +77,10 @@ def _fba_options(args: argparse.Namespace) -> EncoderOptions:
 
 
 def _ttsi_options(args: argparse.Namespace) -> TtsiOptions:
+    if args.prosody and args.no_prosody:
+        raise UsageError("--prosody and --no-prosody contradict each other (no prosody is the default)")
     return TtsiOptions(
-        prosody=not args.no_prosody,
+        prosody=args.prosody,
         lip_shapes=args.lip_shapes,
         language=args.language,
         gender=args.gender,
@@ -137,7 +139,14 @@ def _encode_script(args: argparse.Namespace, kind: str, data: bytes) -> bytes | 
     script = spoken_script(data, display_name(args.input))
     timeline = read_timeline(args.timing) if args.timing else speak_for_cli(script, args)
     if kind == "ttsi":
+        if args.no_timeline:
+            raise UsageError("--no-timeline: a raw .ttsi file never holds the timeline stream (MP4 and FlexMux do)")
         return write_ttsi_file(encode_ttsi(script, timeline, _ttsi_options(args)))
+    if kind == "fba" and (args.no_fap_stream or args.no_timeline):
+        raise UsageError(
+            f"{'--no-fap-stream' if args.no_fap_stream else '--no-timeline'} does not apply to a .fba file "
+            "(it holds the FAP stream alone)"
+        )
     if kind == "fba" and args.no_fap_stream:
         raise UsageError("--no-fap-stream leaves nothing to write to a .fba file")
     if kind == "fba":
@@ -150,15 +159,18 @@ def _encode_script(args: argparse.Namespace, kind: str, data: bytes) -> bytes | 
         voice=args.voice,
         rate=args.rate,
         pitch=args.pitch,
+        timeline=not args.no_timeline,
     )
     encoded = encode_script(script, options, timeline)
     seconds = Fraction(timeline.duration_ms, 1000)
     ttsi_bytes = sum(len(u.payload) for u in encoded.ttsi_units)
+    times = encoded.timeline_stream
     _report(
         args,
         f"{len(script.sentences)} sentence(s), {timeline.duration_ms} ms, "
         f"{encoded.table.num_frames if encoded.table else 0} frames at {encoded.fps} fps; "
         f"TTSI {_bitrate(ttsi_bytes, seconds)}; "
+        f"timeline {_bitrate(times.nbytes, seconds) if times else 'not carried'}; "
         + (
             "FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(_carried(encoded), _frames_s(encoded))}"
         ),
@@ -196,9 +208,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "encode",
         help="script or FAP table -> MP4 / FlexMux / raw FAP or TTSI stream",
-        description="Encode a script (text with <FAP ...> bookmarks: speech -> converter -> FAP stream, and the "
-        "text with its bookmarks and prosody -> TTSI stream) or a FAP table (FAP stream only). Deterministic to "
-        "the byte.",
+        description="Encode a script (text with <FAP ...> bookmarks: speech -> converter -> FAP stream; the "
+        "text with its bookmarks -> TTSI stream; the speech's exact timing -> timeline stream) or a FAP table "
+        "(FAP stream only). Deterministic to the byte.",
         epilog="examples:\n  mpeg4fa encode examples/hello.txt -o hello.mp4\n"
         "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -\n"
         "  mpeg4fa encode table.fap --fap-quant 0 -o table.fba",
@@ -259,9 +271,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g.add_argument("--ranges", choices=("tight", "default"), default="tight", help="range codes sent in I planes")
     t = p.add_argument_group("TTSI stream")
     t.add_argument(
-        "--no-prosody",
+        "--prosody",
         action="store_true",
-        help="send text and bookmarks only (the decoder then needs a TTS for the timing)",
+        help="also send each phoneme's symbol and duration in TTSI prosody (RECONSTRUCTED syntax: the field "
+        "widths after F0_Contour_Enable are not verified; default: text and bookmarks only)",
+    )
+    t.add_argument("--no-prosody", action="store_true", help=argparse.SUPPRESS)  # 0.1's option: now the default
+    t.add_argument(
+        "--no-timeline",
+        action="store_true",
+        help="leave out the timeline stream (mpeg4fa's private stream of exact phoneme, word and bookmark "
+        "times): a decoder then times the text with its own TTS, as the paper's receiver does",
     )
     t.add_argument("--lip-shapes", action="store_true", help="send each phoneme's viseme and position")
     t.add_argument("--language", type=language_arg, help="ISO 639 language code (default: from the voice)")

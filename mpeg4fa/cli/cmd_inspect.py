@@ -51,12 +51,25 @@ def _inspect_ttsi(data: bytes, source: str, args: argparse.Namespace) -> Listing
 
 def _unit_syntax(config: bytes, payload: bytes, label: str, window: ElementWindow) -> None:
     """A TTSI access unit's syntax into ``window``; offsets within the access unit."""
+    from ..codecs.ttsi.inspect import marked
     from ..codecs.ttsi.syntax import read_audio_specific_config, read_tts_sentence
 
     trace: list[SyntaxElement] = []  # one sentence: a bounded number of elements (its text is one)
     read_tts_sentence(payload, read_audio_specific_config(config).tts_sequence, label, trace)
     for e in trace:
-        window.append(replace(e, path=f"{label} -> {e.path}" if e.path else label))
+        window.append(marked(replace(e, path=f"{label} -> {e.path}" if e.path else label)))
+
+
+def _timeline_syntax(payload: bytes, label: str, window: ElementWindow) -> None:
+    """A timeline stream access unit's syntax into ``window`` (offsets within the unit), traced straight into
+    the window: a sentence of many phonemes is many elements, and the window keeps what it shows."""
+    from ..codecs.timeline import read_timeline_sentence
+
+    class Prefixed:
+        def append(self, e: SyntaxElement, /) -> None:
+            window.append(replace(e, path=f"{label} -> {e.path}" if e.path else label))
+
+    read_timeline_sentence(payload, label, Prefixed())
 
 
 def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> Listing:
@@ -78,6 +91,7 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> Li
         units: list[str] = []
         for kind, config, aus in (
             ("ttsi", demuxed.ttsi_config, demuxed.ttsi_units),
+            ("timeline", demuxed.timeline_config, demuxed.timeline_units),
             ("fba", demuxed.fba_config, demuxed.fba_units),
         ):
             if config is None:
@@ -93,6 +107,12 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> Li
         if demuxed.ttsi_config is not None:  # bit offsets within each access unit
             for k, au in enumerate(demuxed.ttsi_units):
                 _unit_syntax(demuxed.ttsi_config, au.payload, f"ttsi[{k}]", window)
+        if demuxed.timeline_config is not None:
+            from ..codecs.timeline import read_timeline_config
+
+            read_timeline_config(demuxed.timeline_config, f"{source} (timeline stream)")
+            for k, au in enumerate(demuxed.timeline_units):
+                _timeline_syntax(au.payload, f"timeline[{k}]", window)
         out.rows = [Row(e, e.note) for e in window.elements]
         stream = demuxed.fba_stream
         if stream is not None:

@@ -3,7 +3,8 @@
 As fluster runs video decoders: for each vector, the command is run with ``{input}`` replaced by the
 vector's input file and ``{output}`` by a file it must write, the decoded table as canonical ``.fap`` text
 (compare.py; ``conformance/README.md`` says how to write a wrapper). The vector passes when the MD5 of those
-bytes is the suite's expected MD5 for the path asked for (``fap`` by default). The command is split like a
+bytes is the suite's expected MD5 for the path asked for (``fap`` by default).  A negative vector passes when
+the command rejects it: a non-zero exit status and no (or an empty) output file. The command is split like a
 shell would (``shlex``) but never run through one; it runs in a fresh temporary folder, with a timeout.
 """
 
@@ -60,7 +61,7 @@ def run_vector_with(
         return VectorOutcome(vector, result, time.perf_counter() - started, message)
 
     want = vector.result.get(path)
-    if want is None:
+    if want is None and vector.reject is None:
         return done(Result.NOT_SUPPORTED, f"the vector has no {path} path")
     source = suite.input_path(vector)
     try:
@@ -78,6 +79,11 @@ def run_vector_with(
             return done(Result.ERROR, f"no such program: {argv[0]}")
         except subprocess.TimeoutExpired:
             return done(Result.ERROR, f"the decoder did not finish within {timeout:g} s")
+        written = output.is_file() and output.stat().st_size > 0
+        if vector.reject is not None:  # rejecting: a non-zero exit status and no output
+            if run.returncode != 0 and not written:
+                return done(Result.PASS, f"rejected: {_tail(run.stderr)}")
+            return done(Result.FAIL, f"should be rejected (exit status {run.returncode}, output written: {written})")
         if run.returncode != 0:
             return done(Result.ERROR, f"the decoder exited {run.returncode}: {_tail(run.stderr)}")
         if not output.is_file():
@@ -101,7 +107,7 @@ def _diagnosis(got: bytes, suite: Suite, vector: Vector, path: str) -> str:
         decoded = decode_paths(read_input_bytes(suite.input_path(vector)), vector.input_file)
     except Mpeg4faError as e:
         return f"mpeg4fa cannot decode the vector either: {str(e).splitlines()[0]}"
-    ours = decoded.fap_table if path == "fap" else decoded.vtts_table
+    ours = decoded.table(path)
     if ours is None:
         return "no table of ours to compare with"
     if canonical_bytes(table) == canonical_bytes(ours):

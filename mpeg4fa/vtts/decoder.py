@@ -1,5 +1,10 @@
 """The end-to-end decoder: demultiplex, then the FAP path (decode the FAP stream) and the VTTS path (decode
-TTSI -> timing from the transmitted prosody, else espeak-ng -> converter -> the FAP stream's coding loop).
+TTSI -> timing -> converter -> the FAP stream's coding loop).
+
+The VTTS path's timing comes, in ``timing="auto"``, from the timeline stream when the container carries one
+(exact: the encoder's own timeline), else from mpeg4fa 0.1's TTSI prosody coding, else from the decoder's own
+TTS (espeak-ng: the paper's receiver, where only text and bookmarks are sent).  ``"carried"`` insists on the
+first two, ``"tts"`` on the last; the result says which it used.
 
 Both paths give FapTables on the same frame grid.  The VTTS table goes through the same closed coding
 loop as the encoder (the fap_quant and I/P plane pattern read from the FAP stream), because P planes code
@@ -16,9 +21,10 @@ from fractions import Fraction
 import numpy as np
 
 from ..codecs.fba import DecodeResult, decode, reconstruct
+from ..codecs.timeline import decode_timeline
 from ..codecs.ttsi import DecodedTtsi, decode_ttsi, speech_rate_wpm, voice_of_language
 from ..converter import convert
-from ..errors import InputError
+from ..errors import InputError, UsageError
 from ..script import Script
 from ..speech import Synthesis, synthesize
 from ..systems import AccessUnit, FlexMuxHeader, read_flexmux, read_mp4
@@ -29,7 +35,10 @@ from .encoder import FBA_PLANE_START, join_fba
 from .naming import named
 from .params import FLEXMUX_LOCATION, MP4_LOCATION, USER_DATA_KEY, VttsParams
 
-__all__ = ["Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "named", "vtts_path"]
+__all__ = ["TIMING_MODES", "Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "named", "vtts_path"]
+
+TIMING_MODES = ("auto", "carried", "tts")
+"""Where the VTTS path takes its timing from (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +50,8 @@ class Demuxed:
     ttsi_config: bytes | None = None
     ttsi_units: tuple[AccessUnit, ...] = ()
     params: VttsParams | None = None
+    timeline_config: bytes | None = None
+    timeline_units: tuple[AccessUnit, ...] = ()
 
     @property
     def fba_stream(self) -> bytes | None:
@@ -59,6 +70,7 @@ class VttsResult:
     ttsi: DecodedTtsi
     synthesis: Synthesis | None = None
     notes: tuple[str, ...] = field(default=())
+    timing: str = "tts"  # what timed it: "timeline" (the timeline stream), "prosody" (0.1's coding), "tts"
 
 
 def container_kind(data: bytes) -> str | None:
@@ -91,7 +103,7 @@ def _demux(data: bytes, source: str) -> Demuxed:
         f = read_mp4(data, source)
         found = {t.kind: t for t in f.tracks}
         raw_params = f.user_data_box(USER_DATA_KEY)
-        fba, ttsi = found.get("fba"), found.get("ttsi")
+        fba, ttsi, times = found.get("fba"), found.get("ttsi"), found.get("timeline")
         out = Demuxed(
             "mp4",
             source,
@@ -100,6 +112,8 @@ def _demux(data: bytes, source: str) -> Demuxed:
             ttsi.decoder_specific_info if ttsi else None,
             tuple(ttsi.access_units) if ttsi else (),
             VttsParams.from_bytes(raw_params, source, MP4_LOCATION) if raw_params is not None else None,
+            times.decoder_specific_info if times else None,
+            tuple(times.access_units) if times else (),
         )
     elif kind == "flexmux":
         header, units = read_flexmux(data, source)
@@ -115,13 +129,14 @@ def _demux(data: bytes, source: str) -> Demuxed:
         raise InputError("the container has neither a FAP (FBA) nor a TTSI stream", source=source)
     _check_order(out.fba_units, "FAP", source)
     _check_order(out.ttsi_units, "TTSI", source)
+    _check_order(out.timeline_units, "timeline", source)
     return out
 
 
 def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -> Demuxed:
     by_kind = {s.kind: s for s in header.streams}
     raw_params = next((v for k, v in header.user_data if k == USER_DATA_KEY), None)
-    fba, ttsi = by_kind.get("fba"), by_kind.get("ttsi")
+    fba, ttsi, times = by_kind.get("fba"), by_kind.get("ttsi"), by_kind.get("timeline")
     return Demuxed(
         "flexmux",
         source,
@@ -130,6 +145,8 @@ def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -
         ttsi.decoder_specific_info if ttsi else None,
         tuple(u for u in units if u.stream == "ttsi"),
         VttsParams.from_bytes(raw_params, source, FLEXMUX_LOCATION) if raw_params is not None else None,
+        times.decoder_specific_info if times else None,
+        tuple(u for u in units if u.stream == "timeline"),
     )
 
 
@@ -192,6 +209,7 @@ def vtts_path(
     unsent: str = "hold",
     lr_copy: bool = False,
     resync: bool = False,
+    timing: str = "auto",
 ) -> VttsResult:
     """Run the VTTS path: decode TTSI, time it, convert, and code it like the FAP stream.
 
@@ -205,17 +223,22 @@ def vtts_path(
         fap: the FAP path's result if already decoded (its plane pattern and frame count are used).
         voice: the espeak-ng voice when the timing must come from speech (default: the encoder's, else by
             the stream's language).
-        speech: allow running espeak-ng; with False a stream without prosody is an error.
-        audio: synthesise the speech even when the prosody gives the timing (for ``--audio``).
+        speech: allow running espeak-ng; with False a stream without a carried timeline is an error.
+        audio: synthesise the speech even when a carried timeline gives the timing (for ``--audio``).
         resync: decode the FAP stream (when ``fap`` is not given) past bad data, at the next I plane.
+        timing: one of :data:`TIMING_MODES` (module docstring).
 
     Raises:
-        InputError: no TTSI stream, malformed data, or no prosody with ``speech`` off.
+        InputError: no TTSI stream, malformed data, no carried timeline with ``timing="carried"``, or none
+            with ``speech`` off.
+        UsageError: an unknown ``timing``.
     """
+    if timing not in TIMING_MODES:
+        raise UsageError(f"timing must be one of {', '.join(TIMING_MODES)}, not {timing!r}")
     if demuxed.ttsi_config is None:
         raise InputError("the container has no TTSI stream: only the FAP path can be decoded", source=demuxed.source)
     with named(demuxed.source):
-        return _vtts_path(demuxed, fap, voice, speech, audio, unsent, lr_copy, resync)
+        return _vtts_path(demuxed, fap, voice, speech, audio, unsent, lr_copy, resync, timing)
 
 
 def _vtts_path(
@@ -227,6 +250,7 @@ def _vtts_path(
     unsent: str,
     lr_copy: bool,
     resync: bool,
+    timing: str,
 ) -> VttsResult:
     assert demuxed.ttsi_config is not None
     ttsi = decode_ttsi(demuxed.ttsi_config, [u.payload for u in demuxed.ttsi_units], f"{demuxed.source} (TTSI)")
@@ -256,19 +280,24 @@ def _vtts_path(
             )
     if grid is not None and grid.params.fps != options.fps:
         options = replace(options, fps=grid.params.fps)  # every other option (the rules included) kept
+    carried, what = _carried_timeline(demuxed, ttsi, timing)
+    if carried is None and not speech:
+        raise InputError(
+            f"the container carries no timeline ({what}) and speech is switched off", source=demuxed.source
+        )
     synthesis = None
-    if ttsi.timeline is not None:
-        timeline = ProsodySource(ttsi.timeline, demuxed.source).timeline(ttsi.script)
-    elif not speech:
-        raise InputError("the TTSI stream carries no prosody and speech is switched off", source=demuxed.source)
-    if ttsi.timeline is None or audio:
+    if carried is None or audio:
         chosen = voice or params.speech.get("voice") or voice_of_language(ttsi.language)
         rate = int(params.speech.get("rate", 0) or 0) or _stream_rate(ttsi) or 175
         pitch = int(params.speech.get("pitch", 0) or 0) or 50
         synthesis = synthesize(ttsi.script, voice=chosen, rate=rate, pitch=pitch)
-        if ttsi.timeline is None:
-            timeline = synthesis.timeline
-            notes.append(f"timing from espeak-ng (voice {chosen}): the stream carries no prosody")
+        if carried is None:
+            notes.append(f"timing from the decoder's TTS, espeak-ng voice {chosen} ({what})")
+    if carried is not None:
+        timeline, used = carried
+    else:
+        assert synthesis is not None
+        timeline, used = synthesis.timeline, "tts"
     raw = convert(ttsi.script, timeline, options).table
     if grid is not None and raw.num_frames != grid.params.num_frames:
         notes.append(
@@ -279,7 +308,32 @@ def _vtts_path(
     table = raw
     if pattern is not None:
         table = reconstruct(raw, pattern.params, unsent=unsent, lr_copy=lr_copy)  # type: ignore[arg-type]
-    return VttsResult(table, raw, ttsi.script, timeline, ttsi, synthesis, tuple(notes))
+    return VttsResult(table, raw, ttsi.script, timeline, ttsi, synthesis, tuple(notes), used)
+
+
+def _carried_timeline(demuxed: Demuxed, ttsi: DecodedTtsi, timing: str) -> tuple[tuple[Timeline, str] | None, str]:
+    """The timeline the container carries, as ``(timeline, "timeline" | "prosody")``, or None; and what it is
+    (or why there is none) for the notes.
+
+    Raises:
+        InputError: a malformed timeline stream, or none with ``timing="carried"``.
+    """
+    if timing == "tts":
+        return None, "asked for"
+    if demuxed.timeline_config is not None:
+        source = f"{demuxed.source} (timeline stream)"
+        payloads = [u.payload for u in demuxed.timeline_units]
+        timeline = decode_timeline(demuxed.timeline_config, payloads, ttsi.script, source)
+        return (timeline, "timeline"), "the timeline stream"
+    if ttsi.timeline is not None:
+        return (ProsodySource(ttsi.timeline, demuxed.source).timeline(ttsi.script), "prosody"), "the TTSI prosody"
+    if timing == "carried":
+        raise InputError(
+            "the container carries no timeline (no timeline stream, no mpeg4fa 0.1 TTSI prosody)",
+            source=demuxed.source,
+            hint="--timing tts (or auto) times the text with the decoder's own TTS",
+        )
+    return None, "the container carries no timeline"
 
 
 def _stream_rate(ttsi: DecodedTtsi) -> int | None:

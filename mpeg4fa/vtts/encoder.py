@@ -1,5 +1,5 @@
-"""The end-to-end encoder: script -> speech timeline -> converter -> FAP stream, script (+ timing) -> TTSI
-stream, both as access units on one clock, muxed into MP4 or FlexMux.
+"""The end-to-end encoder: script -> speech timeline -> converter -> FAP stream, script -> TTSI stream (text
+with bookmarks), timeline -> timeline stream, all as access units on one clock, muxed into MP4 or FlexMux.
 
 FAP stream carriage: one access unit per FBA plane.  Planes are bit-packed in a raw stream, so for
 carriage every plane gets a plane start code (byte-aligned) and the stream the VOS + VO headers; the
@@ -16,6 +16,7 @@ from fractions import Fraction
 from typing import BinaryIO
 
 from ..codecs.fba import EncodeResult, EncoderOptions, decode, encode_stream
+from ..codecs.timeline import TimelineStream, encode_timeline
 from ..codecs.ttsi import TtsiOptions, TtsiStream, encode_ttsi
 from ..converter import Conversion, ConverterOptions, convert
 from ..errors import UsageError
@@ -54,6 +55,9 @@ class VttsOptions:
     voice: str = DEFAULT_VOICE
     rate: int = DEFAULT_RATE
     pitch: int = DEFAULT_PITCH
+    timeline: bool = True
+    """Carry the timeline stream (the exact phoneme, word and bookmark times) beside the TTSI stream; without
+    it a decoder times the text with its own TTS (the paper's receiver)."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,8 @@ class Encoded:
     conversion: Conversion | None = None
     ttsi: TtsiStream | None = None
     ttsi_units: tuple[AccessUnit, ...] = ()
+    timeline_stream: TimelineStream | None = None
+    timeline_units: tuple[AccessUnit, ...] = ()
 
     @property
     def table(self) -> FapTable | None:
@@ -154,6 +160,13 @@ def _ttsi_units(stream: TtsiStream) -> tuple[AccessUnit, ...]:
     )
 
 
+def _timeline_units(stream: TimelineStream) -> tuple[AccessUnit, ...]:
+    return tuple(
+        AccessUnit("timeline", au.start_ms, au.start_ms, au.duration_ms, MS, True, au.payload)
+        for au in stream.access_units
+    )
+
+
 def encode_table(table: FapTable, fba: EncoderOptions | None = None) -> Encoded:
     """A FAP table alone: the FAP stream, no TTSI."""
     result = encode_stream(table, _carriage(fba or EncoderOptions()))
@@ -181,6 +194,7 @@ def encode_script(
     result = encode_stream(conversion.table, _carriage(options.fba))
     config, fba_units = _fba_units(result, options.converter.fps)
     ttsi = encode_ttsi(script, timeline, options.ttsi)
+    carried = encode_timeline(script, timeline) if options.timeline else None
     params = VttsParams.for_timeline(options.converter, timeline)  # an error names the timeline's file
     return Encoded(
         options.converter.fps,
@@ -194,6 +208,8 @@ def encode_script(
         conversion,
         ttsi,
         _ttsi_units(ttsi),
+        carried,
+        _timeline_units(carried) if carried else (),
     )
 
 
@@ -207,6 +223,8 @@ def _tracks(encoded: Encoded, fba_entry: str = "mp4v", fap_stream: bool = True) 
         raise UsageError("without its FAP stream the container would be empty: a FAP table has no TTSI stream")
     if fap_stream:
         tracks.append(TrackSpec("fba", 2, encoded.fba_config, list(encoded.fba_units), visual_entry=fba_entry))
+    if encoded.timeline_stream is not None:
+        tracks.append(TrackSpec("timeline", 3, encoded.timeline_stream.config_bytes, list(encoded.timeline_units)))
     return tracks
 
 
@@ -239,7 +257,7 @@ def write_flexmux_stream(encoded: Encoded, out: BinaryIO, *, fap_stream: bool = 
     """
     streams = _streams(encoded, fap_stream)
     with FlexMuxWriter(out, streams, user_data=[(USER_DATA_KEY, encoded.params.to_bytes())]) as w:
-        for unit in interleave([encoded.ttsi_units, encoded.fba_units if fap_stream else ()]):
+        for unit in interleave([encoded.ttsi_units, encoded.timeline_units, encoded.fba_units if fap_stream else ()]):
             w.write_au(unit)
 
 

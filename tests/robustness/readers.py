@@ -231,6 +231,21 @@ def read_ttsi(data: bytes) -> object:
     return decode_ttsi(raw.config, [u.payload for u in raw.access_units], SOURCE)
 
 
+def timeline_unit_seeds() -> list[bytes]:
+    """The Timeline_Sentence access units of the small script (a pause, bookmarks, words)."""
+    from mpeg4fa.codecs.timeline import encode_timeline
+
+    script = small_script()
+    return [u.payload for u in encode_timeline(script, small_timeline(script)).access_units]
+
+
+def read_timeline_unit(data: bytes) -> object:
+    """One Timeline_Sentence (the timeline stream's access unit; whole streams go through ``vtts``)."""
+    from mpeg4fa.codecs.timeline import read_timeline_sentence
+
+    return read_timeline_sentence(data, SOURCE)
+
+
 def read_vtts(data: bytes) -> object:
     """demux, then both decoding paths without the speech engine."""
     demuxed = demux(data, SOURCE)
@@ -367,7 +382,7 @@ def suite_seeds() -> list[bytes]:
         "description": "a vector",
         "input_file": "../vectors/v1.fba",
         "input_md5": "9af15d7ef4855d0362f5b1a4fa48fcfb",
-        "result": {"fap": "2a6cb1ceacfd912bb7d495a471cde672", "vtts": None},
+        "result": {"fap": "2a6cb1ceacfd912bb7d495a471cde672", "vtts": None, "vtts_tts": None},
         "features": ["FAP-only", "skip frames"],
         "clauses": ["fba.md s5"],
         "speech": None,
@@ -378,7 +393,11 @@ def suite_seeds() -> list[bytes]:
         "codec": "MPEG-4 FBA + TTSI (VTTS)",
         "description": "one vector",
         "test_method": "md5",
-        "test_vectors": [vector, {**vector, "name": "v2", "speech": {"engine": "espeak-ng", "voice": "en"}}],
+        "test_vectors": [
+            vector,
+            {**vector, "name": "v2", "speech": {"engine": "espeak-ng", "voice": "en"}},
+            {**vector, "name": "v3", "result": {}, "reject": {"error": "InputError", "path": "TTS_Text"}},
+        ],
     }
     return [json.dumps(doc, indent=1).encode()]
 
@@ -479,6 +498,7 @@ READERS: dict[str, Reader] = {
         ),
         Reader("ttsi", read_ttsi, ttsi_seeds, "bits"),
         Reader("ttsi_inspect", lambda d: inspect_ttsi(d, SOURCE), ttsi_seeds, "bits"),
+        Reader("timeline_unit", read_timeline_unit, timeline_unit_seeds, "bits"),
         Reader("mp4", lambda d: read_mp4(d, SOURCE), mp4_seeds, "bits"),
         Reader("flexmux", lambda d: read_flexmux(d, SOURCE), flexmux_seeds, "bits"),
         Reader("flexmux_iter", read_flexmux_events, flexmux_seeds, "bits"),

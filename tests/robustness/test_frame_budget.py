@@ -16,6 +16,7 @@ import tracemalloc
 import zipfile
 import zlib
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +26,9 @@ from mpeg4fa.bits import BitWriter
 from mpeg4fa.codecs.fba import decode
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
 from mpeg4fa.codecs.fba.syntax import CodingState, FbaPlane, SyntaxWriter, fba_object_plane
-from mpeg4fa.codecs.ttsi import encode_ttsi
-from mpeg4fa.codecs.ttsi.rawfile import write_ttsi_file
+from mpeg4fa.codecs.ttsi import TtsiOptions, TtsiStream, encode_ttsi
+from mpeg4fa.codecs.ttsi.rawfile import read_ttsi_file, write_ttsi_file
+from mpeg4fa.codecs.ttsi.syntax import read_audio_specific_config, read_tts_sentence, write_tts_sentence
 from mpeg4fa.converter import convert
 from mpeg4fa.errors import InputError, UsageError
 from mpeg4fa.face.tables import NUM_FAPS
@@ -95,8 +97,24 @@ def zeros_npz(frames: int) -> bytes:
     return out.getvalue()
 
 
+def as_legacy_prosody(ttsi_file: bytes) -> bytes:
+    """The same .ttsi file with its prosody in mpeg4fa 0.1's coding (``phonemes | bookmarks | words``, no
+    bookmark or word times here), the coding whose timeline the decoder uses as transmitted."""
+    raw = read_ttsi_file(ttsi_file)
+    sequence = raw.config and read_audio_specific_config(raw.config).tts_sequence
+    assert sequence and sequence.prosody_enable
+    units = []
+    for u in raw.access_units:
+        sentence = read_tts_sentence(u.payload, sequence)
+        legacy = replace(sentence, phoneme_symbols=sentence.phoneme_symbols + b" | |")
+        units.append(replace(u, payload=write_tts_sentence(sequence, legacy)))
+    stream = TtsiStream(read_audio_specific_config(raw.config), raw.config, tuple(units))
+    return write_ttsi_file(stream)
+
+
 def long_ttsi(phonemes: int = 20_000) -> bytes:
-    """One sentence whose prosody gives ``phonemes`` phonemes of 4095 ms (20,000: 22.75 h, 70 KB)."""
+    """One sentence whose prosody (0.1's coding) gives ``phonemes`` phonemes of 4095 ms (20,000: 22.75 h,
+    70 KB)."""
     end = 4095 * phonemes
     timeline = Timeline(
         end,
@@ -105,7 +123,7 @@ def long_ttsi(phonemes: int = 20_000) -> bytes:
         (),
         (SentenceTiming(0, 0, end),),
     )
-    return write_ttsi_file(encode_ttsi(parse_script("a."), timeline))
+    return as_legacy_prosody(write_ttsi_file(encode_ttsi(parse_script("a."), timeline, TtsiOptions(prosody=True))))
 
 
 def test_the_reproducers_are_what_the_issue_measured() -> None:
@@ -274,6 +292,7 @@ _CAPPED = textwrap.dedent(
     from contextlib import redirect_stderr
     from mpeg4fa.cli import main
     import mpeg4fa.cli.commands, mpeg4fa.vtts.decoder, mpeg4fa.codecs.ttsi  # imported before the caps
+    mpeg4fa.cli.commands.load_all()  # every command's modules too (main() imports only its command's)
     with open("/proc/self/status") as f:
         used = next(int(line.split()[1]) << 10 for line in f if line.startswith("VmSize"))
     resource.setrlimit(resource.RLIMIT_AS, (used + (384 << 20), resource.getrlimit(resource.RLIMIT_AS)[1]))

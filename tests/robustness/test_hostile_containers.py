@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import struct
 import subprocess
-import sys
 import tracemalloc
 from collections.abc import Callable
 from dataclasses import replace
@@ -46,6 +45,7 @@ from mpeg4fa.table.io import read_table, table_to_bytes
 from mpeg4fa.timing.timeline import timeline_to_json
 from mpeg4fa.vtts.decoder import demux, vtts_path
 from mpeg4fa.vtts.encoder import Encoded, VttsOptions, encode_script, flexmux_bytes, mp4_bytes
+from tests.cli_run import run_mpeg4fa_text
 
 from .forked_cli import run_many
 from .readers import fba_seeds, flexmux_seeds, mp4_seeds, small_script, small_table, small_timeline, ttsi_seeds
@@ -131,14 +131,8 @@ def rebuilt(data: bytes, kind: bytes, change: Callable[[bytes], bytes]) -> bytes
 
 
 def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", *map(str, args)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    """``mpeg4fa ARGS`` in a process of its own (forked: tests/cli_run.py)."""
+    return run_mpeg4fa_text(*args, cwd=ROOT, timeout=120)
 
 
 def assert_input_error(run: subprocess.CompletedProcess[str], *needles: str) -> None:
@@ -184,7 +178,7 @@ def test_deep_nesting_inside_a_sample_entry_is_refused() -> None:
 def test_deep_nesting_inside_udta_is_another_writers_data() -> None:
     seed = mp4_seeds()[0]
     f = read_mp4(rebuilt(seed, b"udta", lambda body: body + nested(990)))  # a malformed udta is ignored
-    assert {t.kind for t in f.tracks} == {"ttsi", "fba"}
+    assert {t.kind for t in f.tracks} == {"ttsi", "fba", "timeline"}
     assert f.user_data == ()
 
 

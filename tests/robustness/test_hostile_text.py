@@ -22,7 +22,7 @@ import pytest
 
 from mpeg4fa.errors import EXCERPT_RADIUS, MAX_REPORTED_ERRORS, InputError, ScriptError
 from mpeg4fa.script import parse_script, parse_script_bytes
-from tests.cli_run import run_mpeg4fa
+from tests.cli_run import run_mpeg4fa, run_mpeg4fa_text
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -32,6 +32,7 @@ _CAPPED_MAIN = textwrap.dedent(
     import resource, sys
     from mpeg4fa.cli import main
     import mpeg4fa.cli.commands, mpeg4fa.codecs.ttsi, mpeg4fa.vtts.decoder  # imported before the cap
+    mpeg4fa.cli.commands.load_all()  # every command's modules too (main() imports only its command's)
     headroom = int(sys.argv[1])
     with open("/proc/self/status") as f:
         used = next(int(line.split()[1]) << 10 for line in f if line.startswith("VmSize"))
@@ -206,14 +207,7 @@ def test_check_json_of_a_bad_script_is_bounded(tmp_path: Path) -> None:
     """``check --json`` of a bad script reports like ``check``: exit 1, a bounded report, nothing on stdout."""
     script = tmp_path / "bad.txt"
     script.write_text(("a <b> " * 5000 + "\n") * 4, encoding="utf-8")
-    run = subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", "check", "--json", str(script)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    run = run_mpeg4fa_text("check", "--json", str(script))
     assert run.returncode == 1 and run.stdout == ""
     assert len(run.stderr) < 10_000 and "20,000 errors" in run.stderr
     with pytest.raises(json.JSONDecodeError):
@@ -421,7 +415,7 @@ def test_ttsi_silence_over_the_cap_is_refused(tmp_path: Path) -> None:
     stream = tmp_path / "quiet.ttsi"
     stream.write_bytes(_pause_ttsi(61))
     out = tmp_path / "quiet.csv"
-    base = ["decode", str(stream), "--path", "vtts", "--no-speech", "--fps", "1", "-q", "-o", str(out)]
+    base = ["decode", str(stream), "--path", "vtts", "--fps", "1", "-q", "-o", str(out)]  # pauses: no engine run
     assert main(base) == 1 and not out.exists()
     assert main([*base, "--max-duration", "2h"]) == 0 and out.exists()
 

@@ -63,7 +63,7 @@ def test_escaped_markup_is_spoken_literally_by_espeak_ng() -> None:
     for sentence in script.sentences:  # what reaches the engine: only our own mark is markup
         ssml = build_document(script, sentence).ssml
         assert ssml.count("<mark ") == len(sentence.bookmarks) and "<audio" not in ssml and "<voice" not in ssml
-    encoded = encode_script(script, VttsOptions(ttsi=TtsiOptions(prosody=False)), timeline=small_timeline(script))
+    encoded = encode_script(script, VttsOptions(timeline=False), timeline=small_timeline(script))
     result = vtts_path(demux(mp4_bytes(encoded)), speech=True)  # SpeechError on any foreign mark or audio
     assert result.ttsi.script.text == script.text
     assert result.synthesis is not None and not result.synthesis.unreported_bookmarks

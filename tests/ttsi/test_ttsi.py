@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mpeg4fa.codecs.timeline import carried_view, decode_timeline, encode_timeline
 from mpeg4fa.codecs.ttsi import TtsiOptions, decode_ttsi, encode_ttsi, pack_language, unpack_language
 from mpeg4fa.codecs.ttsi.inspect import inspect_ttsi
 from mpeg4fa.codecs.ttsi.rawfile import read_ttsi_file, write_ttsi_file
@@ -151,19 +152,33 @@ def test_scripts_round_trip_and_prosody_is_exact(
     decoded = decode_ttsi(stream.config_bytes, [au.payload for au in stream.access_units])
     assert _structure(decoded.script) == _structure(script)
     assert decoded.language == "deu"
+    assert decoded.timeline is None  # standard prosody has no bookmark times: no timeline of its own
     if prosody:
-        assert decoded.timeline is not None and decoded.timeline.transmitted() == timeline.transmitted()
+        assert decoded.prosody_phonemes() == timeline.transmitted().phonemes
     else:
-        assert decoded.timeline is None
+        assert decoded.prosody_phonemes() is None
     assert [au.start_ms for au in stream.access_units] == sorted(au.start_ms for au in stream.access_units)
     assert sum(au.duration_ms for au in stream.access_units) == timeline.duration_ms
+
+
+@settings(max_examples=examples(100), deadline=None)
+@given(_pieces, st.integers(1, 50))
+def test_the_timeline_stream_carries_the_timeline_exactly(pieces: list[str], seed: int) -> None:
+    script = parse_script(" ".join(pieces))
+    timeline = _timeline(script, seed)
+    stream = encode_timeline(script, timeline)
+    assert len(stream.access_units) == len(script.sentences)
+    back = decode_timeline(stream.config_bytes, [au.payload for au in stream.access_units], script)
+    assert back.phonemes == timeline.transmitted().phonemes
+    assert (back.words, back.bookmarks, back.sentences) == (timeline.words, timeline.bookmarks, timeline.sentences)
+    assert back.duration_ms == timeline.duration_ms
 
 
 def test_long_sentences_split_and_join_again() -> None:
     words = [f"wörd{i}" + (f" <FAP 2 1 {i % 63} 10>" if i % 50 == 0 else "") for i in range(1400)]
     script = parse_script(" ".join(words) + ".")
     timeline = _timeline(script)
-    stream = encode_ttsi(script, timeline)
+    stream = encode_ttsi(script, timeline, TtsiOptions(prosody=True))
     assert len(stream.access_units) >= 3  # > 4095 text bytes and > 1023 phonemes
     texts = []
     for au in stream.access_units:
@@ -175,8 +190,12 @@ def test_long_sentences_split_and_join_again() -> None:
         texts.append(text)
     assert "".join(texts) == script.sentences[0].marked_text()
     decoded = decode_ttsi(stream.config_bytes, [au.payload for au in stream.access_units])
-    assert decoded.timeline is not None and decoded.timeline.transmitted() == timeline.transmitted()
+    assert decoded.prosody_phonemes() == timeline.transmitted().phonemes
     assert _structure(decoded.script) == _structure(script)
+    carried = encode_timeline(script, timeline)
+    assert len(carried.access_units) == 1  # a sentence is one timeline unit, however long
+    back = decode_timeline(carried.config_bytes, [u.payload for u in carried.access_units], decoded.script)
+    assert carried_view(back) == carried_view(timeline)
 
 
 def test_prosody_source_and_the_real_engine(tmp_path: Path) -> None:
@@ -184,10 +203,14 @@ def test_prosody_source_and_the_real_engine(tmp_path: Path) -> None:
 
     script = parse_script("Hello <FAP 2 1 40 500>world. Ça va? <PAUSE 300><FAP 31 100 0>Yes!")
     synthesis = synthesize(script, voice="fr")
-    stream = encode_ttsi(script, synthesis.timeline, TtsiOptions(lip_shapes=True))
+    stream = encode_ttsi(script, synthesis.timeline, TtsiOptions(prosody=True, lip_shapes=True))
     decoded = decode_ttsi(stream.config_bytes, [au.payload for au in stream.access_units])
     assert decoded.language == "fra"
-    assert ProsodySource(decoded.timeline).timeline(decoded.script).transmitted() == synthesis.timeline.transmitted()
+    assert decoded.prosody_phonemes() == synthesis.timeline.transmitted().phonemes
+    carried = encode_timeline(script, synthesis.timeline)
+    back = decode_timeline(carried.config_bytes, [u.payload for u in carried.access_units], decoded.script)
+    assert ProsodySource(back).timeline(decoded.script) == back  # every bookmark has its time
+    assert carried_view(back) == carried_view(synthesis.timeline)
     assert all(0 <= v <= 14 for shapes in decoded.lip_shapes for _, v in shapes)
     assert sum(len(s) for s in decoded.lip_shapes) > 5
     with pytest.raises(InputError, match="carries no prosody"):

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from mpeg4fa.cli import main
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
+from mpeg4fa.codecs.ttsi.syntax import read_audio_specific_config, read_tts_sentence
 from mpeg4fa.errors import InputError
 from mpeg4fa.script import parse_script
 from mpeg4fa.table.fap_table import FapTable
@@ -122,15 +123,58 @@ def test_ttsi_only_carriage_is_the_papers_transmission(hello: Path, tmp_path: Pa
     assert not (tmp_path / "z.mp4").exists()
 
 
-def test_without_prosody_the_decoder_speaks_and_still_agrees(tmp_path: Path) -> None:
+def test_without_the_timeline_stream_the_decoder_speaks_and_still_agrees(tmp_path: Path) -> None:
     out = tmp_path / "np.mp4"
-    assert main(["encode", str(HELLO), "--no-prosody", "-o", str(out), "-q"]) == 0
+    assert main(["encode", str(HELLO), "--no-timeline", "-o", str(out), "-q"]) == 0
     demuxed = demux(out.read_bytes())
-    with pytest.raises(InputError, match="no prosody"):
+    assert demuxed.timeline_config is None and demuxed.ttsi_config is not None
+    with pytest.raises(InputError, match="carries no timeline"):
         vtts_path(demuxed, speech=False)
+    with pytest.raises(InputError, match="carries no timeline"):
+        vtts_path(demuxed, timing="carried")
     result = vtts_path(demuxed)  # same engine, same voice (from the m4fa parameters): same face
+    assert result.timing == "tts"
     assert result.table == fap_path(demuxed).table
     assert any("espeak-ng" in n for n in result.notes)
+
+
+def test_the_default_ttsi_stream_is_standard_and_both_vtts_modes_agree(hello: Path) -> None:
+    demuxed = demux(hello.read_bytes())
+    config = read_audio_specific_config(demuxed.ttsi_config or b"")
+    assert not config.tts_sequence.prosody_enable and not config.tts_sequence.lip_shape_enable
+    for unit in demuxed.ttsi_units:  # text with bookmarks only: nothing after TTS_Text
+        sentence = read_tts_sentence(unit.payload, config.tts_sequence)
+        assert sentence.phoneme_symbols == b"" and sentence.phonemes == ()
+    assert demuxed.timeline_config is not None and len(demuxed.timeline_units) == len(demuxed.ttsi_units)
+    fap = fap_path(demuxed).table
+    carried = vtts_path(demuxed, speech=False)  # the timeline stream: no TTS needed
+    assert carried.timing == "timeline" and carried.synthesis is None
+    own = vtts_path(demuxed, timing="tts")  # the paper's receiver: only text and bookmarks used
+    assert own.timing == "tts" and own.synthesis is not None
+    assert carried.table == fap and own.table == fap
+    assert carried.timeline.phonemes == own.timeline.transmitted().phonemes
+
+
+def test_prosody_is_an_explicit_option_with_phoneme_symbols_only(tmp_path: Path) -> None:
+    out = tmp_path / "p.m4fx"
+    assert main(["encode", str(HELLO), "--prosody", "-o", str(out), "-q"]) == 0
+    demuxed = demux(out.read_bytes())
+    config = read_audio_specific_config(demuxed.ttsi_config or b"")
+    assert config.tts_sequence.prosody_enable
+    symbols = [read_tts_sentence(u.payload, config.tts_sequence).phoneme_symbols for u in demuxed.ttsi_units]
+    assert all(s and b"|" not in s for s in symbols)  # no bookmark or word times in a standard field
+    result = vtts_path(demuxed, speech=False)
+    assert result.timing == "timeline" and result.table == fap_path(demuxed).table
+    assert main(["encode", str(HELLO), "--prosody", "--no-prosody", "-o", str(tmp_path / "x.mp4"), "-q"]) == 2
+
+
+def test_a_stream_of_mpeg4fa_0_1_still_decodes_exactly_without_speech() -> None:
+    data = (ROOT / "conformance" / "frozen" / "legacy_prosody_0_1.mp4").read_bytes()
+    demuxed = demux(data)
+    assert demuxed.timeline_config is None
+    result = vtts_path(demuxed, speech=False)
+    assert result.timing == "prosody" and any("0.1" in n for n in result.notes)
+    assert result.table == fap_path(demuxed).table
 
 
 def test_encoder_is_deterministic_across_processes(hello: Path, tmp_path: Path) -> None:

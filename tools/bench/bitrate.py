@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from mpeg4fa.codecs.fba import EncodeResult, EncoderOptions, encode_stream
+from mpeg4fa.codecs.timeline import encode_timeline
 from mpeg4fa.codecs.ttsi import TtsiOptions, TtsiStream, encode_ttsi
 from mpeg4fa.errors import InputError
 from mpeg4fa.table.fap_table import FapTable
@@ -47,33 +48,41 @@ def vtts(
     fap_streams: list[EncodeResult],
     speech_s: float,
 ) -> dict[str, Any]:
-    """The TTSI stream (with and without prosody) against the FAP stream as carried and as a raw stream."""
-    report.section("VTTS: the TTSI stream against the FAP stream it replaces (as carried, per second of speech)")
-    ttsi_bits = sum(len(a.payload) * 8 for s in ttsi for a in s.access_units)
-    bare = [encode_ttsi(it.script, tl, TtsiOptions(prosody=False)) for it, tl in zip(items, timelines)]
-    bare_bits = sum(len(a.payload) * 8 for s in bare for a in s.access_units)
+    """Each VTTS mode's streams against the FAP stream as carried and as a raw stream (issue 18): the TTSI stream
+    alone (the default: text and bookmarks; the paper's receiver needs nothing else), the timeline stream that
+    makes the VTTS path exact without the encoder's TTS, and TTSI with the (reconstructed) prosody option."""
+    report.section("VTTS: the streams that replace the FAP stream (per second of speech)")
+    ttsi_bits = sum(len(a.payload) * 8 for s in ttsi for a in s.access_units) + sum(
+        len(s.config_bytes) * 8 for s in ttsi
+    )
+    prosody = [encode_ttsi(it.script, tl, TtsiOptions(prosody=True)) for it, tl in zip(items, timelines)]
+    prosody_bits = sum(len(a.payload) * 8 for s in prosody for a in s.access_units) + sum(
+        len(s.config_bytes) * 8 for s in prosody
+    )
+    timeline_bits = sum(encode_timeline(it.script, tl).nbytes * 8 for it, tl in zip(items, timelines))
     carried = sum(len(u.payload) * 8 for e in encoded for u in e.fba_units) + sum(
         len(e.fba_config) * 8 for e in encoded
     )
     raw_fap = sum(len(r.data) * 8 for r in fap_streams)
-    ttsi_config = sum(len(s.config_bytes) * 8 for s in ttsi)  # decoder specific info, like the FAP stream's header
-    report.line("TTSI, text + bookmarks + prosody", f"{ttsi_bits / speech_s:.0f} bit/s")
-    report.line("TTSI, text + bookmarks", f"{bare_bits / speech_s:.0f} bit/s")
+    report.line("TTSI alone (text + bookmarks; the paper's transmission)", f"{ttsi_bits / speech_s:.0f} bit/s")
+    report.line("timeline stream (phoneme, word, bookmark times)", f"{timeline_bits / speech_s:.0f} bit/s")
+    report.line("TTSI with prosody (reconstructed syntax, --prosody)", f"{prosody_bits / speech_s:.0f} bit/s")
     report.line(
         "FAP stream, as carried (MP4: a start code on every plane) / raw stream",
         f"{carried / speech_s:.0f} / {raw_fap / speech_s:.0f} bit/s",
     )
     report.line(
-        "TTSI (+ its config) / FAP stream carried, with and without prosody",
-        f"{(ttsi_bits + ttsi_config) / carried:.2f}, {(bare_bits + ttsi_config) / carried:.2f}",
+        "TTSI alone / TTSI + timeline, against the FAP stream carried",
+        f"{ttsi_bits / carried:.2f} / {(ttsi_bits + timeline_bits) / carried:.2f}",
     )
     report.line(
-        "TTSI (+ its config) / raw FAP stream, with and without prosody",
-        f"{(ttsi_bits + ttsi_config) / raw_fap:.2f}, {(bare_bits + ttsi_config) / raw_fap:.2f}",
+        "TTSI alone / TTSI + timeline, against the raw FAP stream",
+        f"{ttsi_bits / raw_fap:.2f} / {(ttsi_bits + timeline_bits) / raw_fap:.2f}",
     )
     return {
         "ttsi_bit_s": round(ttsi_bits / speech_s, 1),
-        "ttsi_no_prosody_bit_s": round(bare_bits / speech_s, 1),
+        "timeline_bit_s": round(timeline_bits / speech_s, 1),
+        "ttsi_prosody_bit_s": round(prosody_bits / speech_s, 1),
         "fap_carried_bit_s": round(carried / speech_s, 1),
         "fap_raw_bit_s": round(raw_fap / speech_s, 1),
     }

@@ -1,4 +1,4 @@
-"""TTSI decoder: access units back to the Script and, with prosody, the transmitted timeline.
+"""TTSI decoder: access units back to the Script (and, from mpeg4fa 0.1's prosody coding, its timeline).
 
 Consecutive access units with the same TTS_Sentence_ID are one sentence (see encoder.py); IDs must go up by
 one (modulo 1024) from one sentence to the next, so a lost sentence is an error, not a silent shift.  The
@@ -31,8 +31,36 @@ class DecodedTtsi:
     language: str
     sentences: tuple[tuple[TtsSentence, ...], ...]  # the access units of each script sentence
     script: Script
-    timeline: Timeline | None  # None without prosody (or without durations): a TTS must speak the script
+    timeline: Timeline | None  # only from mpeg4fa 0.1's prosody coding (bookmark times in it): else None
     notes: tuple[str, ...] = ()  # what a decoder should say (a Language_Code it does not know)
+
+    def prosody_phonemes(self) -> tuple[PhonemeTiming, ...] | None:
+        """The phonemes the prosody sends (symbol, and the start and duration that Dur_each_Phoneme gives, from
+        the stream's start; a silence sentence one pause), or None without prosody durations.  They carry no
+        bookmark time: mpeg4fa's VTTS path times bookmarks from the timeline stream or its own TTS.
+
+        Raises:
+            InputError: malformed Phoneme_Symbols.
+        """
+        if not self.config.tts_sequence.prosody_enable:
+            return None
+        out: list[PhonemeTiming] = []
+        clock = 0
+        for k, parts in enumerate(self.sentences):
+            if parts[0].silence:
+                pause = sum(p.silence_duration for p in parts)
+                out.append(PhonemeTiming("", clock, pause))
+                clock += pause
+                continue
+            for part in parts:
+                if not part.dur_enable:
+                    return None
+                where = f"{self.script.source} sentence {k}"
+                symbols = parse_symbols(part.phoneme_symbols, len(part.phonemes), where, ["TTS_Sentence", "prosody"])
+                for symbol, p in zip(symbols.symbols, part.phonemes):
+                    out.append(PhonemeTiming(symbol, clock, p.duration or 0))
+                    clock += p.duration or 0
+        return tuple(out)
 
     @property
     def lip_shapes(self) -> tuple[tuple[tuple[int, int], ...], ...]:
@@ -115,8 +143,27 @@ class TtsiDecoder:
         return DecodedTtsi(self.config, self.language, groups, script, timeline, tuple(self.notes))
 
     def _timeline(self, script: Script) -> Timeline | None:
+        """The exact timeline of mpeg4fa 0.1's prosody coding (bookmark and word times in Phoneme_Symbols), or
+        None: the standard coding carries phoneme symbols and durations only, no bookmark times."""
         if any(not p.dur_enable for parts in self.groups for p in parts if not p.silence):
             return None
+        parsed = [
+            [
+                parse_symbols(
+                    p.phoneme_symbols, len(p.phonemes), f"{self.source} sentence {k}", ["TTS_Sentence", "prosody"]
+                )
+                for p in parts
+                if not p.silence
+            ]
+            for k, parts in enumerate(self.groups)
+        ]
+        coded = [part.legacy for parts in parsed for part in parts]
+        if not coded or not all(coded):
+            return None
+        self.notes.append(
+            "the TTSI prosody is in mpeg4fa 0.1's coding (bookmark and word times in Phoneme_Symbols): its "
+            "timeline is used as transmitted"
+        )
         phonemes: list[PhonemeTiming] = []
         words: list[WordTiming] = []
         bookmarks: list[BookmarkTiming] = []
@@ -132,9 +179,7 @@ class TtsiDecoder:
                 continue
             marks: list[int] = []
             spans: list[tuple[int, int]] = []
-            for j, part in enumerate(parts):
-                path = ["TTS_Sentence", "prosody"]
-                prosody = parse_symbols(part.phoneme_symbols, len(part.phonemes), f"{self.source} sentence {k}", path)
+            for part, prosody in zip(parts, parsed[k]):
                 for symbol, p in zip(prosody.symbols, part.phonemes):
                     phonemes.append(PhonemeTiming(symbol, clock, p.duration or 0))
                     clock += p.duration or 0

@@ -6,8 +6,9 @@
   TTS_Sentence_ID; text splits at a space outside bookmarks where possible, never inside a bookmark, an
   escape or a UTF-8 sequence; the decoder concatenates the parts.
 - ``<PAUSE T>`` sentences become silence sentences (Silence_Duration <= 4095 ms each, split likewise).
-- With prosody (the default) every phoneme's IPA name and duration, every bookmark's time and every word's
-  times are sent (prosody.py), so the VTTS path needs no TTS and is exact.
+- By default only the verified syntax is written: text with bookmarks, no prosody.  With ``prosody`` every
+  phoneme's IPA name and duration is sent (prosody.py; the fields after F0_Contour_Enable are UNVERIFIED).
+  The exact timeline for the VTTS path travels in the timeline stream (``codecs/timeline``), not here.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from ...errors import UsageError
 from ...script import Script, Sentence
 from ...timing.timeline import PhonemeTiming, Timeline
 from .language import language_of_voice, pack_language
-from .prosody import ProsodyPart, format_symbols
+from .prosody import format_symbols, symbol_size
 from .syntax import (
     MAX_LIP_SHAPES,
     MAX_PHONEME_DURATION,
@@ -51,7 +52,8 @@ class TtsiOptions:
     """Encoder options.
 
     Args:
-        prosody: send phonemes, durations, bookmark and word times (needs the timeline).
+        prosody: send each phoneme's symbol and duration (needs the timeline): the reconstructed prosody
+            syntax (syntax.py), so off by default.
         lip_shapes: send the MPEG-4 viseme of each phoneme part with its position (needs the timeline).
         language: ISO 639 code; default from the timeline's voice ("en-us" -> "eng").
         gender, age, speech_rate: send these fields (Gender 0/1, Age 0..7, Speech_Rate code 0..15, see
@@ -59,7 +61,7 @@ class TtsiOptions:
         sample_rate_index: samplingFrequencyIndex (7 = 22050 Hz, espeak-ng's rate).
     """
 
-    prosody: bool = True
+    prosody: bool = False
     lip_shapes: bool = False
     language: str | None = None
     gender: int | None = None
@@ -170,8 +172,6 @@ def _pack(
     text_parts: list[str],
     symbols: list[str],
     durations: list[int],
-    marks: list[int],
-    words: list[tuple[int, int]],
     shapes: list[tuple[int, int]],
     prosody: bool,
     fields: dict[str, int | None],
@@ -179,43 +179,35 @@ def _pack(
     """Distribute one sentence over as many TTS_Sentences as the field widths need."""
     out: list[TtsSentence] = []
     texts = list(text_parts)
-    i_ph = i_bm = i_wd = i_ls = 0
+    i_ph = i_ls = 0
     while True:
         text = texts.pop(0).encode("utf-8") if texts else b""
         part = TtsSentence(sentence_id, text=text, **fields)  # type: ignore[arg-type]
         if prosody:
-            budget = MAX_PHONEME_SYMBOL_BYTES - len("| |")
-            tokens = (
-                [len((s or "_").encode("utf-8")) for s in symbols[i_ph : i_ph + MAX_PHONEMES]],
-                [len(str(t)) for t in marks[i_bm:]],
-                [len(f"{a}-{b}") for a, b in words[i_wd:]],
-            )
-            take = [0, 0, 0]
-            for kind, sizes in enumerate(tokens):  # each token costs its bytes and one space
-                while take[kind] < len(sizes) and sizes[take[kind]] + 1 <= budget:
-                    budget -= sizes[take[kind]] + 1
-                    take[kind] += 1
-            chunk = ProsodyPart(
-                tuple(symbols[i_ph : i_ph + take[0]]),
-                tuple(marks[i_bm : i_bm + take[1]]),
-                tuple(words[i_wd : i_wd + take[2]]),
-            )
+            budget, take = MAX_PHONEME_SYMBOL_BYTES + 1, 0  # each symbol costs its bytes and one space
+            while i_ph + take < len(symbols) and take < MAX_PHONEMES:
+                cost = symbol_size(symbols[i_ph + take]) + 1
+                if cost > budget:
+                    break
+                budget -= cost
+                take += 1
+            if take == 0 and i_ph < len(symbols):
+                raise UsageError(f"a phoneme symbol of {symbol_size(symbols[i_ph])} bytes does not fit Phoneme_Symbols")
             part = TtsSentence(
                 sentence_id,
                 text=text,
                 dur_enable=True,
-                phoneme_symbols=format_symbols(chunk),
-                phonemes=tuple(PhonemeProsody(d) for d in durations[i_ph : i_ph + take[0]]),
+                phoneme_symbols=format_symbols(symbols[i_ph : i_ph + take]),
+                phonemes=tuple(PhonemeProsody(d) for d in durations[i_ph : i_ph + take]),
                 **fields,  # type: ignore[arg-type]
             )
-            i_ph, i_bm, i_wd = i_ph + take[0], i_bm + take[1], i_wd + take[2]
+            i_ph += take
         if shapes:
             chunk_shapes = tuple(shapes[i_ls : i_ls + MAX_LIP_SHAPES])
             part = replace(part, lip_shapes=chunk_shapes)
             i_ls += len(chunk_shapes)
         out.append(part)
-        done = not texts and i_ph == len(symbols) and i_bm == len(marks) and i_wd == len(words)
-        if done and i_ls >= len(shapes):
+        if not texts and i_ph == len(symbols) and i_ls >= len(shapes):
             return out
 
 
@@ -226,8 +218,6 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
         UsageError: prosody or lip shapes asked for without a timeline, a timeline that does not fit the
             script, a phoneme longer than 4095 ms, a position past 65535 ms.
     """
-    from ...converter import resolve_bookmark_times
-
     options = options or TtsiOptions()
     if (options.prosody or options.lip_shapes) and timeline is None:
         raise UsageError("TTSI prosody and lip shapes need the timeline of the speech")
@@ -247,8 +237,6 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
     if timeline is not None and len(timeline.sentences) != len(script.sentences):
         raise UsageError(f"the timeline has {len(timeline.sentences)} sentence(s), the script {len(script.sentences)}")
     groups = _sentence_phonemes(timeline) if timeline else [[] for _ in script.sentences]
-    times = resolve_bookmark_times(script, timeline)[0] if timeline else []
-    aligned = timeline is not None and len(timeline.words) == len(script.words)
     units: list[TtsiAccessUnit] = []
     for k, sentence in enumerate(script.sentences):
         sid = k % 1024
@@ -256,7 +244,7 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
         if sentence.pause_ms is not None:
             parts = _silence_parts(sid, sentence.pause_ms)
         else:
-            parts = _text_parts(sid, script, sentence, groups[k], start, end, times, aligned, timeline, options, fields)
+            parts = _text_parts(sid, script, sentence, groups[k], start, end, timeline, options, fields)
         units += _timed(seq, parts, k, start, end - start)
     return TtsiStream(asc, write_audio_specific_config(asc), tuple(units))
 
@@ -278,14 +266,12 @@ def _text_parts(
     phonemes: list[PhonemeTiming],
     start: int,
     end: int,
-    times: list[int],
-    aligned: bool,
     timeline: Timeline | None,
     options: TtsiOptions,
     fields: dict[str, int | None],
 ) -> list[TtsSentence]:
     text_parts = split_marked_text(sentence.marked_text())
-    symbols, durations, marks, words, shapes = [], [], [], [], []
+    symbols, durations, shapes = [], [], []
     if options.prosody and timeline is not None:
         clock = start
         for p in phonemes:
@@ -304,19 +290,11 @@ def _text_parts(
             clock += p.duration_ms
         if clock != end:
             raise UsageError(f"sentence {sentence.index}: phonemes end at {clock} ms, the sentence at {end} ms")
-        marks = [times[b.index] - start for b in sentence.bookmarks]
-        if aligned:
-            words = [
-                (timeline.words[w.index].start_ms - start, timeline.words[w.index].end_ms - start)
-                for w in sentence.words
-            ]
-        if any(t < 0 for t in marks) or any(a < 0 for a, _ in words):
-            raise UsageError(f"sentence {sentence.index}: a bookmark or word lies before its sentence")
     if options.lip_shapes and timeline is not None:
         shapes = _lip_shapes(phonemes, start)
         if any(pos > 0xFFFF for pos, _ in shapes):
             raise UsageError(f"sentence {sentence.index} is longer than Lip_Shape_in_Sentence's 65535 ms")
-    return _pack(sid, text_parts, symbols, durations, marks, words, shapes, options.prosody, fields)
+    return _pack(sid, text_parts, symbols, durations, shapes, options.prosody, fields)
 
 
 def _timed(seq: TtsSequence, parts: list[TtsSentence], k: int, start: int, duration: int) -> list[TtsiAccessUnit]:

@@ -8,12 +8,25 @@ from ...bits.syntax_io import ElementSink, ElementWindow, SyntaxElement
 from .rawfile import HEADER_SIZE, RECORD_HEADER, read_ttsi_file
 from .syntax import read_audio_specific_config, read_tts_sentence
 
-__all__ = ["inspect_ttsi"]
+__all__ = ["RECONSTRUCTED", "inspect_ttsi", "marked"]
+
+RECONSTRUCTED = 'reconstructed syntax: UNVERIFIED, spec_notes.md "TTSI"'
+"""The note on the elements after F0_Contour_Enable: the layout of the prosody, video and lip-shape blocks."""
+_BLOCKS = {"prosody", "video", "lip_shape"}
+_VERIFIED = {"Dur_Enable", "F0_Contour_Enable"}  # the prosody block's first two elements are verified
+
+
+def marked(e: SyntaxElement) -> SyntaxElement:
+    """``e`` with the :data:`RECONSTRUCTED` note when it belongs to a reconstructed block."""
+    if e.note or e.name in _VERIFIED or not _BLOCKS.intersection(e.path.split(" -> ")):
+        return e
+    return replace(e, note=RECONSTRUCTED)
 
 
 def _shift(elements: list[SyntaxElement], byte_offset: int, prefix: str) -> list[SyntaxElement]:
     return [
-        replace(e, bit=e.bit + 8 * byte_offset, path=f"{prefix} -> {e.path}" if e.path else prefix) for e in elements
+        marked(replace(e, bit=e.bit + 8 * byte_offset, path=f"{prefix} -> {e.path}" if e.path else prefix))
+        for e in elements
     ]
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from ...bits import BitReader, BitWriter
-from ...bits.syntax_io import ElementSink, SyntaxIO, SyntaxReader, SyntaxWriter
+from ...bits.syntax_io import ElementSink, SyntaxIO, SyntaxReader, SyntaxWriter, need_bits
 from ...errors import InputError, UnsupportedError
 
 __all__ = [
@@ -155,14 +155,6 @@ def tts_sequence(io: SyntaxIO, seq: TtsSequence) -> TtsSequence:
     return out
 
 
-def _need(io: SyntaxIO, count: int, bits_each: int, name: str) -> None:
-    """Refuse a declared count whose data cannot be there, before anything is allocated for it."""
-    if isinstance(io, SyntaxReader) and count * bits_each > io.bits.remaining():
-        raise io.error(
-            f"{name} = {count} needs {count * bits_each} bits, only {io.bits.remaining()} are left", name=name
-        )
-
-
 def tts_sentence(io: SyntaxIO, seq: TtsSequence, s: TtsSentence) -> TtsSentence:
     """(14496-3 Table 6.2 TTS_Sentence(); ttsi.md s1.2) One access unit, byte-aligned with zero bits."""
     io.path.append("TTS_Sentence")
@@ -175,7 +167,7 @@ def tts_sentence(io: SyntaxIO, seq: TtsSequence, s: TtsSentence) -> TtsSentence:
         age = io.u("Age", 3, s.age or 0) if seq.age_enable else None
         rate = io.u("Speech_Rate", 4, s.speech_rate or 0) if (not seq.video_enable and seq.speech_rate_enable) else None
         length = io.u("Length_of_Text", 12, len(s.text))
-        _need(io, length, 8, "Length_of_Text")
+        need_bits(io, length, 8, "Length_of_Text")
         text = io.bytes_("TTS_Text", length, s.text)
         out = _tts_sentence_tail(io, seq, s, TtsSentence(sentence_id, False, 0, gender, age, rate, text))
     io.align_zero("byte_alignment")
@@ -193,9 +185,9 @@ def _tts_sentence_tail(io: SyntaxIO, seq: TtsSequence, s: TtsSentence, head: Tts
         energy = io.flag("Energy_Contour_Enable", s.energy_contour_enable)
         count = io.u("Number_of_Phonemes", 10, len(s.phonemes))
         symbols_length = io.u("Phoneme_Symbols_Length", 13, len(s.phoneme_symbols))
-        _need(io, symbols_length, 8, "Phoneme_Symbols_Length")
+        need_bits(io, symbols_length, 8, "Phoneme_Symbols_Length")
         symbols = io.bytes_("Phoneme_Symbols", symbols_length, s.phoneme_symbols)
-        _need(io, count, 12 * dur + 5 * f0 + 24 * energy, "Number_of_Phonemes")
+        need_bits(io, count, 12 * dur + 5 * f0 + 24 * energy, "Number_of_Phonemes")
         phonemes = []
         for k in range(count):
             given = s.phonemes[k] if io.writing else PhonemeProsody()
@@ -243,7 +235,7 @@ def _tts_sentence_tail(io: SyntaxIO, seq: TtsSequence, s: TtsSentence, head: Tts
     if seq.lip_shape_enable:
         io.path.append("lip_shape")
         count = io.u("Number_of_Lip_Shape", 10, len(s.lip_shapes))
-        _need(io, count, 24, "Number_of_Lip_Shape")
+        need_bits(io, count, 24, "Number_of_Lip_Shape")
         shapes = []
         for k in range(count):
             given_shape = s.lip_shapes[k] if io.writing else (0, 0)
