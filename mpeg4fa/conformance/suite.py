@@ -2,10 +2,14 @@
 
 A suite file: ``{"name", "description", "codec", "test_method": "md5", "test_vectors": [...]}``; each vector:
 ``{"name", "description", "input_file" (relative to the suite file), "input_md5", "result": {"fap": md5,
-"vtts": md5 or null}, "features": [...], "clauses": [...], "speech": {engine, version, voice} or null,
-"needs_speech": bool}``.  ``result`` holds the MD5 of each path's canonical output (compare.py).  A vector
-passes when its input is unchanged, every path's MD5 is the expected one and, for VTTS vectors, the two
-paths' tables are identical.  Expected results change only through :func:`update_suite` (``mpeg4fa conform
+"vtts": md5 or null, "vtts_tts": md5 or null}, "features": [...], "clauses": [...], "speech": {engine,
+version, voice} or null, "needs_speech": bool, "reject": null or {"error": class name, "path": syntax
+element}}``.  ``result`` holds the MD5 of each path's canonical output (compare.py): ``fap`` the FAP stream,
+``vtts`` the VTTS path timed as the container allows (its timeline stream, else the decoder's TTS),
+``vtts_tts`` the VTTS path timed by the decoder's own TTS (the paper's receiver).  A vector passes when its
+input is unchanged, every path's MD5 is the expected one and the paths' tables are identical.  A negative
+vector (``reject``) passes when the decoder refuses it with that error (a subclass counts), at a location
+whose syntax path names that element.  Expected results change only through :func:`update_suite` (``mpeg4fa conform
 --update`` / ``tools/update_results.py``), which says what it changes; tests never rewrite them.
 """
 
@@ -16,10 +20,12 @@ import fnmatch
 import json
 import time
 from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError, Mpeg4faError
+from ..bits import EndOfStream
+from ..errors import InputError, Mpeg4faError, UnsupportedError
 from ..fileio import read_input_bytes, write_output_bytes
 from ..numtext import NumberError, load_json, shown
 from ..strictjson import DuplicateKey, lone_surrogate, unique_keys
@@ -27,6 +33,7 @@ from ..table.fap_table import FapTable
 from .compare import Comparison, canonical_md5, compare_tables, md5_of
 
 __all__ = [
+    "PATHS",
     "Result",
     "Suite",
     "Vector",
@@ -38,6 +45,12 @@ __all__ = [
     "save_suite",
     "update_suite",
 ]
+
+
+PATHS = ("fap", "vtts", "vtts_tts")
+"""The decoding paths a vector's ``result`` names (module docstring)."""
+_ERRORS = {cls.__name__: cls for cls in (Mpeg4faError, InputError, UnsupportedError, EndOfStream)}
+"""The errors a negative vector may expect (a subclass of the one named counts)."""
 
 
 class Result(enum.Enum):
@@ -58,6 +71,7 @@ class Vector:
     clauses: tuple[str, ...] = ()
     speech: dict[str, str] | None = None
     needs_speech: bool = False
+    reject: dict[str, str] | None = None  # a negative vector: the error ("error") and its syntax element ("path")
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -70,6 +84,7 @@ class Vector:
             "clauses": list(self.clauses),
             "speech": self.speech,
             "needs_speech": self.needs_speech,
+            "reject": self.reject,
         }
 
 
@@ -186,8 +201,8 @@ class _SuiteReader:
         where = f"$.test_vectors[{k}]"
         result = self.obj(self.key(v, "result", where), f"{where}.result")
         for name, md5 in result.items():
-            if name not in ("fap", "vtts"):
-                raise self.fail(f"{where}.result", f"expected the paths fap and vtts, found {shown(name)}")
+            if name not in PATHS:
+                raise self.fail(f"{where}.result", f"expected the paths {', '.join(PATHS)}, found {shown(name)}")
             if md5 is not None:
                 self.text(md5, f"{where}.result.{name}")
         speech = v.get("speech")
@@ -199,6 +214,17 @@ class _SuiteReader:
         needs_speech = v.get("needs_speech", False)
         if not isinstance(needs_speech, bool):
             raise self.fail(f"{where}.needs_speech", f"expected true or false, found {_kind(needs_speech)}")
+        reject = v.get("reject")
+        if reject is not None:
+            reject = {
+                self.text(key, f"{where}.reject"): self.text(value, f"{where}.reject.{key}")
+                for key, value in self.obj(reject, f"{where}.reject").items()
+            }
+            if reject.get("error") not in _ERRORS:
+                raise self.fail(
+                    f"{where}.reject.error",
+                    f"expected one of {', '.join(_ERRORS)}, found {shown(str(reject.get('error')))}",
+                )
         input_file = self.text(self.key(v, "input_file", where), f"{where}.input_file")
         if not input_file or "\x00" in input_file:  # open() raises ValueError on a NUL
             raise self.fail(f"{where}.input_file", f"expected a file name, found {shown(input_file)}")
@@ -212,6 +238,7 @@ class _SuiteReader:
             self.texts(v.get("clauses", []), f"{where}.clauses"),
             speech,
             needs_speech,
+            reject,
         )
 
 
@@ -240,10 +267,20 @@ class Decoded:
     notes: tuple[str, ...] = ()
     fap_table: FapTable | None = field(default=None, compare=False)
     vtts_table: FapTable | None = field(default=None, compare=False)
+    vtts_tts_md5: str | None = None
+    vtts_tts_table: FapTable | None = field(default=None, compare=False)
+    carried: bool = False  # the VTTS path's timing came from the container (its timeline stream, 0.1 prosody)
+
+    def md5(self, path: str) -> str | None:
+        return {"fap": self.fap_md5, "vtts": self.vtts_md5, "vtts_tts": self.vtts_tts_md5}[path]
+
+    def table(self, path: str) -> FapTable | None:
+        return {"fap": self.fap_table, "vtts": self.vtts_table, "vtts_tts": self.vtts_tts_table}[path]
 
 
 def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
-    """Decode an input along every path it has and take the canonical MD5s.
+    """Decode an input along every path it has and take the canonical MD5s (``vtts_tts`` only with
+    ``speech``; when the container carries no timeline it is the ``vtts`` path itself).
 
     Raises:
         Mpeg4faError: the input does not decode.
@@ -253,8 +290,14 @@ def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
     from ..vtts.decoder import container_kind, demux, fap_path, vtts_path
 
     if container_kind(data) is None:
-        if sniff(data) != "fba":
-            raise InputError("a conformance input is an MP4 file, a FlexMux stream or a raw .fba stream", source=source)
+        kind = sniff(data)
+        if kind == "ttsi":
+            return _decode_raw_ttsi(data, source, speech=speech)
+        if kind != "fba":
+            raise InputError(
+                "a conformance input is an MP4 file, a FlexMux stream, a raw .fba stream or a raw .ttsi file",
+                source=source,
+            )
         table = decode(data, source=source).table
         return Decoded(canonical_md5(table), None, None, fap_table=table)
     demuxed = demux(data, source)
@@ -263,10 +306,47 @@ def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
         assert fap is not None
         return Decoded(canonical_md5(fap.table), None, None, fap_table=fap.table)
     vtts = vtts_path(demuxed, fap=fap, speech=speech)
+    carried = vtts.timing != "tts"
+    own = vtts_path(demuxed, fap=fap, timing="tts") if speech and carried else (None if carried else vtts)
     comparison = compare_tables(fap.table, vtts.table) if fap is not None else None
     fap_md5 = canonical_md5(fap.table) if fap else None
-    tables = {"fap_table": fap.table if fap else None, "vtts_table": vtts.table}
-    return Decoded(fap_md5, canonical_md5(vtts.table), comparison, vtts.notes, **tables)
+    return Decoded(
+        fap_md5,
+        canonical_md5(vtts.table),
+        comparison,
+        (*vtts.notes, *(own.notes if own is not None and own is not vtts else ())),
+        fap.table if fap else None,
+        vtts.table,
+        canonical_md5(own.table) if own is not None else None,
+        own.table if own is not None else None,
+        carried,
+    )
+
+
+def _decode_raw_ttsi(data: bytes, source: str, *, speech: bool) -> Decoded:
+    """The VTTS path of a raw ``.ttsi`` file, as ``mpeg4fa decode`` takes it: no FAP stream, no timeline, no
+    encoder parameters, so the decoder's TTS times it and the converter runs with its defaults at 25 fps.
+
+    Raises:
+        InputError: a malformed file, or ``speech`` off (nothing else can time the text).
+    """
+    from ..codecs.ttsi.rawfile import read_ttsi_file
+    from ..converter import ConverterOptions
+    from ..systems import AccessUnit
+    from ..vtts.decoder import Demuxed, vtts_path
+    from ..vtts.params import VttsParams
+
+    raw = read_ttsi_file(data, source)
+    units = tuple(
+        AccessUnit("ttsi", u.start_ms, u.start_ms, u.duration_ms, Fraction(1, 1000), True, u.payload)
+        for u in raw.access_units
+    )
+    demuxed = Demuxed(
+        "ttsi", source, ttsi_config=raw.config, ttsi_units=units, params=VttsParams(ConverterOptions(fps=Fraction(25)))
+    )
+    vtts = vtts_path(demuxed, speech=speech)
+    md5 = canonical_md5(vtts.table)
+    return Decoded(None, md5, None, tuple(vtts.notes), None, vtts.table, md5, vtts.table)
 
 
 @dataclass(frozen=True)
@@ -293,6 +373,19 @@ def _engine_ok(vector: Vector) -> str | None:
     return None
 
 
+def _rejected(vector: Vector, error: Mpeg4faError) -> str | None:
+    """Why ``error`` is not the rejection ``vector`` expects, or None."""
+    assert vector.reject is not None
+    want = _ERRORS[vector.reject["error"]]
+    if not isinstance(error, want):
+        return f"rejected with {type(error).__name__}, expected {want.__name__}: {str(error).splitlines()[0]}"
+    element = vector.reject.get("path")
+    where = " -> ".join(getattr(error, "path", None) or [])
+    if element and element not in where:
+        return f"rejected at {where or 'no syntax path'}, expected at {element}: {str(error).splitlines()[0]}"
+    return None
+
+
 def run_vector(suite: Suite, vector: Vector, *, speech: bool = True) -> VectorOutcome:
     started = time.perf_counter()
 
@@ -300,25 +393,37 @@ def run_vector(suite: Suite, vector: Vector, *, speech: bool = True) -> VectorOu
         return VectorOutcome(vector, result, time.perf_counter() - started, message, decoded)
 
     if vector.needs_speech and not speech:
-        return done(Result.NOT_SUPPORTED, "needs the speech engine (no prosody in the stream)")
+        return done(Result.NOT_SUPPORTED, "needs the speech engine (the container carries no timeline)")
     why = _engine_ok(vector)
-    if why:
+    if why and vector.needs_speech:
         return done(Result.NOT_SUPPORTED, why)
+    own = speech and not why  # the decoder's own TTS can reproduce the encoder's
     try:
         data = read_input_bytes(suite.input_path(vector))
         if md5_of(data) != vector.input_md5:
             return done(Result.FAIL, f"input MD5 {md5_of(data)} differs from the suite's {vector.input_md5}")
-        decoded = decode_paths(data, vector.input_file, speech=speech)
+        decoded = decode_paths(data, vector.input_file, speech=own)
     except Mpeg4faError as e:
+        if vector.reject is not None:
+            wrong = _rejected(vector, e)
+            return done(Result.FAIL if wrong else Result.PASS, wrong or f"rejected: {str(e).splitlines()[0]}")
         return done(Result.ERROR, str(e).splitlines()[0])
-    problems = []
-    for path, got in (("fap", decoded.fap_md5), ("vtts", decoded.vtts_md5)):
-        want = vector.result.get(path)
-        if want != got:
+    if vector.reject is not None:
+        return done(Result.FAIL, f"decoded, but should be rejected with {vector.reject['error']}", decoded)
+    problems, skipped = [], []
+    for path in PATHS:
+        want, got = vector.result.get(path), decoded.md5(path)
+        if path == "vtts_tts" and got is None and want is not None:
+            skipped.append(f"vtts_tts not checked ({why or 'speech is off'})")
+        elif want != got:
             problems.append(f"{path} MD5 {got} expected {want}")
     if decoded.comparison is not None and not decoded.comparison.identical:
         problems.append("the paths differ: " + decoded.comparison.report())
-    return done(Result.FAIL if problems else Result.PASS, "; ".join(problems), decoded)
+    if decoded.fap_table is not None and decoded.vtts_tts_table is not None:
+        own_comparison = compare_tables(decoded.fap_table, decoded.vtts_tts_table)
+        if not own_comparison.identical:
+            problems.append("the FAP path and the decoder's own TTS differ: " + own_comparison.report())
+    return done(Result.FAIL if problems else Result.PASS, "; ".join(problems or skipped), decoded)
 
 
 def run_suite(suite: Suite, pattern: str | None = None, *, speech: bool = True) -> list[VectorOutcome]:
@@ -332,8 +437,11 @@ def update_suite(suite: Suite, *, speech: bool = True, log: list[str] | None = N
     vectors = []
     for v in suite.vectors:
         data = read_input_bytes(suite.input_path(v))
-        decoded = decode_paths(data, v.input_file, speech=speech)
-        new = replace(v, input_md5=md5_of(data), result={"fap": decoded.fap_md5, "vtts": decoded.vtts_md5})
+        if v.reject is not None:
+            new = replace(v, input_md5=md5_of(data))
+        else:
+            decoded = decode_paths(data, v.input_file, speech=speech)
+            new = replace(v, input_md5=md5_of(data), result={p: decoded.md5(p) for p in PATHS})
         if new != v:
             log.append(f"{v.name}: input {v.input_md5} -> {new.input_md5}; result {v.result} -> {new.result}")
         vectors.append(new)

@@ -1,7 +1,8 @@
 """``conform --suite S --decoder 'CMD {input} {output}'``: the suite run on another decoder, as fluster does.
 
-The decoder here is mpeg4fa's own command line behind a wrapper (the suite must pass), and wrappers that
-are wrong on purpose: a changed value, non-canonical text, a failure, no output, a hang.
+The decoder here is mpeg4fa's own command line behind a wrapper (the suites must pass, the negative one
+by rejecting every vector), and wrappers that are wrong on purpose: a changed value, non-canonical text, a
+failure, no output, a hang, a decoder that accepts damaged streams.
 """
 
 from __future__ import annotations
@@ -10,10 +11,12 @@ import shlex
 import sys
 from pathlib import Path
 
+from mpeg4fa.conformance import load_suite
 from tests.cli_run import ROOT, run_mpeg4fa_text
 
 FAP_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-fap.json"
 VTTS_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json"
+NEGATIVE_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-negative.json"
 DECODE = f"{shlex.quote(sys.executable)} -m mpeg4fa decode {{input}} -o {{output}} -q"
 
 
@@ -32,7 +35,7 @@ def _wrapper(tmp_path: Path, body: str) -> str:
 def test_mpeg4fa_behind_a_wrapper_passes_the_suites() -> None:
     run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", DECODE)
     assert run.returncode == 0, run.stdout + run.stderr
-    assert run.stdout.rstrip().endswith("3 pass")
+    assert run.stdout.rstrip().endswith(f"{len(load_suite(FAP_SUITE).vectors)} pass"), run.stdout
     vtts = DECODE.replace("decode {input}", "decode {input} --path vtts")
     run = run_mpeg4fa_text(
         "conform", "--suite", VTTS_SUITE, "-k", "hermite", "--decoder", vtts, "--decoder-path", "vtts"
@@ -81,3 +84,50 @@ def test_the_command_is_checked_before_any_vector() -> None:
         assert run.returncode == 2 and needle in run.stderr, run.stderr
     run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", DECODE, "--update")
     assert run.returncode == 2 and "not with --decoder" in run.stderr
+
+
+def _both_paths(tmp_path: Path) -> str:
+    """A decoder command: mpeg4fa's CLI decoding every path the input has (the FAP path, then the VTTS path),
+    in one process; it fails, leaving no output, when either fails for any reason but a missing stream."""
+    script = tmp_path / "both_paths.py"
+    script.write_text(
+        "import contextlib, io, os, sys\n"
+        "from mpeg4fa.cli import main\n"
+        "source, target = sys.argv[1], sys.argv[2]\n"
+        "def decode(path, out):\n"
+        "    err = io.StringIO()\n"
+        "    with contextlib.redirect_stderr(err):\n"
+        "        code = main(['decode', source, '-o', out, '--path', path, '-q'])\n"
+        "    return code, err.getvalue()\n"
+        "runs = [decode('fap', target), decode('vtts', target + '.vtts.fap')]\n"
+        "missing = ('has no FAP stream', 'has no TTSI stream')\n"
+        "bad = [e for code, e in runs if code and not any(m in e for m in missing)]\n"
+        "if bad or all(code for code, _ in runs):\n"
+        "    for name in (target, target + '.vtts.fap'):\n"
+        "        if os.path.exists(name): os.remove(name)\n"
+        "    sys.stderr.write((bad or [runs[0][1]])[0]); sys.exit(1)\n"
+        "if runs[0][0]: os.replace(target + '.vtts.fap', target)\n"
+    )
+    return f"{shlex.quote(sys.executable)} {shlex.quote(str(script))} {{input}} {{output}}"
+
+
+def test_mpeg4fa_behind_a_wrapper_rejects_the_negative_suite(tmp_path: Path) -> None:
+    count = len(load_suite(NEGATIVE_SUITE).vectors)
+    run = run_mpeg4fa_text("conform", "--suite", NEGATIVE_SUITE, "--decoder", _both_paths(tmp_path))
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert run.stdout.rstrip().endswith(f"{count} pass") and "rejected: " in run.stdout, run.stdout
+
+
+def test_a_decoder_that_accepts_damaged_streams_fails_the_negative_suite(tmp_path: Path) -> None:
+    count = len(load_suite(NEGATIVE_SUITE).vectors)
+    accepts = tmp_path / "accepts.py"
+    accepts.write_text("import sys\nopen(sys.argv[2], 'w').write('2.1 x 25 0\\n')\n")
+    command = f"{shlex.quote(sys.executable)} {shlex.quote(str(accepts))} {{input}} {{output}}"
+    run = run_mpeg4fa_text("conform", "--suite", NEGATIVE_SUITE, "--decoder", command)
+    assert run.returncode == 3 and run.stdout.count("should be rejected (exit status 0") == count, run.stdout
+    # a non-zero exit status is not enough: the decoder must not have written its output either
+    partial = tmp_path / "partial.py"
+    partial.write_text("import sys\nopen(sys.argv[2], 'w').write('2.1 x 25 0\\n')\nsys.exit(1)\n")
+    command = f"{shlex.quote(sys.executable)} {shlex.quote(str(partial))} {{input}} {{output}}"
+    run = run_mpeg4fa_text("conform", "--suite", NEGATIVE_SUITE, "-k", "marker_bit", "--decoder", command)
+    assert run.returncode == 3 and "should be rejected (exit status 1, output written: True)" in run.stdout, run.stdout

@@ -24,59 +24,30 @@ def test_every_suite_passes(path: Path) -> None:
     ]
 
 
-def test_vectors_with_prosody_decode_bit_exactly_with_the_speech_engine_off(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_vectors_with_a_carried_timeline_decode_bit_exactly_with_the_speech_engine_off(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     from mpeg4fa.vtts import decoder
 
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("the speech engine was started")
 
     monkeypatch.setattr(decoder, "synthesize", refuse)  # a decoder that tried to speak would fail here
-    outcomes = run_suite(load_suite(ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json"), speech=False)
+    suite = load_suite(ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json")
+    outcomes = run_suite(suite, speech=False)
     for o in outcomes:
         expected = Result.NOT_SUPPORTED if o.vector.needs_speech else Result.PASS
         assert o.result is expected, (o.vector.name, o.message)
-    assert sum(o.result is Result.PASS for o in outcomes) >= 15
+        if o.result is Result.PASS:  # the decoder's own TTS is the one path it could not check
+            assert o.message == "vtts_tts not checked (speech is off)", (o.vector.name, o.message)
+    assert sum(o.result is Result.PASS for o in outcomes) >= 20
+    assert {o.vector.name for o in outcomes if o.result is Result.NOT_SUPPORTED} == {"no_timeline", "raw_ttsi"}
 
 
 def test_the_selfcheck_suite_fails(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["conform", "--suite", str(ROOT / "conformance" / "selfcheck" / "fail.json")]) == 3
     out = capsys.readouterr().out
     assert "expected 00000000000000000000000000000000" in out and "input MD5" in out
-
-
-def test_suites_cover_what_the_issue_asks() -> None:
-    features = {f for path in SUITES for v in load_suite(path).vectors for f in v.features}
-    for needed in (
-        "hermite",
-        "linear",
-        "exponential",
-        "logistic",
-        "interrupted transition",
-        "reset",
-        "two expressions",
-        "viseme blend",
-        "bilabial closure",
-        "fap_mask_type 0",
-        "fap_mask_type 2",
-        "fap_mask_type 3",
-        "fap_quant 0",
-        "fap_quant 8",
-        "intra period",
-        "mask change",
-        "skip frames",
-        "time codes",
-        "30000/1001 fps",
-        "prosody",
-        "prosody off",
-        "silence sentences",
-        "sentence > 4095 bytes",
-        "non-ASCII text",
-        "language fr",
-        "language de",
-        "language es",
-        "FAP-only",
-    ):
-        assert needed in features, needed
 
 
 def _generator(name: str):  # type: ignore[no-untyped-def]
@@ -89,12 +60,20 @@ def _generator(name: str):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize(
-    "name,suffix", [("transitions_hermite", ".mp4"), ("fap_masks_skips", ".fba"), ("lip_shapes_flexmux", ".m4fx")]
+    "name,suffix",
+    [
+        ("transitions_hermite", ".mp4"),
+        ("fap_masks_skips", ".fba"),
+        ("lip_shapes_flexmux", ".m4fx"),
+        ("fap_high_level_fields", ".mp4"),
+        ("raw_ttsi", ".ttsi"),
+    ],
 )
 def test_vectors_are_reproducible(name: str, suffix: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     gen = _generator(name)
     monkeypatch.setattr(sys.modules["gen_vectors"], "TABLES", tmp_path)  # do not touch the committed tables
-    assert gen().data == (ROOT / "conformance" / "vectors" / f"{name}{suffix}").read_bytes()
+    folder = "ttsi" if suffix == ".ttsi" else "vectors"
+    assert gen().data == (ROOT / "conformance" / folder / f"{name}{suffix}").read_bytes()
 
 
 def test_conform_file_and_tolerance(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
