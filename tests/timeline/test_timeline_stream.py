@@ -26,21 +26,31 @@ from tests.robustness.readers import small_script, small_timeline
 
 
 def test_the_syntax_is_the_documented_byte_layout() -> None:
-    """Written by hand from the table in syntax.py's docstring, field by field, big-endian."""
+    """Written by hand from the table in syntax.py's docstring, field by field, big-endian: a sentence whose
+    phonemes tile it, with short times (T = 16, no Phoneme_Start), and one that needs neither flag."""
     unit = TimelineSentence(
         5, 1000, 300, 20, (PhonemeSpan("ʃ", 0, 120), PhonemeSpan("", 120, 180)), ((0, 250),), (None, 40)
     )
     expected = (
-        struct.pack(">H", 5 << 6)  # TTS_Sentence_ID 10, reserved 6
+        struct.pack(">H", 5 << 6 | 1 << 5 | 1 << 4)  # TTS_Sentence_ID 10, Phonemes_Tile, Short_Times, reserved 4
         + struct.pack(">III", 1000, 300, 20)  # Sentence_Start, Sentence_Duration, Gap_After
         + struct.pack(">H", 2)  # Number_of_Phonemes
-        + (0).to_bytes(3, "big") + (120).to_bytes(3, "big") + bytes([2]) + "ʃ".encode()
-        + (120).to_bytes(3, "big") + (180).to_bytes(3, "big") + bytes([0])
-        + struct.pack(">H", 1) + (0).to_bytes(3, "big") + (250).to_bytes(3, "big")  # one word
-        + struct.pack(">H", 2) + b"\xff\xff\xff" + (40).to_bytes(3, "big")  # a bookmark not reported, one at 40
+        + struct.pack(">HB", 120, 2) + "ʃ".encode() + struct.pack(">HB", 180, 0)  # duration, symbol
+        + struct.pack(">HHH", 1, 0, 250)  # one word
+        + struct.pack(">HHH", 2, 0xFFFF, 40)  # a bookmark not reported, one at 40 ms
     )  # fmt: skip
     assert write_timeline_sentence(unit) == expected
     assert read_timeline_sentence(expected) == unit
+    loose = TimelineSentence(1, 0, 70_000, 0, (PhonemeSpan("a", 10, 70_000),), (), (65_535,))
+    expected = (
+        struct.pack(">H", 1 << 6)  # neither flag: T = 24
+        + struct.pack(">III", 0, 70_000, 0)
+        + struct.pack(">H", 1) + (10).to_bytes(3, "big") + (70_000).to_bytes(3, "big") + b"\x01a"
+        + struct.pack(">H", 0)
+        + struct.pack(">H", 1) + (65_535).to_bytes(3, "big")
+    )  # fmt: skip
+    assert write_timeline_sentence(loose) == expected
+    assert read_timeline_sentence(expected) == loose
     assert write_timeline_config() == b"m4ft\x01"
     assert read_timeline_config(b"m4ft\x01") == 1
 
@@ -69,8 +79,8 @@ def _unit() -> bytes:
     [
         (lambda b: b[:1] + b"\x01" + b[2:], "reserved", "reserved bits"),
         (lambda b: b[:14] + b"\xff\xff" + b[16:], "Number_of_Phonemes", "65535 needs"),  # past the unit's end
-        (lambda b: b[:22] + b"\x01\xff" + b[24:], "Phoneme_Symbol", "not UTF-8"),  # Symbol_Length at byte 22
-        (lambda b: b[:22] + b"\x01 " + b[24:], "Phoneme_Symbol", "a space"),
+        (lambda b: b[:18] + b"\x01\xff" + b[20:], "Phoneme_Symbol", "not UTF-8"),  # Symbol_Length at byte 18
+        (lambda b: b[:18] + b"\x01 " + b[20:], "Phoneme_Symbol", "a space"),
         (lambda b: b + b"\x00", "Timeline_Sentence", "after the Timeline_Sentence"),
         (lambda b: b[:10], "Gap_After", "expected"),
     ],
