@@ -279,8 +279,9 @@ class Decoded:
 
 
 def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
-    """Decode an input along every path it has and take the canonical MD5s (``vtts_tts`` only with
-    ``speech``; when the container carries no timeline it is the ``vtts`` path itself).
+    """Decode an input (an MP4 file, a FlexMux stream, a raw .fba or a raw .ttsi) along every path it has and
+    take the canonical MD5s (``vtts_tts`` only with ``speech``; when the input carries no timeline it is the
+    ``vtts`` path itself).
 
     Raises:
         Mpeg4faError: the input does not decode.

@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import shlex
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+
+import pytest
 
 from mpeg4fa.conformance import load_suite
 from tests.cli_run import ROOT, run_mpeg4fa_text
+
+from .decode_server import decode_server
 
 FAP_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-fap.json"
 VTTS_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-vtts.json"
@@ -32,10 +37,15 @@ def _wrapper(tmp_path: Path, body: str) -> str:
     return f"{shlex.quote(sys.executable)} {shlex.quote(str(script))} {{input}} {{output}}"
 
 
-def test_mpeg4fa_behind_a_wrapper_passes_the_suites() -> None:
-    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", DECODE)
+def test_mpeg4fa_behind_a_wrapper_passes_the_suites(served: dict[str, str]) -> None:
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "--decoder", served["decode"])
     assert run.returncode == 0, run.stdout + run.stderr
     assert run.stdout.rstrip().endswith(f"{len(load_suite(FAP_SUITE).vectors)} pass"), run.stdout
+    run = run_mpeg4fa_text("conform", "--suite", VTTS_SUITE, "-k", "fps", "--decoder", served["both"])
+    assert run.returncode == 0 and run.stdout.rstrip().endswith("4 pass"), run.stdout + run.stderr
+    # and as a user runs it: a process of its own per vector
+    run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "-k", "all_66_faps", "--decoder", DECODE)
+    assert run.returncode == 0 and run.stdout.rstrip().endswith("2 pass"), run.stdout + run.stderr
     vtts = DECODE.replace("decode {input}", "decode {input} --path vtts")
     run = run_mpeg4fa_text(
         "conform", "--suite", VTTS_SUITE, "-k", "hermite", "--decoder", vtts, "--decoder-path", "vtts"
@@ -86,36 +96,18 @@ def test_the_command_is_checked_before_any_vector() -> None:
     assert run.returncode == 2 and "not with --decoder" in run.stderr
 
 
-def _both_paths(tmp_path: Path) -> str:
-    """A decoder command: mpeg4fa's CLI decoding every path the input has (the FAP path, then the VTTS path),
-    in one process; it fails, leaving no output, when either fails for any reason but a missing stream."""
-    script = tmp_path / "both_paths.py"
-    script.write_text(
-        "import contextlib, io, os, sys\n"
-        "from mpeg4fa.cli import main\n"
-        "source, target = sys.argv[1], sys.argv[2]\n"
-        "def decode(path, out):\n"
-        "    err = io.StringIO()\n"
-        "    with contextlib.redirect_stderr(err):\n"
-        "        code = main(['decode', source, '-o', out, '--path', path, '-q'])\n"
-        "    return code, err.getvalue()\n"
-        "runs = [decode('fap', target), decode('vtts', target + '.vtts.fap')]\n"
-        "missing = ('has no FAP stream', 'has no TTSI stream')\n"
-        "bad = [e for code, e in runs if code and not any(m in e for m in missing)]\n"
-        "if bad or all(code for code, _ in runs):\n"
-        "    for name in (target, target + '.vtts.fap'):\n"
-        "        if os.path.exists(name): os.remove(name)\n"
-        "    sys.stderr.write((bad or [runs[0][1]])[0]); sys.exit(1)\n"
-        "if runs[0][0]: os.replace(target + '.vtts.fap', target)\n"
-    )
-    return f"{shlex.quote(sys.executable)} {shlex.quote(str(script))} {{input}} {{output}}"
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """The decoder commands of decode_server: mpeg4fa's command line without an interpreter start per vector."""
+    with decode_server(tmp_path_factory.mktemp("decode-server")) as commands:
+        yield commands
 
 
-def test_mpeg4fa_behind_a_wrapper_rejects_the_negative_suite(tmp_path: Path) -> None:
+def test_mpeg4fa_behind_a_wrapper_rejects_the_negative_suite(served: dict[str, str]) -> None:
     count = len(load_suite(NEGATIVE_SUITE).vectors)
-    run = run_mpeg4fa_text("conform", "--suite", NEGATIVE_SUITE, "--decoder", _both_paths(tmp_path))
+    run = run_mpeg4fa_text("conform", "--suite", NEGATIVE_SUITE, "--decoder", served["both"])
     assert run.returncode == 0, run.stdout + run.stderr
-    assert run.stdout.rstrip().endswith(f"{count} pass") and "rejected: " in run.stdout, run.stdout
+    assert run.stdout.rstrip().endswith(f"{count} pass") and run.stdout.count("rejected: ") == count, run.stdout
 
 
 def test_a_decoder_that_accepts_damaged_streams_fails_the_negative_suite(tmp_path: Path) -> None:
