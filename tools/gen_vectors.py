@@ -741,9 +741,8 @@ def _ttsi_text(k: int = 0) -> tuple[int, bytes]:
     return 8 * _unit_offset(_valid_mp4(), payload) + element.bit, text
 
 
-def _fba_negative(
-    name: str, feature: str, reject: tuple[str, str], clause: str, bit: int, nbits: int, value: int
-) -> Made:
+def _fba_negative(feature: str, reject: tuple[str, str], clause: str, bit: int, nbits: int, value: int) -> Made:
+    """_valid_fba with ``nbits`` bits from ``bit`` set to ``value``; the description says the old and new bits."""
     data = _valid_fba()
     old = (int.from_bytes(data, "big") >> (8 * len(data) - bit - nbits)) & ((1 << nbits) - 1)
     return Made(
@@ -776,9 +775,7 @@ def fba_truncated_plane() -> Made:
 def fba_marker_bit_zero() -> Made:
     """The marker_bit before fap_group[1] of plane 0 set to 0 (a marker_bit is always 1: 14496-2 s6.2)."""
     e = _fba_element(_valid_fba(), "marker_bit")
-    return _fba_negative(
-        "fba_marker_bit_zero", "marker bit", ("InputError", "marker_bit"), "14496-2 s6.2 (marker_bit)", e.bit, 1, 0
-    )
+    return _fba_negative("marker bit", ("InputError", "marker_bit"), "14496-2 s6.2 (marker_bit)", e.bit, 1, 0)
 
 
 @negative
@@ -786,7 +783,6 @@ def fba_reserved_object_mask() -> Made:
     """Plane 0's fba_object_mask set to 00: a plane with neither FAPs nor BAPs (reserved, 14496-2 s6.3)."""
     e = _fba_element(_valid_fba(), "fba_object_mask")
     return _fba_negative(
-        "fba_reserved_object_mask",
         "reserved value",
         ("InputError", "fba_object_mask"),
         "14496-2 s6.3 (fba_object_mask)",
@@ -802,7 +798,6 @@ def fba_frame_rate_zero() -> Made:
     plane timing can use (14496-2 s6.3 decode_frame_rate)."""
     e = _fba_element(_valid_fba(), "frame_rate")
     return _fba_negative(
-        "fba_frame_rate_zero",
         "reserved value",
         ("InputError", "decode_frame_rate"),
         "14496-2 s6.3 (frame_rate)",
@@ -818,7 +813,6 @@ def fba_not_a_face_object() -> Made:
     object, so an FBA decoder must not read on (14496-2 s6.3 visual_object_type)."""
     e = _fba_element(_valid_fba(), "visual_object_type")
     return _fba_negative(
-        "fba_not_a_face_object",
         "unsupported object",
         ("UnsupportedError", "visual_object_type"),
         "14496-2 s6.3 (visual_object_type)",
