@@ -20,6 +20,7 @@ TOOLS = {
     "ffmpeg": ("ffmpeg", "MP4 rendering and copying access units out of MP4"),
     "mediainfo": ("mediainfo", "checking the MP4 output"),
     "git": ("git", "the packaging and clean-checkout tests"),
+    "chromium": ("chromium", "the HTML player in a headless browser"),
 }
 """Program -> (its Debian/Ubuntu package, what it is used for).  tests/test_system_tools.py checks that
 every program a test looks up with ``shutil.which`` is here."""

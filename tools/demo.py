@@ -3,9 +3,9 @@
 Encodes examples/hello.txt (speech with espeak-ng -> converter -> FAP stream; text and bookmarks -> TTSI
 stream; the speech's timing -> timeline stream) into an MP4 file, decodes it along both paths (the
 transmitted FAP stream; TTSI + converter, timed once by the timeline stream and once by the decoder's own
-TTS, as the paper's receiver), writes examples/out/ (the .mp4, both .fap tables, the .wav, a plot, the rendered face as a GIF
-and, where ffmpeg exists, as an MP4 with the speech) and prints a report: the duration, the frames, the bit
-rate of each stream and whether the two paths agree bit for bit.
+TTS, as the paper's receiver), writes examples/out/ (the .mp4, both .fap tables, the .wav, a plot, the rendered face as a GIF,
+as an HTML player with the speech and, where ffmpeg exists, as an MP4 with the speech) and prints a report: the
+duration, the frames, the bit rate of each stream and whether the two paths agree bit for bit.
 """
 
 from __future__ import annotations
@@ -67,6 +67,8 @@ def main() -> int:
         step("render the face, MP4 with the speech", "render", rel(mp4), "-o", rel(face_mp4))
     else:
         print("\n(no ffmpeg on this machine: hello_face.mp4, the face with its speech, is skipped)", flush=True)
+    player = OUT / "hello.html"
+    step("render the face, HTML player with the speech", "render", rel(mp4), "-o", rel(player))
 
     demuxed = demux(mp4.read_bytes(), rel(mp4))
     frames = sum(u.duration for u in demuxed.fba_units)
@@ -96,7 +98,7 @@ def main() -> int:
     )
     print(f"  MP4 file     {rel(mp4)}, {mp4.stat().st_size} bytes")
     print(f"  all paths    {'agree bit for bit' if same else 'DIFFER'} ({rel(fap)}, {rel(vtts)}, {rel(own)})")
-    faces = "hello_face.gif, hello_face.mp4" if video else "hello_face.gif"
+    faces = "hello_face.gif, hello_face.mp4, hello.html" if video else "hello_face.gif, hello.html"
     print(
         f"  outputs      {rel(OUT)}/: hello.mp4, hello_fap.fap, hello_vtts.fap, hello_vtts_tts.fap, hello.wav, hello.png, {faces}"
     )

@@ -3,7 +3,8 @@
 IN is a FAP table (.fap .csv .json .npz), an MP4 / FlexMux / raw .fba stream (recognised by its first
 bytes), or a script, which is spoken (or timed by ``--timing``) and converted first.  OUT's extension picks
 the picture: ``.png`` one frame (``--frame N``) or a contact sheet (``--sheet``), ``.apng`` or ``.gif`` an
-animation, ``.mp4`` a video with the speech muxed in (needs ffmpeg).
+animation, ``.mp4`` a video with the speech muxed in (needs ffmpeg), ``.html`` a self-contained page that
+plays the face with its speech and script in a browser (``render/html.py``).
 """
 
 from __future__ import annotations
@@ -32,8 +33,11 @@ from .options import (
 
 if TYPE_CHECKING:
     from ..render.animate import Sound
+    from ..render.html import Transcript
+    from ..script.parser import Script
+    from ..timing.timeline import Timeline
 
-OUTPUTS = ("png", "apng", "gif", "mp4")
+OUTPUTS = ("png", "apng", "gif", "mp4", "html")
 
 
 def _note(args: argparse.Namespace, text: str) -> None:
@@ -48,12 +52,14 @@ def _output_kind(args: argparse.Namespace) -> str:
     if ext not in OUTPUTS:
         raise UsageError(
             f"cannot tell the picture kind of {args.output!r} from its extension "
-            f"(expected .png, .apng, .gif or .mp4, or give --to)"
+            f"(expected .png, .apng, .gif, .mp4 or .html, or give --to)"
         )
     return ext
 
 
-def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, Sound | None]:
+def _from_stream(
+    data: bytes, kind: str, args: argparse.Namespace, want_audio: bool, want_text: bool
+) -> tuple[FapTable, Sound | None, Transcript | None]:
     from ..codecs.fba import decode
     from ..vtts.decoder import demux, fap_path, vtts_path
 
@@ -61,7 +67,7 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
     if kind == "fba":
         if args.path == "vtts":
             raise InputError("a raw FAP stream has no TTSI stream: only --path fap renders it", source=source)
-        return decode(data, source=source).table, None
+        return decode(data, source=source).table, None, None
     if kind == "ttsi":
         raise InputError(
             "a raw TTSI stream: render its MP4, or decode it first "
@@ -74,21 +80,30 @@ def _from_stream(data: bytes, kind: str, args: argparse.Namespace, want_audio: b
     if path == "fap" and fap is None:
         raise InputError("the container has no FAP stream: render it with --path vtts", source=source)
     speech = want_audio and demuxed.ttsi_config is not None
-    if path == "fap" and not speech:
+    if path == "fap" and not speech and not (want_text and demuxed.ttsi_config is not None):
         assert fap is not None
-        return fap.table, None
+        return fap.table, None, None
     voice = None if args.voice is None else str(args.voice)
     result = vtts_path(demuxed, fap=fap, voice=voice, audio=speech)
     for note in result.notes:
         _note(args, note)
     wav = result.synthesis if speech else None
+    text = _transcript(result.script, result.timeline) if want_text else None
     if path == "fap":
         assert fap is not None
-        return fap.table, wav
-    return result.table, wav
+        return fap.table, wav, text
+    return result.table, wav, text
 
 
-def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, Sound | None]:
+def _transcript(script: Script, timeline: Timeline) -> Transcript:
+    from ..render.html import transcript
+
+    return transcript(script, timeline)
+
+
+def _from_script(
+    data: bytes, args: argparse.Namespace, want_text: bool
+) -> tuple[FapTable, Sound | None, Transcript | None]:
     from ..converter import convert
 
     if args.path is not None:
@@ -110,11 +125,14 @@ def _from_script(data: bytes, args: argparse.Namespace) -> tuple[FapTable, Sound
     result = convert(script, timeline, converter_options(args))
     for note in result.notes:
         _note(args, f"note: {note}")
-    return result.table, wav
+    return result.table, wav, _transcript(script, timeline) if want_text else None
 
 
-def load_input(args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, Sound | None]:
-    """The table to draw and the speech that goes with it (None: none, or not wanted)."""
+def load_input(
+    args: argparse.Namespace, want_audio: bool, want_text: bool = False
+) -> tuple[FapTable, Sound | None, Transcript | None]:
+    """The table to draw, the speech that goes with it and (``want_text``) the script with its times
+    (None: none, or not wanted)."""
     from ..codecs import sniff
     from ..vtts.decoder import container_kind
 
@@ -125,13 +143,13 @@ def load_input(args: argparse.Namespace, want_audio: bool) -> tuple[FapTable, So
         if args.timing:
             raise UsageError("--timing times a script; IN is a FAP table (its frames are its timing)")
         refuse_converter_options(args, "IN is a FAP table (it is drawn as it is)")
-        return got.table, None
+        return got.table, None, None
     data = got
     kind = container_kind(data) or sniff(data)
     if kind is not None:
         refuse_converter_options(args, "IN is a stream (decoded with the encoder's parameters)")
-        return _from_stream(data, kind, args, want_audio)
-    return _from_script(data, args)
+        return _from_stream(data, kind, args, want_audio, want_text)
+    return _from_script(data, args, want_text)
 
 
 def _size(args: argparse.Namespace, default: int) -> int:
@@ -165,12 +183,13 @@ def run(args: argparse.Namespace) -> int:
             "writing MP4 needs ffmpeg, and there is none on this machine (PATH): install it "
             "(Debian/Ubuntu: apt-get install ffmpeg) or write .gif or .apng instead"
         )
-    want_audio = kind == "mp4" and not args.mute and args.audio is None
+    sounded = kind in ("mp4", "html")
+    want_audio = sounded and not args.mute and args.audio is None
     user_wav = None
-    if args.audio is not None and kind == "mp4" and not args.mute:  # checked before any speech or drawing
+    if args.audio is not None and sounded and not args.mute:  # checked before any speech or drawing
         user_wav = read_input_bytes(args.audio)
         check_wav(user_wav, display_name(args.audio))
-    table, wav = load_input(args, want_audio)
+    table, wav, text = load_input(args, want_audio, want_text=kind == "html")
     if table.num_frames == 0:  # what IN holds, not the command line: bad input (exit 1)
         raise InputError("the table has no frames to draw", source=display_name(args.input))
     if user_wav is not None:
@@ -190,6 +209,18 @@ def run(args: argparse.Namespace) -> int:
             f"frame {args.frame} of {table.num_frames} ({float(table.frame_time(args.frame)):.3f} s), "
             f"{size}x{size} -> {display_name(args.output)}",
         )
+        return 0
+    if kind == "html":
+        from ..render.html import player_html
+
+        if args.mute:
+            wav = None
+        page = player_html(table, size, wav, text, title=f"mpeg4fa: {display_name(args.input)}").encode("utf-8")
+        sound = "with the speech" if wav is not None else "without sound (no speech for this input)"
+        script = "and its script" if text is not None else "no script text"
+        _note(args, f"{table.num_frames} frames at {table.fps} fps, {size}x{size}, {sound}, {script}")
+        write_output_bytes(args.output, page)
+        _note(args, f"{len(page)} bytes -> {display_name(args.output)}")
         return 0
     if kind == "mp4":
         plan = animate.plan_frames(table, max_fps)
@@ -222,22 +253,24 @@ def _max_fps(text: str) -> str:
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "render",
-        help="draw the animated face: PNG, GIF, APNG, or MP4 with the speech (needs the render extra)",
+        help="draw the animated face: PNG, GIF, APNG, MP4 with the speech, or an HTML player (needs the render extra)",
         description="Draw the face that the FAPs animate (a 2-D MPEG-4 face model, spec_notes.md 'Face renderer').\n"
         "IN: a FAP table, an MP4 / FlexMux / .fba stream, or a script (spoken with espeak-ng, or timed by\n"
         "--timing). OUT: .png (one frame, or a --sheet), .apng / .gif (animation), .mp4 (video with the\n"
-        "speech; needs ffmpeg). FAP 1 and FAP 2 are drawn through the interop viseme / expression tables.",
+        "speech; needs ffmpeg), .html (a self-contained page that plays the face, its speech and its script in a\n"
+        "browser). FAP 1 and FAP 2 are drawn through the interop viseme / expression tables.",
         epilog="examples:\n  mpeg4fa render examples/hello.txt -o hello.mp4\n"
         "  mpeg4fa render hello.fap -o hello.gif --size 256 --max-fps 12.5\n"
         "  mpeg4fa render hello.mp4 --path vtts -o vtts.apng\n"
         "  mpeg4fa render hello.fap --frame 100 -o frame100.png\n"
+        "  mpeg4fa render hello.mp4 -o hello.html\n"
         "  mpeg4fa render --sheet visemes -o visemes.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_input_output(
         p,
         "FAP table, MP4 / FlexMux / .fba stream, or script; - = stdin",
-        ".png, .apng, .gif or .mp4 (- = stdout with --to)",
+        ".png, .apng, .gif, .mp4 or .html (- = stdout with --to)",
         optional_input=True,
     )
     p.add_argument("--to", choices=OUTPUTS, help="picture kind (default: from OUT's extension)")
@@ -275,9 +308,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--audio",
         metavar="WAV",
-        help="for .mp4: this WAV as the sound (default: the speech of a script or of the stream's TTSI)",
+        help="for .mp4 and .html: this WAV as the sound (default: the speech of a script or of the stream's TTSI)",
     )
-    p.add_argument("--mute", action="store_true", help="for .mp4: no sound track")
+    p.add_argument("--mute", action="store_true", help="for .mp4 and .html: no sound track")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or notes on stderr")
     add_script_args(p)
     file_roles(p, inputs=("input", "timing", "audio"), outputs=("output",))
