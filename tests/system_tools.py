@@ -18,6 +18,7 @@ __all__ = ["TOOLS", "missing_tools_line", "pytest_terminal_summary", "skip_reaso
 
 TOOLS = {
     "ffmpeg": ("ffmpeg", "MP4 rendering and copying access units out of MP4"),
+    "ffprobe": ("ffmpeg", "listing the MP4 tracks as FFmpeg sees them"),
     "mediainfo": ("mediainfo", "checking the MP4 output"),
     "git": ("git", "the packaging and clean-checkout tests"),
     "chromium": ("chromium", "the HTML player in a headless browser"),
