@@ -248,3 +248,16 @@ def test_a_broken_page_is_caught(tmp_path: Path) -> None:
     run = chromium(page.as_uri(), tmp_path, "--dump-dom", "--virtual-time-budget=1000")
     assert any("Uncaught ReferenceError" in line for line in console_lines(run.stderr))
     assert "data-errors=" in run.stdout
+
+
+@needs_chromium
+def test_bookmarks_at_one_place_are_shown_in_script_order(tmp_path: Path) -> None:
+    """The page orders the text's pieces with a consistent comparison: several bookmarks before one word keep
+    the script's order (an inconsistent sort showed <FAP 32 ...> before <FAP 31 ...> in the demo)."""
+    marks = tuple((6, f"<FAP {n} 180 300>", 60, 300) for n in (31, 32, 33, 34, 35))
+    script = Transcript("Hello and welcome.", TRANSCRIPT.words, marks)
+    page = tmp_path / "marks.html"
+    page.write_text(player_html(_table(), SIZE, None, script), encoding="utf-8")
+    run = chromium(f"{page.as_uri()}#frame=0", tmp_path, "--dump-dom")
+    shown = re.findall(r'<span class="mark[^"]*"[^>]*>&lt;FAP (\d+) 180 300&gt;</span>', run.stdout)
+    assert shown == ["31", "32", "33", "34", "35"], run.stdout[-2000:]

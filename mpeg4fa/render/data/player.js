@@ -450,9 +450,10 @@
     const text = DATA.script.text;
     const host = document.getElementById("text");
     const events = [];
-    DATA.script.words.forEach((w) => events.push({ at: w[0], kind: "word", w }));
-    DATA.script.bookmarks.forEach((b) => events.push({ at: b[0], kind: "mark", b }));
-    events.sort((a, b) => a.at - b.at || (a.kind === "mark" ? -1 : 1));
+    DATA.script.words.forEach((w, i) => events.push({ at: w[0], kind: "word", order: 1, i, w }));
+    DATA.script.bookmarks.forEach((b, i) => events.push({ at: b[0], kind: "mark", order: 0, i, b }));
+    // at one offset the bookmarks come first, in script order (a comparator must be consistent)
+    events.sort((a, b) => a.at - b.at || a.order - b.order || a.i - b.i);
     let cursor = 0;
     for (const e of events) {
       if (e.at > cursor) host.appendChild(document.createTextNode(text.slice(cursor, e.at)));
