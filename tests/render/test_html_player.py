@@ -261,3 +261,27 @@ def test_bookmarks_at_one_place_are_shown_in_script_order(tmp_path: Path) -> Non
     run = chromium(f"{page.as_uri()}#frame=0", tmp_path, "--dump-dom")
     shown = re.findall(r'<span class="mark[^"]*"[^>]*>&lt;FAP (\d+) 180 300&gt;</span>', run.stdout)
     assert shown == ["31", "32", "33", "34", "35"], run.stdout[-2000:]
+
+
+def test_cli_writes_html_from_a_stream_with_its_carried_timing(tmp_path: Path) -> None:
+    """An MP4 of TTSI + timeline + FAP streams: the page shows the TTSI script, timed by the timeline stream
+    (no speech engine with --mute), and the FAP path's frames."""
+    from mpeg4fa.vtts.decoder import demux, fap_path
+    from mpeg4fa.vtts.encoder import VttsOptions, encode_script, mp4_bytes
+    from tests.robustness.readers import small_script, small_timeline
+
+    script = small_script()
+    timeline = small_timeline(script)
+    stream = tmp_path / "s.mp4"
+    stream.write_bytes(mp4_bytes(encode_script(script, VttsOptions(), timeline=timeline)))
+    out = tmp_path / "s.html"
+    assert main(["render", str(stream), "--mute", "-o", str(out), "--size", "64", "-q"]) == EXIT_OK
+    page = out.read_text(encoding="utf-8")
+    data = _data(page)
+    shown = data["script"]
+    assert isinstance(shown, dict) and shown["text"] == script.text.strip()  # as TTS_Text carries it
+    assert [b[2] for b in shown["bookmarks"]] == [b.time_ms for b in timeline.bookmarks]
+    assert [w[2:] for w in shown["words"]] == [[w.start_ms, w.end_ms] for w in timeline.words]
+    assert "<audio" not in page
+    frames = fap_path(demux(stream.read_bytes())).table.num_frames
+    assert isinstance(data["table"], dict) and data["table"]["frames"] == frames
