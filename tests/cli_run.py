@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 _SERVER = textwrap.dedent(
     """
     import json, os, runpy, signal, sys, time, traceback
-    import mpeg4fa.cli  # once; every command line runs in a forked child
+    import mpeg4fa.cli.commands  # once; every command line runs in a forked child
+    mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
     try:  # the plot and render extras, as slow to import as mpeg4fa itself
         import matplotlib
         matplotlib.use("Agg")

@@ -76,7 +76,9 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; given the command line ``argv``, only of the commands it needs
+    (:func:`commands.names_for`: its own command's, so that only that command's modules are imported)."""
     parser = argparse.ArgumentParser(
         prog="mpeg4fa",
         description="MPEG-4 Visual Text-to-Speech: face animation parameters (FAPs) from text with bookmarks.",
@@ -85,8 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"mpeg4fa {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for register in commands.REGISTRY:
-        register(sub)
+    commands.register_all(sub, commands.names_for(argv))
     return parser
 
 
@@ -109,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(argv: Sequence[str] | None) -> int:
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse exits 2 on usage errors, 0 on --help/--version

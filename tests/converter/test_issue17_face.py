@@ -13,8 +13,6 @@ import argparse
 import itertools
 import json
 import math
-import subprocess
-import sys
 from fractions import Fraction
 from pathlib import Path
 
@@ -36,6 +34,7 @@ from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import read_table
 from mpeg4fa.timing import BookmarkTiming, Timeline
 from mpeg4fa.vtts.params import VttsParams
+from tests.cli_run import run_mpeg4fa_text
 from tests.converter.test_convert import _timelines
 from tests.hypothesis_profiles import examples
 
@@ -326,7 +325,7 @@ def test_cli_convert_overshoot_option(tmp_path: Path) -> None:
         out = tmp_path / f"{rule}.json"
         args = ["animate", str(script), "--timing", str(timing), "--fps", "1000", "--no-visemes", "-o", str(out)]
         args += ["--overshoot", rule] if rule else []
-        done = subprocess.run([sys.executable, "-m", "mpeg4fa", *args], capture_output=True, text=True, check=False)
+        done = run_mpeg4fa_text(*args)
         assert done.returncode == 0, done.stderr
         peaks[rule] = int(read_table(out).table.column("raise_l_i_eyebrow").max())
     assert peaks == {"allow": 1364, "limit": 982, None: 982}

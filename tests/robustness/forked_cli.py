@@ -22,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 _RUNNER = textwrap.dedent(
     """
     import json, os, runpy, sys, traceback
-    import mpeg4fa.cli  # imported once; each command line runs in a forked child
+    import mpeg4fa.cli.commands  # imported once; each command line runs in a forked child
+    mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
 
     for argv in json.loads(sys.argv[1]):
         err = os.open("stderr.txt", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)

@@ -17,6 +17,7 @@ from mpeg4fa.cli import main
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import table_to_bytes
 from mpeg4fa.timing.timeline import timeline_to_json
+from tests.cli_run import run_mpeg4fa, run_mpeg4fa_text
 
 from .readers import SCRIPT_TEXT, seeds, small_timeline
 
@@ -112,26 +113,14 @@ def test_bad_input_in_process(
 @pytest.mark.parametrize(("command", "output"), COMMANDS[::4])
 def test_bad_input_in_a_subprocess(tmp_path: Path, command: str, output: str | None) -> None:
     _prepare(tmp_path, output)
-    run = subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", *command.format(d=tmp_path).split()],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    run = run_mpeg4fa_text(*command.format(d=tmp_path).split(), timeout=120)
     assert run.returncode == 1, run.stderr
     _check_report(run.stderr)
     _check_outputs(tmp_path, output)
 
 
 def test_bad_input_on_stdin(tmp_path: Path) -> None:
-    run = subprocess.run(
-        [sys.executable, "-m", "mpeg4fa", "decode", "-", "-o", "-"],
-        input=seeds("mp4")[0][:500],
-        capture_output=True,
-        timeout=120,
-        check=False,
-    )
+    run = run_mpeg4fa("decode", "-", "-o", "-", stdin=seeds("mp4")[0][:500], timeout=120)
     assert run.returncode == 1 and run.stdout == b""
     _check_report(run.stderr.decode())
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -106,8 +105,8 @@ def test_one_layout_for_raw_streams_and_containers(tmp_path: Path, streams: dict
     mp4 = tmp_path / "t.mp4"
     source = tmp_path / "t.fap"
     write_table(table, source)
-    encode = [sys.executable, "-m", "mpeg4fa", "encode", source, "-o", mp4, "-q"]
-    assert subprocess.run(encode, check=False).returncode == 0
+    encoded = run_mpeg4fa_text("encode", source, "-o", mp4, "-q")
+    assert encoded.returncode == 0, encoded.stderr
     for path in (streams["fba"], streams["ttsi"], mp4):
         lines = inspect_cli(path, "--max-elements", "50").stdout.splitlines()
         assert lines[0] == f"file: {path}" and lines[1].startswith("kind: ") and HEADER in lines, path

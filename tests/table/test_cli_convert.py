@@ -1,10 +1,10 @@
-"""``mpeg4fa convert``, in-process and once as a real subprocess."""
+"""``mpeg4fa convert``, in-process and once in a process of its own (forked: tests/cli_run.py; the console
+script itself is run by tests/test_packaging.py)."""
 
 from __future__ import annotations
 
 import io
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -13,10 +13,10 @@ import pytest
 from mpeg4fa.cli import main
 from mpeg4fa.table.fap_table import FapTable
 from mpeg4fa.table.io import read_table
+from tests.cli_run import run_mpeg4fa
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "fap"
 CANONICAL = DATA / "canonical.fap"
-MPEG4FA = Path(sys.executable).parent / "mpeg4fa"
 
 
 def test_chain_through_every_format_gives_back_the_canonical_bytes(tmp_path: Path) -> None:
@@ -101,12 +101,8 @@ def test_bad_input_reports_position_and_writes_nothing(tmp_path: Path, capsys: p
 
 
 def test_subprocess_stdin_to_stdout() -> None:
-    result = subprocess.run(
-        [str(MPEG4FA), "convert", "-", "--from", "fap", "--to", "json", "-o", "-"],
-        input=(DATA / "single_values.fap").read_bytes(),
-        capture_output=True,
-        timeout=60,
-        check=False,
+    result = run_mpeg4fa(
+        "convert", "-", "--from", "fap", "--to", "json", "-o", "-", stdin=(DATA / "single_values.fap").read_bytes()
     )
     assert result.returncode == 0, result.stderr
     doc = json.loads(result.stdout)
