@@ -24,8 +24,18 @@ _RUNNER = textwrap.dedent(
     import json, os, runpy, sys, traceback
     import mpeg4fa.cli.commands  # imported once; each command line runs in a forked child
     mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
+    argvs = json.loads(sys.argv[1])
+    try:  # the plot and render extras, as slow to import as mpeg4fa itself: once, when a command line needs them
+        if any(argv[:1] == ["plot"] for argv in argvs):
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot
+        if any(argv[:1] == ["render"] for argv in argvs):
+            import PIL.Image
+    except ImportError:
+        pass
 
-    for argv in json.loads(sys.argv[1]):
+    for argv in argvs:
         err = os.open("stderr.txt", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
         pid = os.fork()
         if pid == 0:

@@ -326,11 +326,11 @@ def test_empty_continuation_packets_keep_no_memory() -> None:
     opened = bytes([CONTROL_INDEX, 1, 0x80])  # SL header: start, not end; no payload
     empty = bytes([CONTROL_INDEX, 1, 0x00])  # continuation, not end; no payload
     peaks = []
-    for count in (5_000, 50_000):
+    for count in (2_000, 12_000):  # a list entry a packet: 10 000 more are 80 KiB, five times the bound
         peak, error = read_peak(flexmux_head() + opened + empty * count)
         assert error is not None and "cut off inside an access unit on index 0" in error.message
         peaks.append(peak)
-    assert peaks[1] - peaks[0] < 16 << 10  # 45 000 more packets: < 16 KiB more (was 8 bytes a packet)
+    assert peaks[1] - peaks[0] < 16 << 10  # 10 000 more packets: < 16 KiB more (was 8 bytes a packet)
 
 
 def user_data(size: int) -> bytes:

@@ -37,26 +37,33 @@ START_CODED = {"fba", "fba_inspect", "fba_resync", "fba_incremental"}  # raw FAP
 START_CODE = b"\x00\x00\x01"
 
 
-def _start_codes(data: bytes) -> set[int]:
-    """The offsets of each start code's 4 bytes and of the byte after it (a plane's or object's header)."""
+def _start_codes(data: bytes, every: int = 1) -> set[int]:
+    """The offsets of each start code's 4 bytes and of the byte after it (a plane's or object's header); of
+    the 1st, (every+1)th, ... start code only when ``every`` > 1."""
     found: set[int] = set()
     at = data.find(START_CODE)
+    k = 0
     while at != -1:
-        found.update(range(at, min(at + 5, len(data))))
+        if k % every == 0:
+            found.update(range(at, min(at + 5, len(data))))
+        k += 1
         at = data.find(START_CODE, at + 1)
     return found
 
 
-def cuts(data: bytes, structure: bool, head: int = 256, tail: int = 32, between: int = 60) -> list[int]:
+def cuts(
+    data: bytes, structure: bool, head: int = 256, tail: int = 32, between: int = 60, codes_every: int = 1
+) -> list[int]:
     """Where to cut ``data``: at every byte of its first ``head`` and last ``tail`` bytes, of each start
-    code when ``structure`` (a raw FAP stream), and at ``between`` evenly spaced places in between; at every
-    byte when it is not longer than those together, or under ``exhaustive()``.  A cut costs about what
-    reading the prefix does: the full loop's cost was mostly the cuts near the end of long inputs."""
+    code when ``structure`` (a raw FAP stream; of every ``codes_every``-th one), and at ``between`` evenly
+    spaced places in between; at every byte when it is not longer than those together, or under
+    ``exhaustive()``.  A cut costs about what reading the prefix does: the full loop's cost was mostly the
+    cuts near the end of long inputs."""
     size = len(data)
     if FULL or size <= head + tail + between:
         return list(range(size))
     middle = range(head, size - tail, max(1, (size - head - tail) // between))
-    codes = _start_codes(data) if structure else set()
+    codes = _start_codes(data, codes_every) if structure else set()
     return sorted({*range(head), *middle, *codes, *range(size - tail, size)})
 
 

@@ -3,7 +3,7 @@
 By default each vector is cut at every byte of its first 256 bytes (the headers: MP4's boxes up to the
 first samples, the FBA object and plane headers of the first frames, a table's header lines) and of its
 last 32, at every byte of every start code of a raw FAP stream (cut inside and just after each plane's or
-object's header) and at about 60 evenly spaced places in between.  A cut costs about what decoding the
+object's header) and at about 60 evenly spaced places in between (fewer for the ``SLOW`` readers).  A cut costs about what decoding the
 prefix does, so the cuts near the end were most of the time (``test_readers.cuts``).  Under the ``nightly``
 hypothesis profile or with ``MPEG4FA_FULL_ROBUSTNESS=1`` (``tests/hypothesis_profiles.exhaustive``) every
 vector is cut at every byte (minutes).
@@ -46,7 +46,9 @@ def _vector(name: str, label: str) -> bytes:
     return dict(_vectors(name))[label]
 
 
-SLOW = {"flexmux_stream", "fba_inspect"}  # decode and render everything up to the cut: a third of the cuts
+# Decode and render everything up to the cut: a third of the cuts, and every byte of every third start code
+# (fba and fba_resync, the same decoder without the listing, cut at every byte of every start code).
+SLOW = {"flexmux_stream", "fba_inspect"}
 
 
 @pytest.mark.parametrize(("name", "label"), CASES)
@@ -54,7 +56,7 @@ def test_vector_decodes_and_every_truncation_is_clean(name: str, label: str) -> 
     """The vector decodes; each cut of it (``cuts``: all of them under ``exhaustive()``) is clean."""
     data = _vector(name, label)
     assert check(name, data) == "ok"
-    for cut in cuts(data, name in START_CODED, *((96, 32, 30) if name in SLOW else ())):
+    for cut in cuts(data, name in START_CODED, *((96, 32, 30, 3) if name in SLOW else ())):
         check(name, data[:cut])
 
 
