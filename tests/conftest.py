@@ -7,18 +7,24 @@
   script text, voice and options (per process: each pytest-xdist worker has its own).  It is for tests
   whose subject is what is done with speech; tests of the synthesis itself (determinism, workers,
   timeouts, faults) call the engine.
+- ``legacy_decoders`` (``tests/fba/legacy_hook.py``): every FBA stream the encoder writes is checked for the
+  segment ends where reference-derived decoders stop (issue 18); the test that wrote one fails.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import pytest
 
 from tests import hypothesis_profiles  # noqa: F401  (registers and loads the profiles)
+from tests.fba import legacy_hook
 from tests.speech_cache import SpeechCache
 from tests.worktree import pytest_sessionfinish, pytest_sessionstart, pytest_terminal_summary
 
 __all__ = [
     "SLOW_FIRST",
+    "legacy_decoders",
     "pytest_collection_modifyitems",
     "pytest_configure",
     "pytest_sessionfinish",
@@ -26,6 +32,14 @@ __all__ = [
     "pytest_terminal_summary",
     "speech",
 ]
+
+
+@pytest.fixture(scope="session", autouse=True)
+def legacy_decoders() -> Iterator[None]:
+    """Every stream the FBA encoder writes in this process is checked (see ``tests/fba/legacy_hook.py``)."""
+    uninstall = legacy_hook.install()
+    yield
+    uninstall()
 
 
 @pytest.fixture(scope="session")

@@ -117,6 +117,9 @@ def frame_limit_hint(limit: int, input_bytes: int | None) -> str:
 _FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)), dtype=np.int64)
 # Legal ranges of the high-level fields (columns 0..9); low-level FAPs only need to fit int32.
 _HIGH_RANGES = {i: (f.i_min, f.i_max) for i, f in enumerate(HIGH_LEVEL_FIELDS)}
+# viseme_blend and the expression intensities: a FAP decoder's dequantised level can pass 63 (64 for a 63 at
+# fap_quant 2); a table made with unclamped_fap12=True holds them as they are (spec_notes "FAPs not sent").
+_UNCLAMPED_COLUMNS = frozenset(i for i, f in enumerate(HIGH_LEVEL_FIELDS) if f.quantised)
 _INT32 = (-(2**31), 2**31 - 1)
 
 FapValue = int | tuple[int, ...]
@@ -208,18 +211,23 @@ class FapTable:
         fps: frame rate, exact (``Fraction``, int or a string such as ``"30000/1001"``).
         mask: bool array (frames, 68); ``mask[k, n - 1]`` says FAP n is present in frame k.
         values: int array (frames, 76) laid out as :data:`FIELD_NAMES`.  Fields of absent FAPs are set to 0.
+        unclamped_fap12: viseme_blend and the two expression intensities may hold any 32-bit value, as a
+            FAP decoder dequantises them without clamping to 0..63 (``decode(..., clamp_fap12=False)``);
+            slices and concatenations keep it.  The other high-level fields keep their ranges.
 
     Raises:
         UsageError: shapes, dtypes or high-level field ranges are wrong.
     """
 
-    __slots__ = ("_fps", "_mask", "_values")
+    __slots__ = ("_fps", "_mask", "_unclamped_fap12", "_values")
 
     def __init__(
         self,
         fps: Fraction | int | str,
         mask: npt.ArrayLike,
         values: npt.ArrayLike,
+        *,
+        unclamped_fap12: bool = False,
     ) -> None:
         self._fps = parse_fps(fps)
         m = np.array(mask, dtype=bool, copy=True)
@@ -237,6 +245,8 @@ class FapTable:
         v = raw.astype(np.int32, copy=True)
         v[~m[:, _FIELD_FAP - 1]] = 0
         for column, (low, high) in _HIGH_RANGES.items():
+            if unclamped_fap12 and column in _UNCLAMPED_COLUMNS:
+                continue
             col = v[:, column]
             if col.size and (col.min() < low or col.max() > high):
                 bad = int(np.flatnonzero((col < low) | (col > high))[0])
@@ -245,6 +255,7 @@ class FapTable:
         v.flags.writeable = False
         self._mask = m
         self._values = v
+        self._unclamped_fap12 = unclamped_fap12
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -277,12 +288,22 @@ class FapTable:
         fps = tables[0].fps
         if any(t.fps != fps for t in tables):
             raise UsageError("concat: all tables must have the same frame rate")
-        return cls(fps, np.concatenate([t.mask for t in tables]), np.concatenate([t.values for t in tables]))
+        return cls(
+            fps,
+            np.concatenate([t.mask for t in tables]),
+            np.concatenate([t.values for t in tables]),
+            unclamped_fap12=any(t.unclamped_fap12 for t in tables),
+        )
 
     # -- access ---------------------------------------------------------------------------------------
     @property
     def fps(self) -> Fraction:
         return self._fps
+
+    @property
+    def unclamped_fap12(self) -> bool:
+        """Whether viseme_blend and the intensities may pass 0..63 (see the constructor)."""
+        return self._unclamped_fap12
 
     @property
     def mask(self) -> npt.NDArray[np.bool_]:
@@ -343,7 +364,7 @@ class FapTable:
     def __getitem__(self, key: slice) -> FapTable: ...
     def __getitem__(self, key: int | slice) -> FapFrame | FapTable:
         if isinstance(key, slice):
-            return FapTable(self._fps, self._mask[key], self._values[key])
+            return FapTable(self._fps, self._mask[key], self._values[key], unclamped_fap12=self._unclamped_fap12)
         return self.frame(key)
 
     def slice_time(self, start: Fraction | float, end: Fraction | float | None = None) -> FapTable:

@@ -32,7 +32,7 @@ from ...errors import InputError, UsageError
 from .constants import LOOKAHEAD_BITS, MAX_FREQUENCY, Q1, Q2, Q3, TOP, ZERO_RUN_LIMIT
 from .models import Model
 
-__all__ = ["ArithDecoder", "ArithEncoder", "StuffingError", "decode_segment", "encode_segment"]
+__all__ = ["ArithDecoder", "ArithEncoder", "StuffingError", "decode_segment", "encode_segment", "flush_slack"]
 
 
 class StuffingError(InputError):
@@ -190,13 +190,14 @@ def _emit_slow(acc: int, nbits: int, zerorun: int, chunk: int, count: int) -> tu
     return acc, nbits, zerorun
 
 
-def encode_segment(models: Sequence[Model], symbols: Sequence[int]) -> tuple[int, int]:
+def encode_segment(models: Sequence[Model], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
     """Code one segment (registers reset, ``symbols[i]`` with ``models[i]``, flush).
 
     Adaptive models are updated after each symbol.  The :class:`~.models.FenwickModel` operations are
     inlined here (they dominate the cost); a :class:`~.models.PlainModel` is not accepted.
     Returns the segment's bits, stuffing included, as
-    ``(value, count)``, MSB first.
+    ``(value, count)``, MSB first.  If ``slack`` is a list, :func:`flush_slack` of the final registers is
+    appended to it: how far the segment's last bit may be set to 1 (:mod:`.legacy`).
 
     The spec renormalises one bit at a time; this does the same steps in two batches per symbol.  The k1
     leading bits that ``low`` and ``high`` share are settled (E1/E2 steps: shift them out); after them the
@@ -283,6 +284,8 @@ def encode_segment(models: Sequence[Model], symbols: Sequence[int]) -> tuple[int
             low = (low & Q2) | ((low << k3) & 0x7FFF)
             high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1 << k3) - 1)
     # encoder_flush(): one more pending bit, then the bit that selects the quarter holding the interval.
+    if slack is not None:
+        slack.append(flush_slack(low, high))
     pending += 1
     first = 0 if low < Q1 else 1
     chunk = (first << pending) | (0 if first else (1 << pending) - 1)
@@ -290,6 +293,20 @@ def encode_segment(models: Sequence[Model], symbols: Sequence[int]) -> tuple[int
         return (acc << (pending + 1)) | chunk, nbits + pending + 1
     acc, nbits, zerorun = _emit_slow(acc, nbits, zerorun, chunk, pending + 1)
     return acc, nbits
+
+
+def flush_slack(low: int, high: int) -> int:
+    """How far the last bit of a segment flushed from registers ``low``/``high`` may be set to 1, or -1.
+
+    The flush ([VE] encoder_flush) writes the quarter "10" (low >= Q1, so high >= Q3) or "01" of the
+    final interval, the pending opposite bits between them: "1 0...0" or "0 1...1".  The decoder's code
+    register then holds those 2 bits and the 14 bits that follow the segment, L; every symbol decodes as
+    coded exactly when low <= code <= high.  Setting the last bit of "1 0...0" to 1 writes the quarter
+    "11" instead: code = Q3 + L, inside the interval whenever L <= high - Q3, the number returned.  (The
+    segment keeps its length and its stuffing: the bit before which a '1' is stuffed stays where it is.)
+    After "01" (ending in a 1, nothing to change) it is -1.
+    """
+    return high - Q3 if low >= Q1 else -1
 
 
 def _read_slow(

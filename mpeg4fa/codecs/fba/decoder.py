@@ -62,6 +62,7 @@ def decode(
     trace: ElementSink | None = None,
     max_frames: int | None = None,
     plane_times: Mapping[int, Fraction] | None = None,
+    clamp_fap12: bool = True,
 ) -> DecodeResult:
     """(14496-2 §6.2.10, reconstructed: fba.md s1, s5-s8) Decode a raw FBA elementary stream.
 
@@ -77,6 +78,9 @@ def decode(
         plane_times: a container's time stamps: the presentation time (seconds from the first plane) of
             the plane whose start code is at each byte offset; resynchronisation then keeps the lost span in
             time, its frame count exact (without them, or time codes, the count is a lower bound).
+        clamp_fap12: clamp viseme_blend and the expression intensities to 0..63 (the default); False gives
+            the dequantised values as reference-derived decoders output them (64 for a 63 coded at
+            fap_quant 2), in a table made with ``unclamped_fap12=True``.
 
     Raises:
         InputError: malformed data, with bit offset and syntax path (``EndOfStream`` when truncated), or
@@ -86,7 +90,7 @@ def decode(
     dec = StreamDecoder(data, source, resync, trace, max_frames)
     dec.plane_times = plane_times or {}
     dec.run()
-    return dec.result(fps, unsent, lr_copy)
+    return dec.result(fps, unsent, lr_copy, clamp_fap12)
 
 
 def decode_table(
@@ -98,25 +102,40 @@ def decode_table(
     fps: Fraction | None = None,
     source: str = "<bytes>",
     max_frames: int | None = None,
+    clamp_fap12: bool = True,
 ) -> FapTable:
     """Just the table of :func:`decode`."""
     return decode(
-        data, unsent=unsent, lr_copy=lr_copy, resync=resync, fps=fps, source=source, max_frames=max_frames
+        data,
+        unsent=unsent,
+        lr_copy=lr_copy,
+        resync=resync,
+        fps=fps,
+        source=source,
+        max_frames=max_frames,
+        clamp_fap12=clamp_fap12,
     ).table
 
 
-def reconstruct(table: FapTable, params: StreamParams, *, unsent: Unsent = "hold", lr_copy: bool = False) -> FapTable:
+def reconstruct(
+    table: FapTable,
+    params: StreamParams,
+    *,
+    unsent: Unsent = "hold",
+    lr_copy: bool = False,
+    clamp_fap12: bool = True,
+) -> FapTable:
     """The table a decoder gets from ``table`` coded with the plane pattern ``params`` (no bits involved).
 
     Equal to ``decode(encode(table, params.encoder_options(), pattern=params), ...).table`` with the same
-    ``unsent`` and ``lr_copy``.
+    ``unsent``, ``lr_copy`` and ``clamp_fap12``.
     """
     from .encoder import plan
 
     states: array[int] = array("q")
     planned = plan(table, params.encoder_options(), params, states)
     rows = Rows([p.frame for p in planned], [p.skip + 1 for p in planned], [p.layout.mask for p in planned], states)
-    return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy)
+    return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy, clamp_fap12)
 
 
 @dataclass(frozen=True)
@@ -127,10 +146,14 @@ class FrameRun:
     mask: tuple[bool, ...]
     values: list[int]
     count: int
+    unclamped_fap12: bool = False  # the blend and intensities as dequantised (decode's clamp_fap12=False)
 
     def table(self) -> FapTable:
         return FapTable(
-            self.fps, np.tile(np.array(self.mask, bool), (self.count, 1)), np.tile(self.values, (self.count, 1))
+            self.fps,
+            np.tile(np.array(self.mask, bool), (self.count, 1)),
+            np.tile(self.values, (self.count, 1)),
+            unclamped_fap12=self.unclamped_fap12,
         )
 
 
@@ -143,6 +166,7 @@ class IncrementalDecoder:
     returns the frames a plane completes at once (the plane's frame and the frames it skips), exactly as
     :func:`decode` would give them for the whole stream.  The frame budget (``max_frames`` None) is that of
     the bytes pushed so far, so one access unit cannot make more frames than the stream has paid for.
+    ``clamp_fap12`` as in :func:`decode`.
     """
 
     def __init__(
@@ -154,10 +178,12 @@ class IncrementalDecoder:
         fps: Fraction | None = None,
         source: str = "<fba>",
         max_frames: int | None = None,
+        clamp_fap12: bool = True,
     ) -> None:
         self.source = source
         self.unsent: Unsent = unsent
         self.lr_copy = lr_copy
+        self.clamp_fap12 = clamp_fap12
         self._max_frames = max_frames
         self._bytes = len(config)  # the stream so far: its frame budget grows with it
         self._dec = StreamDecoder(config, f"{source} (decoder configuration)", False, None, max_frames)
@@ -255,7 +281,7 @@ class IncrementalDecoder:
                 hint="give the frame rate (--fps)",
             )
         rows = dec.rows
-        self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy)
-        run = FrameRun(rate, *self._last, rows.counts[-1])
+        self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy, self.clamp_fap12)
+        run = FrameRun(rate, *self._last, rows.counts[-1], not self.clamp_fap12)
         rows.keep_last()
         return run

@@ -26,11 +26,14 @@ from .constants import (
     FBA_OBJECT_PLANE_START_CODE,
     FBA_OBJECT_START_CODE,
     GROUP_BOUNDS,
+    LOOKAHEAD_BITS,
     NUM_GROUPS,
     START_CODE_PREFIX,
     VISUAL_OBJECT_SEQUENCE_END_CODE,
+    ZERO_RUN_LIMIT,
 )
 from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, layout_for
+from .legacy import LegacyStop, legacy_stop, peek_bits
 from .params import EncoderOptions, StreamParams
 from .quant import code_for_range, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
 from .syntax import (
@@ -73,6 +76,7 @@ class EncodeResult:
     intra_planes: int
     symbols: int  # arithmetic-coded symbols
     plane_bits: tuple[int, ...] = ()  # where each plane starts in ``data`` (bit offset, stuffing included)
+    legacy_stops: tuple[LegacyStop, ...] = ()  # where a reference-derived decoder still stops (see _assemble)
 
 
 def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) -> InputError:
@@ -382,8 +386,12 @@ def _syntax_plane(
     return plane
 
 
-def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int] | None:
-    """The bits of P plane ``pp`` as :func:`fba_object_plane` writes them, without the syntax machinery.
+_Segments = list[tuple[int, int, int]]  # (start, end, flush_slack) of each segment, from the payload's start
+
+
+def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] | None:
+    """The bits of P plane ``pp`` as :func:`fba_object_plane` writes them, without the syntax machinery,
+    and where its segments are.
 
     None when the plane needs the reference path (it would raise there: no I plane yet, a 1-bit field
     that is not 0 or 1); the segments raise what the reference raises.
@@ -403,16 +411,21 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int] | None:
             if chunk != 15:
                 break
     layout = st.layout
+    slack: list[int] = []
+    segments: _Segments = []
     if layout.viseme_cols:
         models, mins = st.viseme_p
-        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.viseme, mins)])
+        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.viseme, mins)], slack)
+        segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 1) | pp.defs[0], count + nbits + 1
     if layout.expression_cols:
         models, mins = st.expression_p
-        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.expression, mins)])
+        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.expression, mins)], slack)
+        segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 2) | (pp.defs[1] << 1) | pp.defs[2], count + nbits + 2
-    value, nbits = encode_segment(st.low_p_models, [q - m for q, m in zip(pp.faps, st.low_p_min)])
-    return (acc << nbits) | value, count + nbits
+    value, nbits = encode_segment(st.low_p_models, [q - m for q, m in zip(pp.faps, st.low_p_min)], slack)
+    segments.append((count, count + nbits, slack[-1]))
+    return (acc << nbits) | value, count + nbits, segments
 
 
 def encode_stream(
@@ -438,22 +451,29 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     codes = _range_codes(planes, options)
     st = CodingState()
     payloads: list[tuple[int, int]] = []
+    segments: list[_Segments] = []
     symbols = 0
     for index, pp in enumerate(planes):
         time_code = time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
-        payload = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
-        if payload is None:
+        fast = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
+        if fast is None:
             plane = _syntax_plane(index, pp, fps_fields, time_code, codes.get(index), options)
             writer = BitWriter()
-            fba_object_plane(SyntaxWriter(writer), st, plane)
-            payload = writer.bits_from(0)
-        payloads.append(payload)
+            io = SyntaxWriter(writer)
+            io.segments = []
+            fba_object_plane(io, st, plane)
+            payloads.append(writer.bits_from(0))
+            segments.append(io.segments)
+        else:
+            payloads.append(fast[:2])
+            segments.append(fast[2])
         symbols += len(pp.faps) + len(pp.viseme) + len(pp.expression)
     starts = [
         options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra) for p in planes
     ]
     boundaries: list[int] = []
-    data = _assemble(payloads, starts, options, boundaries)
+    stops: list[LegacyStop] = []
+    data = _assemble(payloads, starts, options, boundaries, segments, stops)
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
@@ -466,7 +486,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         profile_and_level_indication=options.profile_and_level_indication if options.header == "vos" else None,
         partial_mask_type=options.partial_mask_type if any(_has_partial_group(p.layout.mask) for p in planes) else 1,
     )
-    return EncodeResult(data, params, len(planes), sum(p.is_intra for p in planes), symbols, tuple(boundaries))
+    intra = sum(p.is_intra for p in planes)
+    return EncodeResult(data, params, len(planes), intra, symbols, tuple(boundaries), tuple(stops))
 
 
 def encode(
@@ -491,13 +512,26 @@ def encode(
 
 
 def _assemble(
-    payloads: list[tuple[int, int]], starts: list[bool], options: EncoderOptions, plane_bits: list[int] | None = None
+    payloads: list[tuple[int, int]],
+    starts: list[bool],
+    options: EncoderOptions,
+    plane_bits: list[int] | None = None,
+    segments: list[_Segments] | None = None,
+    stops: list[LegacyStop] | None = None,
 ) -> bytes:
     """Headers, planes with the chosen start codes, end code (``plane_bits`` receives where each plane starts).
 
     A plane without a start code whose first bits would read as a start-code prefix at the decoder's
     byte-aligned check gets a start code after all (the syntax allows one before any plane).
+
+    With ``segments`` (each payload's segments), no segment end is left where a reference-derived decoder
+    would stop (:mod:`.legacy`) if a legal choice avoids it: first the other flush (:func:`_legacy_safe`),
+    else, at the end of a plane whose successor has a start code only by the "intra" policy, that start
+    code is left out (the plane header's is_intra '1' then ends the zero run).  ``stops`` receives those
+    that remain (spec_notes "Legacy decoders": when no legal choice exists).
     """
+    forced: set[int] = set()  # planes whose start code prevents an emulation: never left out
+    dropped: set[int] = set()  # planes whose start code was left out: never added back for a legacy stop
     while True:
         out = BitWriter()
         io = SyntaxWriter(out)
@@ -509,21 +543,76 @@ def _assemble(
         io.path.append("fba_object")
         io.u("fba_object_start_code", 32, FBA_OBJECT_START_CODE)
         boundaries = []
-        for payload, start in zip(payloads, starts):
+        spans: _Segments = []
+        for index, (payload, start) in enumerate(zip(payloads, starts)):
             boundaries.append(out.tell())
             if start:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code
                 count = 8 - (out.tell() & 7)
                 out.write_u((((1 << (count - 1)) - 1) << 32) | FBA_OBJECT_PLANE_START_CODE, count + 32)
+            if segments is not None:
+                at = out.tell()
+                spans.extend((at + a, at + b, slack) for a, b, slack in segments[index])
             out.write_u(*payload)
         next_start_code(io)
         io.u("visual_object_sequence_end_code", 32, VISUAL_OBJECT_SEQUENCE_END_CODE)
         data = out.getvalue()
         emulated = [i for i, pos in enumerate(boundaries) if not starts[i] and _looks_like_start_code(data, pos)]
-        if not emulated:
-            if plane_bits is not None:
-                plane_bits[:] = boundaries
-            return data
-        starts[emulated[0]] = True
+        if emulated:
+            starts[emulated[0]] = True
+            forced.add(emulated[0])
+            continue
+        left: list[LegacyStop] = []
+        if spans:
+            data, left = _legacy_safe(data, spans)
+            plane_at = {pos: i for i, pos in enumerate(boundaries)}
+            optional = [
+                plane_at[s.end]
+                for s in left
+                if s.end in plane_at
+                and s.zeros < ZERO_RUN_LIMIT  # 22 zeros: the very next bit is checked, whatever it is
+                and options.plane_start_codes == "intra"
+                and starts[plane_at[s.end]]
+                and plane_at[s.end] not in forced | dropped
+            ]
+            if optional:
+                starts[optional[0]] = False
+                dropped.add(optional[0])
+                continue
+        if plane_bits is not None:
+            plane_bits[:] = boundaries
+        if stops is not None:
+            stops[:] = left
+        return data
+
+
+def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]]:
+    """``data`` with the other legal flush at every segment end where a reference-derived decoder would
+    stop, and the stops no flush avoids.
+
+    The flush "1 0...0" becomes "1 0...01" (:func:`.arith.flush_slack`): the same length and stuffing,
+    the symbols decode as before when the 14 bits after the segment, as a number, are at most the slack,
+    and the segment now ends in a '1', so no decoder's zero run can reach 22 in its look-ahead.  Segments
+    are taken last first, so that the bits after each one are final when its flush is chosen (a short
+    segment may lie within the look-ahead of the one before it); a '1' more never makes a stop elsewhere,
+    nor a start-code prefix (the changed bit has at most 22 zeros before it).
+    """
+    out: bytearray | None = None
+    left: list[LegacyStop] = []
+    for start, end, slack in reversed(spans):
+        if slack < 0:  # the flush "0 1...1" ends in a '1'
+            continue
+        buf = data if out is None else out
+        stop = legacy_stop(buf, start, end)
+        if stop is None:
+            continue
+        if peek_bits(buf, end, LOOKAHEAD_BITS) <= slack:
+            if out is None:
+                out = bytearray(data)
+            out[(end - 1) >> 3] |= 0x80 >> ((end - 1) & 7)
+        else:
+            left.append(stop)
+    left.reverse()
+    return (data if out is None else bytes(out)), left
 
 
 def _looks_like_start_code(data: bytes, pos: int) -> bool:

@@ -55,7 +55,7 @@ class FastPPlanes:
         paths.
         """
         st, bits, io = self.st, self.bits, self.io
-        if io.trace is not None or not st.intra_seen:
+        if io.trace is not None or io.segments is not None or not st.intra_seen:
             return False
         data, nbits = bits.data, bits.nbits
         start = pos = bits.tell()

@@ -27,7 +27,13 @@ __all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes", "too_many_frames
 
 Unsent = Literal["hold", "drop"]
 _FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)))
-_CLAMPED = (2, 5, 7)  # viseme_blend, expression_intensity1/2: dequantised levels may pass 0..63
+# viseme_blend, expression_intensity1/2.  Policy (issue 18; spec_notes "FAPs not sent"): at fap_quant >= 2 a
+# dequantised level can pass 63 (63 -> level 32 at fap_quant 2 -> 64; up to 75 at fap_quant 25), and
+# reference-derived decoders output it as it is.  Here the output is clamped to the fields' range 0..63 by
+# default, so that every table stays within FapTable's and the .fap format's ranges; the decoder state
+# stays unclamped, as the encoder's closed loop predicts from it.  clamp_fap12=False gives the dequantised
+# value (in a table made with unclamped_fap12=True).
+_CLAMPED = (2, 5, 7)
 
 
 class PlaneInfo(NamedTuple):
@@ -90,15 +96,19 @@ def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:
     return np.array(distinct, dtype=bool)[index]
 
 
-def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsent, lr_copy: bool) -> FapTable:
-    """Expand per-plane states to the frame grid, applying the unsent-FAP policy."""
+def frames_from_planes(
+    fps: Fraction, rows: Rows, num_frames: int, unsent: Unsent, lr_copy: bool, clamp_fap12: bool = True
+) -> FapTable:
+    """Expand per-plane states to the frame grid, applying the unsent-FAP policy (and the clamp of the
+    blend and intensities to 0..63 unless ``clamp_fap12`` is False; see ``_CLAMPED``)."""
     if unsent not in ("hold", "drop"):
         raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
     if not rows.values:
-        return FapTable.empty(fps, num_frames)
+        return FapTable(fps, *_empty(num_frames), unclamped_fap12=not clamp_fap12)
     vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()
     sent = _stack_masks(rows.masks)
-    vals[:, _CLAMPED] = np.clip(vals[:, _CLAMPED], 0, 63)
+    if clamp_fap12:
+        vals[:, _CLAMPED] = np.clip(vals[:, _CLAMPED], 0, 63)
     if lr_copy:
         got = sent.copy()
         for left, right in LR_PAIRS:
@@ -119,7 +129,16 @@ def frames_from_planes(fps: Fraction, rows: Rows, num_frames: int, unsent: Unsen
         vals = np.where(held, vals[np.maximum(index, 0), np.arange(NUM_FIELDS)[None, :]], 0)
         sent = np.logical_or.accumulate(sent, axis=0)
     counts = np.array(rows.counts)
-    return FapTable(fps, np.repeat(sent, counts, axis=0), np.repeat(vals.astype(np.int32), counts, axis=0))
+    return FapTable(
+        fps,
+        np.repeat(sent, counts, axis=0),
+        np.repeat(vals.astype(np.int32), counts, axis=0),
+        unclamped_fap12=not clamp_fap12,
+    )
+
+
+def _empty(num_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((num_frames, NUM_FAPS), bool), np.zeros((num_frames, NUM_FIELDS), np.int32)
 
 
 # The fields of each FAP (index FAP number - 1), for the per-plane path below.
@@ -135,14 +154,16 @@ def next_row(
     state: list[int],
     unsent: Unsent,
     lr_copy: bool,
+    clamp_fap12: bool = True,
 ) -> tuple[tuple[bool, ...], list[int]]:
     """The output frame of one plane after the output frame ``last`` (None: the first): what
     :func:`frames_from_planes` gives for it, in plain Python for a single plane (the streaming decoder's
     path, where numpy's set-up per call costs more than the work).  Fields of absent FAPs are 0, as in
     :class:`~mpeg4fa.table.fap_table.FapTable`."""
     vals = list(state)
-    for c in _CLAMPED:
-        vals[c] = min(max(vals[c], 0), 63)
+    if clamp_fap12:
+        for c in _CLAMPED:
+            vals[c] = min(max(vals[c], 0), 63)
     sent = list(mask)
     if lr_copy:
         for li, ri, lc, rc in _LR_COLUMNS:  # the pairs are disjoint: one pass equals the array form

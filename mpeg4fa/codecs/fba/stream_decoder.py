@@ -437,7 +437,7 @@ class StreamDecoder(FastPPlanes):
             self.rows.counts[position - 1] += count
 
     # -- results -------------------------------------------------------------------------------------------
-    def result(self, fps: Fraction | None, unsent: Unsent, lr_copy: bool) -> DecodeResult:
+    def result(self, fps: Fraction | None, unsent: Unsent, lr_copy: bool, clamp_fap12: bool = True) -> DecodeResult:
         rate = self.fps or fps
         if rate is None:
             if not self.infos:
@@ -450,7 +450,7 @@ class StreamDecoder(FastPPlanes):
                     hint="give the frame rate (--fps)",
                 )
         num_frames = self.next_frame
-        table = frames_from_planes(rate, self.rows, num_frames, unsent, lr_copy)
+        table = frames_from_planes(rate, self.rows, num_frames, unsent, lr_copy, clamp_fap12)
         starts = tuple(i.has_start_code for i in self.infos)
         params = (
             StreamParams(

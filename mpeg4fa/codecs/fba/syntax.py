@@ -100,7 +100,13 @@ class SyntaxIO(_BaseIO):
 
 
 class SyntaxReader(_BaseReader, SyntaxIO):
-    """Reads FBA syntax elements from a :class:`~mpeg4fa.bits.BitReader`."""
+    """Reads FBA syntax elements from a :class:`~mpeg4fa.bits.BitReader`.
+
+    ``segments``, if a list, receives ``(start, end)`` per segment read (:mod:`.legacy`); the decoder then
+    reads P planes through this class too, as when tracing.
+    """
+
+    segments: list[tuple[int, int]] | None = None
 
     def segment(
         self,
@@ -121,6 +127,8 @@ class SyntaxReader(_BaseReader, SyntaxIO):
             for sym, model, label, bit, low in zip(out, models, names, offsets, mins):
                 size = model if isinstance(model, int) else model.n
                 self.record(bit, None, label, sym + low, f"symbol {sym} of 0..{size - 1}")
+        if self.segments is not None:
+            self.segments.append((start, end))
         self.bits.seek(end)
         return out
 
@@ -134,7 +142,13 @@ class SyntaxReader(_BaseReader, SyntaxIO):
 
 
 class SyntaxWriter(_BaseWriter, SyntaxIO):
-    """Writes FBA syntax elements to a :class:`~mpeg4fa.bits.BitWriter`."""
+    """Writes FBA syntax elements to a :class:`~mpeg4fa.bits.BitWriter`.
+
+    ``segments``, if a list, receives ``(start, end, slack)`` per segment written (:func:`.arith.flush_slack`):
+    the encoder needs them to keep reference-derived decoders reading (:mod:`.legacy`).
+    """
+
+    segments: list[tuple[int, int, int]] | None = None
 
     def segment(
         self,
@@ -146,9 +160,13 @@ class SyntaxWriter(_BaseWriter, SyntaxIO):
     ) -> list[int]:
         if symbols is None:
             raise UsageError(f"{name}: no symbols to write")
-        value, nbits = encode_segment(models, symbols)
-        self.record(self.bits.tell(), nbits, name, f"{len(symbols)} symbol(s)", "arithmetic-coded segment")
+        slack: list[int] = []
+        value, nbits = encode_segment(models, symbols, slack)
+        start = self.bits.tell()
+        self.record(start, nbits, name, f"{len(symbols)} symbol(s)", "arithmetic-coded segment")
         self.bits.write_u(value, nbits)
+        if self.segments is not None:
+            self.segments.append((start, start + nbits, slack[0]))
         return list(symbols)
 
 
