@@ -84,7 +84,15 @@ def _decode_raw_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple
     if args.stream:
         raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
     fps = parse_fps(args.fps) if args.fps is not None else None
-    result = decode(data, source=source, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync, fps=fps)
+    result = decode(
+        data,
+        source=source,
+        unsent=args.unsent,
+        lr_copy=args.lr_copy,
+        resync=args.resync,
+        fps=fps,
+        clamp_fap12=not args.unclamped_fap12,
+    )
     return result.table, _fba_notes(result)
 
 
@@ -126,6 +134,7 @@ def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | No
         unsent=args.unsent,
         lr_copy=args.lr_copy,
         timing=args.timing_from,
+        clamp_fap12=not args.unclamped_fap12,
     )
     if args.audio:
         assert result.synthesis is not None
@@ -149,7 +158,13 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
 
     demuxed = demux(data, source)
     fap = (
-        fap_path(demuxed, unsent=args.unsent, lr_copy=args.lr_copy, resync=args.resync)
+        fap_path(
+            demuxed,
+            unsent=args.unsent,
+            lr_copy=args.lr_copy,
+            resync=args.resync,
+            clamp_fap12=not args.unclamped_fap12,
+        )
         if demuxed.fba_config is not None
         else None
     )
@@ -183,7 +198,16 @@ DECODERS: dict[str, Callable[[bytes, str, argparse.Namespace], tuple[FapTable, l
 def _stream_flexmux(args: argparse.Namespace, target: str) -> int:
     from ..vtts.streaming import stream_fap_path
 
-    stream_fap_path(sys.stdin.buffer, sys.stdout, target, display_name(args.input), name=args.name)
+    stream_fap_path(
+        sys.stdin.buffer,
+        sys.stdout,
+        target,
+        display_name(args.input),
+        name=args.name,
+        unsent=args.unsent,
+        lr_copy=args.lr_copy,
+        clamp_fap12=not args.unclamped_fap12,
+    )
     return 0
 
 
@@ -205,6 +229,8 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
         if args.path == "vtts" or args.audio:
             raise UsageError("--stream decodes along the FAP path (the VTTS path streams with issue 19's receiver)")
+        if args.resync:
+            raise UsageError("--resync does not apply to --stream (the streamed decoder stops at the first bad unit)")
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
             return _stream_flexmux(args, target)
@@ -267,6 +293,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="FAPs a plane does not send: hold their last value (default) or leave them out",
     )
     p.add_argument("--lr-copy", action="store_true", help="give an unsent FAP the value of its sent left/right partner")
+    p.add_argument(
+        "--unclamped-fap12",
+        action="store_true",
+        help="output viseme_blend and the expression intensities as dequantised, as decoders derived from the "
+        "reference software do (a 63 at fap_quant 2 is 64); by default they are clamped to their range 0..63",
+    )
     p.add_argument("--resync", action="store_true", help="on bad FAP data continue at the next I plane")
     p.add_argument(
         "--fps", type=fps_arg, metavar="F", help="frame rate for streams that send none (raw .ttsi: default 25)"

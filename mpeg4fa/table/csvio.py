@@ -25,7 +25,9 @@ from ..numtext import shown
 from .fap_table import (
     FIELD_NAMES,
     NUM_FIELDS,
+    UNCLAMPED_NOTE,
     FapTable,
+    beyond_clamp,
     check_field_value,
     field_fap,
     format_fps,
@@ -92,6 +94,7 @@ def read_csv_text(
     text = text.removeprefix("\ufeff")
     limit = frame_limit(len(text), max_frames)
     notes: list[str] = []
+    unclamped = [False]  # a viseme_blend or intensity past 63 was read (beyond_clamp)
     fps: Fraction | None = None
     header: list[int] | None = None  # for each CSV column, the field index (-1 = the frame column)
     frame_col = 0
@@ -184,7 +187,9 @@ def read_csv_text(
             value = int(cell)
             problem = check_field_value(field, value)
             if problem is not None:
-                raise error(f"expected a legal value: {problem}", line_no, columns[i], line)
+                if not beyond_clamp(field, value):
+                    raise error(f"expected a legal value: {problem}", line_no, columns[i], line)
+                unclamped[0] = True
             values[field] = value
             filled[field] = True
         mask = [False] * NUM_FAPS
@@ -212,9 +217,12 @@ def read_csv_text(
         fps = parse_fps(default_fps)
         notes.append(f"no 'fps=' comment: frame rate {format_fps(fps)} assumed")
     count = len(rows)
+    if unclamped[0]:
+        notes.append(UNCLAMPED_NOTE)
     table = FapTable(
         fps,
         np.array(masks, dtype=bool).reshape(count, NUM_FAPS),
         np.array(rows, dtype=np.int32).reshape(count, NUM_FIELDS),
+        unclamped_fap12=unclamped[0],
     )
     return LoadedTable(table, tuple(notes))

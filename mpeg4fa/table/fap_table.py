@@ -28,9 +28,11 @@ __all__ = [
     "FRAME_BUDGET_BASE",
     "MAX_FRAMES",
     "NUM_FIELDS",
+    "UNCLAMPED_NOTE",
     "FapFrame",
     "FapTable",
     "FapValue",
+    "beyond_clamp",
     "check_field_value",
     "field_fap",
     "field_slice",
@@ -140,6 +142,19 @@ def field_slice(fap_number: int) -> slice:
 def field_fap(column: int) -> int:
     """The FAP number a column belongs to."""
     return int(_FIELD_FAP[column])
+
+
+def beyond_clamp(column: int, value: int) -> bool:
+    """``value`` is a viseme_blend or expression intensity past 63 as a FAP decoder that does not clamp
+    dequantises it (64 for a 63 at fap_quant 2; ``decode --unclamped-fap12``): the table readers take it, into
+    a table made with ``unclamped_fap12``, with a note."""
+    return column in _UNCLAMPED_COLUMNS and _HIGH_RANGES[column][1] < value <= _INT32[1]
+
+
+UNCLAMPED_NOTE = (
+    "viseme_blend or expression intensities past 63, as a FAP decoder writes them without clamping "
+    "(decode --unclamped-fap12): read as they are"
+)
 
 
 def check_field_value(column: int, value: int) -> str | None:

@@ -29,7 +29,9 @@ from ..numtext import NumberError, parse_number, shown
 from .fap_table import (
     FIELD_NAMES,
     NUM_FIELDS,
+    UNCLAMPED_NOTE,
     FapTable,
+    beyond_clamp,
     check_field_value,
     field_slice,
     format_fps,
@@ -180,6 +182,7 @@ class _Reader:
         self.single1 = 0
         self.single2 = 0
         self.rounded = 0
+        self.unclamped = False  # a viseme_blend or intensity past 63 was read (beyond_clamp)
         self.first_rounded: tuple[str, int] | None = None
 
     def error(self, message: str, line: int, column: int, text: str | None, hint: str | None = None) -> InputError:
@@ -367,7 +370,9 @@ class _Reader:
                 self.first_rounded = (text, line_no)
         problem = check_field_value(field, result)
         if problem is not None:
-            raise self.error(f"expected a legal value: {problem}", line_no, _column(line, index), line)
+            if not beyond_clamp(field, result):
+                raise self.error(f"expected a legal value: {problem}", line_no, _column(line, index), line)
+            self.unclamped = True
         return result
 
     def plan(self, flags: bytes, given: int, line_no: int, line: str) -> tuple[tuple[int, ...], bool, bool]:
@@ -596,7 +601,9 @@ class _Reader:
                 )
         if self.header_frames is not None and self.header_frames != total:
             self.notes.append(f"header says {_plural(self.header_frames, 'frame')}, file has {total}")
-        return LoadedTable(FapTable(fps, mask, values), tuple(self.notes), self.name)
+        if self.unclamped:
+            self.notes.append(UNCLAMPED_NOTE)
+        return LoadedTable(FapTable(fps, mask, values, unclamped_fap12=self.unclamped), tuple(self.notes), self.name)
 
 
 _MAX_RATE = 1000  # the highest frame rate parse_fps accepts

@@ -31,7 +31,9 @@ from ..numtext import NumberError, load_json, shown
 from ..strictjson import DuplicateKey, unique_keys
 from .fap_table import (
     NUM_FIELDS,
+    UNCLAMPED_NOTE,
     FapTable,
+    beyond_clamp,
     check_field_value,
     field_slice,
     format_fps,
@@ -141,6 +143,7 @@ def read_json_text(
     if not _is_int(doc["version"]) or doc["version"] != FORMAT_VERSION:
         raise fail("version", f"expected {FORMAT_VERSION}, found {_shown(doc['version'])}")
     notes: list[str] = []
+    unclamped = False  # a viseme_blend or intensity past 63 was read (beyond_clamp)
     if "fps" in doc:
         raw = doc["fps"]
         if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
@@ -194,10 +197,14 @@ def read_json_text(
                     raise fail(item_path, f"expected an integer, found {_shown(item)}")
                 problem = check_field_value(column, item)
                 if problem is not None:
-                    raise fail(item_path, f"expected a legal value: {problem}")
+                    if not beyond_clamp(column, item):
+                        raise fail(item_path, f"expected a legal value: {problem}")
+                    unclamped = True
                 values[k, column] = item
             mask[k, number - 1] = True
-    return LoadedTable(FapTable(fps, mask, values), tuple(notes))
+    if unclamped:
+        notes.append(UNCLAMPED_NOTE)
+    return LoadedTable(FapTable(fps, mask, values, unclamped_fap12=unclamped), tuple(notes))
 
 
 def _line_of(text: str, line: int) -> str | None:

@@ -28,7 +28,9 @@ from ..face.tables import NUM_FAPS
 from ..numtext import shown
 from .fap_table import (
     NUM_FIELDS,
+    UNCLAMPED_NOTE,
     FapTable,
+    beyond_clamp,
     check_field_value,
     field_fap,
     frame_limit,
@@ -223,12 +225,17 @@ def read_npz_bytes(data: bytes, source: str = "<input>", *, max_frames: int | No
     if stray:
         notes.append(f"values.npy: {stray} nonzero value(s) of absent FAPs ignored")
         values[absent] = 0
+    unclamped = False
     if values.size:
         for column in range(NUM_FIELDS):
             col = values[:, column]
             for extreme in (int(col.min()), int(col.max())):
                 problem = check_field_value(column, extreme)
-                if problem is not None:
+                if problem is not None and beyond_clamp(column, extreme):
+                    unclamped = True
+                elif problem is not None:
                     frame = int(np.flatnonzero(col == extreme)[0])
                     raise fail("values.npy", f"frame {frame}: expected a legal value: {problem}")
-    return LoadedTable(FapTable(fps, mask, values.astype(np.int32)), tuple(notes))
+    if unclamped:
+        notes.append(UNCLAMPED_NOTE)
+    return LoadedTable(FapTable(fps, mask, values.astype(np.int32), unclamped_fap12=unclamped), tuple(notes))

@@ -150,8 +150,10 @@ def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -
     )
 
 
-def fap_path(demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, resync: bool = False) -> DecodeResult:
-    """Decode the transmitted FAP stream.
+def fap_path(
+    demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, resync: bool = False, clamp_fap12: bool = True
+) -> DecodeResult:
+    """Decode the transmitted FAP stream (``clamp_fap12`` as in :func:`~mpeg4fa.codecs.fba.decode`).
 
     Raises:
         InputError: no FAP stream, or a malformed one.
@@ -167,6 +169,7 @@ def fap_path(demuxed: Demuxed, *, unsent: str = "hold", lr_copy: bool = False, r
             lr_copy=lr_copy,
             resync=resync,
             plane_times=plane_times(demuxed) if resync else None,
+            clamp_fap12=clamp_fap12,
         )
 
 
@@ -210,6 +213,7 @@ def vtts_path(
     lr_copy: bool = False,
     resync: bool = False,
     timing: str = "auto",
+    clamp_fap12: bool = True,
 ) -> VttsResult:
     """Run the VTTS path: decode TTSI, time it, convert, and code it like the FAP stream.
 
@@ -227,6 +231,8 @@ def vtts_path(
         audio: synthesise the speech even when a carried timeline gives the timing (for ``--audio``).
         resync: decode the FAP stream (when ``fap`` is not given) past bad data, at the next I plane.
         timing: one of :data:`TIMING_MODES` (module docstring).
+        clamp_fap12: the coding loop clamps viseme_blend and the intensities to 0..63, as the FAP path does
+            by default; False keeps them as dequantised (the FAP path's ``clamp_fap12=False``).
 
     Raises:
         InputError: no TTSI stream, malformed data, no carried timeline with ``timing="carried"``, or none
@@ -238,7 +244,7 @@ def vtts_path(
     if demuxed.ttsi_config is None:
         raise InputError("the container has no TTSI stream: only the FAP path can be decoded", source=demuxed.source)
     with named(demuxed.source):
-        return _vtts_path(demuxed, fap, voice, speech, audio, unsent, lr_copy, resync, timing)
+        return _vtts_path(demuxed, fap, voice, speech, audio, unsent, lr_copy, resync, timing, clamp_fap12)
 
 
 def _vtts_path(
@@ -251,6 +257,7 @@ def _vtts_path(
     lr_copy: bool,
     resync: bool,
     timing: str,
+    clamp_fap12: bool,
 ) -> VttsResult:
     assert demuxed.ttsi_config is not None
     ttsi = decode_ttsi(demuxed.ttsi_config, [u.payload for u in demuxed.ttsi_units], f"{demuxed.source} (TTSI)")
@@ -260,7 +267,7 @@ def _vtts_path(
         notes.append("no m4fa parameters in the container: default converter options")
     options = params.converter
     if fap is None and demuxed.fba_config is not None:
-        fap = fap_path(demuxed, unsent=unsent, lr_copy=lr_copy, resync=resync)
+        fap = fap_path(demuxed, unsent=unsent, lr_copy=lr_copy, resync=resync, clamp_fap12=clamp_fap12)
     grid, pattern = fap, fap  # the FAP stream whose frame grid / plane pattern the VTTS table takes
     if fap is not None and fap.lost:
         lost = f"{'' if all(r.exact for r in fap.lost) else 'at least '}{sum(r.num_frames for r in fap.lost)}"
@@ -307,7 +314,7 @@ def _vtts_path(
         raw = _fit(raw, grid.params.num_frames)
     table = raw
     if pattern is not None:
-        table = reconstruct(raw, pattern.params, unsent=unsent, lr_copy=lr_copy)  # type: ignore[arg-type]
+        table = reconstruct(raw, pattern.params, unsent=unsent, lr_copy=lr_copy, clamp_fap12=clamp_fap12)  # type: ignore[arg-type]
     return VttsResult(table, raw, ttsi.script, timeline, ttsi, synthesis, tuple(notes), used)
 
 

@@ -23,19 +23,25 @@ __all__ = ["iter_fap_frames", "stream_fap_path"]
 
 
 def iter_fap_frames(
-    stream: BinaryIO, source: str = "<stdin>", *, unsent: str = "hold", lr_copy: bool = False
+    stream: BinaryIO,
+    source: str = "<stdin>",
+    *,
+    unsent: str = "hold",
+    lr_copy: bool = False,
+    clamp_fap12: bool = True,
 ) -> Iterator[FapTable]:
-    """Chunks of decoded frames (FAP path), one per FBA access unit, as the FlexMux input arrives.
+    """Chunks of decoded frames (FAP path), one per FBA access unit, as the FlexMux input arrives
+    (``unsent``, ``lr_copy``, ``clamp_fap12`` as in :func:`~mpeg4fa.codecs.fba.decode`).
 
     Raises:
         InputError: a malformed stream, or one without a FAP stream.
     """
     with named(source):
-        for run in _fap_runs(stream, source, unsent, lr_copy):
+        for run in _fap_runs(stream, source, unsent, lr_copy, clamp_fap12):
             yield run.table()
 
 
-def _fap_runs(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iterator[FrameRun]:
+def _fap_runs(stream: BinaryIO, source: str, unsent: str, lr_copy: bool, clamp_fap12: bool) -> Iterator[FrameRun]:
     decoder: IncrementalDecoder | None = None
     index = 0
     for event in iter_flexmux(stream, source):
@@ -48,6 +54,7 @@ def _fap_runs(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iter
                 unsent=unsent,  # type: ignore[arg-type]
                 lr_copy=lr_copy,
                 source=f"{source} (FAP stream)",
+                clamp_fap12=clamp_fap12,
             )
             continue
         assert isinstance(event, AccessUnit)
@@ -60,14 +67,23 @@ def _fap_runs(stream: BinaryIO, source: str, unsent: str, lr_copy: bool) -> Iter
 
 
 def stream_fap_path(
-    stream: BinaryIO, out: TextIO, target: str, source: str = "<stdin>", name: str | None = None
+    stream: BinaryIO,
+    out: TextIO,
+    target: str,
+    source: str = "<stdin>",
+    name: str | None = None,
+    *,
+    unsent: str = "hold",
+    lr_copy: bool = False,
+    clamp_fap12: bool = True,
 ) -> int:
-    """Decode ``stream`` and write a .fap table to ``out`` frame by frame; returns the frame count."""
+    """Decode ``stream`` and write a .fap table to ``out`` frame by frame; returns the frame count (the
+    options as in :func:`iter_fap_frames`)."""
     if target != "fap":
         raise UsageError("streamed decoding writes .fap text")
     written = 0
     with named(source):
-        for run in _fap_runs(stream, source, "hold", False):
+        for run in _fap_runs(stream, source, unsent, lr_copy, clamp_fap12):
             if written == 0 and run.count:
                 out.write("\n".join(fap_header_lines(run.fps, 0, name or "mpeg4fa")) + "\n")
             if run.count:

@@ -7,7 +7,7 @@ import tracemalloc
 import pytest
 
 from mpeg4fa.errors import InputError, UsageError
-from mpeg4fa.table.fap_table import FRAME_BUDGET_BASE, MAX_FRAMES
+from mpeg4fa.table.fap_table import FRAME_BUDGET_BASE, MAX_FRAMES, UNCLAMPED_NOTE
 from mpeg4fa.table.fapfile import read_fap_text
 from mpeg4fa.table.io import read_table_bytes
 
@@ -89,8 +89,11 @@ def test_bad_viseme_select() -> None:
 
 
 def test_bad_viseme_blend_and_single_value_form() -> None:
-    e = error_of(fap("2.1 x 25 1", flags(1), "0 3 0 64 0"))
-    assert where(e) == (3, 7, "expected a legal value: viseme_blend must be in 0..63, found 64")
+    e = error_of(fap("2.1 x 25 1", flags(1), "0 3 0 -1 0"))
+    assert where(e) == (3, 7, "expected a legal value: viseme_blend must be in 0..63, found -1")
+    # 64, as a decoder that does not clamp dequantises a 63 at fap_quant 2, is read with a note (issue 18)
+    loaded = read_fap_text(fap("2.1 x 25 1", flags(1), "0 3 0 64 0"))
+    assert loaded.table.values[0, 2] == 64 and UNCLAMPED_NOTE in loaded.notes
     e = error_of(fap("2.1 x 25 1", flags(2, 3), "0\t7 10"))
     assert where(e) == (3, 3, "expected a legal value: expression_select1 must be in 0..6, found 7")
     assert e.excerpt == "0 7 10"  # tabs shown as spaces so the caret lines up
