@@ -287,6 +287,22 @@ def test_trailing_data_and_missing_end_code() -> None:
     assert any("end_code" in w for w in result.warnings)
 
 
+@pytest.mark.parametrize("cut", [1, 2, 3])
+def test_an_end_code_cut_short_is_a_warning_not_a_phantom_plane(cut: int) -> None:
+    """00 / 00 00 / 00 00 01 after the stuffing at the end: the end code cut short (the planes before it are
+    whole). It read as a plane whose fba_object_mask said "body animation" (UnsupportedError)."""
+    data = _stream()
+    assert data.endswith(b"\x00\x00\x01\xb1")
+    result = decode(data[:-cut])
+    assert result.table == decode(data).table
+    want = (
+        f"the stream ends inside a start code ({4 - cut} of its 4 bytes, after next_start_code() stuffing): "
+        "a visual_object_sequence_end_code cut short"
+    )
+    assert [w for w in result.warnings if "inside a start code" in w] == [want]
+    _fails(data[:-cut] + b"\x07")  # anything else there is still a plane, and damaged
+
+
 def test_second_fba_object_is_unsupported() -> None:
     data = _stream(header="none")
     _fails(data[:-4] + b"\x00\x00\x01\xba" + data[4:], UnsupportedError)

@@ -179,6 +179,13 @@ class StreamDecoder(FastPPlanes):
                         return
                     continue
             rest = bits.remaining()
+            cut = self._cut_start_code() if code is None else 0
+            if cut:
+                self.warnings.append(
+                    f"the stream ends inside a start code ({cut} of its 4 bytes, after next_start_code() stuffing): "
+                    "a visual_object_sequence_end_code cut short"
+                )
+                return
             if code is None and rest <= 8:
                 # Zero padding or next_start_code() stuffing, and no end code: no plane fits in there.
                 # (Anything else is tried as a plane: a P plane can be 6 bits long.)
@@ -200,6 +207,22 @@ class StreamDecoder(FastPPlanes):
                     raise
                 if not self._resynchronise(boundary, e):
                     return
+
+    def _cut_start_code(self) -> int:
+        """How many bytes of a start code prefix (00, 00 00, 00 00 01) end the stream here after
+        next_start_code() stuffing (a 0, then 1s to the byte boundary), or 0.  No plane reads so: its
+        fba_object_mask cannot be 00, and the encoder never lets a plane emulate 00 00 01."""
+        bits = self.bits
+        stuffing = 8 - bits.tell() % 8
+        rest = bits.remaining()
+        if not stuffing + 8 <= rest <= stuffing + 24 or (rest - stuffing) % 8:
+            return 0
+        value = bits.peek_u(rest)
+        if value >> (rest - stuffing) != (1 << (stuffing - 1)) - 1:
+            return 0
+        count = (rest - stuffing) // 8
+        tail = (value & ((1 << (rest - stuffing)) - 1)).to_bytes(count, "big")
+        return count if tail == b"\x00\x00\x01"[:count] else 0
 
     def next_plane(self, start_code_seen: bool) -> None:
         """Decode the plane at the current position (the caller has looked for its start code)."""
