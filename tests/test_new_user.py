@@ -177,12 +177,17 @@ def test_the_encoder_reports_the_stream_as_the_demo_counts_it(work: Path) -> Non
     demuxed = demux((work / "report.mp4").read_bytes())
     carried = len(demuxed.fba_config or b"") + sum(len(u.payload) for u in demuxed.fba_units)
     ttsi = sum(len(u.payload) for u in demuxed.ttsi_units)
+    timeline = len(demuxed.timeline_config or b"") + sum(len(u.payload) for u in demuxed.timeline_units)
     frames = sum(u.duration for u in demuxed.fba_units)
-    match = re.search(rb"TTSI (\d+) bytes, (\d+) bit/s; FAP (\d+) bytes, (\d+) bit/s", run.stderr)
+    speech_ms = sum(u.duration for u in demuxed.ttsi_units)
+    pattern = rb"TTSI (\d+) bytes, (\d+) bit/s; timeline (\d+) bytes, (\d+) bit/s; FAP (\d+) bytes, (\d+) bit/s"
+    match = re.search(pattern, run.stderr)
     assert match is not None, run.stderr
     assert [int(x) for x in match.groups()] == [
         ttsi,
-        round(ttsi * 8 * 1000 / sum(u.duration for u in demuxed.ttsi_units)),
+        round(ttsi * 8 * 1000 / speech_ms),
+        timeline,
+        round(timeline * 8 * 1000 / speech_ms),
         carried,
         round(carried * 8 * 25 / frames),
     ]

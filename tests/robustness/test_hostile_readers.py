@@ -191,6 +191,7 @@ VECTOR: dict[str, Any] = {
     "clauses": [],
     "speech": None,
     "needs_speech": False,
+    "reject": None,
 }
 
 
@@ -215,7 +216,7 @@ def _with(key: str, value: Any) -> dict[str, Any]:
         ({"name": "s", "test_vectors": [7]}, "$.test_vectors[0]: expected an object"),
         (_with("result", ["abc"]), "$.test_vectors[0].result: expected an object"),  # dict() raised ValueError
         (_with("result", {"fap": 5}), "$.test_vectors[0].result.fap: expected a string"),
-        (_with("result", {"other": None}), "$.test_vectors[0].result: expected the paths fap and vtts"),
+        (_with("result", {"other": None}), "$.test_vectors[0].result: expected the paths fap, vtts, vtts_tts"),
         (_with("features", "ab"), "$.test_vectors[0].features: expected a list of strings"),
         (_with("clauses", [1]), "$.test_vectors[0].clauses[0]: expected a string"),
         (_with("speech", {"engine": 1}), "$.test_vectors[0].speech.engine: expected a string"),

@@ -338,6 +338,15 @@ def _cases() -> Iterator[Case]:
         lambda: cli_input(["decode", "@IN.ttsi", "--path", "vtts", "-o", "@OUT.fap"], _ttsi_units((0, 80_000_000))),
     )
 
+    # the timeline stream's counts: declared past the unit, and 30,000 real phonemes in one unit
+    unit = struct.pack(">HIII", 1 << 5 | 1 << 4, 0, 1000, 0)  # ID 0, Phonemes_Tile, Short_Times
+    yield Case("timeline_unit-65535-declared", "timeline_unit", lambda u=unit: u + b"\xff\xff" + b"\x00" * 64)
+    yield Case(
+        "timeline_unit-24000-phonemes",
+        "timeline_unit",
+        lambda u=unit: u + struct.pack(">H", 24_000) + b"\x00\x28\x01a" * 24_000 + b"\x00\x00\x00\x00",
+    )
+
     # repetition
     yield Case("ttsi-repeated-units", "ttsi", _ttsi_repeated)
     yield Case("ttsi_inspect-repeated-units", "ttsi_inspect", _ttsi_repeated)

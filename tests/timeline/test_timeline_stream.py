@@ -140,3 +140,17 @@ def test_a_damaged_timeline_stream_in_a_container_names_it(container: str) -> No
     assert "(timeline stream) access unit 1" in str(caught.value.source) and "reserved" in caught.value.path
     assert vtts_path(demuxed, timing="tts").timing == "tts"  # the decoder's own TTS does not read it
     assert fap_path(demuxed).table.num_frames > 0  # nor does the FAP path
+
+
+def test_a_timeline_past_the_duration_cap_is_refused_as_it_arrives() -> None:
+    from mpeg4fa.script.limits import duration_cap
+
+    decoder = TimelineDecoder(write_timeline_config(), "t")
+    decoder.push(write_timeline_sentence(TimelineSentence(0, 0, 3_000_000, 0)))  # 50 min: within the 1 h cap
+    with pytest.raises(InputError, match="more than the cap of 1 h") as caught:
+        decoder.push(write_timeline_sentence(TimelineSentence(1, 3_000_000, 700_000)))
+    assert caught.value.path[-1] == "Sentence_Duration" and caught.value.bit == 48
+    with duration_cap(2 * 3_600_000):
+        again = TimelineDecoder(write_timeline_config(), "t")
+        again.push(write_timeline_sentence(TimelineSentence(0, 0, 3_000_000, 0)))
+        again.push(write_timeline_sentence(TimelineSentence(1, 3_000_000, 700_000)))
