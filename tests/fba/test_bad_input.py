@@ -297,7 +297,7 @@ def test_an_end_code_cut_short_is_a_warning_not_a_phantom_plane(cut: int) -> Non
     assert result.table == decode(data).table
     want = (
         f"the stream ends inside a start code ({4 - cut} of its 4 bytes, after next_start_code() stuffing): "
-        "a visual_object_sequence_end_code cut short"
+        "the end code, or the next plane's start code, cut short"
     )
     assert [w for w in result.warnings if "inside a start code" in w] == [want]
     _fails(data[:-cut] + b"\x07")  # anything else there is still a plane, and damaged

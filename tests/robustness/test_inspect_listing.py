@@ -119,7 +119,9 @@ def test_one_layout_for_raw_streams_and_containers(tmp_path: Path, streams: dict
 
 def test_a_damaged_stream_lists_up_to_its_error(streams: dict[str, Path], tmp_path: Path) -> None:
     cut = tmp_path / "cut.fba"
-    cut.write_bytes(streams["fba"].read_bytes()[:300])
+    data = streams["fba"].read_bytes()
+    start = data.index(b"\x00\x00\x01\xbb", 200)  # cut 8 bytes into a plane: inside its data
+    cut.write_bytes(data[: start + 12])
     run = inspect_cli(cut)
     assert run.returncode == 1 and run.stdout.splitlines()[-1].startswith("error: ")
     doc = json.loads(inspect_cli(cut, "--json").stdout)

@@ -183,7 +183,7 @@ class StreamDecoder(FastPPlanes):
             if cut:
                 self.warnings.append(
                     f"the stream ends inside a start code ({cut} of its 4 bytes, after next_start_code() stuffing): "
-                    "a visual_object_sequence_end_code cut short"
+                    "the end code, or the next plane's start code, cut short"
                 )
                 return
             if code is None and rest <= 8:
