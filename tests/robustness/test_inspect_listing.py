@@ -7,6 +7,7 @@ and still decodes the whole stream for its summary.  Run as a user runs it: the 
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 from pathlib import Path
@@ -120,8 +121,9 @@ def test_one_layout_for_raw_streams_and_containers(tmp_path: Path, streams: dict
 def test_a_damaged_stream_lists_up_to_its_error(streams: dict[str, Path], tmp_path: Path) -> None:
     cut = tmp_path / "cut.fba"
     data = streams["fba"].read_bytes()
-    start = data.index(b"\x00\x00\x01\xbb", 200)  # cut 8 bytes into a plane: inside its data
-    cut.write_bytes(data[: start + 12])
+    starts = [k for k in range(len(data) - 3) if data[k : k + 3] == b"\x00\x00\x01"]
+    gap, at = max((b - a, a) for a, b in itertools.pairwise(starts))  # the longest plane: cut in its middle
+    cut.write_bytes(data[: at + gap // 2])
     run = inspect_cli(cut)
     assert run.returncode == 1 and run.stdout.splitlines()[-1].startswith("error: ")
     doc = json.loads(inspect_cli(cut, "--json").stdout)
