@@ -2,10 +2,12 @@
 
 :func:`install` wraps ``mpeg4fa.codecs.fba.encoder._encode_stream``, which every way of encoding goes
 through (``encode``, ``encode_stream``, the VTTS encoder, the CLI in-process and in forked children), so
-that each stream it returns is decoded by the project's decoder and checked with the legacy model
-(:func:`mpeg4fa.codecs.fba.legacy.check_stream`): independently of the encoder's own bookkeeping.  A stop
-that the encoder did not declare unavoidable (``EncodeResult.legacy_stops``) fails the test that encoded
-the stream, with :class:`LegacyDecoderStop`.
+that each stream it returns is checked with the legacy model (:func:`mpeg4fa.codecs.fba.legacy.legacy_stops`)
+at the segments the encoder says it wrote (``EncodeResult.segments``; that they are where the decoder finds
+them is tested on random tables in test_legacy.py, and the conformance vectors are checked by decoding).
+Finding the segments by decoding every stream cost about a fifth of the suite's CPU time.  A stop that the
+encoder did not declare unavoidable (``EncodeResult.legacy_stops``) fails the test that encoded the stream,
+with :class:`LegacyDecoderStop`.
 """
 
 from __future__ import annotations
@@ -15,8 +17,7 @@ from typing import Any
 
 from mpeg4fa.codecs.fba import encoder as fba_encoder
 from mpeg4fa.codecs.fba.encoder import EncodeResult
-from mpeg4fa.codecs.fba.legacy import check_stream
-from mpeg4fa.errors import InputError
+from mpeg4fa.codecs.fba.legacy import legacy_stops
 
 __all__ = ["LegacyDecoderStop", "checked", "install"]
 
@@ -30,10 +31,7 @@ class LegacyDecoderStop(AssertionError):
 def _checking(encode: Callable[..., EncodeResult]) -> Callable[..., EncodeResult]:
     def encode_and_check(*args: Any, **kwargs: Any) -> EncodeResult:
         result = encode(*args, **kwargs)
-        try:
-            stops = check_stream(result.data, "<encoded in the test>")
-        except InputError:
-            return result  # not decodable: the round-trip tests say so; here there is nothing to check
+        stops = legacy_stops(result.data, result.segments)
         checked[0] += 1
         if stops != list(result.legacy_stops):
             shown = "; ".join(str(s) for s in stops[:3])

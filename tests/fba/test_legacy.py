@@ -256,6 +256,8 @@ def test_random_tables(table: FapTable, options: EncoderOptions) -> None:
     after = encode_stream(table, options)
     stops = check_stream(after.data)
     assert stops == list(after.legacy_stops)
+    # the encoder's own account of its segments (the suite-wide hook checks with it) is the decoder's
+    assert list(after.segments) == stream_segments(after.data)
     if not check_stream(before.data):
         assert after.data == before.data
     assert decode(after.data, unsent="drop").table == decode(before.data, unsent="drop").table

@@ -77,6 +77,7 @@ class EncodeResult:
     symbols: int  # arithmetic-coded symbols
     plane_bits: tuple[int, ...] = ()  # where each plane starts in ``data`` (bit offset, stuffing included)
     legacy_stops: tuple[LegacyStop, ...] = ()  # where a reference-derived decoder still stops (see _assemble)
+    segments: tuple[tuple[int, int], ...] = ()  # every arithmetic-coded segment in ``data``, (start, end) bits
 
 
 def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) -> InputError:
@@ -473,7 +474,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     ]
     boundaries: list[int] = []
     stops: list[LegacyStop] = []
-    data = _assemble(payloads, starts, options, boundaries, segments, stops)
+    spans: _Segments = []
+    data = _assemble(payloads, starts, options, boundaries, segments, stops, spans)
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
@@ -487,7 +489,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         partial_mask_type=options.partial_mask_type if any(_has_partial_group(p.layout.mask) for p in planes) else 1,
     )
     intra = sum(p.is_intra for p in planes)
-    return EncodeResult(data, params, len(planes), intra, symbols, tuple(boundaries), tuple(stops))
+    where = tuple((a, b) for a, b, _ in spans)
+    return EncodeResult(data, params, len(planes), intra, symbols, tuple(boundaries), tuple(stops), where)
 
 
 def encode(
@@ -518,8 +521,10 @@ def _assemble(
     plane_bits: list[int] | None = None,
     segments: list[_Segments] | None = None,
     stops: list[LegacyStop] | None = None,
+    spans_out: _Segments | None = None,
 ) -> bytes:
-    """Headers, planes with the chosen start codes, end code (``plane_bits`` receives where each plane starts).
+    """Headers, planes with the chosen start codes, end code (``plane_bits`` receives where each plane starts,
+    ``spans_out`` where each segment is in the result).
 
     A plane without a start code whose first bits would read as a start-code prefix at the decoder's
     byte-aligned check gets a start code after all (the syntax allows one before any plane).
@@ -582,6 +587,8 @@ def _assemble(
             plane_bits[:] = boundaries
         if stops is not None:
             stops[:] = left
+        if spans_out is not None:
+            spans_out[:] = spans
         return data
 
 
