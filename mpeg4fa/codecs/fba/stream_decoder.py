@@ -218,7 +218,7 @@ class StreamDecoder(FastPPlanes):
         if not stuffing + 8 <= rest <= stuffing + 24 or (rest - stuffing) % 8:
             return 0
         value = bits.peek_u(rest)
-        if value >> (rest - stuffing) != (1 << (stuffing - 1)) - 1:
+        if value is None or value >> (rest - stuffing) != (1 << (stuffing - 1)) - 1:
             return 0
         count = (rest - stuffing) // 8
         tail = (value & ((1 << (rest - stuffing)) - 1)).to_bytes(count, "big")
