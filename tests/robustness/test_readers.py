@@ -37,18 +37,25 @@ START_CODED = {"fba", "fba_inspect", "fba_resync", "fba_incremental"}  # raw FAP
 START_CODE = b"\x00\x00\x01"
 
 
+MAX_START_CODES = 32
+"""Start codes cut at by default (evenly spaced, the first and last among them): a stream with a start code
+on every plane has hundreds, all written by the same code."""
+
+
 def _start_codes(data: bytes, every: int = 1) -> set[int]:
     """The offsets of each start code's 4 bytes and of the byte after it (a plane's or object's header); of
-    the 1st, (every+1)th, ... start code only when ``every`` > 1."""
-    found: set[int] = set()
+    the 1st, (every+1)th, ... start code only when ``every`` > 1, and of at most :data:`MAX_START_CODES` of
+    them unless ``exhaustive()``."""
+    starts = []
     at = data.find(START_CODE)
-    k = 0
     while at != -1:
-        if k % every == 0:
-            found.update(range(at, min(at + 5, len(data))))
-        k += 1
+        starts.append(at)
         at = data.find(START_CODE, at + 1)
-    return found
+    starts = starts[::every]
+    if not FULL and len(starts) > MAX_START_CODES:
+        picks = {round(k * (len(starts) - 1) / (MAX_START_CODES - 1)) for k in range(MAX_START_CODES)}
+        starts = [starts[k] for k in sorted(picks)]
+    return {k for at in starts for k in range(at, min(at + 5, len(data)))}
 
 
 def cuts(

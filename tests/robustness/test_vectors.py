@@ -7,6 +7,11 @@ object's header) and at about 60 evenly spaced places in between (fewer for the 
 prefix does, so the cuts near the end were most of the time (``test_readers.cuts``).  Under the ``nightly``
 hypothesis profile or with ``MPEG4FA_FULL_ROBUSTNESS=1`` (``tests/hypothesis_profiles.exhaustive``) every
 vector is cut at every byte (minutes).
+
+By default a reader with more than :data:`PER_READER` vectors truncates an evenly spaced choice of them (its
+first and last among them): the 40 conformance vectors come from the same few writers, so 28 MP4 files cut at
+every box are mostly the same test, and they were a fifth of the suite's time.  ``exhaustive()`` takes every
+one; the damage test below draws from all of them in any case.
 """
 
 from __future__ import annotations
@@ -19,12 +24,23 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.hypothesis_profiles import examples
+from tests.hypothesis_profiles import examples, exhaustive
 
 from .readers import READERS, on_alarm, vectors
 from .test_readers import BOUNDARY, START_CODED, check, cuts
 
-CASES = [(name, label) for name in sorted(READERS) for label, _ in vectors(name)]
+PER_READER = 6
+
+
+def _chosen(labels: list[str]) -> list[str]:
+    """At most :data:`PER_READER` of ``labels``, evenly spaced, the first and the last included."""
+    if exhaustive() or len(labels) <= PER_READER:
+        return labels
+    picks = {round(k * (len(labels) - 1) / (PER_READER - 1)) for k in range(PER_READER)}
+    return [labels[k] for k in sorted(picks)]
+
+
+CASES = [(name, label) for name in sorted(READERS) for label in _chosen([label for label, _ in vectors(name)])]
 pytestmark = pytest.mark.skipif(not CASES, reason="no conformance vectors in this checkout")
 
 
