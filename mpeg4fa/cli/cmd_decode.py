@@ -81,6 +81,8 @@ def _fba_notes(result: DecodeResult) -> list[str]:
 def _decode_raw_fba(data: bytes, source: str, args: argparse.Namespace) -> tuple[FapTable, list[str]]:
     if args.path == "vtts":
         raise InputError("a raw FAP stream has no TTSI stream: only --path fap decodes it", source=source)
+    if args.timing_from != "auto":
+        raise InputError("a raw FAP stream has no TTSI stream: --timing-from does not apply", source=source)
     if args.stream:
         raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
     fps = parse_fps(args.fps) if args.fps is not None else None
@@ -177,7 +179,10 @@ def _decode_container(data: bytes, source: str, args: argparse.Namespace) -> tup
         args.path = "fap" if fap is not None else "vtts"
     if args.path == "fap" and not args.audio:
         assert fap is not None
-        return fap.table, _fba_notes(fap)
+        ignored = (
+            ["--timing-from applies to the VTTS path (--path vtts): ignored"] if args.timing_from != "auto" else []
+        )
+        return fap.table, _fba_notes(fap) + ignored
     table, notes = _run_vtts(demuxed, args, fap)
     if chosen:
         notes.insert(0, "no FAP stream: decoded along the VTTS path (--path vtts)")
@@ -221,6 +226,8 @@ def run(args: argparse.Namespace) -> int:
         else None
     )
     check_table_output_args(args, target)
+    if args.path == "fap" and args.timing_from != "auto" and not args.audio:
+        raise UsageError("--timing-from times the VTTS path: not with --path fap")
     plain = (
         args.visemes is None and args.fap_dialect == "standard" and not (args.expand_visemes or args.expand_expressions)
     )

@@ -136,26 +136,25 @@ def _encode_script(args: argparse.Namespace, kind: str, data: bytes) -> bytes | 
     from ..speech.cli_support import speak_for_cli
     from ..vtts.encoder import VttsOptions, encode_script, mp4_bytes, write_flexmux_stream
 
-    script = spoken_script(data, display_name(args.input))
-    timeline = read_timeline(args.timing) if args.timing else speak_for_cli(script, args)
-    if kind == "ttsi":
-        if args.no_timeline:
-            raise UsageError("--no-timeline: a raw .ttsi file never holds the timeline stream (MP4 and FlexMux do)")
-        return write_ttsi_file(encode_ttsi(script, timeline, _ttsi_options(args)))
+    if kind == "ttsi" and args.no_timeline:  # before any speech: the command line alone says so
+        raise UsageError("--no-timeline: a raw .ttsi file never holds the timeline stream (MP4 and FlexMux do)")
     if kind == "fba" and (args.no_fap_stream or args.no_timeline):
         raise UsageError(
             f"{'--no-fap-stream' if args.no_fap_stream else '--no-timeline'} does not apply to a .fba file "
             "(it holds the FAP stream alone)"
         )
-    if kind == "fba" and args.no_fap_stream:
-        raise UsageError("--no-fap-stream leaves nothing to write to a .fba file")
+    ttsi_options = _ttsi_options(args)
+    script = spoken_script(data, display_name(args.input))
+    timeline = read_timeline(args.timing) if args.timing else speak_for_cli(script, args)
+    if kind == "ttsi":
+        return write_ttsi_file(encode_ttsi(script, timeline, ttsi_options))
     if kind == "fba":
         table = convert(script, timeline, converter_options(args)).table
         return encode_stream(table, _fba_options(args), source=display_name(args.input)).data
     options = VttsOptions(
         converter=converter_options(args),
         fba=_fba_options(args),
-        ttsi=_ttsi_options(args),
+        ttsi=ttsi_options,
         voice=args.voice,
         rate=args.rate,
         pitch=args.pitch,

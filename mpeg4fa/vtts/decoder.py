@@ -338,7 +338,7 @@ def _carried_timeline(demuxed: Demuxed, ttsi: DecodedTtsi, timing: str) -> tuple
         raise InputError(
             "the container carries no timeline (no timeline stream, no mpeg4fa 0.1 TTSI prosody)",
             source=demuxed.source,
-            hint="--timing tts (or auto) times the text with the decoder's own TTS",
+            hint="--timing-from tts (or auto) times the text with the decoder's own TTS",
         )
     return None, "the container carries no timeline"
 

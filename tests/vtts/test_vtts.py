@@ -323,3 +323,27 @@ def test_decode_writes_viseme_weights_expanded_faps_and_dialects(hello: Path, tm
     assert main(["decode", str(hello), "--fap-dialect", "greta", "-o", str(greta), "-q"]) == 0
     assert len(greta.read_text().splitlines()[1].split()) == 69
     assert main(["decode", str(hello), "--fap-dialect", "greta", "-o", str(tmp_path / "g.csv"), "-q"]) == 2
+
+
+def test_the_timing_options_are_refused_where_they_cannot_apply(hello: Path, tmp_path: Path) -> None:
+    """Before any work where the command line alone tells (exit 2, no output); a note where only the file does."""
+    from tests.cli_run import run_mpeg4fa_text
+
+    out = tmp_path / "o.fap"
+    script = ["encode", str(HELLO), "-q"]
+    for argv, words in (
+        ([*script, "--no-timeline", "-o", str(tmp_path / "x.ttsi")], "a raw .ttsi file never holds"),
+        ([*script, "--no-timeline", "-o", str(tmp_path / "x.fba")], "does not apply to a .fba file"),
+        ([*script, "--prosody", "--no-prosody", "-o", str(tmp_path / "x.mp4")], "contradict"),
+        (["decode", str(hello), "--path", "fap", "--timing-from", "tts", "-o", str(out)], "not with --path fap"),
+    ):
+        run = run_mpeg4fa_text(*argv, cwd=tmp_path)
+        assert run.returncode == 2 and words in run.stderr, (argv, run.stderr)
+        assert "sentence 1/" not in run.stderr  # refused before speaking
+    assert not any(tmp_path.iterdir())
+    run = run_mpeg4fa_text("decode", str(hello), "--timing-from", "tts", "-o", str(out), cwd=tmp_path)
+    assert run.returncode == 0 and "--timing-from applies to the VTTS path" in run.stderr
+    no_timeline = tmp_path / "n.mp4"
+    assert main(["encode", str(HELLO), "--no-timeline", "-o", str(no_timeline), "-q"]) == 0
+    run = run_mpeg4fa_text("decode", str(no_timeline), "--path", "vtts", "--timing-from", "carried", "-o", str(out))
+    assert run.returncode == 1 and "carries no timeline" in run.stderr and "--timing-from tts" in run.stderr
