@@ -167,9 +167,10 @@ def _data_text(name: str) -> str:
 
 
 def _inline_json(obj: object) -> str:
-    # inside <script>, "</script" would end the element (HTML Standard 4.12.1.3, restrictions for contents of
-    # script elements); "<\/" is the same string to JSON and JavaScript
-    return json.dumps(obj, ensure_ascii=True, separators=(",", ":")).replace("</", "<\\/")
+    # Inside <script>, "</script" ends the element and "<!--" changes how the parser reads the rest (HTML
+    # Standard 4.12.1.3, restrictions for contents of script elements); text from a stream is untrusted, so no
+    # "<" is left at all: in JSON "<" occurs only inside strings, where "\u003c" is the same character.
+    return json.dumps(obj, ensure_ascii=True, separators=(",", ":")).replace("<", "\\u003c")
 
 
 def player_html(

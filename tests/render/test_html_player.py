@@ -285,3 +285,14 @@ def test_cli_writes_html_from_a_stream_with_its_carried_timing(tmp_path: Path) -
     assert "<audio" not in page
     frames = fap_path(demux(stream.read_bytes())).table.num_frames
     assert isinstance(data["table"], dict) and data["table"]["frames"] == frames
+
+
+def test_script_text_cannot_end_or_bend_the_data_element() -> None:
+    """Text from a stream is untrusted: "</script>" and "<!--<script>" in the script stay data."""
+    hostile = "a </script><script>alert(1)</script> <!--<script> b"
+    text = Transcript(hostile, (), ((0, "<FAP 2 1 40 500>", 0, 500),))
+    page = player_html(_table(), SIZE, None, text)
+    body = re.search(r'<script type="application/json" id="data">(.*?)</script>', page, re.DOTALL)
+    assert body is not None and "<" not in body.group(1)
+    assert _data(page)["script"] == {"text": hostile, "words": [], "bookmarks": [[0, "<FAP 2 1 40 500>", 0, 500]]}
+    assert page.count("<script") == 2  # the data element and the player: nothing the text added
