@@ -71,7 +71,7 @@ def _generator(name: str):  # type: ignore[no-untyped-def]
 )
 def test_vectors_are_reproducible(name: str, suffix: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     gen = _generator(name)
-    monkeypatch.setattr(sys.modules["gen_vectors"], "TABLES", tmp_path)  # do not touch the committed tables
+    monkeypatch.setattr(sys.modules["tools.vectors.common"], "TABLES", tmp_path)  # not the committed tables
     folder = "ttsi" if suffix == ".ttsi" else "vectors"
     assert gen().data == (ROOT / "conformance" / folder / f"{name}{suffix}").read_bytes()
 
