@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 _SERVER = textwrap.dedent(
     """
-    import json, os, runpy, signal, sys, time, traceback
+    import json, os, signal, sys, time
+    from tests.cli_child import run_as_main
     import mpeg4fa.cli.commands  # once; every command line runs in a forked child
     mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
     try:  # the plot and render extras, as slow to import as mpeg4fa itself
@@ -50,18 +51,7 @@ _SERVER = textwrap.dedent(
             sys.stdout = open(1, "w", closefd=False)
             sys.stderr = open(2, "w", closefd=False)
             os.setpgid(0, 0)  # its own process group: a timeout kills what it started too
-            sys.argv = ["mpeg4fa", *job["argv"]]
-            code = 0
-            try:
-                runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
-            except SystemExit as e:
-                code = 0 if e.code is None else e.code if isinstance(e.code, int) else 1
-            except BaseException:
-                traceback.print_exc()
-                code = 1
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(code)
+            os._exit(run_as_main(job["argv"]))
         deadline = time.monotonic() + job["timeout"]
         status = None
         while status is None:

@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 _RUNNER = textwrap.dedent(
     """
-    import json, os, runpy, sys, traceback
+    import json, os, sys
+    from tests.cli_child import run_as_main
     import mpeg4fa.cli.commands  # imported once; each command line runs in a forked child
     mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
     argvs = json.loads(sys.argv[1])
@@ -42,17 +43,7 @@ _RUNNER = textwrap.dedent(
             os.dup2(err, 2)
             out = os.open(os.devnull, os.O_WRONLY)
             os.dup2(out, 1)
-            sys.argv = ["mpeg4fa", *argv]
-            code = 0
-            try:
-                runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
-            except SystemExit as e:
-                code = 0 if e.code is None else e.code if isinstance(e.code, int) else 1
-            except BaseException:
-                traceback.print_exc()
-                code = 1
-            sys.stderr.flush()
-            os._exit(code)
+            os._exit(run_as_main(argv))
         os.close(err)
         _, status = os.waitpid(pid, 0)
         with open("stderr.txt", encoding="utf-8", errors="replace") as f:
