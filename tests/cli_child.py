@@ -19,7 +19,7 @@ def run_as_main(argv: list[str]) -> int:
         runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
     except SystemExit as e:
         code = 0 if e.code is None else e.code if isinstance(e.code, int) else 1
-    except BaseException:
+    except BaseException:  # noqa: BLE001 - as python -m: a traceback and exit status 1, whatever escapes
         traceback.print_exc()
         code = 1
     sys.stdout.flush()
