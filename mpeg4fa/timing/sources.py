@@ -3,8 +3,8 @@
 1. :class:`~mpeg4fa.speech.sources.EspeakSource`: espeak-ng synthesises the script and gives the audio
    too; it lives in ``mpeg4fa.speech``, above this package (speech makes timelines, so timing cannot
    import it).
-2. :class:`ProsodySource`: transmitted prosody, the phoneme symbols and durations (and bookmark and word
-   times) a TTSI stream carries (``mpeg4fa.codecs.ttsi``): exact, no synthesis.
+2. :class:`ProsodySource`: a timeline the container carries (the timeline stream, ``mpeg4fa.codecs.timeline``,
+   or mpeg4fa 0.1's TTSI prosody coding, ``mpeg4fa.codecs.ttsi``): exact, no synthesis.
 3. :class:`TimelineFileSource`: a timeline JSON file written earlier (``mpeg4fa speak -o``) or by
    another TTS.
 """
@@ -35,7 +35,8 @@ class TimingSource(Protocol):
 
 
 class ProsodySource:
-    """The timeline a TTSI stream transmitted (``DecodedTtsi.timeline``), checked against the script."""
+    """A timeline the container transmitted (``DecodedTtsi.timeline`` of a 0.1 stream), checked against the
+    script."""
 
     def __init__(self, timeline: Timeline | None, source: str = "<ttsi>") -> None:
         self.transmitted = timeline
@@ -44,7 +45,7 @@ class ProsodySource:
     def timeline(self, script: Script) -> Timeline:
         if self.transmitted is None:
             raise InputError(
-                "the TTSI stream carries no prosody (Prosody_Enable = 0 or no durations): "
+                "the stream carries no timeline (no timeline stream, no 0.1 TTSI prosody): "
                 "a speech engine must speak the text",
                 source=self.source,
             )

@@ -99,10 +99,22 @@ class Timeline:
     ``source`` and ``source_bytes`` are not part of the timeline's value: equality and the JSON leave them out."""
 
     def transmitted(self) -> Timeline:
-        """What TTSI prosody carries of this timeline: no mnemonics, no engine details."""
+        """What a container carries of this timeline (the timeline stream, 0.1's TTSI prosody): no mnemonics, no
+        engine details."""
         from dataclasses import replace
 
         return replace(self, phonemes=tuple(replace(p, mnemonic=None) for p in self.phonemes), engine={})
+
+    def phonemes_by_sentence(self) -> list[list[PhonemeTiming]]:
+        """Each sentence's phonemes, in order: a phoneme belongs to the sentence it starts in (before the next
+        sentence's start; one before the first sentence, to the first)."""
+        groups: list[list[PhonemeTiming]] = [[] for _ in self.sentences]
+        k = 0
+        for p in self.phonemes:
+            while k + 1 < len(self.sentences) and p.start_ms >= self.sentences[k + 1].start_ms:
+                k += 1
+            groups[k].append(p)
+        return groups
 
     def bookmark_time(self, index: int) -> int | None:
         for b in self.bookmarks:

@@ -213,7 +213,7 @@ def test_prosody_source_and_the_real_engine(tmp_path: Path) -> None:
     assert carried_view(back) == carried_view(synthesis.timeline)
     assert all(0 <= v <= 14 for shapes in decoded.lip_shapes for _, v in shapes)
     assert sum(len(s) for s in decoded.lip_shapes) > 5
-    with pytest.raises(InputError, match="carries no prosody"):
+    with pytest.raises(InputError, match="carries no timeline"):
         ProsodySource(None).timeline(script)
 
 

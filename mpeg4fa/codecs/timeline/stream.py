@@ -61,17 +61,6 @@ class TimelineStream:
         return len(self.config_bytes) + sum(len(u.payload) for u in self.access_units)
 
 
-def _group_phonemes(timeline: Timeline) -> list[list[PhonemeTiming]]:
-    """Each sentence's phonemes: the ones that start in it (or, for the first, before it)."""
-    groups: list[list[PhonemeTiming]] = [[] for _ in timeline.sentences]
-    k = 0
-    for p in timeline.phonemes:
-        while k + 1 < len(timeline.sentences) and p.start_ms >= timeline.sentences[k + 1].start_ms:
-            k += 1
-        groups[k].append(p)
-    return groups
-
-
 def _fits(value: int, high: int, what: str, k: int) -> int:
     if not 0 <= value <= high:
         raise UsageError(
@@ -94,7 +83,7 @@ def encode_timeline(script: Script, timeline: Timeline) -> TimelineStream:
     marks = {b.index: b.time_ms for b in timeline.bookmarks}
     units = []
     for k, (sentence, timing, phonemes) in enumerate(
-        zip(script.sentences, timeline.sentences, _group_phonemes(timeline))
+        zip(script.sentences, timeline.sentences, timeline.phonemes_by_sentence())
     ):
         start = _fits(timing.start_ms, MAX_SENTENCE_MS, "a sentence start of", k)
         duration = _fits(timing.end_ms - start, MAX_SENTENCE_MS, "a sentence length of", k)

@@ -144,17 +144,6 @@ def split_marked_text(text: str, limit: int = MAX_TEXT_BYTES) -> list[str]:
     return parts or [""]
 
 
-def _sentence_phonemes(timeline: Timeline) -> list[list[PhonemeTiming]]:
-    """Each timeline sentence's phonemes, in order (a phoneme belongs to the sentence it starts in)."""
-    groups: list[list[PhonemeTiming]] = [[] for _ in timeline.sentences]
-    k = 0
-    for p in timeline.phonemes:
-        while k + 1 < len(timeline.sentences) and p.start_ms >= timeline.sentences[k].end_ms:
-            k += 1
-        groups[k].append(p)
-    return groups
-
-
 def _lip_shapes(phonemes: Sequence[PhonemeTiming], start: int) -> list[tuple[int, int]]:
     from ...converter.visemes import phoneme_visemes  # the encoder's converter decides the visemes
 
@@ -236,7 +225,7 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
     fields: dict[str, int | None] = {"gender": options.gender, "age": options.age, "speech_rate": options.speech_rate}
     if timeline is not None and len(timeline.sentences) != len(script.sentences):
         raise UsageError(f"the timeline has {len(timeline.sentences)} sentence(s), the script {len(script.sentences)}")
-    groups = _sentence_phonemes(timeline) if timeline else [[] for _ in script.sentences]
+    groups = timeline.phonemes_by_sentence() if timeline else [[] for _ in script.sentences]
     units: list[TtsiAccessUnit] = []
     for k, sentence in enumerate(script.sentences):
         sid = k % 1024
