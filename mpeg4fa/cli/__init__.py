@@ -76,6 +76,18 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
+class _Version(argparse.Action):
+    """--version: the version on stdout; on stderr which FAP-stream core runs (imported only here: the other
+    commands import only the modules they need)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: object) -> None:
+        from ..codecs.fba.core import CORE_NAME
+
+        print(f"mpeg4fa {__version__}")
+        print(f"FAP core: {CORE_NAME}", file=sys.stderr)
+        parser.exit()
+
+
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The parser of every command; given the command line ``argv``, only of the commands it needs
     (:func:`commands.names_for`: its own command's, so that only that command's modules are imported)."""
@@ -85,7 +97,9 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=f"mpeg4fa {__version__}")
+    parser.add_argument(
+        "--version", action=_Version, nargs=0, help="show the version (on stderr: the FAP core) and exit"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.register_all(sub, commands.names_for(argv))
     return parser

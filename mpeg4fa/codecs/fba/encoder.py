@@ -19,7 +19,7 @@ from ...bits import BitWriter
 from ...errors import InputError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, FapTable, field_fap
-from .arith import encode_segment
+from . import core as _core
 from .constants import (
     DEFAULT_RANGE_CODES,
     FAP_PARAMSET_MASK,
@@ -416,15 +416,15 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] 
     segments: _Segments = []
     if layout.viseme_cols:
         models, mins = st.viseme_p
-        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.viseme, mins)], slack)
+        value, nbits = _core.encode_segment(models, [q - m for q, m in zip(pp.viseme, mins)], slack)
         segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 1) | pp.defs[0], count + nbits + 1
     if layout.expression_cols:
         models, mins = st.expression_p
-        value, nbits = encode_segment(models, [q - m for q, m in zip(pp.expression, mins)], slack)
+        value, nbits = _core.encode_segment(models, [q - m for q, m in zip(pp.expression, mins)], slack)
         segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 2) | (pp.defs[1] << 1) | pp.defs[2], count + nbits + 2
-    value, nbits = encode_segment(st.low_p_models, [q - m for q, m in zip(pp.faps, st.low_p_min)], slack)
+    value, nbits = _core.encode_segment(st.low_p_models, [q - m for q, m in zip(pp.faps, st.low_p_min)], slack)
     segments.append((count, count + nbits, slack[-1]))
     return (acc << nbits) | value, count + nbits, segments
 

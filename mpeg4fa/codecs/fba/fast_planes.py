@@ -11,7 +11,7 @@ from typing import Any, NoReturn
 
 from ...bits import BitReader
 from ...errors import InputError
-from .arith import decode_segment
+from . import core as _core
 from .constants import FAP_PARAMSET_MASK
 from .layout import INT32, ReconstructionError, apply_levels
 from .planes import PlaneInfo, Rows, too_many_frames
@@ -96,7 +96,7 @@ class FastPPlanes:
         try:
             if layout.viseme_cols:
                 segment = ("decode_viseme", "viseme_segment")
-                vis, pos = decode_segment(data, nbits, pos, st.viseme_p[0])
+                vis, pos = _core.decode_segment(data, nbits, pos, st.viseme_p[0])
                 segment, at = ("decode_viseme", "viseme_def"), pos
                 if pos >= nbits:
                     raise _EndOfPlane
@@ -104,7 +104,7 @@ class FastPPlanes:
                 pos += 1
             if layout.expression_cols:
                 segment, at = ("decode_expression", "expression_segment"), pos
-                expr, pos = decode_segment(data, nbits, pos, st.expression_p[0])
+                expr, pos = _core.decode_segment(data, nbits, pos, st.expression_p[0])
                 segment, at = ("decode_expression", "init_face"), pos
                 if pos + 2 > nbits:
                     if pos < nbits:
@@ -115,7 +115,7 @@ class FastPPlanes:
                 init_face, expression_def = pair >> 1, pair & 1
                 pos += 2
             segment, at = None, pos
-            got, pos = decode_segment(data, nbits, pos, st.low_p_models)
+            got, pos = _core.decode_segment(data, nbits, pos, st.low_p_models)
         except (InputError, _EndOfPlane) as e:
             self._fast_error(e, index, segment, at)
         bits.seek(pos)

@@ -22,7 +22,7 @@ from ...bits.syntax_io import SyntaxWriter as _BaseWriter
 from ...errors import InputError, UnsupportedError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES
-from .arith import decode_segment, encode_segment
+from . import core as _core
 from .constants import (
     BAP_PARAMSET_MASK,
     DCT_CODING,
@@ -39,8 +39,8 @@ from .constants import (
     VISUAL_OBJECT_SEQUENCE_START_CODE,
     VISUAL_OBJECT_START_CODE,
 )
+from .core import SegmentModel as Model
 from .layout import Layout, layout_for
-from .models import FenwickModel, Model
 from .quant import high_level_ranges, range_from_code
 
 __all__ = [
@@ -119,7 +119,7 @@ class SyntaxReader(_BaseReader, SyntaxIO):
         start = self.bits.tell()
         offsets: list[int] | None = [] if self.trace is not None else None
         try:
-            out, end = decode_segment(self.bits.data, self.bits.nbits, start, models, offsets)
+            out, end = _core.decode_segment(self.bits.data, self.bits.nbits, start, models, offsets)
         except InputError as e:
             raise self.error(e.message, bit=e.bit, name=name, cls=type(e)) from None
         if self.trace is not None and offsets is not None:
@@ -161,7 +161,7 @@ class SyntaxWriter(_BaseWriter, SyntaxIO):
         if symbols is None:
             raise UsageError(f"{name}: no symbols to write")
         slack: list[int] = []
-        value, nbits = encode_segment(models, symbols, slack)
+        value, nbits = _core.encode_segment(models, symbols, slack)
         start = self.bits.tell()
         self.record(start, nbits, name, f"{len(symbols)} symbol(s)", "arithmetic-coded segment")
         self.bits.write_u(value, nbits)
@@ -347,13 +347,13 @@ class CodingState:
         self.low_i_max: list[int] = []
         self.low_p_min: list[int] = []
         self.low_p_max: list[int] = []
-        self.low_p_models: list[FenwickModel] = []
+        self.low_p_models: list[_core.AdaptiveModel] = []
         self.hl_i_sizes: list[int] = []
         self.hl_i_min: list[int] = []
         self.hl_i_max: list[int] = []
         self.hl_p_min: list[int] = []
         self.hl_p_max: list[int] = []
-        self.hl_p_models: list[FenwickModel] = []
+        self.hl_p_models: list[_core.AdaptiveModel] = []
         self.viseme_i: tuple[list[Model], list[int]] = ([], [])
         self.viseme_p: tuple[list[Model], list[int]] = ([], [])
         self.expression_i: tuple[list[Model], list[int]] = ([], [])
@@ -387,14 +387,14 @@ class CodingState:
             p_min.append(-range_from_code(c[3], fq))
         self.low_i_max, self.low_i_min, self.low_p_max, self.low_p_min = i_max, i_min, p_max, p_min
         self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
-        self.low_p_models = [FenwickModel(hi - lo + 1) for lo, hi in zip(p_min, p_max)]
+        self.low_p_models = [_core.new_model(hi - lo + 1) for lo, hi in zip(p_min, p_max)]
         intra, inter = high_level_ranges(fq)
         self.hl_i_min = [lo for lo, _ in intra]
         self.hl_i_max = [hi for _, hi in intra]
         self.hl_i_sizes = [hi - lo + 1 for lo, hi in intra]
         self.hl_p_min = [lo for lo, _ in inter]
         self.hl_p_max = [hi for _, hi in inter]
-        self.hl_p_models = [FenwickModel(hi - lo + 1) for lo, hi in inter]
+        self.hl_p_models = [_core.new_model(hi - lo + 1) for lo, hi in inter]
         # The per-segment slices, made once per I plane rather than once per plane.
         self.viseme_i = (list(self.hl_i_sizes[:3]), self.hl_i_min[:3])
         self.viseme_p = (list(self.hl_p_models[:3]), self.hl_p_min[:3])

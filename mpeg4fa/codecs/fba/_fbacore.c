@@ -1,0 +1,705 @@
+/* The compiled FAP-stream core: the FBA adaptive arithmetic coder (fba.md s7) in C.
+ *
+ * This is a second implementation of mpeg4fa/codecs/fba/arith.py and models.py, which stay the readable
+ * reference; mpeg4fa/codecs/fba/core.py chooses between them (MPEG4FA_PURE=1 forces the Python one) and
+ * tests/fba/test_core.py checks the two against each other bit for bit.
+ *
+ *   Model           models.FenwickModel: the adaptive counts of one P-plane symbol ([VE] update,
+ *                   [VD] init_arith), with a Fenwick tree over them.
+ *   decode_segment  arith.decode_segment: [VD] decoder_reset, decode_a_symbol, bit_out_psc_layer, and the
+ *                   true end of the segment ([VB] adjust_bits without its stuffing blind spot).
+ *   encode_segment  arith.encode_segment: [VE] AR_Encode, bit_opp_bits, bit_in_psc_layer, encoder_flush.
+ *
+ * Renormalisation is done one bit at a time, as the reference routines do it; the Python functions batch
+ * it, with the same result (tested).  Errors are raised with the exception classes core.py registers
+ * (_configure), with the same messages and bit offsets as arith.py.  All arithmetic is on integers:
+ * register values stay within 0..65535 and length * count below 2**31 (counts <= 16383, length <= 65536);
+ * int64_t is used for the products all the same.  Every read of the input is bounds-checked against both
+ * nbits and the buffer's length; bits past nbits read as 0, as in arith.py.
+ */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <string.h>
+
+#define TOP 65535
+#define Q1 16384
+#define Q2 32768
+#define Q3 49152
+#define MAX_FREQUENCY 16383
+#define ZERO_RUN_LIMIT 22
+#define LOOKAHEAD_BITS 14
+#define MAX_UNIFORM 0x7FFFFFFF /* an I-plane model is its size; larger is no model */
+
+static PyObject *EndOfStream_cls; /* mpeg4fa.bits.EndOfStream */
+static PyObject *StuffingError_cls; /* arith.StuffingError */
+static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
+
+/* ---- Model: models.FenwickModel ---------------------------------------------------------------------- */
+
+typedef struct {
+    PyObject_HEAD
+    Py_ssize_t n;  /* symbols */
+    int32_t total; /* == cumul[0] */
+    Py_ssize_t top; /* the largest power of two <= n: the first step of the descent */
+    int32_t *freq; /* n counts */
+    int32_t *tree; /* 1-based Fenwick tree over freq: tree[i] = sum of freq[i - (i & -i) .. i - 1] */
+} ModelObject;
+
+static PyTypeObject ModelType;
+
+static void model_build_tree(ModelObject *m) {
+    Py_ssize_t n = m->n;
+    m->tree[0] = 0;
+    for (Py_ssize_t i = 1; i <= n; i++) m->tree[i] = m->freq[i - 1];
+    for (Py_ssize_t i = 1; i <= n; i++) {
+        Py_ssize_t j = i + (i & -i);
+        if (j <= n) m->tree[j] += m->tree[i];
+    }
+}
+
+/* sum(freq[:count]) */
+static int32_t model_prefix(const ModelObject *m, Py_ssize_t count) {
+    int32_t total = 0;
+    for (Py_ssize_t i = count; i > 0; i &= i - 1) total += m->tree[i];
+    return total;
+}
+
+/* The symbol s with prefix(s) < t <= prefix(s + 1), for 1 <= t <= total; *below = prefix(s). */
+static Py_ssize_t model_search(const ModelObject *m, int32_t t, int32_t *below) {
+    Py_ssize_t pos = 0;
+    int32_t sum = 0;
+    for (Py_ssize_t step = m->top; step > 0; step >>= 1) {
+        Py_ssize_t next = pos + step;
+        if (next <= m->n && sum + m->tree[next] < t) {
+            pos = next;
+            sum += m->tree[next];
+        }
+    }
+    *below = sum;
+    return pos;
+}
+
+/* [VE] update: halve every count when the total has reached MAX_FREQUENCY, then count the symbol. */
+static void model_update(ModelObject *m, Py_ssize_t symbol) {
+    if (m->total == MAX_FREQUENCY) {
+        int32_t total = 0;
+        for (Py_ssize_t i = 0; i < m->n; i++) {
+            m->freq[i] = (m->freq[i] + 1) >> 1;
+            total += m->freq[i];
+        }
+        m->total = total;
+        model_build_tree(m);
+    }
+    m->freq[symbol] += 1;
+    m->total += 1;
+    for (Py_ssize_t i = symbol + 1; i <= m->n; i += i & -i) m->tree[i] += 1;
+}
+
+static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
+    static char *kwlist[] = {"n", NULL};
+    Py_ssize_t n;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n)) return -1;
+    if (n < 1) {
+        PyErr_Format(PyExc_ValueError, "a model needs at least one symbol, got %zd", n);
+        return -1;
+    }
+    if (n > MAX_FREQUENCY) { /* its uniform total could never be coded (fba.md s7: Max_frequency) */
+        PyErr_Format(PyExc_ValueError, "a model has at most %d symbols, got %zd", MAX_FREQUENCY, n);
+        return -1;
+    }
+    PyMem_Free(self->freq);
+    PyMem_Free(self->tree);
+    self->freq = PyMem_New(int32_t, n);
+    self->tree = PyMem_New(int32_t, n + 1);
+    if (self->freq == NULL || self->tree == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    self->n = n;
+    self->total = (int32_t)n;
+    for (Py_ssize_t i = 0; i < n; i++) self->freq[i] = 1;
+    model_build_tree(self);
+    Py_ssize_t top = 1;
+    while (top * 2 <= n) top *= 2;
+    self->top = top;
+    return 0;
+}
+
+static void model_dealloc(ModelObject *self) {
+    PyMem_Free(self->freq);
+    PyMem_Free(self->tree);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static int model_symbol_arg(ModelObject *self, PyObject *arg, Py_ssize_t *out) {
+    Py_ssize_t s = PyLong_AsSsize_t(arg);
+    if (s == -1 && PyErr_Occurred()) return -1;
+    if (s < 0 || s >= self->n) {
+        PyErr_Format(PyExc_IndexError, "symbol %zd outside the model's 0..%zd", s, self->n - 1);
+        return -1;
+    }
+    *out = s;
+    return 0;
+}
+
+static int model_cum_arg(ModelObject *self, PyObject *arg, int32_t *t) {
+    long cum = PyLong_AsLong(arg);
+    if (cum == -1 && PyErr_Occurred()) return -1;
+    if (cum < 0 || cum >= self->total) {
+        PyErr_Format(PyExc_ValueError, "cumulative count %ld outside 0..%d", cum, (int)self->total - 1);
+        return -1;
+    }
+    *t = self->total - (int32_t)cum; /* cumul[s+1] <= cum < cumul[s]  <=>  prefix(s) < t <= prefix(s+1) */
+    return 0;
+}
+
+static PyObject *model_bounds(ModelObject *self, PyObject *arg) {
+    Py_ssize_t s;
+    if (model_symbol_arg(self, arg, &s) < 0) return NULL;
+    int32_t high = self->total - model_prefix(self, s);
+    return Py_BuildValue("ii", (int)(high - self->freq[s]), (int)high);
+}
+
+static PyObject *model_find_bounds(ModelObject *self, PyObject *arg) {
+    int32_t t, below;
+    if (model_cum_arg(self, arg, &t) < 0) return NULL;
+    Py_ssize_t s = model_search(self, t, &below);
+    int32_t high = self->total - below;
+    return Py_BuildValue("nii", s, (int)(high - self->freq[s]), (int)high);
+}
+
+static PyObject *model_find(ModelObject *self, PyObject *arg) {
+    int32_t t, below;
+    if (model_cum_arg(self, arg, &t) < 0) return NULL;
+    return PyLong_FromSsize_t(model_search(self, t, &below));
+}
+
+static PyObject *model_code(ModelObject *self, PyObject *arg) {
+    PyObject *bounds = model_bounds(self, arg);
+    if (bounds != NULL) model_update(self, PyLong_AsSsize_t(arg));
+    return bounds;
+}
+
+static PyObject *model_decode(ModelObject *self, PyObject *arg) {
+    PyObject *found = model_find_bounds(self, arg);
+    if (found != NULL) model_update(self, PyLong_AsSsize_t(PyTuple_GET_ITEM(found, 0)));
+    return found;
+}
+
+static PyObject *model_update_method(ModelObject *self, PyObject *arg) {
+    Py_ssize_t s;
+    if (model_symbol_arg(self, arg, &s) < 0) return NULL;
+    model_update(self, s);
+    Py_RETURN_NONE;
+}
+
+static PyObject *model_flush(ModelObject *Py_UNUSED(self), PyObject *Py_UNUSED(ignored)) {
+    Py_RETURN_NONE; /* nothing is pending: the tree is always exact */
+}
+
+static PyObject *model_cumul_list(ModelObject *self, PyObject *Py_UNUSED(ignored)) {
+    PyObject *out = PyList_New(self->n + 1);
+    if (out == NULL) return NULL;
+    long running = 0;
+    PyObject *zero = PyLong_FromLong(0);
+    if (zero == NULL) {
+        Py_DECREF(out);
+        return NULL;
+    }
+    PyList_SET_ITEM(out, self->n, zero);
+    for (Py_ssize_t i = self->n - 1; i >= 0; i--) {
+        running += self->freq[i];
+        PyObject *v = PyLong_FromLong(running);
+        if (v == NULL) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, i, v);
+    }
+    return out;
+}
+
+static PyObject *model_get_n(ModelObject *self, void *Py_UNUSED(closure)) { return PyLong_FromSsize_t(self->n); }
+
+static PyObject *model_get_total(ModelObject *self, void *Py_UNUSED(closure)) {
+    return PyLong_FromLong(self->total);
+}
+
+static PyObject *model_get_freq(ModelObject *self, void *Py_UNUSED(closure)) {
+    PyObject *out = PyList_New(self->n);
+    if (out == NULL) return NULL;
+    for (Py_ssize_t i = 0; i < self->n; i++) {
+        PyObject *v = PyLong_FromLong(self->freq[i]);
+        if (v == NULL) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, i, v);
+    }
+    return out;
+}
+
+static PyMethodDef model_methods[] = {
+    {"bounds", (PyCFunction)model_bounds, METH_O, "(cumul[s + 1], cumul[s])"},
+    {"find_bounds", (PyCFunction)model_find_bounds, METH_O, "The symbol s with cumul[s+1] <= cum < cumul[s], and those bounds"},
+    {"find", (PyCFunction)model_find, METH_O, "The symbol holding cumulative count cum"},
+    {"code", (PyCFunction)model_code, METH_O, "The encoder's step: bounds(symbol), then update(symbol)"},
+    {"decode", (PyCFunction)model_decode, METH_O, "The decoder's step: find_bounds(cum), then update"},
+    {"update", (PyCFunction)model_update_method, METH_O, "[VE] update after a coded symbol"},
+    {"flush", (PyCFunction)model_flush, METH_NOARGS, "Nothing to do (kept for FenwickModel's interface)"},
+    {"cumul_list", (PyCFunction)model_cumul_list, METH_NOARGS, "The spec's cumul table"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyGetSetDef model_getset[] = {
+    {"n", (getter)model_get_n, NULL, "number of symbols", NULL},
+    {"total", (getter)model_get_total, NULL, "cumul[0]", NULL},
+    {"freq", (getter)model_get_freq, NULL, "the counts (a copy)", NULL},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject ModelType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "mpeg4fa.codecs.fba._fbacore.Model",
+    .tp_basicsize = sizeof(ModelObject),
+    .tp_dealloc = (destructor)model_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "The adaptive counts of one symbol (models.FenwickModel's counts, kept in C).",
+    .tp_methods = model_methods,
+    .tp_getset = model_getset,
+    .tp_init = (initproc)model_init,
+    .tp_new = PyType_GenericNew,
+};
+
+/* ---- the models of a segment ------------------------------------------------------------------------- */
+
+/* One model of a segment: an adaptive Model, or a uniform I-plane model of `size` symbols. */
+typedef struct {
+    ModelObject *adaptive; /* borrowed; NULL for a uniform model */
+    int64_t size;
+} SegmentModel;
+
+/* Read the models of a segment (ints or Models); returns the count, or -1 with an exception set. */
+static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
+    Py_ssize_t count = PySequence_Fast_GET_SIZE(fast);
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    SegmentModel *models = PyMem_New(SegmentModel, count > 0 ? count : 1);
+    if (models == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *item = items[i];
+        if (PyLong_CheckExact(item)) {
+            long long size = PyLong_AsLongLong(item);
+            if (size == -1 && PyErr_Occurred()) PyErr_Clear();
+            if (size < 1 || size > MAX_UNIFORM) {
+                PyErr_Format(UsageError_cls, "a uniform model has 1..%d symbols, got %R", MAX_UNIFORM, item);
+                PyMem_Free(models);
+                return -1;
+            }
+            models[i].adaptive = NULL;
+            models[i].size = size;
+        } else if (Py_IS_TYPE(item, &ModelType)) {
+            models[i].adaptive = (ModelObject *)item;
+            models[i].size = ((ModelObject *)item)->n;
+        } else {
+            PyErr_Format(PyExc_TypeError, "a segment's model is an int or a _fbacore.Model, not %.100s",
+                         Py_TYPE(item)->tp_name);
+            PyMem_Free(models);
+            return -1;
+        }
+    }
+    *out = models;
+    return count;
+}
+
+/* ---- decode_segment ----------------------------------------------------------------------------------- */
+
+typedef struct {
+    const unsigned char *data;
+    Py_ssize_t nbits; /* bits of data that exist; later bits read as 0 */
+    Py_ssize_t p; /* the next bit to read */
+    Py_ssize_t nread; /* data bits read, stuffed bits not counted */
+    int zerorun;
+    Py_ssize_t nstuffed; /* stuffed '1's dropped */
+    Py_ssize_t last_stuffed; /* the data-bit index before which the last one was dropped */
+    Py_ssize_t miss_index; /* the first stuffed '1' that was absent: its data-bit index (-1: none) ... */
+    Py_ssize_t miss_bit; /* ... and its bit offset */
+} BitSource;
+
+static inline int bit_at(const BitSource *r, Py_ssize_t p) {
+    return p < r->nbits ? (r->data[p >> 3] >> (7 - (p & 7))) & 1 : 0;
+}
+
+/* [VD] bit_out_psc_layer: one data bit, dropping the '1' stuffed after 22 zeros. */
+static inline int read_data_bit(BitSource *r) {
+    if (r->zerorun == ZERO_RUN_LIMIT) {
+        if (bit_at(r, r->p)) {
+            r->nstuffed++;
+            r->last_stuffed = r->nread;
+            r->p++;
+        } else if (r->miss_index < 0) {
+            r->miss_index = r->nread;
+            r->miss_bit = r->p;
+        }
+        r->zerorun = 0;
+    }
+    int bit = bit_at(r, r->p);
+    r->p++;
+    r->nread++;
+    r->zerorun = bit ? 0 : r->zerorun + 1;
+    return bit;
+}
+
+/* Stuffed '1's dropped before data-bit index `limit` (bisect_left(stuffed, limit) in arith.py).  Stuffed
+ * bits are at least 22 data bits apart, so at most the last one can lie in the look-ahead window. */
+static inline Py_ssize_t stuffed_before(const BitSource *r, Py_ssize_t limit) {
+    return r->nstuffed - (r->nstuffed && r->last_stuffed >= limit ? 1 : 0);
+}
+
+static PyObject *raise_at(PyObject *cls, PyObject *message, Py_ssize_t bit) {
+    if (message == NULL) return NULL;
+    PyObject *args = PyTuple_Pack(1, message);
+    Py_DECREF(message);
+    if (args == NULL) return NULL;
+    PyObject *kwargs = Py_BuildValue("{s:n}", "bit", bit);
+    if (kwargs == NULL) {
+        Py_DECREF(args);
+        return NULL;
+    }
+    PyObject *error = PyObject_Call(cls, args, kwargs);
+    Py_DECREF(args);
+    Py_DECREF(kwargs);
+    if (error != NULL) {
+        PyErr_SetObject((PyObject *)Py_TYPE(error), error);
+        Py_DECREF(error);
+    }
+    return NULL;
+}
+
+/* low <= code <= high holds for any input (arith.py's invariants), so every count found lies in 0..total-1;
+ * checked all the same, so that no broken invariant can index past a table. */
+static Py_ssize_t broken_invariant(void) {
+    PyErr_SetString(PyExc_SystemError, "_fbacore: the arithmetic decoder's registers left their invariant");
+    return -1;
+}
+
+/* Decode one segment; fills symbols[count]; returns the end, or -1 with an exception set. */
+static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *models, Py_ssize_t count,
+                              Py_ssize_t *symbols, PyObject *offsets) {
+    int64_t low = 0, high = TOP, code = 0;
+    for (int i = 0; i < 16; i++) code = (code << 1) | read_data_bit(r); /* decoder_reset() */
+    for (Py_ssize_t k = 0; k < count; k++) {
+        if (offsets != NULL) {
+            Py_ssize_t shifts = r->nread - 16;
+            PyObject *v = PyLong_FromSsize_t(pos + shifts + stuffed_before(r, shifts + 1));
+            if (v == NULL || PyList_Append(offsets, v) < 0) {
+                Py_XDECREF(v);
+                return -1;
+            }
+            Py_DECREF(v);
+        }
+        int64_t length = high - low + 1;
+        int64_t total, c_low, c_high;
+        Py_ssize_t symbol;
+        ModelObject *m = models[k].adaptive;
+        if (m == NULL) { /* uniform: cumul[s] = n - s */
+            total = models[k].size;
+            int64_t cum = ((code - low + 1) * total - 1) / length;
+            if (cum < 0 || cum >= total) return broken_invariant();
+            symbol = (Py_ssize_t)(total - 1 - cum);
+            c_high = total - symbol;
+            c_low = c_high - 1;
+        } else { /* decode_a_symbol's search, as one descent of the tree; then [VE] update */
+            total = m->total;
+            int64_t cum = ((code - low + 1) * total - 1) / length;
+            if (cum < 0 || cum >= total) return broken_invariant();
+            int32_t t = (int32_t)(total - cum);
+            int32_t below;
+            symbol = model_search(m, t, &below);
+            c_high = total - below;
+            c_low = c_high - m->freq[symbol];
+            model_update(m, symbol);
+        }
+        high = low - 1 + (length * c_high) / total;
+        low += (length * c_low) / total;
+        for (;;) {
+            if (high < Q2) {
+            } else if (low >= Q2) {
+                code -= Q2;
+                low -= Q2;
+                high -= Q2;
+            } else if (low >= Q1 && high < Q3) {
+                code -= Q1;
+                low -= Q1;
+                high -= Q1;
+            } else {
+                break;
+            }
+            low <<= 1;
+            high = (high << 1) | 1;
+            code = (code << 1) | read_data_bit(r);
+        }
+        symbols[k] = symbol;
+    }
+    /* The encoder wrote shifts + 2 data bits; the decoder read shifts + 16. */
+    Py_ssize_t data_bits = r->nread - LOOKAHEAD_BITS;
+    Py_ssize_t end = pos + data_bits + stuffed_before(r, data_bits);
+    if (end > r->nbits) {
+        raise_at(EndOfStream_cls,
+                 PyUnicode_FromFormat("arithmetic-coded segment runs %zd bit(s) past the end of the stream",
+                                      end - r->nbits),
+                 r->nbits);
+        return -1;
+    }
+    if (r->miss_index >= 0 && r->miss_index < data_bits) {
+        raise_at(StuffingError_cls,
+                 PyUnicode_FromString("expected a stuffed '1' after 22 zeros of arithmetic-coded data, found '0'"),
+                 r->miss_bit);
+        return -1;
+    }
+    return end;
+}
+
+static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer buffer;
+    Py_ssize_t nbits, pos;
+    PyObject *models_arg, *offsets = Py_None;
+    if (!PyArg_ParseTuple(args, "y*nnO|O:decode_segment", &buffer, &nbits, &pos, &models_arg, &offsets)) return NULL;
+    PyObject *result = NULL, *fast = NULL, *list = NULL;
+    SegmentModel *models = NULL;
+    Py_ssize_t *symbols = NULL;
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits) {
+        PyErr_Format(UsageError_cls, "bit position %zd / %zd bits outside the %zd-byte buffer", pos, nbits,
+                     buffer.len);
+        goto done;
+    }
+    if (offsets != Py_None && !PyList_Check(offsets)) {
+        PyErr_SetString(PyExc_TypeError, "offsets must be a list or None");
+        goto done;
+    }
+    fast = PySequence_Fast(models_arg, "models must be a sequence");
+    if (fast == NULL) goto done;
+    Py_ssize_t count = segment_models(fast, &models);
+    if (count < 0) goto done;
+    symbols = PyMem_New(Py_ssize_t, count > 0 ? count : 1);
+    if (symbols == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    BitSource r = {buffer.buf, nbits, pos, 0, 0, 0, -1, -1, -1};
+    Py_ssize_t end = decode_core(&r, pos, models, count, symbols, offsets == Py_None ? NULL : offsets);
+    if (end < 0) goto done;
+    list = PyList_New(count);
+    if (list == NULL) goto done;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        PyObject *v = PyLong_FromSsize_t(symbols[k]);
+        if (v == NULL) goto done;
+        PyList_SET_ITEM(list, k, v);
+    }
+    result = Py_BuildValue("On", list, end);
+done:
+    Py_XDECREF(list);
+    PyMem_Free(symbols);
+    PyMem_Free(models);
+    Py_XDECREF(fast);
+    PyBuffer_Release(&buffer);
+    return result;
+}
+
+/* ---- encode_segment ----------------------------------------------------------------------------------- */
+
+typedef struct {
+    unsigned char *buf;
+    Py_ssize_t cap; /* bytes */
+    Py_ssize_t nbits;
+    int zerorun;
+    Py_ssize_t pending; /* opposite bits waiting for the next settled bit */
+} BitSink;
+
+static int put_raw(BitSink *w, int bit) {
+    if ((w->nbits >> 3) >= w->cap) {
+        Py_ssize_t cap = w->cap * 2;
+        unsigned char *grown = PyMem_Realloc(w->buf, cap);
+        if (grown == NULL) {
+            PyErr_NoMemory();
+            return -1;
+        }
+        memset(grown + w->cap, 0, cap - w->cap);
+        w->buf = grown;
+        w->cap = cap;
+    }
+    if (bit) w->buf[w->nbits >> 3] |= (unsigned char)(0x80 >> (w->nbits & 7));
+    w->nbits++;
+    return 0;
+}
+
+/* [VE] bit_in_psc_layer: never 23 zeros in a row inside coded data. */
+static int put_bit(BitSink *w, int bit) {
+    if (w->zerorun == ZERO_RUN_LIMIT) {
+        if (put_raw(w, 1) < 0) return -1;
+        w->zerorun = 0;
+    }
+    if (put_raw(w, bit) < 0) return -1;
+    w->zerorun = bit ? 0 : w->zerorun + 1;
+    return 0;
+}
+
+/* [VE] bit_opp_bits: a settled bit, then the pending bits, all its opposite. */
+static int put_settled(BitSink *w, int bit) {
+    if (put_bit(w, bit) < 0) return -1;
+    for (; w->pending > 0; w->pending--)
+        if (put_bit(w, !bit) < 0) return -1;
+    return 0;
+}
+
+/* The bits as arith.encode_segment returns them: one int, MSB first. */
+static PyObject *sink_value(const BitSink *w) {
+    if (w->nbits <= 64) {
+        unsigned long long value = 0;
+        for (Py_ssize_t i = 0; i < w->nbits; i++) value = (value << 1) | ((w->buf[i >> 3] >> (7 - (i & 7))) & 1);
+        return PyLong_FromUnsignedLongLong(value);
+    }
+    Py_ssize_t nbytes = (w->nbits + 7) >> 3;
+    PyObject *whole = PyObject_CallMethod((PyObject *)&PyLong_Type, "from_bytes", "y#s", (const char *)w->buf,
+                                          nbytes, "big");
+    if (whole == NULL) return NULL;
+    PyObject *shift = PyLong_FromSsize_t(nbytes * 8 - w->nbits);
+    PyObject *value = shift == NULL ? NULL : PyNumber_Rshift(whole, shift);
+    Py_XDECREF(shift);
+    Py_DECREF(whole);
+    return value;
+}
+
+static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *models_arg, *symbols_arg, *slack = Py_None;
+    if (!PyArg_ParseTuple(args, "OO|O:encode_segment", &models_arg, &symbols_arg, &slack)) return NULL;
+    PyObject *result = NULL, *fast_models = NULL, *fast_symbols = NULL;
+    SegmentModel *models = NULL;
+    BitSink w = {NULL, 64, 0, 0, 0};
+    if (slack != Py_None && !PyList_Check(slack)) {
+        PyErr_SetString(PyExc_TypeError, "slack must be a list or None");
+        return NULL;
+    }
+    fast_models = PySequence_Fast(models_arg, "models must be a sequence");
+    if (fast_models == NULL) goto done;
+    fast_symbols = PySequence_Fast(symbols_arg, "symbols must be a sequence");
+    if (fast_symbols == NULL) goto done;
+    Py_ssize_t count = PySequence_Fast_GET_SIZE(fast_models);
+    if (count != PySequence_Fast_GET_SIZE(fast_symbols)) {
+        PyErr_Format(UsageError_cls, "%zd models for %zd symbols", count, PySequence_Fast_GET_SIZE(fast_symbols));
+        goto done;
+    }
+    if (segment_models(fast_models, &models) < 0) goto done;
+    w.buf = PyMem_Calloc(w.cap, 1);
+    if (w.buf == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast_symbols);
+    int64_t low = 0, high = TOP;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        int overflow;
+        long long s = PyLong_AsLongLongAndOverflow(items[k], &overflow);
+        if (s == -1 && PyErr_Occurred()) goto done;
+        if (overflow || s < 0 || s >= models[k].size) {
+            PyErr_Format(UsageError_cls, "symbol %S outside its model's 0..%lld", items[k],
+                         (long long)models[k].size - 1);
+            goto done;
+        }
+        int64_t length = high - low + 1;
+        int64_t total, c_low, c_high;
+        ModelObject *m = models[k].adaptive;
+        if (m == NULL) {
+            total = models[k].size;
+            c_high = total - s;
+            c_low = c_high - 1;
+        } else {
+            total = m->total;
+            c_high = total - model_prefix(m, (Py_ssize_t)s);
+            c_low = c_high - m->freq[s];
+            model_update(m, (Py_ssize_t)s);
+        }
+        high = low - 1 + (length * c_high) / total;
+        low += (length * c_low) / total;
+        for (;;) {
+            if (high < Q2) {
+                if (put_settled(&w, 0) < 0) goto done;
+            } else if (low >= Q2) {
+                if (put_settled(&w, 1) < 0) goto done;
+                low -= Q2;
+                high -= Q2;
+            } else if (low >= Q1 && high < Q3) {
+                w.pending++;
+                low -= Q1;
+                high -= Q1;
+            } else {
+                break;
+            }
+            low <<= 1;
+            high = (high << 1) | 1;
+        }
+    }
+    /* encoder_flush(): one more pending bit, then the bit that selects the quarter holding the interval. */
+    if (slack != Py_None) {
+        PyObject *v = PyLong_FromLongLong(low >= Q1 ? high - Q3 : -1); /* arith.flush_slack */
+        if (v == NULL || PyList_Append(slack, v) < 0) {
+            Py_XDECREF(v);
+            goto done;
+        }
+        Py_DECREF(v);
+    }
+    w.pending++;
+    if (put_settled(&w, low < Q1 ? 0 : 1) < 0) goto done;
+    PyObject *value = sink_value(&w);
+    if (value == NULL) goto done;
+    result = Py_BuildValue("Nn", value, w.nbits);
+done:
+    PyMem_Free(w.buf);
+    PyMem_Free(models);
+    Py_XDECREF(fast_symbols);
+    Py_XDECREF(fast_models);
+    return result;
+}
+
+/* ---- module ------------------------------------------------------------------------------------------- */
+
+static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *eos, *stuffing, *usage;
+    if (!PyArg_ParseTuple(args, "OOO:_configure", &eos, &stuffing, &usage)) return NULL;
+    Py_XSETREF(EndOfStream_cls, Py_NewRef(eos));
+    Py_XSETREF(StuffingError_cls, Py_NewRef(stuffing));
+    Py_XSETREF(UsageError_cls, Py_NewRef(usage));
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef fbacore_methods[] = {
+    {"_configure", fbacore_configure, METH_VARARGS,
+     "_configure(EndOfStream, StuffingError, UsageError): the classes the core raises (core.py calls it)"},
+    {"decode_segment", fbacore_decode_segment, METH_VARARGS,
+     "decode_segment(data, nbits, pos, models, offsets=None) -> (symbols, end): arith.decode_segment"},
+    {"encode_segment", fbacore_encode_segment, METH_VARARGS,
+     "encode_segment(models, symbols, slack=None) -> (value, nbits): arith.encode_segment"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef fbacore_module = {
+    PyModuleDef_HEAD_INIT, "_fbacore", "The compiled FAP-stream core (see core.py).", -1, fbacore_methods,
+};
+
+PyMODINIT_FUNC PyInit__fbacore(void) {
+    if (PyType_Ready(&ModelType) < 0) return NULL;
+    PyObject *module = PyModule_Create(&fbacore_module);
+    if (module == NULL) return NULL;
+    /* Until core.py registers mpeg4fa's classes, errors are plain ValueErrors. */
+    EndOfStream_cls = Py_NewRef(PyExc_ValueError);
+    StuffingError_cls = Py_NewRef(PyExc_ValueError);
+    UsageError_cls = Py_NewRef(PyExc_ValueError);
+    if (PyModule_AddObjectRef(module, "Model", (PyObject *)&ModelType) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    return module;
+}

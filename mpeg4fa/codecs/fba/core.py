@@ -1,0 +1,140 @@
+"""Which FAP-stream core the codec runs: the compiled one (``_fbacore``, C) or the pure-Python one.
+
+Both implement the same adaptive arithmetic coder (fba.md s7): :func:`decode_segment`,
+:func:`encode_segment` and :func:`new_model` (the adaptive counts of one P-plane symbol).  The Python
+one (:mod:`.arith`, :mod:`.models`) is the readable reference; the C one (``_fbacore.c``, built by
+``pip install`` where a C compiler exists) gives the same symbols, bits, bit offsets and errors
+(tests/fba/test_core.py checks them against each other).  The compiled core is used when it was built and
+``MPEG4FA_PURE`` is not ``1``.  :data:`CORE_NAME` says which one is in use (``mpeg4fa --version``).
+
+The codec calls the functions through this module's attributes (``core.decode_segment``), so
+:func:`select` switches every caller at once; tests run both cores in one process that way.  The choice
+must not change while a stream is being coded: models made by one core cannot be coded by the other.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from types import ModuleType
+from typing import Literal, Protocol
+
+from ...bits import EndOfStream
+from ...errors import UsageError
+from . import arith
+from .arith import StuffingError
+from .models import FenwickModel
+
+__all__ = [
+    "COMPILED",
+    "CORE_NAME",
+    "AdaptiveModel",
+    "CoreKind",
+    "compiled_available",
+    "decode_segment",
+    "encode_segment",
+    "new_model",
+    "select",
+    "using",
+]
+
+CoreKind = Literal["compiled", "pure"]
+
+
+class AdaptiveModel(Protocol):
+    """What the codec needs of an adaptive model (:class:`~.models.FenwickModel` or ``_fbacore.Model``)."""
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def total(self) -> int: ...
+
+    def cumul_list(self) -> list[int]: ...
+
+
+SegmentModel = AdaptiveModel | int
+
+
+class DecodeSegment(Protocol):
+    def __call__(
+        self, data: bytes, nbits: int, pos: int, models: Sequence[SegmentModel], offsets: list[int] | None = None, /
+    ) -> tuple[list[int], int]: ...
+
+
+class EncodeSegment(Protocol):
+    def __call__(
+        self, models: Sequence[SegmentModel], symbols: Sequence[int], slack: list[int] | None = None, /
+    ) -> tuple[int, int]: ...
+
+
+def _load() -> ModuleType | None:
+    try:
+        from . import _fbacore  # type: ignore[attr-defined]  # built by setup.py; absent without a compiler
+    except ImportError:
+        return None
+    _fbacore._configure(EndOfStream, StuffingError, UsageError)
+    module: ModuleType = _fbacore
+    return module
+
+
+COMPILED: ModuleType | None = _load()
+"""The compiled core's module, or None where it was not built."""
+
+CORE_NAME = ""
+"""The core in use, as ``mpeg4fa --version`` reports it."""
+
+decode_segment: DecodeSegment = arith.decode_segment  # type: ignore[assignment]
+encode_segment: EncodeSegment = arith.encode_segment  # type: ignore[assignment]
+new_model: Callable[[int], AdaptiveModel] = FenwickModel
+_kind: CoreKind = "pure"
+
+
+def compiled_available() -> bool:
+    return COMPILED is not None
+
+
+def select(kind: CoreKind) -> None:
+    """Use the compiled (``"compiled"``) or the pure-Python (``"pure"``) core from now on.
+
+    Raises:
+        UsageError: the compiled core was asked for but is not built.
+    """
+    global decode_segment, encode_segment, new_model, CORE_NAME, _kind
+    if kind == "compiled":
+        if COMPILED is None:
+            raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
+        decode_segment = COMPILED.decode_segment
+        encode_segment = COMPILED.encode_segment
+        new_model = COMPILED.Model
+        CORE_NAME = "compiled (C)"
+    else:
+        decode_segment = arith.decode_segment  # type: ignore[assignment]
+        encode_segment = arith.encode_segment  # type: ignore[assignment]
+        new_model = FenwickModel
+        if COMPILED is None:
+            CORE_NAME = "pure Python (compiled core not built)"
+        elif os.environ.get("MPEG4FA_PURE") == "1":
+            CORE_NAME = "pure Python (MPEG4FA_PURE=1)"
+        else:
+            CORE_NAME = "pure Python (selected)"
+    _kind = kind
+
+
+def current() -> CoreKind:
+    return _kind
+
+
+@contextmanager
+def using(kind: CoreKind) -> Iterator[None]:
+    """Run a block on one core, then go back to the one before (tests and benchmarks)."""
+    before = _kind
+    select(kind)
+    try:
+        yield
+    finally:
+        select(before)
+
+
+select("compiled" if COMPILED is not None and os.environ.get("MPEG4FA_PURE") != "1" else "pure")

@@ -1,0 +1,23 @@
+"""The optional compiled FAP-stream core (mpeg4fa/codecs/fba/_fbacore.c); everything else is in pyproject.toml.
+
+``optional=True``: where no C compiler or no Python headers exist the build of the extension fails with a
+warning and the package installs without it (mpeg4fa/codecs/fba/core.py then uses the pure-Python coder).
+``MPEG4FA_NO_EXTENSION=1`` leaves it out on purpose (tests/test_packaging.py checks that fallback).
+"""
+
+import os
+
+from setuptools import Extension, setup
+
+ext_modules = []
+if os.environ.get("MPEG4FA_NO_EXTENSION") != "1":
+    ext_modules.append(
+        Extension(
+            "mpeg4fa.codecs.fba._fbacore",
+            ["mpeg4fa/codecs/fba/_fbacore.c"],
+            optional=True,
+            extra_compile_args=["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"],
+        )
+    )
+
+setup(ext_modules=ext_modules)
