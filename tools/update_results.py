@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT))
 
 from mpeg4fa.conformance import load_suite, save_suite
 from mpeg4fa.conformance.suite import update_suite

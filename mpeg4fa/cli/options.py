@@ -12,7 +12,7 @@ from collections.abc import Callable
 from fractions import Fraction
 
 from ..converter import Coarticulation, ConverterOptions, Transition
-from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES
+from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES, PRESENCE_RULES
 from ..converter.visemes import MAX_REACH_MS
 from ..errors import InputError, UsageError
 from ..fileio import check_output_place, display_name, read_input_bytes
@@ -209,6 +209,14 @@ def add_converter_args(p: argparse.ArgumentParser) -> None:
         help="fade: FAP 2 expressions entering and leaving its two slots fade over 200 ms; "
         "rank: each frame's two strongest, the rule of 0.1.0 (default fade)",
     )
+    g.add_argument(
+        "--presence",
+        choices=PRESENCE_RULES,
+        default=None,
+        help="first-use: a bookmark-driven FAP enters the mask at its first bookmark, as a receiver that "
+        "has not seen the rest of the script can follow (streaming); script: every FAP the script drives "
+        "from frame 0, the rule of 0.1.0 and of streams without the m4fa key (default first-use)",
+    )
 
 
 # The converter options' defaults: None in the parser, so that an option given can be told from one not
@@ -221,6 +229,7 @@ _CONVERTER_DEFAULTS = {
     "min_hold_ms": 60,
     "overshoot": "limit",
     "expression_slots": "fade",
+    "presence": "first-use",
 }
 _CONVERTER_FLAGS = {
     "fps": "--fps",
@@ -229,7 +238,7 @@ _CONVERTER_FLAGS = {
     "anticipation_ms": "--anticipation-ms",
 }
 _CONVERTER_FLAGS |= {"carryover_ms": "--carryover-ms", "min_hold_ms": "--min-hold-ms", "no_visemes": "--no-visemes"}
-_CONVERTER_FLAGS |= {"overshoot": "--overshoot", "expression_slots": "--expression-slots"}
+_CONVERTER_FLAGS |= {"overshoot": "--overshoot", "expression_slots": "--expression-slots", "presence": "--presence"}
 
 
 def refuse_converter_options(args: argparse.Namespace, why: str, *, allow: tuple[str, ...] = ()) -> None:
@@ -259,6 +268,7 @@ def converter_options(args: argparse.Namespace) -> ConverterOptions:
         visemes=not args.no_visemes,
         overshoot=str(_converter_value(args, "overshoot")),
         expression_slots=str(_converter_value(args, "expression_slots")),
+        presence=str(_converter_value(args, "presence")),
     )
 
 

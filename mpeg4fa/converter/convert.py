@@ -2,13 +2,14 @@
 
 Frame k is at exactly k / fps; the table has ceil(duration * fps) frames.  FAP 1 comes from the phonemes
 (:mod:`.visemes`), FAP 2 and FAPs 3..68 from the bookmarks (:mod:`.tracks`).  FAP 1 (unless visemes are
-off) and every FAP a bookmark drives are present in every frame (0 before a track's first bookmark; the
-neutral viseme where no phoneme reaches), so the mask is constant.
+off) is present in every frame (the neutral viseme where no phoneme reaches); a FAP a bookmark drives is
+present from its first bookmark's frame on (the ``first-use`` rule, :data:`PRESENCE_RULES`), or in every
+frame, 0 before its first bookmark (the ``script`` rule of streams before issue 19).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -40,6 +41,7 @@ __all__ = [
     "MAX_LAMBDA",
     "MIN_LAMBDA",
     "OVERSHOOT_RULES",
+    "PRESENCE_RULES",
     "Conversion",
     "ConverterOptions",
     "ExpressionSlots",
@@ -63,6 +65,12 @@ OVERSHOOT_RULES = ("allow", "limit")
 EXPRESSION_SLOT_RULES = ("rank", "fade")
 """FAP 2's two slots. ``rank``: each frame's two strongest expressions (the rule before issue 17);
 ``fade``: expressions entering and leaving the slots fade (:class:`ExpressionSlots`)."""
+PRESENCE_RULES = ("script", "first-use")
+"""When a bookmark-driven FAP enters the table's mask. ``script``: every FAP the script's bookmarks drive is
+present from frame 0 (the rule before issue 19; a receiver must know the whole script to follow it);
+``first-use``: a FAP is present from the first frame at or after its first bookmark (FAP 2: the first
+expression bookmark), which a receiver knows when that bookmark arrives (the paper's option 2, no
+look-ahead).  Before that frame the value would be 0, the neutral face an absent FAP means too."""
 EXPRESSION_FADE_MS = 200
 """How long a slot fade from intensity 63 to 0 (or back) takes at most."""
 
@@ -80,6 +88,8 @@ class ConverterOptions:
         overshoot: ``"limit"`` (default) or ``"allow"``, the rule before issue 17 (:data:`OVERSHOOT_RULES`).
         expression_slots: ``"fade"`` (default) or ``"rank"``, the rule before issue 17
             (:data:`EXPRESSION_SLOT_RULES`).
+        presence: ``"first-use"`` (default) or ``"script"``, the rule before issue 19
+            (:data:`PRESENCE_RULES`).
     """
 
     fps: Fraction = Fraction(25)
@@ -89,6 +99,7 @@ class ConverterOptions:
     visemes: bool = True
     overshoot: str = "limit"
     expression_slots: str = "fade"
+    presence: str = "first-use"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fps", parse_fps(self.fps))
@@ -98,6 +109,8 @@ class ConverterOptions:
             raise UsageError(
                 f"expression_slots must be one of {', '.join(EXPRESSION_SLOT_RULES)}, got {self.expression_slots!r}"
             )
+        if self.presence not in PRESENCE_RULES:
+            raise UsageError(f"presence must be one of {', '.join(PRESENCE_RULES)}, got {self.presence!r}")
         if self.lam is not None and not MIN_LAMBDA <= Fraction(self.lam) <= MAX_LAMBDA:
             raise UsageError(f"lambda must be in {MIN_LAMBDA}..{MAX_LAMBDA}, got {self.lam}")
 
@@ -410,11 +423,14 @@ def _fill(
     k_end: int,
     options: ConverterOptions,
     slots: ExpressionSlots | None = None,
+    present_from: Mapping[int, int] | None = None,
 ) -> None:
     """Write the bookmark-driven FAPs of frames k_start..k_end-1 into rows 0.. of mask/values.
 
     ``slots``: FAP 2's slot state under the ``fade`` rule, carried from the frames before k_start (None: a
-    fresh one, for a conversion from frame 0)."""
+    fresh one, for a conversion from frame 0).  ``present_from``: under the ``first-use`` presence rule, the
+    first frame of each FAP in the mask (:func:`first_use_frames`); a FAP of ``tracks`` not in it, or any
+    FAP under the ``script`` rule, is present in every frame."""
     lam = options.effective_lambda
     amplitudes = np.zeros((k_end - k_start, 7), np.int64)
     for key, segments in tracks.items():
@@ -432,6 +448,23 @@ def _fill(
         else:
             slots = slots if slots is not None else ExpressionSlots(fade_step(options.fps))
             values[:, field_slice(2)] = slots.rows(amplitudes)
+    if options.presence == "first-use" and present_from:
+        for number, first in present_from.items():
+            absent = min(max(first - k_start, 0), k_end - k_start)  # rows before the FAP's first bookmark
+            if absent:
+                mask[:absent, number - 1] = False
+                values[:absent, field_slice(number)] = 0  # 0 there already: the track starts from 0
+
+
+def first_use_frames(tracks: Mapping[TrackKey, Sequence[Segment]], clock: TickClock) -> dict[int, int]:
+    """Each bookmark-driven FAP's first frame under the ``first-use`` presence rule: the first frame at or
+    after its first bookmark (FAP 2: of its expression tracks, the earliest)."""
+    out: dict[int, int] = {}
+    for (number, _), segments in tracks.items():
+        if segments:
+            first = clock.first_frame_at_or_after(clock.ms(segments[0].t0))
+            out[number] = min(first, out.get(number, first))
+    return out
 
 
 def convert(
@@ -469,5 +502,5 @@ def convert(
         closures = {min(closure_frame(s, clock), n - 1) for s in segments if s.viseme == PP}
         mask[:, 0] = True
         values[:, 0:3] = viseme_rows(segments, clock, dominance, 0, n, closures)
-    _fill(mask, values, tracks, clock, 0, n, options)
+    _fill(mask, values, tracks, clock, 0, n, options, present_from=first_use_frames(tracks, clock))
     return Conversion(FapTable(options.fps, mask, values), tuple(times), tuple(notes))

@@ -53,6 +53,7 @@ class StreamingConverter:
         self._finished = False
         self.unknown_phonemes: set[str] = set()
         self._slots = ExpressionSlots(fade_step(self.options.fps))  # FAP 2's slots, across chunks
+        self._present_from: dict[int, int] = {}  # the first-use rule's first frame of each FAP (not trimmed)
 
     # -- events ---------------------------------------------------------------------------------------
     def _advance(self, time_ms: int, what: str) -> None:
@@ -104,6 +105,8 @@ class StreamingConverter:
     # -- state ----------------------------------------------------------------------------------------
     def _add_bookmark(self, index: int, time_ms: int) -> None:
         b = self._bookmarks[index]
+        if b.fap not in self._present_from:  # bookmarks arrive in time order: this is the FAP's first
+            self._present_from[b.fap] = self.clock.first_frame_at_or_after(self.clock.ms(time_ms))
         append_bookmark(
             self._tracks[b.track],
             time_ms,
@@ -162,12 +165,10 @@ class StreamingConverter:
                 mask[:, 0] = True
                 values[:, 0:3] = viseme_rows(self._segments, self.clock, self.dominance, k0, k1, self._closures)
             tracks = {key: self._trim(track, k0) for key, track in self._tracks.items() if track}
-            _fill(mask, values, tracks, self.clock, k0, k1, self.options, self._slots)
-            for key in self._tracks:  # a track with no bookmark yet is still present, at 0
-                if key[0] == 2:
-                    mask[:, 1] = True
-                else:
-                    mask[:, key[0] - 1] = True
+            _fill(mask, values, tracks, self.clock, k0, k1, self.options, self._slots, self._present_from)
+            if self.options.presence == "script":  # a track with no bookmark yet is still present, at 0
+                for key in self._tracks:
+                    mask[:, 1 if key[0] == 2 else key[0] - 1] = True
         self._next_frame = k1
         return FapTable(self.options.fps, mask, values)
 

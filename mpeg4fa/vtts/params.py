@@ -17,7 +17,7 @@ from fractions import Fraction
 from typing import Any
 
 from ..converter import Coarticulation, ConverterOptions, Transition
-from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES
+from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES, PRESENCE_RULES
 from ..converter.visemes import MAX_REACH_MS, MAX_WEIGHT
 from ..errors import InputError, UsageError
 from ..numtext import NumberError, load_json, parse_integer, parse_number, shown
@@ -53,7 +53,7 @@ class VttsParams:
             "weights": list(c.coarticulation.weights),
             "visemes": c.visemes,
         }
-        # The rules added by issue 17, only when they are not the old ones: a document without them means
+        # The rules added by issues 17 and 19, only when they are not the old ones: a document without them means
         # the old rules, so an encode with the old rules writes the bytes 0.1.0 wrote (and 0.1.0 reads it right).
         for key, (legacy, _) in _LEGACY_RULES.items():
             if getattr(c, key) != legacy:
@@ -113,9 +113,13 @@ _CONVERTER_KEYS = (
     "weights",
     "visemes",
 )
-_LEGACY_RULES = {"overshoot": ("allow", OVERSHOOT_RULES), "expression_slots": ("rank", EXPRESSION_SLOT_RULES)}
-"""Converter rules added after version 1 documents were first written (issue 17): optional keys; a document
-without one was written by an encoder that used the old rule, which the decoder then uses too."""
+_LEGACY_RULES = {
+    "overshoot": ("allow", OVERSHOOT_RULES),
+    "expression_slots": ("rank", EXPRESSION_SLOT_RULES),
+    "presence": ("script", PRESENCE_RULES),
+}
+"""Converter rules added after version 1 documents were first written (issues 17 and 19): optional keys; a
+document without one was written by an encoder that used the old rule, which the decoder then uses too."""
 
 
 class _Reader:
@@ -232,6 +236,7 @@ class _Reader:
                 visemes=visemes,
                 overshoot=rules["overshoot"],
                 expression_slots=rules["expression_slots"],
+                presence=rules["presence"],
             )
         except (ValueError, UsageError) as e:  # pragma: no cover - the checks above are the constructors'
             raise self.fail(("converter",), str(e)) from None

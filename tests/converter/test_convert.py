@@ -15,7 +15,7 @@ from mpeg4fa.converter.convert import expression_rows
 from mpeg4fa.converter.streaming import StreamingConverter
 from mpeg4fa.errors import InputError
 from mpeg4fa.script import parse_script
-from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.table.fap_table import FapTable, field_slice
 from mpeg4fa.timing import BookmarkTiming, PhonemeTiming, Timeline, WordTiming
 from tests.hypothesis_profiles import examples
 
@@ -163,15 +163,26 @@ def test_timeline_must_fit_the_script() -> None:
 
 def test_frame_grid_and_mask() -> None:
     script = parse_script("a <FAP 48 1000 200> b")
-    table = convert(
-        script,
-        Timeline(1001, _phonemes(("a", 500), ("b", 501)), (), (BookmarkTiming(0, 100),)),
-        ConverterOptions(fps=Fraction(30000, 1001)),
-    ).table
+    timeline = Timeline(1001, _phonemes(("a", 500), ("b", 501)), (), (BookmarkTiming(0, 100),))
+    table = convert(script, timeline, ConverterOptions(fps=Fraction(30000, 1001))).table
     assert len(table) == 30  # frames k * 1001/30000 s < 1.001 s: k < 30 exactly
     assert table.used_faps() == (1, 48)
-    assert table.mask[:, 0].all() and table.mask[:, 47].all()
-    assert table.column("head_pitch")[0] == 0 and table.column("head_pitch")[-1] == 1000
+    # first-use: FAP 48 from frame 3, the first at or after its bookmark (3 * 1001/30 ms = 100.1 ms >= 100)
+    assert table.mask[:, 0].all() and table.mask[3:, 47].all() and not table.mask[:3, 47].any()
+    assert table.column("head_pitch")[-1] == 1000
+    old = convert(script, timeline, ConverterOptions(fps=Fraction(30000, 1001), presence="script")).table
+    assert old.mask[:, 47].all() and old.column("head_pitch")[0] == 0  # the script rule: present from frame 0
+    assert (old.values[3:] == table.values[3:]).all() and not old.values[:3, field_slice(48)].any()
+
+
+def test_presence_first_use_per_fap() -> None:
+    """FAP 2 enters at its first expression bookmark, each other FAP at its own first bookmark."""
+    script = parse_script("a <FAP 2 1 40 100> b <FAP 31 100 0> c <FAP 2 3 63 100> <FAP 31 0 0> d")
+    marks = tuple(BookmarkTiming(i, t) for i, t in enumerate((200, 400, 600, 600)))
+    table = convert(script, Timeline(1000, _phonemes(("a", 1000)), (), marks)).table  # 25 fps: 40 ms frames
+    assert table.mask[5:, 1].all() and not table.mask[:5, 1].any()
+    assert table.mask[10:, 30].all() and not table.mask[:10, 30].any()
+    assert table.mask[:, 0].all() and table.used_faps() == (1, 2, 31)
     assert len(convert(script, Timeline(1002), ConverterOptions(fps=Fraction(30000, 1001))).table) == 31
 
 
