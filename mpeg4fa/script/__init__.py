@@ -3,6 +3,7 @@
 from .bookmark import MAX_INTENSITY, MAX_TRANSITION_MS, Bookmark, validate_bookmark
 from .parser import (
     Script,
+    ScriptBuilder,
     Sentence,
     Word,
     collapse_whitespace,
@@ -17,6 +18,7 @@ __all__ = [
     "MAX_TRANSITION_MS",
     "Bookmark",
     "Script",
+    "ScriptBuilder",
     "Sentence",
     "Word",
     "collapse_whitespace",

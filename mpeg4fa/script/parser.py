@@ -31,6 +31,7 @@ from .limits import MAX_BOOKMARKS, MAX_SENTENCES, MAX_WORDS, duration_text, max_
 
 __all__ = [
     "Script",
+    "ScriptBuilder",
     "Sentence",
     "Word",
     "collapse_whitespace",
@@ -465,36 +466,67 @@ def parse_sentence_texts(
     add up to ``max_duration_ms`` (None: the cap in force); the words, bookmarks and sentences are counted
     against the caps of one script.
     """
-    cap = max_duration_ms or max_duration_in_force()
-    pieces: list[str] = []
-    size = 0  # characters in the plain text so far
-    sentences: list[Sentence] = []
-    bookmarks_seen = words_seen = paused = 0
-    for k, item in enumerate(texts):
-        where = f"{source}[sentence {k}]"
+    builder = ScriptBuilder(source, max_duration_ms=max_duration_ms)
+    for item in texts:
+        builder.add(item)
+    return builder.script()
+
+
+class ScriptBuilder:
+    """A script built one sentence at a time, as :func:`parse_sentence_texts` builds it from all of them.
+
+    Each :meth:`add` parses one marked sentence text (or takes a pause's ms) and gives the sentence with
+    the script-wide word, bookmark and sentence indices it has in the whole script; :meth:`script` is the
+    script so far.  The caps of one script (sentences, words, bookmarks, the pauses' duration) are counted
+    across the sentences added.
+    """
+
+    def __init__(self, source: str = "<ttsi>", *, max_duration_ms: int | None = None) -> None:
+        self.source = source
+        self._cap = max_duration_ms or max_duration_in_force()
+        self._pieces: list[str] = []
+        self._size = 0  # characters in the plain text so far
+        self._sentences: list[Sentence] = []
+        self._bookmarks = self._words = self._paused = 0
+
+    @property
+    def sentences(self) -> tuple[Sentence, ...]:
+        return tuple(self._sentences)
+
+    def add(self, item: str | int) -> Sentence:
+        """Append one sentence: a marked text (one sentence even with sentence ends inside) or a pause in ms.
+
+        Raises:
+            ScriptError: the text has errors or a ``<PAUSE>``, a bad pause, or a cap of one script is passed.
+        """
+        k = len(self._sentences)
+        where = f"{self.source}[sentence {k}]"
         if k == MAX_SENTENCES:
             raise ScriptError([Diagnostic(f"more than {MAX_SENTENCES:,} sentences (the cap of a script)", 1, 1, where)])
+        size = self._size
         if isinstance(item, int):
             if not 1 <= item <= MAX_PAUSE_MS:
                 raise ScriptError([Diagnostic(f"pause must be 1..{MAX_PAUSE_MS} ms, found {item}", 1, 1, where)])
-            paused += item
-            if paused > cap:
-                what = f"the silence sentences add up to {duration_text(paused)} here"
-                raise ScriptError([Diagnostic(over_duration_message(what, cap), 1, 1, where)])
-            sentences.append(Sentence(k, "", size, size, (), (), pause_ms=item))
-            continue
-        part = parse_script(item, where, max_duration_ms=cap)
+            self._paused += item
+            if self._paused > self._cap:
+                what = f"the silence sentences add up to {duration_text(self._paused)} here"
+                raise ScriptError([Diagnostic(over_duration_message(what, self._cap), 1, 1, where)])
+            pause = Sentence(k, "", size, size, (), (), pause_ms=item)
+            self._sentences.append(pause)
+            return pause
+        part = parse_script(item, where, max_duration_ms=self._cap)
         if any(s.pause_ms is not None for s in part.sentences):
             raise ScriptError([Diagnostic("a <PAUSE> cannot be inside a sentence text", 1, 1, part.source)])
+        words_seen, bookmarks_seen = self._words, self._bookmarks
         if words_seen + len(part.words) > MAX_WORDS or bookmarks_seen + len(part.bookmarks) > MAX_BOOKMARKS:
             what = "words" if words_seen + len(part.words) > MAX_WORDS else "bookmarks"
             cap_of = MAX_WORDS if what == "words" else MAX_BOOKMARKS
             raise ScriptError([Diagnostic(f"more than {cap_of:,} {what} (the cap of a script)", 1, 1, where)])
         base = size + (1 if size else 0)
         if size:
-            pieces.append(" ")
-        pieces.append(part.text)
-        size = base + len(part.text)
+            self._pieces.append(" ")
+        self._pieces.append(part.text)
+        self._size = base + len(part.text)
         words = tuple(Word(w.text, w.start + base, w.end + base, words_seen + j, k) for j, w in enumerate(part.words))
         marks = tuple(
             replace(
@@ -508,10 +540,15 @@ def parse_sentence_texts(
         )
         start = part.sentences[0].start if part.sentences else 0
         end = part.sentences[-1].end if part.sentences else 0
-        sentences.append(Sentence(k, part.text[start:end], base + start, base + end, words, marks))
-        bookmarks_seen += len(marks)
-        words_seen += len(words)
-    return Script("".join(pieces), tuple(sentences), source)
+        sentence = Sentence(k, part.text[start:end], base + start, base + end, words, marks)
+        self._sentences.append(sentence)
+        self._bookmarks += len(marks)
+        self._words += len(words)
+        return sentence
+
+    def script(self) -> Script:
+        """The script of the sentences added so far."""
+        return Script("".join(self._pieces), tuple(self._sentences), self.source)
 
 
 def _source_offset(text: str, target: int) -> int:
