@@ -18,9 +18,9 @@ import numpy.typing as npt
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS, fap
-from ..script import MAX_INTENSITY, Script
+from ..script import MAX_INTENSITY, Bookmark, Script, Sentence
 from ..table.fap_table import NUM_FIELDS, FapTable, field_slice, frame_limit, frame_limit_hint, parse_fps
-from ..timing.timeline import Timeline
+from ..timing.timeline import Timeline, WordTiming
 from .curves import DEFAULT_LAMBDA, Segment, Transition
 from .tracks import TrackKey, build_tracks, track_values
 from .visemes import (
@@ -45,7 +45,9 @@ __all__ = [
     "Conversion",
     "ConverterOptions",
     "ExpressionSlots",
+    "check_bookmark_order",
     "convert",
+    "derived_bookmark_time",
     "expression_rows",
     "frame_count",
     "resolve_bookmark_times",
@@ -178,24 +180,38 @@ def resolve_bookmark_times(script: Script, timeline: Timeline) -> tuple[list[int
     for b in script.bookmarks:
         t = given.get(b.index)
         if t is None:
-            sentence = script.sentences[b.sentence]
-            if aligned and b.word is not None:
-                t, rule = timeline.words[b.word].start_ms, "start of the word it precedes"
-            elif aligned and b.word is None and sentence.words:
-                t, rule = timeline.words[sentence.words[-1].index].end_ms, "end of its sentence"
-            else:
-                t, rule = timeline.duration_ms, "end of speech"
+            derived = derived_bookmark_time(b, script.sentences[b.sentence], timeline.words if aligned else None)
+            t, rule = derived or (timeline.duration_ms, "end of speech")
             t = max(t, previous)
             notes.append(f"bookmark {b.index} has no time in the timeline: {t} ms ({rule})")
-        elif t < previous:
-            raise InputError(
-                f"bookmark {b.index} at {t} ms comes before bookmark {previous_index} at {previous} ms",
-                source=timeline.source,
-                hint="bookmark times must follow script order",
-            )
+        else:
+            check_bookmark_order(b.index, t, previous_index, previous, timeline.source)
         times.append(t)
         previous, previous_index = t, b.index
     return times, notes
+
+
+def derived_bookmark_time(
+    b: Bookmark, sentence: Sentence, words: Sequence[WordTiming] | Mapping[int, WordTiming] | None
+) -> tuple[int, str] | None:
+    """The time of a bookmark the timeline gives none, with the rule used: the start of the word it precedes,
+    or at a sentence end the end of that sentence's last word, from ``words`` (by global word index: the
+    timeline's words when they match the script's one to one, else None); None: the end of speech."""
+    if words is not None and b.word is not None:
+        return words[b.word].start_ms, "start of the word it precedes"
+    if words is not None and b.word is None and sentence.words:
+        return words[sentence.words[-1].index].end_ms, "end of its sentence"
+    return None
+
+
+def check_bookmark_order(index: int, t: int, previous_index: int, previous: int, source: str | None) -> None:
+    """Raises InputError when bookmark ``index``'s reported time ``t`` comes before the previous bookmark's."""
+    if t < previous:
+        raise InputError(
+            f"bookmark {index} at {t} ms comes before bookmark {previous_index} at {previous} ms",
+            source=source,
+            hint="bookmark times must follow script order",
+        )
 
 
 def viseme_rows(

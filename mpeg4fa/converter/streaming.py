@@ -55,6 +55,26 @@ class StreamingConverter:
         self._slots = ExpressionSlots(fade_step(self.options.fps))  # FAP 2's slots, across chunks
         self._present_from: dict[int, int] = {}  # the first-use rule's first frame of each FAP (not trimmed)
 
+    def extend(self, script: Script) -> None:
+        """Take ``script``, the script so far grown by sentences (a receiver's), for its new bookmarks.
+
+        Raises:
+            UsageError: under the ``script`` presence rule a new bookmark drives a FAP not yet present
+                after frames went out (that rule needs the whole script first), or ``script`` drops a bookmark.
+        """
+        bookmarks = script.bookmarks
+        if len(bookmarks) < len(self._bookmarks):
+            raise UsageError("the script lost bookmarks: extend() takes the script grown, not another")
+        for b in bookmarks[len(self._bookmarks) :]:
+            if b.track not in self._tracks:
+                if self.options.presence == "script" and self._next_frame:
+                    raise UsageError(
+                        f"FAP {b.fap} first appears after frames went out: the 'script' presence rule needs "
+                        "the whole script before the first frame"
+                    )
+                self._tracks[b.track] = []
+        self._bookmarks = bookmarks
+
     # -- events ---------------------------------------------------------------------------------------
     def _advance(self, time_ms: int, what: str) -> None:
         if self._finished:

@@ -208,7 +208,7 @@ def _short_data_path(data: str) -> str:
     return link
 
 
-class _Workers:
+class WorkerPool:
     """Runs worker processes with a timeout, and can kill every one still running."""
 
     def __init__(self, timeout_s: float, started: Callable[[int], None] | None = None) -> None:
@@ -319,7 +319,7 @@ def _describe_engine(timeout_s: float = DEFAULT_TIMEOUT_S) -> tuple[EngineInfo, 
             "variants": variants,
             "deadline_s": math.ceil(timeout_s) + 10,
         }
-        header, _ = _Workers(timeout_s).run(marshal.dumps(request))
+        header, _ = WorkerPool(timeout_s).run(marshal.dumps(request))
         info = EngineInfo(
             ENGINE_NAME,
             str(header["version"]),
@@ -380,7 +380,7 @@ def resolve_voice(voice: str) -> str:
 
 
 @dataclass(frozen=True, slots=True)
-class _SentenceAudio:
+class SentenceAudio:
     """One sentence's result on its own sample clock (0 = its first sample)."""
 
     samples: int
@@ -409,20 +409,18 @@ def _request(doc: SentenceDocument, voice: str, rate: int, pitch: int, timeout_s
     return marshal.dumps(request)
 
 
-def _silent(script: Script, doc: SentenceDocument) -> _SentenceAudio:
+def _silent(script: Script, doc: SentenceDocument) -> SentenceAudio:
     sentence = script.sentences[doc.sentence]
-    return _SentenceAudio(
-        0, b"", (), tuple((0, 0) for _ in sentence.words), tuple((i, 0) for i in doc.marks), (), "", 0
-    )
+    return SentenceAudio(0, b"", (), tuple((0, 0) for _ in sentence.words), tuple((i, 0) for i in doc.marks), (), "", 0)
 
 
-def _pause(pause_ms: int, sample_rate: int) -> _SentenceAudio:
+def _pause(pause_ms: int, sample_rate: int) -> SentenceAudio:
     """An explicit <PAUSE T>: T ms of digital silence, one pause phoneme, no engine involved."""
     samples = pause_ms * sample_rate // 1000
-    return _SentenceAudio(samples, samples, ((0, "", _PAUSE_MNEMONIC),), (), (), (), "", 0)
+    return SentenceAudio(samples, samples, ((0, "", _PAUSE_MNEMONIC),), (), (), (), "", 0)
 
 
-def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm: bytes) -> _SentenceAudio:
+def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm: bytes) -> SentenceAudio:
     """Turn one worker reply into phoneme, word and bookmark sample positions."""
     sentence = script.sentences[doc.sentence]
     samples = len(pcm) // 2
@@ -502,7 +500,7 @@ def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm:
         word = by_index[i].word
         bookmarks.append((i, speech_end if word is None else words[word - first][0]))
     unreported = [i for i in doc.marks if i not in marks]
-    return _SentenceAudio(
+    return SentenceAudio(
         samples,
         pcm,
         tuple(phonemes),
@@ -517,7 +515,28 @@ def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm:
 # --- the script -----------------------------------------------------------------------------------------
 
 
-def _check_options(voice: str, rate: int, pitch: int, timeout_s: float, workers: int) -> None:
+def speak_document(
+    script: Script,
+    doc: SentenceDocument,
+    pool: WorkerPool,
+    voice: str,
+    rate: int,
+    pitch: int,
+    timeout_s: float,
+    pause_rate: int,
+) -> SentenceAudio:
+    """One sentence's audio and events on its own sample clock: a ``<PAUSE>``'s silence (at ``pause_rate``),
+    nothing for a sentence with nothing to speak, else what a worker speaks."""
+    pause_ms = script.sentences[doc.sentence].pause_ms
+    if pause_ms:
+        return _pause(pause_ms, pause_rate)
+    if not doc.spoken:
+        return _silent(script, doc)
+    header, pcm = pool.run(_request(doc, voice, rate, pitch, timeout_s))
+    return _analyse(script, doc, header, pcm)
+
+
+def check_options(voice: str, rate: int, pitch: int, timeout_s: float, workers: int) -> None:
     if not isinstance(voice, str) or not _VOICE_NAME.match(voice):
         found = shown(voice) if isinstance(voice, str) else type(voice).__name__
         raise UsageError(f"voice must be a voice name such as 'en-us' (1..64 characters), found {found}")
@@ -563,23 +582,17 @@ def synthesize(
         SpeechError: the engine is missing, or a worker crashed, hung past ``timeout_s`` or misbehaved
             (no worker is left running).
     """
-    _check_options(voice, rate, pitch, timeout_s, workers)
+    check_options(voice, rate, pitch, timeout_s, workers)
     if voice != DEFAULT_VOICE:  # a language (en-gb) is taken as the voice that speaks it
         voice = resolve_voice(voice)
     cap = max_duration_in_force() if max_duration_ms is None else max_duration_ms
     total = len(script.sentences)
-    pool = _Workers(timeout_s, _started)
+    pool = WorkerPool(timeout_s, _started)
 
     pause_rate = engine_info().sample_rate if any(x.pause_ms for x in script.sentences) else 0
 
-    def job(doc: SentenceDocument) -> _SentenceAudio:
-        pause_ms = script.sentences[doc.sentence].pause_ms
-        if pause_ms:
-            return _pause(pause_ms, pause_rate)
-        if not doc.spoken:
-            return _silent(script, doc)
-        header, pcm = pool.run(_request(doc, voice, rate, pitch, timeout_s))
-        return _analyse(script, doc, header, pcm)
+    def job(doc: SentenceDocument) -> SentenceAudio:
+        return speak_document(script, doc, pool, voice, rate, pitch, timeout_s, pause_rate)
 
     builder = _TimelineBuilder(script)
     executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="espeak")
@@ -587,7 +600,7 @@ def synthesize(
     try:
         # A few jobs ahead of the one being combined: enough to keep every worker busy, and a script that
         # runs over the duration cap stops there, with nothing more queued.
-        pending: deque[Future[_SentenceAudio]] = deque()
+        pending: deque[Future[SentenceAudio]] = deque()
         for sentence in sentences:
             pending.append(executor.submit(job, build_document(script, sentence)))
             if len(pending) >= 2 * workers:
@@ -597,7 +610,7 @@ def synthesize(
             builder.add(pending.popleft().result())
             elapsed = samples_to_ms(builder.offset, builder.sample_rate or pause_rate or 1)
             if elapsed > cap:
-                _over_cap(script, len(builder.sentences) - 1, elapsed, cap)
+                over_cap(script, len(builder.sentences) - 1, elapsed, cap)
             for sentence in sentences:
                 pending.append(executor.submit(job, build_document(script, sentence)))
                 break
@@ -623,7 +636,7 @@ def synthesize(
     return builder.finish(engine)
 
 
-def _over_cap(script: Script, k: int, elapsed: int, cap: int) -> None:
+def over_cap(script: Script, k: int, elapsed: int, cap: int) -> None:
     sentence = script.sentences[k]
     text = sentence.normalized_text
     what = f"<PAUSE {sentence.pause_ms}>" if sentence.pause_ms is not None else repr(text[:40] + "…" * (len(text) > 40))
@@ -631,6 +644,22 @@ def _over_cap(script: Script, k: int, elapsed: int, cap: int) -> None:
         over_duration_message(f"the speech reaches {duration_text(elapsed)} at sentence {k} ({what})", cap),
         source=script.source,
     )
+
+
+def same_engine(part: SentenceAudio, sample_rate: int, version: str) -> tuple[int, str]:
+    """The engine's sample rate and version after ``part`` (0, "" before any speech).
+
+    Raises:
+        SpeechError: espeak-ng changed between sentences.
+    """
+    if part.samples and part.sample_rate:  # a <PAUSE> has samples but no engine
+        if sample_rate and (part.sample_rate, part.version) != (sample_rate, version):
+            raise SpeechError(
+                f"espeak-ng changed between sentences: {part.version} at "
+                f"{part.sample_rate} Hz after {version} at {sample_rate} Hz"
+            )
+        return part.sample_rate, part.version
+    return sample_rate, version
 
 
 class _TimelineBuilder:
@@ -648,14 +677,8 @@ class _TimelineBuilder:
         self.sentences: list[tuple[int, int]] = []
         self.unreported: list[int] = []
 
-    def add(self, part: _SentenceAudio) -> None:
-        if part.samples and part.sample_rate:  # a <PAUSE> has samples but no engine
-            if self.sample_rate and (part.sample_rate, part.version) != (self.sample_rate, self.version):
-                raise SpeechError(
-                    f"espeak-ng changed between sentences: {part.version} at "
-                    f"{part.sample_rate} Hz after {self.version} at {self.sample_rate} Hz"
-                )
-            self.sample_rate, self.version = part.sample_rate, part.version
+    def add(self, part: SentenceAudio) -> None:
+        self.sample_rate, self.version = same_engine(part, self.sample_rate, self.version)
         base = self.offset
         self.phonemes += [(base + s, ipa, mn) for s, ipa, mn in part.phonemes]
         self.words += [(base + a, base + b) for a, b in part.words]

@@ -36,7 +36,7 @@ def test_garbage_request_is_refused() -> None:
         marshal.dumps({"op": "format c:"}),
     ):
         with pytest.raises(SpeechError, match="refused the job"):
-            engine._Workers(30).run(payload)
+            engine.WorkerPool(30).run(payload)
     still_works()
 
 

@@ -9,11 +9,11 @@ timeline is always exact.  The decoder checks every unit against the script the 
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from ...errors import InputError, UsageError
-from ...script import Script
+from ...script import Script, Sentence
 from ...script.limits import duration_text, max_duration_in_force, over_duration_message
 from ...timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
 from .syntax import (
@@ -31,12 +31,14 @@ from .syntax import (
 
 __all__ = [
     "TIMELINE_ENGINE",
+    "SentenceEvents",
     "TimelineAccessUnit",
     "TimelineDecoder",
     "TimelineStream",
     "carried_view",
     "decode_timeline",
     "encode_timeline",
+    "sentence_events",
 ]
 
 TIMELINE_ENGINE = {"name": "timeline-stream"}
@@ -70,8 +72,65 @@ def _fits(value: int, high: int, what: str, k: int) -> int:
     return value
 
 
+def encode_timeline_sentence(
+    sentence: Sentence,
+    timing: SentenceTiming,
+    phonemes: Sequence[PhonemeTiming],
+    words: Sequence[WordTiming] | None,
+    bookmark_times: Mapping[int, int | None],
+    following_ms: int,
+) -> TimelineAccessUnit:
+    """The Timeline_Sentence of one sentence (one access unit).
+
+    Args:
+        sentence: the script sentence (``index`` gives TTS_Sentence_ID mod 1024, its words and bookmarks
+            the counts).
+        timing: where it lies (ms on the whole script's clock).
+        phonemes: the phonemes starting in it, each with its final duration (a phoneme lasts until the next
+            one starts, which may be in a later sentence).
+        words: the times of its words, one per word, or None to send no word times.
+        bookmark_times: bookmark index -> time in ms (None or absent: not reported).
+        following_ms: where the next sentence starts (the end of the speech for the last one): Gap_After
+            is ``following_ms - timing.end_ms``, so the unit needs it.
+
+    Raises:
+        UsageError: a time the stream cannot carry (before the sentence, past 65,535 ms in it), more than
+            65,535 events of a kind, a symbol over 255 bytes or with whitespace.
+    """
+    k = sentence.index
+    start = _fits(timing.start_ms, MAX_SENTENCE_MS, "a sentence start of", k)
+    duration = _fits(timing.end_ms - start, MAX_SENTENCE_MS, "a sentence length of", k)
+    spans = []
+    for p in phonemes:
+        raw = p.symbol.encode("utf-8")
+        if len(raw) > MAX_SYMBOL_BYTES or any(c.isspace() or c < " " for c in p.symbol):
+            raise UsageError(f"sentence {k}: the phoneme symbol {p.symbol[:20]!r} cannot be carried")
+        spans.append(
+            PhonemeSpan(
+                p.symbol,
+                _fits(p.start_ms - start, MAX_OFFSET, "a phoneme at", k),
+                _fits(p.duration_ms, MAX_OFFSET, "a phoneme of", k),
+            )
+        )
+    pairs = [
+        (_fits(t.start_ms - start, MAX_OFFSET, "a word at", k), _fits(t.end_ms - start, MAX_OFFSET, "a word end at", k))
+        for t in words or ()
+    ]
+    times: list[int | None] = []
+    for b in sentence.bookmarks:
+        t_ms = bookmark_times.get(b.index)
+        times.append(None if t_ms is None else _fits(t_ms - start, MAX_OFFSET, "a bookmark at", k))
+    for what, n in (("phonemes", len(spans)), ("words", len(pairs)), ("bookmarks", len(times))):
+        if n > MAX_COUNT:
+            raise UsageError(f"sentence {k} has {n} {what}, more than the timeline stream's {MAX_COUNT}")
+    gap = _fits(following_ms - timing.end_ms, MAX_SENTENCE_MS, "a gap after the sentence of", k)
+    unit = TimelineSentence(k % 1024, start, duration, gap, tuple(spans), tuple(pairs), tuple(times))
+    return TimelineAccessUnit(write_timeline_sentence(unit), start, duration, k)
+
+
 def encode_timeline(script: Script, timeline: Timeline) -> TimelineStream:
-    """The timeline stream of ``timeline`` (the speech of ``script``).
+    """The timeline stream of ``timeline`` (the speech of ``script``): :func:`encode_timeline_sentence` for
+    each sentence, then the whole stream decoded again and compared with ``timeline``.
 
     Raises:
         UsageError: the timeline does not fit the script, or holds what the stream cannot carry exactly
@@ -85,41 +144,9 @@ def encode_timeline(script: Script, timeline: Timeline) -> TimelineStream:
     for k, (sentence, timing, phonemes) in enumerate(
         zip(script.sentences, timeline.sentences, timeline.phonemes_by_sentence())
     ):
-        start = _fits(timing.start_ms, MAX_SENTENCE_MS, "a sentence start of", k)
-        duration = _fits(timing.end_ms - start, MAX_SENTENCE_MS, "a sentence length of", k)
-        spans = []
-        for p in phonemes:
-            raw = p.symbol.encode("utf-8")
-            if len(raw) > MAX_SYMBOL_BYTES or any(c.isspace() or c < " " for c in p.symbol):
-                raise UsageError(f"sentence {k}: the phoneme symbol {p.symbol[:20]!r} cannot be carried")
-            spans.append(
-                PhonemeSpan(
-                    p.symbol,
-                    _fits(p.start_ms - start, MAX_OFFSET, "a phoneme at", k),
-                    _fits(p.duration_ms, MAX_OFFSET, "a phoneme of", k),
-                )
-            )
-        words = []
-        if aligned:
-            for w in sentence.words:
-                t = timeline.words[w.index]
-                words.append(
-                    (
-                        _fits(t.start_ms - start, MAX_OFFSET, "a word at", k),
-                        _fits(t.end_ms - start, MAX_OFFSET, "a word end at", k),
-                    )
-                )
-        times: list[int | None] = []
-        for b in sentence.bookmarks:
-            t_ms = marks.get(b.index)
-            times.append(None if t_ms is None else _fits(t_ms - start, MAX_OFFSET, "a bookmark at", k))
-        for what, n in (("phonemes", len(spans)), ("words", len(words)), ("bookmarks", len(times))):
-            if n > MAX_COUNT:
-                raise UsageError(f"sentence {k} has {n} {what}, more than the timeline stream's {MAX_COUNT}")
+        words = [timeline.words[w.index] for w in sentence.words] if aligned else None
         following = timeline.sentences[k + 1].start_ms if k + 1 < len(timeline.sentences) else timeline.duration_ms
-        gap = _fits(following - timing.end_ms, MAX_SENTENCE_MS, "a gap after the sentence of", k)
-        unit = TimelineSentence(k % 1024, start, duration, gap, tuple(spans), tuple(words), tuple(times))
-        units.append(TimelineAccessUnit(write_timeline_sentence(unit), start, duration, k))
+        units.append(encode_timeline_sentence(sentence, timing, phonemes, words, marks, following))
     stream = TimelineStream(write_timeline_config(), tuple(units))
     back = decode_timeline(stream.config_bytes, [u.payload for u in stream.access_units], script, "<encoder>")
     expected = carried_view(timeline) if aligned else replace(carried_view(timeline), words=())
@@ -197,10 +224,6 @@ class TimelineDecoder:
         Raises:
             InputError: the units do not fit the script.
         """
-
-        def fail(k: int, message: str, field: str) -> InputError:
-            return InputError(f"sentence {k}: {message}", source=self.source, path=["Timeline_Sentence", field])
-
         if len(self.sentences) != len(script.sentences):
             raise InputError(
                 f"the timeline stream times {len(self.sentences)} sentence(s), the TTSI stream has "
@@ -215,26 +238,12 @@ class TimelineDecoder:
         sentences: list[SentenceTiming] = []
         duration = 0
         for k, (s, sentence) in enumerate(zip(self.sentences, script.sentences)):
-            if with_words and len(s.words) != len(sentence.words):
-                raise fail(k, f"{len(s.words)} word time(s) for {len(sentence.words)} word(s)", "Number_of_Words")
-            if len(s.bookmarks) != len(sentence.bookmarks):
-                raise fail(
-                    k,
-                    f"{len(s.bookmarks)} bookmark time(s) for {len(sentence.bookmarks)} bookmark(s)",
-                    "Number_of_Bookmarks",
-                )
-            at = s.start_ms
-            for p in s.phonemes:
-                if phonemes and at + p.start_ms < phonemes[-1].start_ms:
-                    raise fail(k, "the phonemes go back in time", "Phoneme_Start")
-                phonemes.append(PhonemeTiming(p.symbol, at + p.start_ms, p.duration_ms))
-            words += [WordTiming(w.text, at + a, at + b) for w, (a, b) in zip(sentence.words, s.words)]
-            bookmarks += [
-                BookmarkTiming(b.index, None if t is None else at + t) for b, t in zip(sentence.bookmarks, s.bookmarks)
-            ]
-            sentences.append(SentenceTiming(k, at, at + s.duration_ms))
-            ends = [at + p.start_ms + p.duration_ms for p in s.phonemes] + [at + b for _, b in s.words]
-            duration = max(duration, at + s.duration_ms + s.gap_after_ms, *ends)
+            events = sentence_events(s, sentence, with_words, phonemes[-1].start_ms if phonemes else 0, self.source)
+            phonemes += events.phonemes
+            words += events.words
+            bookmarks += events.bookmarks
+            sentences.append(events.timing)
+            duration = max(duration, events.end_ms)
         return Timeline(
             duration,
             tuple(phonemes),
@@ -245,6 +254,53 @@ class TimelineDecoder:
             self.source,
             self.nbytes,
         )
+
+
+@dataclass(frozen=True)
+class SentenceEvents:
+    """One Timeline_Sentence's events against its script sentence, on the stream's clock."""
+
+    phonemes: tuple[PhonemeTiming, ...]
+    words: tuple[WordTiming, ...]  # empty when the unit carries no word times
+    bookmarks: tuple[BookmarkTiming, ...]
+    timing: SentenceTiming
+    end_ms: int  # how far the sentence reaches: its duration and gap, or a later event
+
+
+def sentence_events(
+    s: TimelineSentence, sentence: Sentence, with_words: bool, last_phoneme_ms: int, source: str
+) -> SentenceEvents:
+    """The events of unit ``s`` for ``sentence`` (``with_words``: the stream carries word times;
+    ``last_phoneme_ms``: the start of the phoneme before this unit's, 0 for the first).
+
+    Raises:
+        InputError: the unit does not fit the sentence (word or bookmark counts), or its phonemes go back.
+    """
+    k = sentence.index
+
+    def fail(message: str, field: str) -> InputError:
+        return InputError(f"sentence {k}: {message}", source=source, path=["Timeline_Sentence", field])
+
+    if with_words and len(s.words) != len(sentence.words):
+        raise fail(f"{len(s.words)} word time(s) for {len(sentence.words)} word(s)", "Number_of_Words")
+    if len(s.bookmarks) != len(sentence.bookmarks):
+        raise fail(
+            f"{len(s.bookmarks)} bookmark time(s) for {len(sentence.bookmarks)} bookmark(s)", "Number_of_Bookmarks"
+        )
+    at = s.start_ms
+    phonemes = []
+    for p in s.phonemes:
+        if at + p.start_ms < last_phoneme_ms:
+            raise fail("the phonemes go back in time", "Phoneme_Start")
+        last_phoneme_ms = at + p.start_ms
+        phonemes.append(PhonemeTiming(p.symbol, at + p.start_ms, p.duration_ms))
+    words = tuple(WordTiming(w.text, at + a, at + b) for w, (a, b) in zip(sentence.words, s.words))
+    bookmarks = tuple(
+        BookmarkTiming(b.index, None if t is None else at + t) for b, t in zip(sentence.bookmarks, s.bookmarks)
+    )
+    ends = [at + p.start_ms + p.duration_ms for p in s.phonemes] + [at + b for _, b in s.words]
+    end = max([at + s.duration_ms + s.gap_after_ms, *ends])
+    return SentenceEvents(tuple(phonemes), words, bookmarks, SentenceTiming(k, at, at + s.duration_ms), end)
 
 
 def decode_timeline(config: bytes, payloads: Iterable[bytes], script: Script, source: str = "<timeline>") -> Timeline:
