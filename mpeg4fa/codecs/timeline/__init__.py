@@ -9,6 +9,7 @@ from .stream import (
     carried_view,
     decode_timeline,
     encode_timeline,
+    encode_timeline_sentence,
 )
 from .syntax import MAGIC, TimelineSentence, read_timeline_config, read_timeline_sentence
 
@@ -22,6 +23,7 @@ __all__ = [
     "carried_view",
     "decode_timeline",
     "encode_timeline",
+    "encode_timeline_sentence",
     "read_timeline_config",
     "read_timeline_sentence",
 ]

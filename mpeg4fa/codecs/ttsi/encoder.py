@@ -41,9 +41,11 @@ __all__ = [
     "TtsiOptions",
     "TtsiStream",
     "encode_ttsi",
+    "encode_ttsi_sentence",
     "speech_rate_code",
     "speech_rate_wpm",
     "split_marked_text",
+    "ttsi_config",
 ]
 
 
@@ -200,17 +202,11 @@ def _pack(
             return out
 
 
-def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiOptions | None = None) -> TtsiStream:
-    """Encode a script as a TTSI stream.
-
-    Raises:
-        UsageError: prosody or lip shapes asked for without a timeline, a timeline that does not fit the
-            script, a phoneme longer than 4095 ms, a position past 65535 ms.
-    """
+def ttsi_config(options: TtsiOptions | None = None, voice: str = "") -> AudioSpecificConfig:
+    """The decoder configuration (AudioSpecificConfig with TTS_Sequence, 14496-3 s1.6.2.1) for ``options``;
+    the language, unless given, comes from the espeak-ng ``voice`` ("und" without one).  Nothing in it
+    depends on the sentences, so a streaming encoder writes it before the first one."""
     options = options or TtsiOptions()
-    if (options.prosody or options.lip_shapes) and timeline is None:
-        raise UsageError("TTSI prosody and lip shapes need the timeline of the speech")
-    voice = timeline.engine.get("voice", "") if timeline else ""
     language = options.language or (language_of_voice(voice) if voice else "und")
     seq = TtsSequence(
         tts_sequence_id=options.sequence_id,
@@ -221,20 +217,58 @@ def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiO
         prosody_enable=options.prosody,
         lip_shape_enable=options.lip_shapes,
     )
-    asc = AudioSpecificConfig(seq, sampling_frequency_index=options.sample_rate_index)
+    return AudioSpecificConfig(seq, sampling_frequency_index=options.sample_rate_index)
+
+
+def encode_ttsi_sentence(
+    config: AudioSpecificConfig,
+    sentence: Sentence,
+    timing: tuple[int, int] | None = None,
+    phonemes: Sequence[PhonemeTiming] = (),
+    options: TtsiOptions | None = None,
+) -> list[TtsiAccessUnit]:
+    """The access units of one sentence (one TTS_Sentence each, ttsi.md s1.2): all a sentence needs is
+    itself, its (start, end) in ms and, for prosody or lip shapes, its phonemes (those starting in it).
+
+    ``sentence.index`` gives TTS_Sentence_ID (mod 1024); ``config`` is :func:`ttsi_config`'s, with the same
+    ``options``.  :func:`encode_ttsi` is this for each sentence in turn.
+
+    Raises:
+        UsageError: prosody or lip shapes asked for without ``timing``, phonemes that do not tile the
+            sentence (prosody), a phoneme longer than 4095 ms, a position past 65535 ms.
+    """
+    options = options or TtsiOptions()
+    if (options.prosody or options.lip_shapes) and timing is None:
+        raise UsageError("TTSI prosody and lip shapes need the timeline of the speech")
     fields: dict[str, int | None] = {"gender": options.gender, "age": options.age, "speech_rate": options.speech_rate}
+    k = sentence.index
+    sid = k % 1024
+    start, end = timing if timing is not None else (0, 0)
+    if sentence.pause_ms is not None:
+        parts = _silence_parts(sid, sentence.pause_ms)
+    else:
+        parts = _text_parts(sid, sentence, list(phonemes), start, end, timing is not None, options, fields)
+    return _timed(config.tts_sequence, parts, k, start, end - start)
+
+
+def encode_ttsi(script: Script, timeline: Timeline | None = None, options: TtsiOptions | None = None) -> TtsiStream:
+    """Encode a script as a TTSI stream.
+
+    Raises:
+        UsageError: prosody or lip shapes asked for without a timeline, a timeline that does not fit the
+            script, a phoneme longer than 4095 ms, a position past 65535 ms.
+    """
+    options = options or TtsiOptions()
+    if (options.prosody or options.lip_shapes) and timeline is None:
+        raise UsageError("TTSI prosody and lip shapes need the timeline of the speech")
+    asc = ttsi_config(options, timeline.engine.get("voice", "") if timeline else "")
     if timeline is not None and len(timeline.sentences) != len(script.sentences):
         raise UsageError(f"the timeline has {len(timeline.sentences)} sentence(s), the script {len(script.sentences)}")
     groups = timeline.phonemes_by_sentence() if timeline else [[] for _ in script.sentences]
     units: list[TtsiAccessUnit] = []
     for k, sentence in enumerate(script.sentences):
-        sid = k % 1024
-        start, end = (timeline.sentences[k].start_ms, timeline.sentences[k].end_ms) if timeline else (0, 0)
-        if sentence.pause_ms is not None:
-            parts = _silence_parts(sid, sentence.pause_ms)
-        else:
-            parts = _text_parts(sid, script, sentence, groups[k], start, end, timeline, options, fields)
-        units += _timed(seq, parts, k, start, end - start)
+        timing = (timeline.sentences[k].start_ms, timeline.sentences[k].end_ms) if timeline else None
+        units += encode_ttsi_sentence(asc, sentence, timing, groups[k], options)
     return TtsiStream(asc, write_audio_specific_config(asc), tuple(units))
 
 
@@ -250,18 +284,17 @@ def _silence_parts(sid: int, pause_ms: int) -> list[TtsSentence]:
 
 def _text_parts(
     sid: int,
-    script: Script,
     sentence: Sentence,
     phonemes: list[PhonemeTiming],
     start: int,
     end: int,
-    timeline: Timeline | None,
+    timed: bool,
     options: TtsiOptions,
     fields: dict[str, int | None],
 ) -> list[TtsSentence]:
     text_parts = split_marked_text(sentence.marked_text())
     symbols, durations, shapes = [], [], []
-    if options.prosody and timeline is not None:
+    if options.prosody and timed:
         clock = start
         for p in phonemes:
             if p.start_ms != clock:
@@ -279,7 +312,7 @@ def _text_parts(
             clock += p.duration_ms
         if clock != end:
             raise UsageError(f"sentence {sentence.index}: phonemes end at {clock} ms, the sentence at {end} ms")
-    if options.lip_shapes and timeline is not None:
+    if options.lip_shapes and timed:
         shapes = _lip_shapes(phonemes, start)
         if any(pos > 0xFFFF for pos, _ in shapes):
             raise UsageError(f"sentence {sentence.index} is longer than Lip_Shape_in_Sentence's 65535 ms")
