@@ -7,6 +7,8 @@
   script text, voice and options (per process: each pytest-xdist worker has its own).  It is for tests
   whose subject is what is done with speech; tests of the synthesis itself (determinism, workers,
   timeouts, faults) call the engine.
+- ``tests/run_time.py``: the last line of a parallel run gives its wall time, the CPU it used, the host's
+  speed (the benchmark's calibration loop) and the wall time scaled to the reference host's speed.
 - ``legacy_decoders`` (``tests/fba/legacy_hook.py``): every FBA stream the encoder writes is checked for the
   segment ends where reference-derived decoders stop (issue 18); the test that wrote one fails.
 """
@@ -17,7 +19,10 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests import hypothesis_profiles  # noqa: F401  (registers and loads the profiles)
+from tests import (
+    hypothesis_profiles,  # noqa: F401  (registers and loads the profiles)
+    run_time,  # here, not in pytest_configure: its clock starts when it is imported
+)
 from tests.fba import legacy_hook
 from tests.speech_cache import SpeechCache
 from tests.worktree import pytest_sessionfinish, pytest_sessionstart, pytest_terminal_summary
@@ -113,8 +118,10 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """The summary line of skips for missing system tools (tests/system_tools.py), in the controller only."""
+    """The summary lines of skips for missing system tools (tests/system_tools.py) and of the run's time
+    (tests/run_time.py), in the controller only."""
     from tests import system_tools
 
     if not hasattr(config, "workerinput"):
         config.pluginmanager.register(system_tools, "mpeg4fa-system-tools")
+        config.pluginmanager.register(run_time, "mpeg4fa-run-time")
