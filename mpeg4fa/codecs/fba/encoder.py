@@ -48,7 +48,7 @@ from .syntax import (
 )
 from .temporal import TimeCode, fields_from_fps, time_code_for
 
-__all__ = ["EncodeResult", "PlannedPlane", "encode", "encode_stream", "plan"]
+__all__ = ["EncodeResult", "PatternPlanner", "PlannedPlane", "encode", "encode_stream", "plan"]
 
 FAST_P_PLANES = True
 """Quantise and write P planes through the fast paths (False: the generic syntax path, the reference)."""
@@ -124,16 +124,14 @@ def plan(
             pattern does not fit the table.
     """
     n = table.num_frames
-    if pattern is not None and pattern.num_frames != n:
-        raise UsageError(f"the pattern has {pattern.num_frames} frames, the table {n}")
+    if pattern is not None:
+        if pattern.num_frames != n:
+            raise UsageError(f"the pattern has {pattern.num_frames} frames, the table {n}")
+        planner = PatternPlanner(states)
+        return planner.feed(table, 0, pattern.frame_types(), dict(zip(pattern.plane_frames, pattern.fap_quant)))
     values = table.values  # a row at a time: a whole long table as lists would cost more than it saves
     tmask = table.mask
     sigs = _signatures(tmask)
-    kinds: list[str] = []
-    quants: dict[int, int] = {}
-    if pattern is not None:
-        kinds = list(pattern.frame_types())
-        quants = dict(zip(pattern.plane_frames, pattern.fap_quant))
     planes: list[PlannedPlane] = []
     recon = [0] * 76
     layout: Layout | None = None
@@ -145,45 +143,87 @@ def plan(
     fast = FAST_P_PLANES
     p_levels = _PLevels() if fast else _p_levels
     for k in range(n):
-        if pattern is not None and kinds[k] == "-":  # a skipped frame: its row is not needed
-            planes[-1].skip += 1
-            continue
         x = values[k].tolist()
-        if pattern is not None:
-            kind = kinds[k]
-            fq = quants[k]
-            limit = max_level(fq)
-            hl_inter = high_level_ranges(fq)[1]
-            if kind == "P":
-                assert layout is not None
-                if sigs[k] != sig:  # hold what the table lacks, drop what the mask does not send
-                    row = tmask[k]
-                    x = [x[c] if row[field_fap(c) - 1] else recon[c] for c in range(76)]
-                levels = p_levels(layout, x, recon, limit, hl_inter)
-                if levels is None:
-                    raise InputError(
-                        f"frame {k}: the pattern codes it as a P plane but a change exceeds the "
-                        f"P range at fap_quant {fq}"
-                    )
-                planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
-                continue
-        else:
-            mask_changed = layout is None or sigs[k] != sig
-            if not mask_changed:
-                assert layout is not None
-                levels = p_levels(layout, x, recon, limit, hl_inter)
-                if levels is not None:
-                    if options.skip_frames and planes and _holds(layout, levels, x, recon):
-                        planes[-1].skip += 1
-                        continue
-                    if not (options.intra_period and k - last_intra >= options.intra_period):
-                        planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
-                        continue
+        mask_changed = layout is None or sigs[k] != sig
+        if not mask_changed:
+            assert layout is not None
+            levels = p_levels(layout, x, recon, limit, hl_inter)
+            if levels is not None:
+                if options.skip_frames and planes and _holds(layout, levels, x, recon):
+                    planes[-1].skip += 1
+                    continue
+                if not (options.intra_period and k - last_intra >= options.intra_period):
+                    planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
+                    continue
         layout = layout_for(tmask[k].tolist(), fq)
         sig = sigs[k]
         last_intra = k
         planes.append(_plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states))
     return planes
+
+
+class PatternPlanner:
+    """:func:`plan` with a given plane pattern, fed frame by frame across calls: the closed loop of a
+    receiver that codes its own table like the FAP stream as that stream's planes arrive.
+
+    The state (the decoder's reconstruction, the I plane's layout, the last plane for frames it skips)
+    carries from one :meth:`feed` to the next, so feeding a table in pieces plans what :func:`plan` plans
+    for the whole (tested).
+    """
+
+    def __init__(self, states: array[int] | None = None) -> None:
+        self.states = states  # receives the decoder state after each plane, as plan()'s ``states``
+        self.recon = [0] * 76
+        self.layout: Layout | None = None
+        self.sig = b""
+        self.last: PlannedPlane | None = None
+        self._p_levels = _PLevels() if FAST_P_PLANES else _p_levels
+
+    def feed(self, table: FapTable, first: int, kinds: str, quants: dict[int, int]) -> list[PlannedPlane]:
+        """Plan the frames ``first .. first + len(table) - 1``, ``kinds`` giving their types (``I``, ``P`` or
+        ``-``, :meth:`StreamParams.frame_types`) and ``quants`` the fap_quant of each plane's frame.
+
+        A skipped frame (``-``) adds to the last plane's skip, also to one returned by an earlier call.
+
+        Raises:
+            InputError: a value that the pattern's plane type and fap_quant cannot code.
+            UsageError: a pattern that does not start with an I plane.
+        """
+        values, tmask = table.values, table.mask
+        sigs = _signatures(tmask)
+        recon, fast, states = self.recon, FAST_P_PLANES, self.states
+        planes: list[PlannedPlane] = []
+        for j, kind in enumerate(kinds):
+            k = first + j
+            if kind == "-":  # a skipped frame: its row is not needed
+                if self.last is None:
+                    raise UsageError(f"frame {k} is skipped before any plane")
+                self.last.skip += 1
+                continue
+            x = values[j].tolist()
+            fq = quants[k]
+            limit = max_level(fq)
+            if kind == "P":
+                layout = self.layout
+                if layout is None:
+                    raise UsageError(f"frame {k}: a P plane before the first I plane")
+                if sigs[j] != self.sig:  # hold what the table lacks, drop what the mask does not send
+                    row = tmask[j]
+                    x = [x[c] if row[field_fap(c) - 1] else recon[c] for c in range(76)]
+                levels = self._p_levels(layout, x, recon, limit, high_level_ranges(fq)[1])
+                if levels is None:
+                    raise InputError(
+                        f"frame {k}: the pattern codes it as a P plane but a change exceeds the "
+                        f"P range at fap_quant {fq}"
+                    )
+                plane = _plane(k, False, layout, levels, x, recon, fast, states)
+            else:
+                layout = self.layout = layout_for(tmask[j].tolist(), fq)
+                self.sig = sigs[j]
+                plane = _plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states)
+            planes.append(plane)
+            self.last = plane
+        return planes
 
 
 _Levels = tuple[list[int], list[int], list[int]]
