@@ -39,13 +39,14 @@ each unit as soon as its last packet has arrived, so it works on a pipe while th
 
 * :mod:`.model`: the constants, the control messages and :class:`FlexMuxStream`, :class:`FlexMuxHeader`.
 * :mod:`.sl`: SL packet headers and the FlexMux packets of one access unit.
-* :mod:`.writer`: :class:`FlexMuxWriter`, :func:`write_flexmux`.
+* :mod:`.writer`: :class:`FlexMuxWriter`, :class:`StreamingFlexMux` (units in decoding order as they are
+  made), :func:`write_flexmux`.
 * :mod:`.reader`: :func:`iter_flexmux`, :func:`read_flexmux`.
 """
 
 from .model import CONTROL_INDEX, MAX_AU_BYTES, MAX_INDEX, TIME_STAMP_LENGTH, FlexMuxEvent, FlexMuxHeader, FlexMuxStream
 from .reader import iter_flexmux, read_flexmux
-from .writer import FlexMuxWriter, write_flexmux
+from .writer import FlexMuxWriter, StreamingFlexMux, write_flexmux
 
 __all__ = [
     "CONTROL_INDEX",
@@ -56,6 +57,7 @@ __all__ = [
     "FlexMuxHeader",
     "FlexMuxStream",
     "FlexMuxWriter",
+    "StreamingFlexMux",
     "iter_flexmux",
     "read_flexmux",
     "write_flexmux",

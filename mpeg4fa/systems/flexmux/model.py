@@ -126,6 +126,29 @@ class FlexMuxStream:
         default = common[0][0] if common and common[0][0] < 1 << 16 else None
         return cls(kind, index, timescale, decoder_specific_info, default)
 
+    @classmethod
+    def for_clock(
+        cls,
+        kind: StreamKind,
+        index: int,
+        decoder_specific_info: bytes,
+        time_base: Fraction,
+        usual_duration: int | None = None,
+    ) -> FlexMuxStream:
+        """A description made before any unit exists (a streaming encoder writes the header first).
+
+        Args:
+            time_base: the units' clock in seconds per tick: 1/1000 for TTSI and the timeline, 1/fps for FBA.
+                The stream's timescale is its denominator, as :meth:`for_units` takes it from the units.
+            usual_duration: the duration, in ``time_base`` ticks, most units will have, sent once in the
+                SLConfigDescriptor (FBA: 1, one frame); None: every unit gets a duration message (TTSI and
+                the timeline, whose units last a sentence).
+        """
+        default = None if usual_duration is None else usual_duration * time_base.numerator
+        if default is not None and default >= 1 << 16:
+            default = None
+        return cls(kind, index, time_base.denominator, decoder_specific_info, default)
+
     def sl_config(self) -> SLConfigDescriptor:
         """The custom SLConfigDescriptor of this stream's SL packet headers (see :mod:`mpeg4fa.systems.flexmux`)."""
         has_default = self.default_duration is not None

@@ -30,7 +30,7 @@ from .model import (
 )
 from .sl import packets
 
-__all__ = ["FlexMuxWriter", "write_flexmux"]
+__all__ = ["FlexMuxWriter", "StreamingFlexMux", "write_flexmux"]
 
 
 class FlexMuxWriter:
@@ -173,6 +173,81 @@ class FlexMuxWriter:
             self.close()
         else:
             self._closed = True  # no end message: the stream must read as cut
+
+
+class StreamingFlexMux:
+    """A FlexMux stream written as its streams' units are made: the preamble at once, then each unit as soon
+    as no unit of another stream can come before it in decoding order.
+
+    The order is :func:`~mpeg4fa.systems.access_unit.interleave`'s, by (dts in seconds, stream name): a
+    producer hands over each stream's units in their own order (:meth:`push`) and says how far it has got
+    when it has no unit yet (:meth:`advance`: no unit of that stream will have an earlier dts), or that the
+    stream is done (:meth:`finish`).  A unit waits while an open stream could still give one that sorts
+    before it.  The bytes are those :func:`write_flexmux` writes for the same units in interleave order.
+
+    ``writer`` has written the preamble; the units go through it, and :meth:`close` closes it.
+    """
+
+    def __init__(self, writer: FlexMuxWriter) -> None:
+        self._writer = writer
+        self._queues: dict[str, list[AccessUnit]] = {kind: [] for kind in writer._streams}
+        self._bound: dict[str, Fraction] = {kind: Fraction(0) for kind in writer._streams}  # no unit before
+        self._open = set(self._queues)
+        self.written = 0
+
+    def push(self, au: AccessUnit) -> None:
+        """Hand over the next unit of its stream (units of one stream in decoding order).
+
+        Raises:
+            UsageError: an unknown or finished stream, a unit before the stream's last unit or bound.
+        """
+        stream = au.stream
+        if stream not in self._open:
+            raise UsageError(f"no open {stream!r} stream in this FlexMux stream")
+        if au.dts_seconds < self._bound[stream]:
+            raise UsageError(f"{stream} access unit at {au.dts_seconds} s comes before the stream's last one")
+        self._bound[stream] = au.dts_seconds
+        self._queues[stream].append(au)
+        self._drain()
+
+    def advance(self, stream: str, seconds: Fraction) -> None:
+        """Promise that ``stream`` has no more units with a dts before ``seconds``."""
+        if stream in self._open and seconds > self._bound[stream]:
+            self._bound[stream] = seconds
+            self._drain()
+
+    def finish(self, stream: str) -> None:
+        """``stream`` has no more units."""
+        self._open.discard(stream)
+        self._drain()
+
+    def close(self) -> None:
+        """Every stream is done: write what is waiting and the end message."""
+        self._open.clear()
+        self._drain()
+        self._writer.close()
+
+    def _drain(self) -> None:
+        queues, bound = self._queues, self._bound
+        while True:
+            heads = [(q[0].dts_seconds, kind) for kind, q in queues.items() if q]
+            if not heads:
+                return
+            head = min(heads)
+            for kind in self._open:  # an open stream with nothing queued may still give an earlier unit
+                if not queues[kind] and (bound[kind], kind) < head:
+                    return
+            self._writer.write_au(queues[head[1]].pop(0))
+            self.written += 1
+
+    def __enter__(self) -> StreamingFlexMux:  # noqa: PYI034 (typing.Self needs 3.11)
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is None:
+            self._open.clear()
+            self._drain()
+        self._writer.__exit__(exc_type, exc, tb)  # the end message only when no exception left the block
 
 
 def write_flexmux(
