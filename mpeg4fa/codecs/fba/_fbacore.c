@@ -36,6 +36,22 @@ static PyObject *EndOfStream_cls; /* mpeg4fa.bits.EndOfStream */
 static PyObject *StuffingError_cls; /* arith.StuffingError */
 static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
 
+/* a * b / c, truncating, for the coder's operands (a, b >= 0, c >= 1; a <= 65536, the register length or
+ * offset): in 32 bits whenever b <= 65535 so that the product fits, as it always does for adaptive models
+ * (totals <= MAX_FREQUENCY); 32-bit division costs a fraction of 64-bit division on the x86 measured. */
+static inline int64_t muldiv(int64_t a, int64_t b, int64_t c) {
+    if (a >= 0 && a <= 65536 && b >= 0 && b <= 65535 && c <= 0xFFFFFFFF)
+        return (int64_t)((uint32_t)a * (uint32_t)b / (uint32_t)c);
+    return a * b / c;
+}
+
+/* (offset * total - 1) / length: the decoder's cumulative count (offset = code - low + 1 >= 1). */
+static inline int64_t cum_count(int64_t offset, int64_t total, int64_t length) {
+    if (offset >= 1 && offset <= 65536 && total <= 65535)
+        return (int64_t)(((uint32_t)offset * (uint32_t)total - 1) / (uint32_t)length);
+    return (offset * total - 1) / length;
+}
+
 /* ---- Model: models.FenwickModel ---------------------------------------------------------------------- */
 
 typedef struct {
@@ -407,14 +423,14 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
         ModelObject *m = models[k].adaptive;
         if (m == NULL) { /* uniform: cumul[s] = n - s */
             total = models[k].size;
-            int64_t cum = ((code - low + 1) * total - 1) / length;
+            int64_t cum = cum_count(code - low + 1, total, length);
             if (cum < 0 || cum >= total) return broken_invariant();
             symbol = (Py_ssize_t)(total - 1 - cum);
             c_high = total - symbol;
             c_low = c_high - 1;
         } else { /* decode_a_symbol's search, as one descent of the tree; then [VE] update */
             total = m->total;
-            int64_t cum = ((code - low + 1) * total - 1) / length;
+            int64_t cum = cum_count(code - low + 1, total, length);
             if (cum < 0 || cum >= total) return broken_invariant();
             int32_t t = (int32_t)(total - cum);
             int32_t below;
@@ -423,8 +439,8 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             c_low = c_high - m->freq[symbol];
             model_update(m, symbol);
         }
-        high = low - 1 + (length * c_high) / total;
-        low += (length * c_low) / total;
+        high = low - 1 + muldiv(length, c_high, total);
+        low += muldiv(length, c_low, total);
         for (;;) {
             if (high < Q2) {
             } else if (low >= Q2) {
@@ -622,8 +638,8 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
             c_low = c_high - m->freq[s];
             model_update(m, (Py_ssize_t)s);
         }
-        high = low - 1 + (length * c_high) / total;
-        low += (length * c_low) / total;
+        high = low - 1 + muldiv(length, c_high, total);
+        low += muldiv(length, c_low, total);
         for (;;) {
             if (high < Q2) {
                 if (put_settled(&w, 0) < 0) goto done;
@@ -664,6 +680,330 @@ done:
     return result;
 }
 
+/* ---- decode_p_run: a run of P planes (fast_planes.FastPPlanes._compiled_p_run) ---------------------------
+ *
+ * The same steps as fast_planes.FastPPlanes._fast_p_plane for each plane of a run of P planes, and between
+ * planes the checks of stream_decoder.StreamDecoder._planes: as long as every plane is an ordinary P plane
+ * (14496-2 s6.2.10 fba_object_plane_header with is_intra 0 and fba_object_mask 01; decode_pfap: the viseme
+ * and expression segments and their 1-bit fields, then the low-level segment) whose levels reconstruct
+ * within their checks.  It stops, before reading anything of it, at a plane that is anything else (an I
+ * plane, a start code other than fba_object_plane_start_code, the last 64 bits of the stream, a skip count
+ * past the frame budget): Python decodes that one.  A plane whose segments fail, or whose reconstruction
+ * or frame budget needs the Python path's checks, ends the run too; it is handed back with what was read
+ * (PENDING_ERROR, PENDING_FINISH), so that Python raises the same error at the same bit, or finishes it.
+ */
+
+#define NUM_FIELDS 76
+#define PLANE_START_CODE 0x000001BBu
+#define RUN_STOP 0
+#define RUN_PENDING_ERROR 1
+#define RUN_PENDING_FINISH 2
+#define RECON_LIMIT ((int64_t)1 << 62) /* values C takes; each plane adds far less than 2**62 */
+#define INT32_MIN_VALUE (-((int64_t)1 << 31))
+#define INT32_MAX_VALUE (((int64_t)1 << 31) - 1)
+
+/* Where an error happens, as fast_planes._fast_error's (structure, element); 0 is the low-level segment. */
+enum { AT_FAP_SEGMENT, AT_VISEME_SEGMENT, AT_VISEME_DEF, AT_EXPRESSION_SEGMENT, AT_INIT_FACE, AT_EXPRESSION_DEF };
+
+static uint64_t peek_bits(const unsigned char *data, Py_ssize_t pos, int count) {
+    uint64_t value = 0; /* the caller has checked that pos + count <= nbits */
+    for (int i = 0; i < count; i++, pos++) value = (value << 1) | ((data[pos >> 3] >> (7 - (pos & 7))) & 1);
+    return value;
+}
+
+typedef struct {
+    int64_t *items;
+    Py_ssize_t len, cap;
+} Int64s;
+
+static int push_int64(Int64s *v, int64_t x) {
+    if (v->len == v->cap) {
+        Py_ssize_t cap = v->cap ? v->cap * 2 : 1024;
+        int64_t *grown = PyMem_Realloc(v->items, (size_t)cap * sizeof(int64_t));
+        if (grown == NULL) {
+            PyErr_NoMemory();
+            return -1;
+        }
+        v->items = grown;
+        v->cap = cap;
+    }
+    v->items[v->len++] = x;
+    return 0;
+}
+
+static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char *what) {
+    PyObject *fast = PySequence_Fast(seq, what);
+    if (fast == NULL) return -1;
+    if (PySequence_Fast_GET_SIZE(fast) != count) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd values expected", what, count);
+        Py_DECREF(fast);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < count; i++) {
+        out[i] = PyLong_AsLongLong(PySequence_Fast_GET_ITEM(fast, i));
+        if (out[i] == -1 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return 0;
+}
+
+static PyObject *symbols_list(const Py_ssize_t *symbols, Py_ssize_t count) {
+    PyObject *list = PyList_New(count);
+    if (list == NULL) return NULL;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        PyObject *v = PyLong_FromSsize_t(symbols[k]);
+        if (v == NULL) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SET_ITEM(list, k, v);
+    }
+    return list;
+}
+
+static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer buffer;
+    Py_ssize_t nbits, pos, next_frame, max_frames;
+    int start_code_seen;
+    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg;
+    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnn:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
+                          &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames))
+        return NULL;
+    PyObject *result = NULL, *fast_vis = NULL, *fast_expr = NULL, *fast_low = NULL, *pending = Py_None;
+    SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
+    Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
+    int64_t *high_table = NULL, *low_table = NULL, recon[NUM_FIELDS];
+    Py_ssize_t *symbols = NULL;
+    Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
+    int status = RUN_STOP;
+    Py_INCREF(pending);
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
+        PyList_GET_SIZE(recon_arg) != NUM_FIELDS) {
+        PyErr_SetString(UsageError_cls, "decode_p_run: bad position or state");
+        goto done;
+    }
+    if ((fast_vis = PySequence_Fast(vis_arg, "viseme models")) == NULL ||
+        (fast_expr = PySequence_Fast(expr_arg, "expression models")) == NULL ||
+        (fast_low = PySequence_Fast(low_arg, "low-level models")) == NULL)
+        goto done;
+    if ((nvis = segment_models(fast_vis, &vis)) < 0 || (nexpr = segment_models(fast_expr, &expr)) < 0 ||
+        (nlow = segment_models(fast_low, &low)) < 0)
+        goto done;
+    Py_ssize_t nhigh = nvis + nexpr;
+    /* high: (column, multiplier, base, has bounds, min, max) per symbol; low: (column, multiplier, base) */
+    high_table = PyMem_New(int64_t, 6 * nhigh + 1);
+    low_table = PyMem_New(int64_t, 3 * nlow + 1);
+    symbols = PyMem_New(Py_ssize_t, nhigh + nlow + 1);
+    if (high_table == NULL || low_table == NULL || symbols == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (load_int64s(high_table_arg, high_table, 6 * nhigh, "high-level table") < 0 ||
+        load_int64s(low_table_arg, low_table, 3 * nlow, "low-level table") < 0)
+        goto done;
+    for (Py_ssize_t i = 0; i < nhigh; i++)
+        if (high_table[6 * i] < 0 || high_table[6 * i] >= NUM_FIELDS || high_table[6 * i + 1] < 0 ||
+            high_table[6 * i + 1] > (1 << 20) || high_table[6 * i + 2] < -(1 << 30) || high_table[6 * i + 2] > (1 << 30)) {
+            PyErr_SetString(UsageError_cls, "decode_p_run: bad high-level table");
+            goto done;
+        }
+    for (Py_ssize_t i = 0; i < nlow; i++)
+        if (low_table[3 * i] < 0 || low_table[3 * i] >= NUM_FIELDS || low_table[3 * i + 1] < 0 ||
+            low_table[3 * i + 1] > (1 << 20) || low_table[3 * i + 2] < -(1 << 30) || low_table[3 * i + 2] > (1 << 30)) {
+            PyErr_SetString(UsageError_cls, "decode_p_run: bad low-level table");
+            goto done;
+        }
+    for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
+        int overflow;
+        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(recon_arg, i), &overflow);
+        if (v == -1 && PyErr_Occurred()) goto done;
+        if (overflow || v >= RECON_LIMIT || v <= -RECON_LIMIT) goto finished; /* Python's path takes it */
+        recon[i] = v;
+    }
+    const unsigned char *data = buffer.buf;
+    /* Symbols (after the first plane's 3 + 4 + 66) times their largest step fit easily: |s| < 2**14,
+     * |multiplier| <= 2**20, |base| <= 2**30, |recon| < 2**62 at the start, and a run is at most
+     * max_frames <= 2**21 planes, each adding less than 2**35 per value.  So no sum leaves int64_t. */
+    if (max_frames < 0 || max_frames > ((Py_ssize_t)1 << 24)) goto finished;
+    for (Py_ssize_t plane = 0;; plane++) {
+        Py_ssize_t start = pos;
+        int seen = start_code_seen;
+        if (plane > 0) { /* _planes: nextbits_bytealigned() and the end-of-stream cases */
+            int stuffing = 8 - (int)(pos & 7);
+            if (nbits - pos < 64) goto finished;
+            uint64_t code = peek_bits(data, pos + stuffing, 32);
+            seen = 0;
+            if ((code >> 8) == 1) {
+                if (code != PLANE_START_CODE) goto finished;
+                seen = 1;
+            }
+        }
+        /* fba_object_plane_header() of a P plane, as _fast_p_plane parses it */
+        if (seen) {
+            int count = 8 - (int)(pos & 7);
+            if (pos + count + 36 > nbits || peek_bits(data, pos, count) != (((uint64_t)1 << (count - 1)) - 1))
+                goto finished;
+            pos += count + 32;
+        } else if (pos + 4 > nbits) {
+            goto finished;
+        }
+        uint64_t head = peek_bits(data, pos, 4); /* is_intra, fba_object_mask, skip_frames */
+        if ((head & 14) != 2) goto rewind;
+        pos += 4;
+        Py_ssize_t skip = 0;
+        if (head & 1) {
+            for (;;) {
+                if (pos + 4 > nbits) goto rewind;
+                uint64_t chunk = peek_bits(data, pos, 4);
+                pos += 4;
+                skip += (Py_ssize_t)chunk;
+                if (chunk != 15) break;
+                if (skip > max_frames - next_frame - 1) goto rewind; /* the reference path raises its error */
+            }
+        }
+        /* decode_pfap(): the segments and their fields.  From here on the models change: a failure is
+         * handed back to Python as it is. */
+        int where = AT_FAP_SEGMENT;
+        Py_ssize_t at = pos, end;
+        int64_t defs[3] = {0, 0, 0};
+        if (nvis) {
+            where = AT_VISEME_SEGMENT;
+            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            if ((end = decode_core(&r, pos, vis, nvis, symbols, NULL)) < 0) goto segment_error;
+            pos = end;
+            where = AT_VISEME_DEF;
+            at = pos;
+            if (pos >= nbits) goto end_of_plane;
+            defs[0] = (int64_t)peek_bits(data, pos, 1);
+            pos += 1;
+        }
+        if (nexpr) {
+            where = AT_EXPRESSION_SEGMENT;
+            at = pos;
+            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            if ((end = decode_core(&r, pos, expr, nexpr, symbols + nvis, NULL)) < 0) goto segment_error;
+            pos = end;
+            where = AT_INIT_FACE;
+            at = pos;
+            if (pos + 2 > nbits) {
+                if (pos < nbits) {
+                    at = pos + 1;
+                    where = AT_EXPRESSION_DEF;
+                }
+                goto end_of_plane;
+            }
+            uint64_t pair = peek_bits(data, pos, 2);
+            defs[1] = (int64_t)(pair >> 1);
+            defs[2] = (int64_t)(pair & 1);
+            pos += 2;
+        }
+        where = AT_FAP_SEGMENT;
+        at = pos;
+        {
+            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            if ((end = decode_core(&r, pos, low, nlow, symbols + nhigh, NULL)) < 0) goto segment_error;
+            pos = end;
+        }
+        /* apply_levels for a P plane (layout.apply_p_levels): value = recon + s * multiplier + base */
+        int64_t high_values[7], low_values[NUM_FIELDS];
+        int ok = nhigh <= 7 && nlow <= NUM_FIELDS;
+        for (Py_ssize_t i = 0; ok && i < nhigh; i++) {
+            const int64_t *h = high_table + 6 * i;
+            high_values[i] = recon[h[0]] + (int64_t)symbols[i] * h[1] + h[2];
+            if (h[3] && (high_values[i] < h[4] || high_values[i] > h[5])) ok = 0;
+        }
+        for (Py_ssize_t i = 0; ok && i < nlow; i++) {
+            const int64_t *l = low_table + 3 * i;
+            low_values[i] = recon[l[0]] + (int64_t)symbols[nhigh + i] * l[1] + l[2];
+            if (low_values[i] < INT32_MIN_VALUE || low_values[i] > INT32_MAX_VALUE) ok = 0;
+        }
+        if (!ok || next_frame + skip + 1 > max_frames) { /* Python finishes it: its checks, its errors */
+            PyObject *v = symbols_list(symbols, nvis), *e = symbols_list(symbols + nvis, nexpr),
+                     *g = symbols_list(symbols + nhigh, nlow);
+            if (v != NULL && e != NULL && g != NULL) {
+                Py_SETREF(pending, Py_BuildValue("(innnOOO(LLL)i)", RUN_PENDING_FINISH, start, pos, skip, v, e, g,
+                                                 (long long)defs[0], (long long)defs[1], (long long)defs[2], seen));
+            }
+            Py_XDECREF(v);
+            Py_XDECREF(e);
+            Py_XDECREF(g);
+            if (pending == NULL) goto done;
+            status = RUN_PENDING_FINISH;
+            pos = start;
+            goto finished;
+        }
+        for (Py_ssize_t i = 0; i < nhigh; i++) recon[high_table[6 * i]] = high_values[i];
+        if (nvis) recon[3] = defs[0];
+        if (nexpr) {
+            recon[8] = defs[1];
+            recon[9] = defs[2];
+        }
+        for (Py_ssize_t i = 0; i < nlow; i++) recon[low_table[3 * i]] = low_values[i];
+        if (push_int64(&planes, next_frame) < 0 || push_int64(&planes, start) < 0 || push_int64(&planes, pos) < 0 ||
+            push_int64(&planes, skip) < 0 || push_int64(&planes, seen) < 0)
+            goto done;
+        for (int i = 0; i < NUM_FIELDS; i++)
+            if (push_int64(&values, recon[i]) < 0) goto done;
+        next_frame += skip + 1;
+        continue;
+    rewind: /* not a plane this run decodes: Python reads it from its start */
+        pos = start;
+        goto finished;
+    segment_error: {
+        PyObject *type, *value, *traceback;
+        PyErr_Fetch(&type, &value, &traceback);
+        PyErr_NormalizeException(&type, &value, &traceback);
+        Py_XDECREF(type);
+        Py_XDECREF(traceback);
+        if (value == NULL) goto done;
+        Py_SETREF(pending, Py_BuildValue("(inNini)", RUN_PENDING_ERROR, start, value, where, at, seen));
+        if (pending == NULL) goto done;
+        status = RUN_PENDING_ERROR;
+        pos = start;
+        goto finished;
+    }
+    end_of_plane:
+        Py_SETREF(pending, Py_BuildValue("(inOini)", RUN_PENDING_ERROR, start, Py_None, where, at, seen));
+        if (pending == NULL) goto done;
+        status = RUN_PENDING_ERROR;
+        pos = start;
+        goto finished;
+    }
+finished:
+    for (Py_ssize_t i = 0; i < NUM_FIELDS && planes.len; i++) { /* the state after the last plane decoded */
+        PyObject *v = PyLong_FromLongLong(recon[i]);
+        if (v == NULL) goto done;
+        PyList_SetItem(recon_arg, i, v);
+    }
+    {
+        PyObject *plane_bytes = PyBytes_FromStringAndSize((const char *)planes.items, planes.len * 8);
+        PyObject *value_bytes = PyBytes_FromStringAndSize((const char *)values.items, values.len * 8);
+        if (plane_bytes != NULL && value_bytes != NULL)
+            result = Py_BuildValue("nOOO", pos, plane_bytes, value_bytes, pending);
+        Py_XDECREF(plane_bytes);
+        Py_XDECREF(value_bytes);
+    }
+    (void)status;
+done:
+    Py_XDECREF(pending);
+    PyMem_Free(planes.items);
+    PyMem_Free(values.items);
+    PyMem_Free(symbols);
+    PyMem_Free(high_table);
+    PyMem_Free(low_table);
+    PyMem_Free(vis);
+    PyMem_Free(expr);
+    PyMem_Free(low);
+    Py_XDECREF(fast_vis);
+    Py_XDECREF(fast_expr);
+    Py_XDECREF(fast_low);
+    PyBuffer_Release(&buffer);
+    return result;
+}
+
 /* ---- module ------------------------------------------------------------------------------------------- */
 
 static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) {
@@ -682,6 +1022,9 @@ static PyMethodDef fbacore_methods[] = {
      "decode_segment(data, nbits, pos, models, offsets=None) -> (symbols, end): arith.decode_segment"},
     {"encode_segment", fbacore_encode_segment, METH_VARARGS,
      "encode_segment(models, symbols, slack=None) -> (value, nbits): arith.encode_segment"},
+    {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
+     "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
+     "max_frames) -> (pos, planes, values, pending): a run of P planes (fast_planes._compiled_p_run)"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -18,7 +18,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from types import ModuleType
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 from ...bits import EndOfStream
 from ...errors import UsageError
@@ -88,6 +88,8 @@ CORE_NAME = ""
 decode_segment: DecodeSegment = arith.decode_segment  # type: ignore[assignment]
 encode_segment: EncodeSegment = arith.encode_segment  # type: ignore[assignment]
 new_model: Callable[[int], AdaptiveModel] = FenwickModel
+decode_p_run: Callable[..., tuple[int, bytes, bytes, tuple[Any, ...] | None]] | None = None
+"""A run of P planes in one call (fast_planes.FastPPlanes._compiled_p_run); None on the pure core."""
 _kind: CoreKind = "pure"
 
 
@@ -101,18 +103,20 @@ def select(kind: CoreKind) -> None:
     Raises:
         UsageError: the compiled core was asked for but is not built.
     """
-    global decode_segment, encode_segment, new_model, CORE_NAME, _kind
+    global decode_segment, encode_segment, new_model, decode_p_run, CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
         decode_segment = COMPILED.decode_segment
         encode_segment = COMPILED.encode_segment
         new_model = COMPILED.Model
+        decode_p_run = COMPILED.decode_p_run
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = arith.decode_segment  # type: ignore[assignment]
         encode_segment = arith.encode_segment  # type: ignore[assignment]
         new_model = FenwickModel
+        decode_p_run = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

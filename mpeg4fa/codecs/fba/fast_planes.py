@@ -7,6 +7,7 @@ tests/fba/test_fast_paths.py compares the two).
 
 from __future__ import annotations
 
+from array import array
 from typing import Any, NoReturn
 
 from ...bits import BitReader
@@ -22,6 +23,17 @@ __all__ = ["FastPPlanes"]
 
 class _EndOfPlane(Exception):
     """A 1-bit field of a P plane lies past the end of the data (the fast path's signal)."""
+
+
+_PENDING_ERROR = 1  # the compiled core's hand-backs (_fbacore.c decode_p_run): an error in a plane's segments
+_WHERE: tuple[tuple[str, str] | None, ...] = (  # _fbacore.c's AT_* codes: where, as in _fast_p_plane
+    None,
+    ("decode_viseme", "viseme_segment"),
+    ("decode_viseme", "viseme_def"),
+    ("decode_expression", "expression_segment"),
+    ("decode_expression", "init_face"),
+    ("decode_expression", "expression_def"),
+)
 
 
 def _peek(data: bytes, pos: int, count: int) -> int:
@@ -44,6 +56,8 @@ class FastPPlanes:
     max_frames: int
     input_bytes: int
     _fast_run: tuple[object, list[list[Any]], list[list[int]]] | None  # see _fast_tables
+    _compiled_tables: tuple[object, list[int], list[int]] | None = None  # see _compiled_tables_for
+    _pending: tuple[Any, ...] | None = None  # a plane the compiled core handed back (_compiled_p_run)
 
     def _fast_p_plane(self, start_code_seen: bool) -> bool:
         """A P plane, decoded without the generic syntax machinery; False (nothing read) if it is not one.
@@ -84,10 +98,6 @@ class FastPPlanes:
                     return False
         index = self.infos_dropped + len(self.infos)
         layout = st.layout
-        recon = self.recon
-        run = self._fast_run
-        if run is None or run[0] is not st.low_p_min:
-            run = self._fast_tables()
         vis: list[int] = []  # the viseme and expression symbols
         expr: list[int] = []
         viseme_def = init_face = expression_def = 0
@@ -118,6 +128,30 @@ class FastPPlanes:
             got, pos = _core.decode_segment(data, nbits, pos, st.low_p_models)
         except (InputError, _EndOfPlane) as e:
             self._fast_error(e, index, segment, at)
+        self._fast_p_finish(start, pos, skip, vis, expr, got, (viseme_def, init_face, expression_def), start_code_seen)
+        return True
+
+    def _fast_p_finish(
+        self,
+        start: int,
+        pos: int,
+        skip: int,
+        vis: list[int],
+        expr: list[int],
+        got: list[int],
+        defs: tuple[int, int, int],
+        start_code_seen: bool,
+    ) -> None:
+        """The rest of a P plane once its segments are read (from bit ``start`` to ``pos``): the levels applied
+        to the state, the frame counted, the plane recorded."""
+        st, bits, io = self.st, self.bits, self.io
+        index = self.infos_dropped + len(self.infos)
+        layout = st.layout
+        recon = self.recon
+        run = self._fast_run
+        if run is None or run[0] is not st.low_p_min:
+            run = self._fast_tables()
+        viseme_def, init_face, expression_def = defs
         bits.seek(pos)
         # apply_levels for a P plane, inlined for the common case (every check passes); else the reference.
         ok = True
@@ -157,7 +191,92 @@ class FastPPlanes:
             raise too_many_frames(bits.source, start, index, self.max_frames, self.input_bytes)
         self.rows.add(frame, skip + 1, layout.mask, recon)
         self.infos.append(PlaneInfo(index, frame, start, pos, False, layout.fap_quant, skip, start_code_seen, None))
-        return True
+
+    def _compiled_p_run(self, start_code_seen: bool) -> bool:
+        """A run of P planes from here, decoded by the compiled core in one call; False if it took none.
+
+        The core stops before any plane it does not decode as :meth:`_fast_p_plane` would (I planes, other
+        start codes, the end of the stream), and hands back a plane whose segments fail or whose levels need
+        the reference checks (``pending``, with what it read).  Such a plane is finished here, by the same
+        code as in :meth:`_fast_p_plane`, when the decoder reaches it: so its boundary (for ``--resync``),
+        index, errors and state are the Python path's.
+        """
+        run_p = _core.decode_p_run
+        st, bits, io = self.st, self.bits, self.io
+        if run_p is None or io.trace is not None or io.segments is not None or not st.intra_seen:
+            return False
+        pending = self._pending
+        if pending is not None:
+            self._pending = None
+            if pending[1] != bits.tell():  # the decoder comes here next, whatever the plane holds
+                raise AssertionError(f"a plane handed back at bit {pending[1]} was not reached")
+            self._finish_pending(pending)
+            return True
+        tables = self._compiled_tables
+        if tables is None or tables[0] is not st.low_p_min:
+            tables = self._compiled_tables_for()
+        layout = st.layout
+        vis_models = st.viseme_p[0] if layout.viseme_cols else []
+        expr_models = st.expression_p[0] if layout.expression_cols else []
+        pos, planes, values, pending = run_p(
+            bits.data,
+            bits.nbits,
+            bits.tell(),
+            start_code_seen,
+            vis_models,
+            expr_models,
+            st.low_p_models,
+            tables[1],
+            tables[2],
+            self.recon,
+            self.next_frame,
+            self.max_frames,
+        )
+        count = len(planes) // 40  # (frame, start, end, skip, start code seen) as int64, per plane
+        if count:
+            rows, infos = self.rows, self.infos
+            index = self.infos_dropped + len(infos)
+            fq, mask = layout.fap_quant, layout.mask
+            numbers = array("q", planes).tolist()
+            for i in range(0, 5 * count, 5):
+                frame, start, end, skip, seen = numbers[i : i + 5]
+                infos.append(PlaneInfo(index, frame, start, end, False, fq, skip, bool(seen), None))
+                index += 1
+                rows.frames.append(frame)
+                rows.counts.append(skip + 1)
+                rows.masks.append(mask)
+            rows.values.frombytes(values)
+            self.next_frame = numbers[-5] + numbers[-2] + 1
+        bits.seek(pos)
+        if pending is not None:
+            if not count:
+                self._finish_pending(pending)
+                return True
+            self._pending = pending  # the plane after those decoded: finished when the decoder gets there
+        return count > 0
+
+    def _finish_pending(self, pending: tuple[Any, ...]) -> None:
+        """Finish the plane the compiled core handed back: raise its error, or apply its levels."""
+        kind, start = pending[0], pending[1]
+        if kind == _PENDING_ERROR:
+            _, _, error, where, at, _seen = pending
+            index = self.infos_dropped + len(self.infos)
+            self._fast_error(_EndOfPlane() if error is None else error, index, _WHERE[where], at)
+        _, _, end, skip, vis, expr, got, defs, seen = pending
+        self._fast_p_finish(start, end, skip, vis, expr, got, defs, bool(seen))
+
+    def _compiled_tables_for(self) -> tuple[object, list[int], list[int]]:
+        """:meth:`_fast_tables` flattened for the compiled core: (column, multiplier, base, has bounds, min,
+        max) per high-level symbol, (column, multiplier, base) per low-level one."""
+        run = self._fast_run
+        if run is None or run[0] is not self.st.low_p_min:
+            run = self._fast_tables()
+        high: list[int] = []
+        for col, mult, base, bounds in run[1]:
+            high += [col, mult, base, 1, *bounds] if bounds is not None else [col, mult, base, 0, 0, 0]
+        low = [x for entry in run[2] for x in entry]
+        self._compiled_tables = (run[0], high, low)
+        return self._compiled_tables
 
     def _fast_tables(self) -> tuple[object, list[list[Any]], list[list[int]]]:
         """Per run of P planes: (column, multiplier, level offset x multiplier[, select bounds]) per symbol.

@@ -194,7 +194,9 @@ class StreamDecoder(FastPPlanes):
                     self.warnings.append("the stream ends without visual_object_sequence_end_code")
                     return
             try:
-                self.next_plane(code == FBA_OBJECT_PLANE_START_CODE)
+                seen = code == FBA_OBJECT_PLANE_START_CODE
+                if not (FAST_P_PLANES and self._compiled_p_run(seen)):  # a run of P planes in one call
+                    self.next_plane(seen)
             except UnsupportedError as e:
                 # Past the first plane, a mask that reads "body animation" is as likely damage as a body
                 # stream: with --resync it is lost data like any other.

@@ -1,0 +1,377 @@
+"""The compiled FAP core (``_fbacore``) against the pure-Python one (``arith``, ``models``): bit for bit.
+
+Both cores code every conformance vector to the same tables, warnings and errors (type, message, bit
+offset, syntax path), and re-encode the decoded tables to the same bytes; hypothesis adds random tables
+and options, damaged and random streams (with and without ``--resync``), random segments and models.
+Where the extension was not built, the comparisons are skipped with that reason; the whole tests/fba
+directory runs on the pure core with ``MPEG4FA_PURE=1``.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mpeg4fa.codecs.fba import DecodeResult, EncodeResult, arith, core, decode, encode, encode_stream, models
+from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
+from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
+from mpeg4fa.errors import InputError, Mpeg4faError, UsageError
+from mpeg4fa.table.fap_table import FapTable
+from mpeg4fa.vtts.decoder import demux
+
+from .fba_strategies import encoder_options, fba_tables
+
+ROOT = Path(__file__).resolve().parents[2]
+VECTORS = sorted(
+    p
+    for folder in ("vectors", "negative", "frozen")
+    for p in (ROOT / "conformance" / folder).rglob("*")
+    if p.suffix in (".fba", ".mp4", ".m4fx")
+)
+
+needs_compiled = pytest.mark.skipif(
+    not core.compiled_available(), reason="the compiled FAP core is not built (no C compiler at install time?)"
+)
+
+
+def fba_stream_of(path: Path) -> bytes | None:
+    """The FAP elementary stream of a vector, or None (a container without one, or one that does not demux)."""
+    data = path.read_bytes()
+    if path.suffix == ".fba":
+        return data
+    try:
+        return demux(data, path.name).fba_stream
+    except InputError:
+        return None
+
+
+Outcome = tuple[str, Any]
+
+
+def outcome(run: Callable[[], Any]) -> Outcome:
+    """What a run gives: its value, or the error it raises, as comparable data."""
+    try:
+        return "ok", run()
+    except Mpeg4faError as e:
+        return "error", (type(e), str(e), getattr(e, "bit", None), tuple(getattr(e, "path", ())))
+
+
+def decoded(result: DecodeResult) -> tuple[Any, ...]:
+    return (result.table, result.params, result.header, result.planes, result.lost, result.warnings)
+
+
+def encoded(result: EncodeResult) -> EncodeResult:
+    return result  # a dataclass: bytes, pattern, symbols, plane and segment bits, legacy stops
+
+
+def on_both(run: Callable[[], Any]) -> tuple[Outcome, Outcome]:
+    with core.using("pure"):
+        pure = outcome(run)
+    with core.using("compiled"):
+        compiled = outcome(run)
+    return pure, compiled
+
+
+def assert_same_decode(data: bytes, **kwargs: Any) -> Outcome:
+    pure, compiled = on_both(lambda: decoded(decode(data, **kwargs)))
+    assert compiled == pure
+    return pure
+
+
+# -- the switch ----------------------------------------------------------------------------------------------
+
+
+def test_the_core_in_use_is_named_and_switchable() -> None:
+    before = core.current()
+    with core.using("pure"):
+        assert core.decode_segment is arith.decode_segment
+        assert core.new_model is models.FenwickModel
+        assert core.CORE_NAME.startswith("pure Python")
+    assert core.current() == before
+    if core.compiled_available():
+        with core.using("compiled"):
+            assert core.CORE_NAME == "compiled (C)"
+            assert core.decode_p_run is not None
+    else:
+        with pytest.raises(UsageError, match="not built"):
+            core.select("compiled")
+
+
+@pytest.mark.parametrize("pure", [False, True])
+def test_version_names_the_core(pure: bool) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "MPEG4FA_PURE"}
+    if pure:
+        env["MPEG4FA_PURE"] = "1"
+    run = subprocess.run(
+        [sys.executable, "-m", "mpeg4fa", "--version"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr
+    if pure:
+        expected = "pure Python (MPEG4FA_PURE=1)"
+    elif core.compiled_available():
+        expected = "compiled (C)"
+    else:
+        expected = "pure Python (compiled core not built)"
+    assert run.stderr == f"FAP core: {expected}\n"
+
+
+def test_the_default_core_follows_the_environment() -> None:
+    """Where the extension is built it is the default, unless MPEG4FA_PURE=1 (as this process was started)."""
+    forced = os.environ.get("MPEG4FA_PURE") == "1"
+    code = "from mpeg4fa.codecs.fba import core; print(core.current())"
+    env = {k: v for k, v in os.environ.items() if k != "MPEG4FA_PURE"}
+    run = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=False
+    )
+    assert run.stdout.strip() == ("compiled" if core.compiled_available() else "pure")
+    if forced:
+        assert core.current() == "pure"
+
+
+# -- conformance vectors ---------------------------------------------------------------------------------------
+
+
+@needs_compiled
+@pytest.mark.parametrize("path", VECTORS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_conformance_vectors_decode_and_encode_the_same(path: Path) -> None:
+    data = fba_stream_of(path)
+    if data is None:
+        pytest.skip("no FAP stream in this vector")
+    kind, value = assert_same_decode(data, fps=25)
+    assert_same_decode(data, fps=25, resync=True)
+    assert_same_decode(data, fps=25, unsent="drop", lr_copy=True)
+    if kind == "ok":
+        table, params = value[0], value[1]
+        if params.plane_frames:  # the same pattern re-encoded: the same bytes
+            pure, compiled = on_both(lambda: encode(table, params.encoder_options(), pattern=params))
+        else:
+            pure, compiled = on_both(lambda: encoded(encode_stream(table)))
+        assert compiled == pure
+
+
+def test_the_vectors_are_there() -> None:
+    assert len(VECTORS) >= 20
+    assert any(p.parent.name == "negative" for p in VECTORS)
+
+
+# -- random tables and streams ---------------------------------------------------------------------------------
+
+_SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@needs_compiled
+@_SETTINGS
+@given(table=fba_tables(max_frames=40), options=encoder_options)
+def test_random_tables_code_the_same(table: FapTable, options: Any) -> None:
+    pure, compiled = on_both(lambda: encoded(encode_stream(table, options)))
+    assert compiled == pure
+    if pure[0] == "ok":
+        data = pure[1].data
+        assert_same_decode(data)
+        assert_same_decode(data, unsent="drop")
+
+
+@needs_compiled
+@_SETTINGS
+@given(
+    table=fba_tables(max_frames=30),
+    options=encoder_options,
+    edits=st.lists(st.tuples(st.integers(0, 2**31), st.integers(0, 7)), min_size=1, max_size=4),
+    cut=st.none() | st.integers(0, 2**31),
+    resync=st.booleans(),
+)
+def test_damaged_streams_fail_the_same(
+    table: FapTable, options: Any, edits: list[tuple[int, int]], cut: int | None, resync: bool
+) -> None:
+    """Flipped bits and truncation anywhere: the same result, or the same error at the same bit and path."""
+    try:
+        data = bytearray(encode_stream(table, options).data)
+    except InputError:
+        return
+    for where, bit in edits:
+        data[where % len(data)] ^= 1 << bit
+    if cut is not None:
+        del data[cut % (len(data) + 1) :]
+    assert_same_decode(bytes(data), fps=25, resync=resync)
+
+
+@needs_compiled
+@_SETTINGS
+@given(data=st.binary(max_size=300), prefix=st.sampled_from((b"", b"\x00\x00\x01\xba", b"\x00\x00\x01\xba\x7f")))
+def test_random_bytes_fail_the_same(data: bytes, prefix: bytes) -> None:
+    assert_same_decode(prefix + data, fps=25)
+    assert_same_decode(prefix + data, fps=25, resync=True)
+
+
+@needs_compiled
+def test_long_p_runs_with_model_halving_and_errors_late_in_a_run() -> None:
+    """A long stream (models halved many times, runs of hundreds of P planes), then errors in mid-run planes:
+    the compiled run hands the failing plane back, and the error, its bit and the resync are the same."""
+    import numpy as np
+
+    rng = np.random.default_rng(5)
+    n = 900
+    mask = np.ones((n, 68), bool)
+    mask[:, :2] = False
+    values = np.cumsum(rng.integers(-3, 4, (n, 76)), axis=0)
+    values[:, :10] = 0
+    table = FapTable(25, mask, np.clip(values, -1800, 1800))
+    from mpeg4fa.codecs.fba import EncoderOptions
+
+    data = encode_stream(table, EncoderOptions(fap_quant=0, intra_period=600)).data
+    assert_same_decode(data)
+    for where in (len(data) // 3, len(data) // 2, len(data) - 40, len(data) - 3):
+        damaged = bytearray(data)
+        damaged[where] ^= 0x10
+        assert_same_decode(bytes(damaged))
+        assert_same_decode(bytes(damaged), resync=True)
+        assert_same_decode(bytes(damaged[:where]))
+
+
+@needs_compiled
+def test_the_incremental_decoder_gives_the_same_frames() -> None:
+    path = ROOT / "conformance" / "vectors" / "fap_intra_every_frame_flexmux.m4fx"
+    demuxed = demux(path.read_bytes())
+    assert demuxed.fba_config is not None
+
+    def frames() -> list[Any]:
+        dec = IncrementalDecoder(demuxed.fba_config or b"")
+        return [dec.push_run(unit.payload, i) for i, unit in enumerate(demuxed.fba_units)]
+
+    pure, compiled = on_both(frames)
+    assert compiled == pure
+    assert pure[0] == "ok" and len(pure[1]) > 10
+
+
+# -- segments and models ---------------------------------------------------------------------------------------
+
+
+def _model_pair(n: int) -> tuple[Any, Any]:
+    assert core.COMPILED is not None
+    return models.FenwickModel(n), core.COMPILED.Model(n)
+
+
+@needs_compiled
+@settings(max_examples=200, deadline=None)
+@given(
+    sizes=st.lists(st.integers(1, 700) | st.sampled_from((1, 2, 3721, MAX_FREQUENCY)), min_size=0, max_size=80),
+    adaptive=st.lists(st.booleans(), min_size=80, max_size=80),
+    seed=st.integers(0, 2**32 - 1),
+    segments=st.integers(1, 6),
+    skew=st.sampled_from((0.0, 0.9, 1.0)),
+)
+def test_segments_code_the_same(sizes: list[int], adaptive: list[bool], seed: int, segments: int, skew: float) -> None:
+    """Random models (uniform and adaptive), random symbols (often repeated: long zero runs and stuffing),
+    several segments in a row sharing the adaptive models: the same bits, slack, end and offsets."""
+    assert core.COMPILED is not None
+    rng = random.Random(seed)
+    pairs = [_model_pair(n) if a else (n, n) for n, a in zip(sizes, adaptive)]
+    py_models = [p[0] for p in pairs]
+    c_models = [p[1] for p in pairs]
+    bits = value = 0
+    all_symbols = []
+    for _ in range(segments):
+        symbols = [0 if rng.random() < skew else rng.randrange(n) for n in sizes]
+        slack_py: list[int] = []
+        slack_c: list[int] = []
+        got_py = arith.encode_segment(py_models, symbols, slack_py)
+        got_c = core.COMPILED.encode_segment(c_models, symbols, slack_c)
+        assert got_c == got_py
+        assert slack_c == slack_py
+        value = (value << got_py[1]) | got_py[0]
+        bits += got_py[1]
+        all_symbols.append(symbols)
+    for p, c in zip(py_models, c_models):
+        if not isinstance(p, int):
+            assert c.cumul_list() == p.cumul_list()
+            assert (c.n, c.total, c.freq) == (p.n, p.total, p.freq)
+    tail = rng.getrandbits(24)
+    value = (value << 24) | tail
+    bits += 24
+    pad = -bits % 8
+    data = (value << pad).to_bytes((bits + pad) // 8, "big")
+    py_models = [models.FenwickModel(n) if a else n for n, a in zip(sizes, adaptive)]
+    c_models = [core.COMPILED.Model(n) if a else n for n, a in zip(sizes, adaptive)]
+    pos = 0
+    for symbols in all_symbols:
+        off_py: list[int] = []
+        off_c: list[int] = []
+        got_py = arith.decode_segment(data, len(data) * 8, pos, py_models, off_py)
+        got_c = core.COMPILED.decode_segment(data, len(data) * 8, pos, c_models, off_c)
+        assert got_c == got_py
+        assert off_c == off_py
+        assert got_py[0] == symbols
+        pos = got_py[1]
+
+
+@needs_compiled
+@settings(max_examples=300, deadline=None)
+@given(
+    data=st.binary(min_size=0, max_size=64),
+    sizes=st.lists(st.integers(1, 300), min_size=0, max_size=40),
+    adaptive=st.booleans(),
+    start=st.integers(0, 64),
+    zeros=st.integers(0, 40),
+)
+def test_arbitrary_bits_decode_the_same(data: bytes, sizes: list[int], adaptive: bool, start: int, zeros: int) -> None:
+    """Any bits (runs of zeros for missing stuffing, too few bits): the same symbols and end, or the same
+    EndOfStream / StuffingError at the same bit."""
+    assert core.COMPILED is not None
+    data = bytes(zeros // 8) + data
+    nbits = len(data) * 8
+    pos = min(start, nbits)
+    py_models = [models.FenwickModel(n) if adaptive else n for n in sizes]
+    c_models = [core.COMPILED.Model(n) if adaptive else n for n in sizes]
+    py = outcome(lambda: arith.decode_segment(data, nbits, pos, py_models, []))
+    c = outcome(lambda: core.COMPILED.decode_segment(data, nbits, pos, c_models, []))
+    assert c == py
+
+
+@needs_compiled
+def test_models_agree_through_halving() -> None:
+    """Thousands of updates (several halvings at MAX_FREQUENCY) on both models; every query agrees."""
+    assert core.COMPILED is not None
+    rng = random.Random(3)
+    for n in (1, 2, 7, 64, 121, 601, 3721):
+        py, c = _model_pair(n)
+        for step in range(40_000 if n < 1000 else 20_000):
+            s = min(int(rng.expovariate(0.3)), n - 1) if step % 3 else rng.randrange(n)
+            if step % 2:
+                assert c.code(s) == py.code(s)
+            else:
+                cum = py.total - 1 - py.bounds(s)[0] if rng.random() < 0.5 else rng.randrange(py.total)
+                assert c.decode(cum) == py.decode(cum)
+            if step % 997 == 0:
+                assert c.cumul_list() == py.cumul_list()
+                assert c.total == py.total
+                assert c.find_bounds(0) == py.find_bounds(0)
+                assert c.bounds(n - 1) == py.bounds(n - 1)
+
+
+@needs_compiled
+def test_usage_errors_are_the_same() -> None:
+    assert core.COMPILED is not None
+    compiled = core.COMPILED
+    for models_, symbols in (([3, 5], [1]), ([3], [3]), ([3], [-1]), ([4], [2**70])):
+        py = outcome(lambda m=models_, s=symbols: arith.encode_segment(m, s))
+        c = outcome(lambda m=models_, s=symbols: compiled.encode_segment(m, s))
+        assert c == py
+        assert py[0] == "error"
+    with pytest.raises(ValueError, match="at least one symbol"):
+        core.COMPILED.Model(0)
+    with pytest.raises(TypeError):
+        core.COMPILED.encode_segment([models.FenwickModel(3)], [1])
