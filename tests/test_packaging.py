@@ -10,6 +10,7 @@ mpeg4fa stays out of sight).
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import site
@@ -42,22 +43,26 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.Complete
     return result
 
 
-@pytest.fixture(scope="module")
-def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]]:
-    """A fresh venv with the wheel installed: (its bin folder, the tracked files under mpeg4fa/)."""
+def _compiler_available() -> bool:
+    """Whether setup.py can build the compiled FAP core here: a C compiler and the Python headers."""
+    headers = Path(sysconfig.get_paths()["include"], "Python.h").is_file()
+    return headers and any(shutil.which(cc) for cc in ("cc", "gcc", "clang"))
+
+
+def _build_and_install(tmp: Path, env: dict[str, str] | None = None) -> tuple[Path, list[str], set[str]]:
+    """Build the wheel from the tracked files (``env``: the build's environment) and install it into a fresh
+    venv: (its bin folder, the tracked files under mpeg4fa/, the names in the wheel)."""
     pytest.importorskip("setuptools", minversion="77")  # PEP 639 license fields (pyproject.toml)
     pytest.importorskip("wheel")
-    tmp = tmp_path_factory.mktemp("packaging")
     tracked = _tracked_files()
     source = tmp / "source"
     for name in tracked:
         (source / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / name, source / name)
     dist = tmp / "dist"
-    _run(
-        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "-w", str(dist), "."],
-        cwd=source,
-    )
+    cmd = [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "-w", str(dist), "."]
+    build = subprocess.run(cmd, cwd=source, capture_output=True, text=True, timeout=300, check=False, env=env)
+    assert build.returncode == 0, f"{' '.join(cmd)} exited {build.returncode}:\n{build.stdout}\n{build.stderr}"
     (wheel,) = dist.glob("mpeg4fa-*.whl")
     venv = tmp / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp)
@@ -76,7 +81,19 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]
     package_files = [name for name in tracked if name.startswith("mpeg4fa/")]
     missing = [name for name in package_files if name not in in_wheel]
     assert not missing, f"tracked package files left out of the wheel: {missing}"
-    return venv / "bin", package_files
+    return venv / "bin", package_files, in_wheel
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str], set[str]]:
+    """The wheel as this machine builds it, installed in a fresh venv."""
+    return _build_and_install(tmp_path_factory.mktemp("packaging"))
+
+
+@pytest.fixture(scope="module")
+def installed(built: tuple[Path, list[str], set[str]]) -> tuple[Path, list[str]]:
+    """A fresh venv with the wheel installed: (its bin folder, the tracked files under mpeg4fa/)."""
+    return built[0], built[1]
 
 
 def test_the_installed_package_is_the_wheel_and_every_module_imports(
@@ -131,3 +148,46 @@ def test_the_wheel_carries_the_version_and_the_license(installed: tuple[Path, li
     assert out == [source_version, source_version, "MIT", "1"]
     version = _run([str(bindir / "mpeg4fa"), "--version"], cwd=tmp_path).stdout
     assert version == f"mpeg4fa {source_version}\n"
+
+
+def _core_line(bindir: Path, cwd: Path) -> str:
+    """What ``mpeg4fa --version`` says on stderr about the FAP core (MPEG4FA_PURE unset: the default core)."""
+    env = {k: v for k, v in os.environ.items() if k != "MPEG4FA_PURE"}
+    run = subprocess.run(
+        [str(bindir / "mpeg4fa"), "--version"], cwd=cwd, env=env, capture_output=True, text=True, check=False
+    )
+    assert run.returncode == 0, run.stderr
+    return run.stderr.strip()
+
+
+def test_the_wheel_carries_the_compiled_core_where_it_can_be_built(
+    built: tuple[Path, list[str], set[str]], tmp_path: Path
+) -> None:
+    bindir, _, in_wheel = built
+    compiled = [name for name in in_wheel if re.fullmatch(r"mpeg4fa/codecs/fba/_fbacore\..+\.so", name)]
+    if _compiler_available():
+        assert len(compiled) == 1, sorted(n for n in in_wheel if "_fbacore" in n)
+        assert _core_line(bindir, tmp_path) == "FAP core: compiled (C)"
+    else:  # this machine has no compiler or no Python headers: the wheel is the pure-Python fallback
+        assert not compiled
+        assert _core_line(bindir, tmp_path) == "FAP core: pure Python (compiled core not built)"
+
+
+def test_a_build_without_a_c_compiler_installs_the_pure_core(
+    built: tuple[Path, list[str], set[str]], tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    """CC=/bin/false: the extension's build fails (setup.py's optional=True), the wheel still builds and
+    installs, and the pure-Python core codes the same stream and table as the wheel built normally."""
+    tmp = tmp_path_factory.mktemp("packaging_no_cc")
+    bindir, _, in_wheel = _build_and_install(tmp, {**os.environ, "CC": "/bin/false"})
+    assert not [name for name in in_wheel if "_fbacore" in name and name.endswith(".so")]
+    work = tmp / "work"
+    work.mkdir()
+    assert _core_line(bindir, work) == "FAP core: pure Python (compiled core not built)"
+    (work / "s.txt").write_text(SCRIPT, encoding="utf-8")
+    outputs = []
+    for where in (bindir, built[0]):  # the fallback's install, then the normal one
+        _run([str(where / "mpeg4fa"), "encode", "s.txt", "-o", "s.mp4"], cwd=work)
+        _run([str(where / "mpeg4fa"), "decode", "s.mp4", "-o", "fap.fap"], cwd=work)
+        outputs.append(((work / "s.mp4").read_bytes(), (work / "fap.fap").read_bytes()))
+    assert outputs[0] == outputs[1]

@@ -1,0 +1,163 @@
+"""The compiled FAP core built with -fsanitize=address,undefined: the cross-check of both cores, run under it.
+
+The extension is compiled into tmp_path with gcc (AddressSanitizer and UndefinedBehaviorSanitizer, every
+report fatal), loaded in a child Python that preloads libasan (the interpreter itself is not
+instrumented), and made to decode and encode conformance vectors, damaged copies of them, random bytes
+and random segments, each compared with the pure-Python core.  A read past a buffer, a use after free, a
+signed overflow or a shift out of range ends the child with the sanitizer's report.  Skipped where gcc,
+the Python headers or libasan are missing.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SOURCE = ROOT / "mpeg4fa" / "codecs" / "fba" / "_fbacore.c"
+
+CHILD = r"""
+import importlib.util, random, sys
+from pathlib import Path
+
+spec = importlib.util.spec_from_file_location("mpeg4fa.codecs.fba._fbacore", sys.argv[1])
+module = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(module)
+sys.modules["mpeg4fa.codecs.fba._fbacore"] = module  # core.py imports this one
+
+from mpeg4fa.codecs.fba import arith, core, decode, encode_stream, models
+from mpeg4fa.errors import Mpeg4faError
+
+assert core.COMPILED is module and core.current() == "compiled", core.CORE_NAME
+
+
+def outcome(run):
+    try:
+        r = run()
+        return ("ok", r.table, r.planes, r.warnings, r.lost)
+    except Mpeg4faError as e:
+        return ("error", type(e), str(e), e.bit)
+
+
+def both(data, **kw):
+    with core.using("pure"):
+        pure = outcome(lambda: decode(data, fps=25, **kw))
+    compiled = outcome(lambda: decode(data, fps=25, **kw))
+    assert pure == compiled, (pure[:2], compiled[:2])
+    return pure
+
+
+rng = random.Random(7)
+streams = [p.read_bytes() for p in sorted(Path(sys.argv[2]).glob("*.fba"))]
+for data in streams:
+    assert both(data)[0] == "ok"
+    both(data, resync=True)
+    for _ in range(12):
+        damaged = bytearray(data)
+        for _ in range(rng.randint(1, 3)):
+            damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
+        both(bytes(damaged[: rng.randint(len(damaged) // 2, len(damaged))]), resync=rng.random() < 0.5)
+    for cut in range(0, len(data), max(1, len(data) // 40)):
+        both(data[:cut])
+    table = decode(data, fps=25).table
+    with core.using("pure"):
+        pure = encode_stream(table).data
+    assert encode_stream(table).data == pure
+for _ in range(300):
+    both(bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 80))))
+for _ in range(300):
+    sizes = [rng.randint(1, 400) for _ in range(rng.randint(0, 30))]
+    data = bytes(rng.getrandbits(8) if rng.random() < 0.7 else 0 for _ in range(rng.randint(0, 40)))
+    cm = [module.Model(n) for n in sizes]
+    pm = [models.FenwickModel(n) for n in sizes]
+    for pos in (0, min(3, len(data) * 8), len(data) * 8):
+        try:
+            py = arith.decode_segment(data, len(data) * 8, pos, pm, [])
+        except Mpeg4faError as e:
+            py = (type(e), e.bit)
+        try:
+            c = module.decode_segment(data, len(data) * 8, pos, cm, [])
+        except Mpeg4faError as e:
+            c = (type(e), e.bit)
+        assert py == c
+    symbols = [rng.randrange(n) for n in sizes]
+    assert module.encode_segment(cm, symbols, []) == arith.encode_segment(pm, symbols, [])
+print("sanitized cross-check passed")
+"""
+
+
+def _asan_runtime() -> str | None:
+    if shutil.which("gcc") is None:
+        return None
+    found = subprocess.run(
+        ["gcc", "-print-file-name=libasan.so"], capture_output=True, text=True, check=False
+    ).stdout.strip()
+    return found if found and Path(found).is_file() else None
+
+
+@pytest.mark.xdist_group("sanitizer")
+def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None:
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        pytest.skip(f"the Python headers are missing ({include}/Python.h): no extension can be built here")
+    libasan = _asan_runtime()
+    if libasan is None:
+        pytest.skip("gcc or its AddressSanitizer runtime (libasan) is missing")
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    built = tmp_path / f"_fbacore{suffix}"
+    cc = subprocess.run(
+        [
+            "gcc",
+            "-shared",
+            "-fPIC",
+            "-O1",
+            "-g",
+            "-std=c11",
+            "-fno-omit-frame-pointer",
+            "-fsanitize=address,undefined",
+            "-fno-sanitize-recover=all",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-Wno-missing-field-initializers",
+            f"-I{include}",
+            str(SOURCE),
+            "-o",
+            str(built),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert cc.returncode == 0, cc.stderr
+    vectors = tmp_path / "vectors"
+    vectors.mkdir()
+    for path in sorted((ROOT / "conformance" / "vectors").glob("*.fba"))[:6]:
+        shutil.copy(path, vectors / path.name)
+    env = {
+        **os.environ,
+        "LD_PRELOAD": libasan,
+        # The interpreter's own allocations are not tracked, so its leaks are not the extension's.
+        "ASAN_OPTIONS": "detect_leaks=0:abort_on_error=0:halt_on_error=1",
+        "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+        "PYTHONPATH": str(ROOT),
+    }
+    env.pop("MPEG4FA_PURE", None)
+    run = subprocess.run(
+        [sys.executable, "-c", CHILD, str(built), str(vectors)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-6000:]
+    assert "sanitized cross-check passed" in run.stdout
+    assert "runtime error" not in run.stderr  # UBSan's report, should one be non-fatal after all
