@@ -1,4 +1,18 @@
-"""Building blocks of the streaming encoder (issue 19): the FlexMux stream set up before any unit exists.
+"""Building blocks of the streaming encoder (issue 19): the FAP stream coded chunk by chunk, and the FlexMux
+stream set up before any unit exists.
+
+**The FAP stream in chunks** (:class:`ChunkEncoder`).  The batch encoder's closed loop (``fba.encoder.plan``)
+runs over the whole table, and an I plane's range codes depend on the levels of every P plane it governs
+(``_range_codes``), so an I plane cannot be written before the last frame of its run of planes is known;
+the last plane's number_of_frames_to_skip also waits for the frames after it.  The design here: every
+chunk (a sentence's frames, say) is coded as a closed group of planes of its own, starting with an I plane
+(fba.md s5: models reset, all four range lists sent, tight ranges from the chunk's own levels), exactly as
+``encode_stream`` codes a table of those frames.  So each chunk's access units are out as soon as the chunk
+is pushed, the closed loop is the one ``reconstruct`` runs with the joined stream's plane pattern, every
+chunk is a random access point, and the bytes are deterministic.  The cost is one I plane per chunk where
+the batch encoder codes a P plane (and its ranges): measured in spec_notes ("Streaming encoder building
+blocks").  The other choice, one run of P planes across chunks under ranges wide enough for any level,
+would cost every P symbol the widest alphabet and still needs an I plane on every mask change.
 
 :func:`encoder.write_flexmux_stream` describes each stream from its finished units
 (:meth:`FlexMuxStream.for_units`); a streaming encoder writes the stream header first, so it describes
@@ -10,16 +24,124 @@ the FAP stream (if carried), then the timeline (if carried).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from fractions import Fraction
 from typing import BinaryIO
 
+from ..bits import BitWriter
+from ..codecs.fba import EncoderOptions, encode_stream
+from ..codecs.fba.legacy import LegacyStop
+from ..codecs.fba.params import StreamParams
+from ..codecs.fba.syntax import StreamHeader, SyntaxWriter, visual_object, visual_object_sequence_start
 from ..codecs.timeline.syntax import write_timeline_config
+from ..errors import UsageError
 from ..systems import FlexMuxStream
 from ..systems.flexmux import FlexMuxWriter, StreamingFlexMux
-from .encoder import MS
+from ..table.fap_table import FapTable
+from .encoder import FBA_PLANE_START, MS, _carriage, split_encoded
 from .params import USER_DATA_KEY, VttsParams
 
-__all__ = ["open_streaming_flexmux", "streaming_descriptions"]
+__all__ = ["ChunkEncoder", "FbaUnit", "open_streaming_flexmux", "streaming_descriptions"]
+
+FbaUnit = tuple[bytes, int, int, bool]
+"""A carried FAP-stream access unit as :func:`~.encoder.split_encoded` gives it: (payload, frame, frames,
+is_intra)."""
+
+
+class ChunkEncoder:
+    """The FAP stream of a table given in chunks, each chunk's access units as soon as it is pushed.
+
+    Each chunk is coded as ``encode_stream`` codes a table of its frames (see the module docstring), with
+    the carriage options (VOS + VO headers, a start code before every plane); its units are those of
+    :func:`~.encoder.split_encoded` with frames counted from the start of the whole stream, the first
+    chunk's first unit starting at the fba_object start code and every other chunk's at its plane start
+    code.  ``join_fba(config, payloads)`` is then one valid FAP stream whose decoding equals
+    ``reconstruct(whole_table, params)``.
+
+    Attributes:
+        config: the decoder specific info (VOS + VO headers), known from the options alone.
+        legacy_stops: the segment ends, in bits of the joined stream, where a reference-derived decoder
+            still stops (each chunk's ``EncodeResult.legacy_stops``; no legal choice avoided them).
+
+    Raises (constructor):
+        UsageError: ``time_codes`` (a chunk's time codes would count from the chunk, not the stream).
+    """
+
+    def __init__(self, options: EncoderOptions | None, fps: Fraction) -> None:
+        self.options = _carriage(options or EncoderOptions())
+        if self.options.time_codes:
+            raise UsageError("time codes are not available with the chunked FAP-stream encoder")
+        self.fps = fps
+        header = StreamHeader(
+            style=self.options.header, profile_and_level_indication=self.options.profile_and_level_indication
+        )
+        out = BitWriter()
+        io = SyntaxWriter(out)
+        visual_object_sequence_start(io, header)
+        visual_object(io, header)
+        self.config = out.getvalue()
+        self.frames = 0  # pushed so far
+        self.legacy_stops: list[LegacyStop] = []
+        self._bytes = len(self.config)  # of the joined stream so far (its end code left out)
+        self._planes: list[tuple[int, bool, int]] = []  # frame, is_intra, fap_quant
+        self._partial = False
+        self._closed = False
+
+    def push(self, chunk: FapTable) -> list[FbaUnit]:
+        """The access units of the next ``chunk`` of frames (none for an empty chunk).
+
+        Raises:
+            InputError: a value no coded range can hold (the frame counted in the chunk, which the
+                message's source names).
+            UsageError: another frame rate, or after :meth:`finish`.
+        """
+        if self._closed:
+            raise UsageError("push() after finish()")
+        if chunk.fps != self.fps:
+            raise UsageError(f"a chunk at {chunk.fps} fps in a stream at {self.fps} fps")
+        if chunk.num_frames == 0:
+            return []
+        result = encode_stream(chunk, self.options, source=f"<FAP chunk from frame {self.frames}>")
+        config, parts = split_encoded(result)
+        assert config == self.config  # the headers depend on the options alone
+        payload, frame0, frames0, intra0 = parts[0]
+        cut = payload.find(FBA_PLANE_START) if self.frames else 0  # later chunks: no second fba_object
+        units = [(payload[cut:], frame0, frames0, intra0), *parts[1:]]
+        data_at = len(config) + cut  # where the first unit starts in the chunk's own stream
+        shift = 8 * (self._bytes - data_at)
+        self.legacy_stops += [
+            replace(s, start=s.start + shift, end=s.end + shift, bit=s.bit + shift) for s in result.legacy_stops
+        ]
+        params = result.params
+        self._planes += [
+            (f + self.frames, i, q) for f, i, q in zip(params.plane_frames, params.intra, params.fap_quant)
+        ]
+        self._partial |= params.partial_mask_type != 1
+        out = [(payload, frame + self.frames, frames, intra) for payload, frame, frames, intra in units]
+        self._bytes += sum(len(u[0]) for u in out)
+        self.frames += chunk.num_frames
+        return out
+
+    def finish(self) -> list[FbaUnit]:
+        """The end of the table: no units are left (every chunk's went out with it)."""
+        self._closed = True
+        return []
+
+    @property
+    def params(self) -> StreamParams:
+        """The joined stream's plane pattern so far (what decoding it gives as ``params``)."""
+        return StreamParams(
+            fps=self.fps,
+            num_frames=self.frames,
+            plane_frames=tuple(f for f, _, _ in self._planes),
+            intra=tuple(i for _, i, _ in self._planes),
+            fap_quant=tuple(q for _, _, q in self._planes),
+            header=self.options.header,
+            plane_start_codes=(True,) * len(self._planes),
+            time_codes=False,
+            profile_and_level_indication=self.options.profile_and_level_indication,
+            partial_mask_type=self.options.partial_mask_type if self._partial else 1,
+        )
 
 
 def streaming_descriptions(
