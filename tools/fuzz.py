@@ -18,6 +18,10 @@ edit.  Each input runs in a forked child under its own limits (``--memory-mb`` o
 fuzzer's own, 256 by default; ``--timeout`` seconds of CPU; output capped), so that an input that eats
 memory is a finding ("memory") like a hang.  Inputs stay under 100 KB.
 
+The FAP-stream readers run on the core ``mpeg4fa --version`` names: the compiled one (``_fbacore``) where it
+was built.  ``--core pure`` (or ``MPEG4FA_PURE=1``) fuzzes the pure-Python core instead; tests/fba/test_core.py
+checks that the two give the same results and errors.
+
 ``--engine atheris`` runs coverage-guided fuzzing with atheris (``pip install atheris``) instead; findings
 are saved the same way.  The default engine needs nothing beyond the project and is deterministic with
 ``--seed`` (for a count budget).
@@ -817,8 +821,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         "outcome, exit 1 if any is still a finding",
     )
     p.add_argument("--engine", choices=("mutate", "atheris"), default="mutate")
+    p.add_argument(
+        "--core",
+        choices=("compiled", "pure"),
+        help="the FAP-stream core to fuzz (default: the compiled one where it is built; MPEG4FA_PURE=1 also "
+        "selects the pure-Python one)",
+    )
     p.add_argument("--list", action="store_true", help="list the readers and exit")
     args = p.parse_args(argv)
+    from mpeg4fa.codecs.fba import core
+
+    if args.core is not None:
+        core.select(args.core)
+    print(f"FAP core: {core.CORE_NAME}", flush=True)
     if args.list:
         for name, r in READERS.items():
             print(f"{name:<16} {r.kind:<5} {len(r.seeds())} seed(s)")
