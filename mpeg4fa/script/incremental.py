@@ -25,10 +25,11 @@ cap passed) and raises, at :meth:`SentenceReader.close`, exactly the :class:`~mp
 
 from __future__ import annotations
 
+import codecs
 import re
 from collections.abc import Iterable, Iterator
 from dataclasses import replace
-from typing import TextIO
+from typing import BinaryIO, TextIO
 
 from ..errors import ScriptError, UsageError
 from .bookmark import Bookmark
@@ -43,9 +44,10 @@ from .parser import (
     _Lines,
     _structure,
     parse_script,
+    parse_script_bytes,
 )
 
-__all__ = ["SentenceReader", "iter_sentences", "read_sentences"]
+__all__ = ["SentenceReader", "iter_sentences", "read_sentences", "read_sentences_binary"]
 
 _WORD_CHAR = re.compile(r"\w")
 _NON_WORD_CHAR = re.compile(r"\W")
@@ -276,3 +278,35 @@ def read_sentences(
 ) -> Iterator[Sentence]:
     """:func:`iter_sentences` of a text stream, read a line at a time (a pipe's lines as they arrive)."""
     return iter_sentences(iter(stream.readline, ""), source, max_duration_ms=max_duration_ms)
+
+
+def read_sentences_binary(
+    stream: BinaryIO, source: str = "<stdin>", *, max_duration_ms: int | None = None
+) -> Iterator[Sentence]:
+    """:func:`iter_sentences` of a UTF-8 byte stream (a leading BOM skipped, as :func:`parse_script_bytes`),
+    read with ``read1`` where the stream has it, so that a pipe's bytes are used as they arrive.
+
+    Raises:
+        ScriptError: invalid UTF-8 (as soon as it is read: exactly :func:`parse_script_bytes`'s error, which
+            depends on the bytes up to the bad one), or as :meth:`SentenceReader.close`.
+    """
+    read = getattr(stream, "read1", stream.read)
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    reader = SentenceReader(source, max_duration_ms=max_duration_ms)
+    seen: list[bytes] = []  # for the UTF-8 error report
+    started = False
+    while True:
+        data = read(_READ_SIZE)
+        seen.append(data)
+        try:
+            text = decoder.decode(data, final=not data)
+        except UnicodeDecodeError:
+            parse_script_bytes(b"".join(seen), source, max_duration_ms=max_duration_ms)
+            raise UsageError("internal error: the UTF-8 decoders disagree") from None
+        if text and not started:
+            started = True
+            text = text.removeprefix("\ufeff")
+        yield from reader.feed(text)
+        if not data:
+            break
+    yield from reader.close()

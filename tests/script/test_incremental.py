@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.errors import ScriptError
-from mpeg4fa.script import ScriptBuilder, parse_script, parse_sentence_texts
-from mpeg4fa.script.incremental import SentenceReader, iter_sentences, read_sentences
+from mpeg4fa.script import ScriptBuilder, parse_script, parse_script_bytes, parse_sentence_texts
+from mpeg4fa.script.incremental import SentenceReader, iter_sentences, read_sentences, read_sentences_binary
 from mpeg4fa.script.parser import _source_offset
 from tests.hypothesis_profiles import examples
 
@@ -213,3 +213,31 @@ def test_the_builder_counts_caps_across_sentences() -> None:
     builder.add(60)
     with pytest.raises(ScriptError, match="add up to"):
         builder.add(60)
+
+
+class _Trickle(io.RawIOBase):
+    """A byte stream that gives at most ``step`` bytes per read1 (a pipe's pieces)."""
+
+    def __init__(self, data: bytes, step: int) -> None:
+        self._data, self._step, self._at = data, step, 0
+
+    def read1(self, size: int = -1) -> bytes:
+        piece = self._data[self._at : self._at + min(self._step, size if size > 0 else self._step)]
+        self._at += len(piece)
+        return piece
+
+
+@pytest.mark.parametrize("step", [1, 2, 3, 4096])
+def test_a_byte_stream_in_pieces(step: int) -> None:
+    text = "\ufeffÜber <FAP 3 1 1>alles. 日本語。 Fin"
+    data = text.encode("utf-8")
+    assert list(read_sentences_binary(_Trickle(data, step))) == list(parse_script_bytes(data).sentences)
+    bad = "Eins. Zwei. ß".encode() + b"\xff drei."
+    with pytest.raises(ScriptError) as batch:
+        parse_script_bytes(bad, "<stdin>")
+    got = []
+    with pytest.raises(ScriptError) as streamed:
+        for s in read_sentences_binary(_Trickle(bad, step)):
+            got.append(s.normalized_text)
+    assert str(streamed.value) == str(batch.value) and "invalid UTF-8 at byte 14" in str(batch.value)
+    assert got == ["Eins.", "Zwei."][: len(got)]
