@@ -141,7 +141,11 @@ def _run_vtts(demuxed: Demuxed, args: argparse.Namespace, fap: DecodeResult | No
     if args.audio:
         assert result.synthesis is not None
         with open_output(args.audio) as f:  # sentence by sentence: pauses are never held as samples
-            result.synthesis.write_wav(f)
+            if args.audio_format == "s16le":
+                for segment in result.synthesis.segments:
+                    f.write(segment if isinstance(segment, bytes) else bytes(2 * segment))
+            else:
+                result.synthesis.write_wav(f)
     source = {"timeline": "the timeline stream", "prosody": "the TTSI prosody (mpeg4fa 0.1)"}.get(
         result.timing, "the decoder's TTS (espeak-ng)"
     )
@@ -216,6 +220,32 @@ def _stream_flexmux(args: argparse.Namespace, target: str) -> int:
     return 0
 
 
+def _stream_vtts(args: argparse.Namespace) -> int:
+    from ..vtts.streaming import AudioSink, stream_vtts_path
+
+    notes: list[str] = []
+    sink = AudioSink(args.audio, args.audio_format) if args.audio else None
+    frames = stream_vtts_path(
+        sys.stdin.buffer,
+        sys.stdout,
+        display_name(args.input),
+        name=args.name,
+        audio=sink,
+        realtime=args.realtime,
+        notes=notes,
+        voice=args.voice,
+        speech=not args.no_speech,
+        unsent=args.unsent,
+        lr_copy=args.lr_copy,
+        timing=args.timing_from,
+        clamp_fap12=not args.unclamped_fap12,
+    )
+    if not args.quiet:
+        for note in [*notes, f"VTTS path, streamed: {frames} frame(s)"]:
+            print(f"mpeg4fa: {note}", file=sys.stderr)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from ..interop.cli_support import check_table_output_args, transform_table, write_interop_output
 
@@ -231,16 +261,28 @@ def run(args: argparse.Namespace) -> int:
     plain = (
         args.visemes is None and args.fap_dialect == "standard" and not (args.expand_visemes or args.expand_expressions)
     )
-    if args.stream:
-        if not (plain and args.input == "-" and args.output == "-" and target == "fap"):
+    piped = plain and args.input == "-" and args.output == "-" and target == "fap"
+    if args.audio_format != "wav" and not args.audio:
+        raise UsageError("--audio-format says how --audio is written: give --audio")
+    if args.stream or (args.path == "vtts" and piped):  # the VTTS path from a pipe: the paper's receiver
+        if not piped:
             raise UsageError("--stream decodes a FlexMux stream from a pipe (- as IN, - as OUT, .fap text)")
-        if args.path == "vtts" or args.audio:
-            raise UsageError("--stream decodes along the FAP path (the VTTS path streams with issue 19's receiver)")
+        if args.path != "vtts" and args.audio:
+            raise UsageError("--audio is the VTTS path's speech: add --path vtts")
         if args.resync:
             raise UsageError("--resync does not apply to --stream (the streamed decoder stops at the first bad unit)")
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
+            if args.path == "vtts":
+                return _stream_vtts(args)
+            if args.realtime:
+                raise UsageError("--realtime paces the VTTS path's receiver (--path vtts)")
+            assert target is not None
             return _stream_flexmux(args, target)
+        if args.stream and args.path == "vtts":
+            raise UsageError("--stream decodes a FlexMux stream from a pipe; this input is not one")
+    if args.realtime:
+        raise UsageError("--realtime paces a streamed VTTS decode: a FlexMux stream on stdin, - as OUT, --path vtts")
     data, source, kind = read_stream(args)
     table, notes = DECODERS[kind](data, source, args)
     if not args.quiet:
@@ -261,7 +303,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "carries one, else from espeak-ng: --timing-from) and codes it like the FAP stream. Bad data is an error with its bit or byte offset and syntax path.",
         epilog="examples:\n  mpeg4fa decode hello.mp4 -o hello.fap\n"
         "  mpeg4fa decode hello.mp4 --path vtts --audio hello.wav -o hello_vtts.fap\n"
-        "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -",
+        "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -\n"
+        "  ... | mpeg4fa decode - --path vtts -o - --audio speech.wav   (the receiver: sentence by sentence)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_input_output(p, "MP4, FlexMux, .fba or .ttsi; - for stdin", "table file, or - for stdout")
@@ -277,9 +320,27 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--stream",
         action="store_true",
         help="FlexMux from a pipe to .fap on stdout: write each frame as its access unit arrives; the .fap "
-        "header then says 0 frames (the count is not known yet). Without it the table is written whole",
+        "header then says 0 frames (the count is not known yet). Without it the table is written whole, except "
+        "along the VTTS path (--path vtts), which from a pipe always streams: sentence by sentence",
     )
-    p.add_argument("--audio", metavar="WAV", help="write the VTTS path's speech (espeak-ng) as WAV")
+    p.add_argument(
+        "--audio",
+        metavar="WAV",
+        help="write the VTTS path's speech (espeak-ng) as WAV; streamed, the file grows sentence by sentence",
+    )
+    p.add_argument(
+        "--audio-format",
+        choices=("wav", "s16le"),  # vtts.streaming.AUDIO_FORMATS
+        default="wav",
+        help="how --audio is written: wav (default; streamed to a pipe its sizes say 0xFFFFFFFF) or s16le, raw "
+        "16-bit mono PCM at the engine's rate (22050 Hz), for pipes",
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="streamed VTTS decode: write each frame at its presentation time (the first frame at once) and "
+        "report how late the frames were",
+    )
     p.add_argument("--voice", help="espeak-ng voice for the VTTS path (default: the encoder's)")
     p.add_argument(
         "--no-speech", action="store_true", help="never run espeak-ng (needs a timeline carried in the container)"

@@ -81,6 +81,16 @@ class SpeechStream:
         self._pending: tuple[int, str, str] | None = None  # the last phoneme: (start sample, IPA, mnemonic)
         self._count = 0
 
+    @property
+    def clock_rate(self) -> int:
+        """The sample rate of the audio and of the positions' conversion to ms."""
+        return self._clock_rate()
+
+    @property
+    def pending_start_ms(self) -> int | None:
+        """The start of the phoneme held for the next sentence (its end is not known yet), or None."""
+        return None if self._pending is None else self._ms(self._pending[0])
+
     def _clock_rate(self) -> int:
         """The rate positions convert at: the speech's (before any, the rate the engine says it uses)."""
         if self.sample_rate:

@@ -19,6 +19,7 @@ __all__ = [
     "check_wav",
     "samples_to_ms",
     "segment_samples",
+    "streaming_wav_header",
     "wav_bytes",
     "wav_header",
     "write_wav",
@@ -58,6 +59,14 @@ def wav_header(samples: int, sample_rate: int) -> bytes:
         "<4sI4s4sIHHIIHH4sI", b"RIFF", 36 + data, b"WAVE", b"fmt ", 16, 1, 1, sample_rate, 2 * sample_rate, 2, 16,
         b"data", data,
     )  # fmt: skip
+
+
+def streaming_wav_header(sample_rate: int) -> bytes:
+    """A WAV header for audio whose length is not known yet (a pipe's): the sizes say 0xFFFFFFFF, as
+    streaming writers do; a seekable file gets :func:`wav_header` written over it at the end."""
+    header = bytearray(wav_header(0, sample_rate))
+    header[4:8] = header[40:44] = b"\xff\xff\xff\xff"
+    return bytes(header)
 
 
 def write_wav(f: BinaryIO, segments: Sequence[Segment], sample_rate: int) -> None:

@@ -35,7 +35,17 @@ from .encoder import FBA_PLANE_START, join_fba
 from .naming import named
 from .params import FLEXMUX_LOCATION, MP4_LOCATION, USER_DATA_KEY, VttsParams
 
-__all__ = ["TIMING_MODES", "Demuxed", "VttsResult", "container_kind", "demux", "fap_path", "named", "vtts_path"]
+__all__ = [
+    "TIMING_MODES",
+    "Demuxed",
+    "VttsResult",
+    "container_kind",
+    "demux",
+    "demux_flexmux",
+    "fap_path",
+    "named",
+    "vtts_path",
+]
 
 TIMING_MODES = ("auto", "carried", "tts")
 """Where the VTTS path takes its timing from (module docstring)."""
@@ -117,7 +127,7 @@ def _demux(data: bytes, source: str) -> Demuxed:
         )
     elif kind == "flexmux":
         header, units = read_flexmux(data, source)
-        out = _from_flexmux(header, units, source)
+        out = demux_flexmux(header, units, source)
     else:
         raise InputError(
             "not an MP4 file or an mpeg4fa FlexMux stream",
@@ -133,7 +143,8 @@ def _demux(data: bytes, source: str) -> Demuxed:
     return out
 
 
-def _from_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -> Demuxed:
+def demux_flexmux(header: FlexMuxHeader, units: list[AccessUnit], source: str) -> Demuxed:
+    """:func:`demux` of a FlexMux stream already read (its header and access units)."""
     by_kind = {s.kind: s for s in header.streams}
     raw_params = next((v for k, v in header.user_data if k == USER_DATA_KEY), None)
     fba, ttsi, times = by_kind.get("fba"), by_kind.get("ttsi"), by_kind.get("timeline")

@@ -147,6 +147,7 @@ class FrameRun:
     values: list[int]
     count: int
     unclamped_fap12: bool = False  # the blend and intensities as dequantised (decode's clamp_fap12=False)
+    plane: PlaneInfo | None = None  # the plane that coded them (IncrementalDecoder.push_run)
 
     def table(self) -> FapTable:
         return FapTable(
@@ -262,6 +263,7 @@ class IncrementalDecoder:
                 path=["fba_object_plane"],
             )
         dec.next_plane(True)
+        plane = dec.infos[-1] if dec.infos else None
         dec.infos_dropped += len(dec.infos)  # memory stays flat however long the stream
         dec.infos.clear()
         pos = dec.bits.tell()
@@ -282,6 +284,6 @@ class IncrementalDecoder:
             )
         rows = dec.rows
         self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy, self.clamp_fap12)
-        run = FrameRun(rate, *self._last, rows.counts[-1], not self.clamp_fap12)
+        run = FrameRun(rate, *self._last, rows.counts[-1], not self.clamp_fap12, plane)
         rows.keep_last()
         return run
