@@ -56,12 +56,15 @@ TOKENS = st.sampled_from(
         "_",
     ]
 )
+WORDS = st.sampled_from(["word ", "more ", "x", " ", "text, "])
 BAD_TOKENS = st.sampled_from(["<FAP 1 0 0>", "<", "<FAP 3 1>", "<b>", "<PAUSE 0>", "\x01", "<FAP 3 1 1\n>"])
 
 
 @st.composite
 def scripts(draw: st.DrawFn, bad: bool = False) -> str:
-    parts = draw(st.lists(TOKENS, max_size=40))
+    # words weigh more in long scripts, so that sentences are long too
+    tokens = st.one_of(TOKENS, *[WORDS] * 6) if draw(st.booleans()) else TOKENS
+    parts = draw(st.lists(tokens, max_size=draw(st.sampled_from((40, 150)))))
     if bad:
         for _ in range(draw(st.integers(1, 2))):
             parts.insert(draw(st.integers(0, len(parts))), draw(BAD_TOKENS))
@@ -136,6 +139,12 @@ def test_a_sentence_is_given_when_the_next_sentence_starts(text: str) -> None:
         assert when[s.index] == first_char + 1
 
 
+@pytest.mark.parametrize("size", [1, 7, 64])
+def test_long_sentences(size: int) -> None:
+    text = ("word " * 30 + "<FAP 3 1 1>. next words here, and more\n\n" + "text <PAUSE 9> " * 5) * 3
+    _same_as_batch(text, [text[k : k + size] for k in range(0, len(text), size)])
+
+
 def test_the_bookmark_after_a_sentence_end() -> None:
     """``Hello. <FAP ...>`` : the bookmark opens the next sentence if there is one, else closes Hello."""
     reader = SentenceReader()
@@ -173,6 +182,12 @@ def test_bookmark_positions_across_chunks() -> None:
     got = list(iter_sentences(chunks))
     assert [(b.line, b.column) for s in got for b in s.bookmarks] == [(2, 5), (3, 4)]
     assert got == list(parse_script(text).sentences)
+
+
+def test_an_escape_cut_between_chunks() -> None:
+    text = "a \\\\<FAP 3 1 1>b. c \\<d. \\"
+    for cut in range(len(text) + 1):
+        assert list(iter_sentences([text[:cut], text[cut:]])) == list(parse_script(text).sentences)
 
 
 def test_read_sentences_from_a_text_stream() -> None:
