@@ -17,7 +17,8 @@ Memory is measured in child processes (peak RSS, and the peak of Python allocati
 The table prints target against measured with PASS / MISS; bench/results.json receives every number
 (untracked; bench/reference.json is the run the README quotes, copied from it).
 
-One module per measure: speed (and espeak for espeak-ng's own work), bitrate, compressors (against xz and
+One module per measure: speed (and espeak for espeak-ng's own work), fapcore (the compiled FAP core against
+the pure-Python one), bitrate, compressors (against xz and
 gzip), coder (the arithmetic coder's account), latency, scaling; corpus, measuring and report serve them.
 """
 
@@ -29,7 +30,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import bitrate, coder, compressors, latency, scaling, speed
+from . import bitrate, coder, compressors, fapcore, latency, scaling, speed
 from .corpus import FPS, RESULTS, ROOT, load_corpus
 from .espeak import child_espeak
 from .measuring import calibration_s, machine, pin_one_core
@@ -73,6 +74,7 @@ def main() -> int:
     measured, described, made = speed.run(report, items, runs)
     data["corpus"] = described
     data["speed"] = measured
+    data["fap_core"] = fapcore.run(report, made.dense, runs)
 
     progress("compression")
     data["machine"]["calibration_s"].append(round(calibration_s(), 4))

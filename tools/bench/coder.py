@@ -11,9 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mpeg4fa.codecs.fba import EncoderOptions, encode_stream
-from mpeg4fa.codecs.fba import arith as fba_arith
-from mpeg4fa.codecs.fba import encoder as fba_encoder
-from mpeg4fa.codecs.fba import syntax as fba_syntax
+from mpeg4fa.codecs.fba import core as fba_core
 from mpeg4fa.codecs.fba.constants import Q1, Q2, Q3, TOP, ZERO_RUN_LIMIT
 from mpeg4fa.codecs.fba.models import FenwickModel
 from mpeg4fa.table.fap_table import FapTable
@@ -57,11 +55,11 @@ def account_arithmetic_coding(account: CoderAccount) -> Iterator[None]:
     interval doublings D: a segment is D + 2 data bits plus stuffing, which must equal what encode_segment
     wrote; D + log2(65536 / final width) of them are the code and the rest is the flush.
     """
-    real = fba_arith.encode_segment
+    real = fba_core.encode_segment  # the core in use; the codec calls it through core's attribute
     replicas: dict[int, tuple[object, FenwickModel]] = {}  # keeps the models alive: ids stay unique
 
-    def counted(models: Sequence[Any], symbols: Sequence[int]) -> tuple[int, int]:
-        value, nbits = real(models, symbols)
+    def counted(models: Sequence[Any], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
+        value, nbits = real(models, symbols, slack)
         low, high, doublings, pending, ideal = 0, TOP, 0, 0, 0.0
         stuffing = zeros = 0  # the replay's own count of stuffed '1's, from the bits it emits
 
@@ -121,14 +119,11 @@ def account_arithmetic_coding(account: CoderAccount) -> Iterator[None]:
         account.flush += doublings + 2 - coded
         return value, nbits
 
-    users = (fba_syntax, fba_encoder)  # the modules that call it: the syntax writer and the P-plane fast path
-    for module in users:
-        module.encode_segment = counted  # type: ignore[attr-defined]
+    fba_core.encode_segment = counted  # the syntax writer and the P-plane fast path both call it there
     try:
         yield
     finally:
-        for module in users:
-            module.encode_segment = real  # type: ignore[attr-defined]
+        fba_core.encode_segment = real
 
 
 Accounts = dict[str, tuple[CoderAccount, int, int]]  # name -> (account, stream bits, frames)

@@ -1,0 +1,213 @@
+"""The two FAP cores side by side (issue 21): the compiled one (``_fbacore``, C) and the pure-Python one.
+
+Measured on the 66-FAP table corpus (all 66 low-level FAPs moving, fap_quant 1, default options):
+
+* the arithmetic coder alone: every segment the encoder writes for the 300-second table (7,500 frames),
+  replayed through ``core.encode_segment`` / ``core.decode_segment`` with fresh models of each core, one call
+  per segment as the codec makes them (symbols per CPU second);
+* FAP encode and decode in process (``encode_stream``, ``decode``), the same table;
+* whole-process ``mpeg4fa decode`` of the .fba stream to a .fap table, a fresh interpreter each run (wall
+  seconds, median of 3): the 300-second stream, the one the issue timed a C++ decoder derived from the MPEG-4
+  reference software on (0.40 s, whole process, built at -O1), and a 20-minute one (30,000 frames).
+  ``MPEG4FA_PURE=1`` selects the Python core; ``mpeg4fa --version`` alone shows what start-up costs.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from mpeg4fa.codecs.fba import core, decode, encode_stream
+from mpeg4fa.table.fap_table import FapTable
+
+from .corpus import FPS, ROOT, dense_table
+from .measuring import Timing, measure
+from .report import Report, fmt_time, progress
+
+CXX_SECONDS = 0.40  # the issue's C++ reference-derived decoder: whole process, the 7,500-frame stream
+CXX_FRAMES = 7_500
+LONG_SECONDS = 1_200  # the 20-minute stream
+
+Recorded = list[tuple[list[Any], list[int]]]  # per segment: its models (ints, or shared adaptive ones), symbols
+
+
+def _record_segments(table: FapTable) -> Recorded:
+    """Every segment the encoder writes for ``table``: its models and symbols (the models stay referenced,
+    so that one model object is one model across its run of P planes)."""
+    record: Recorded = []
+    real = core.encode_segment
+
+    def spy(models: Sequence[Any], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
+        record.append((list(models), list(symbols)))
+        return real(models, symbols, slack)
+
+    core.encode_segment = spy
+    try:
+        encode_stream(table)
+    finally:
+        core.encode_segment = real
+    return record
+
+
+def _fresh(record: Recorded) -> list[list[Any]]:
+    """The segments' models, made anew by the core in use (adaptive ones shared as in ``record``)."""
+    made: dict[int, Any] = {}
+    out = []
+    for models, _ in record:
+        row = []
+        for m in models:
+            if isinstance(m, int):
+                row.append(m)
+            else:
+                if id(m) not in made:
+                    made[id(m)] = core.new_model(m.n)
+                row.append(made[id(m)])
+        out.append(row)
+    return out
+
+
+def _coder(record: Recorded, runs: int) -> tuple[Timing, Timing]:
+    """(encode, decode) of every recorded segment on the core in use."""
+    symbols = [s for _, s in record]
+    model_sets = [_fresh(record) for _ in range(runs)]
+    encode_runs = iter(model_sets)
+
+    def encode_all() -> list[tuple[int, int]]:
+        enc = core.encode_segment
+        return [enc(models, syms) for models, syms in zip(next(encode_runs), symbols)]
+
+    t_enc, coded = measure(encode_all, runs)
+    datas = []
+    for value, nbits in coded:
+        pad = -nbits % 8
+        datas.append(((value << pad).to_bytes((nbits + pad) // 8, "big") + bytes(2), nbits))
+    decode_sets = iter([_fresh(record) for _ in range(runs)])
+
+    def decode_all() -> int:
+        dec = core.decode_segment
+        n = 0
+        for (data, nbits), models in zip(datas, next(decode_sets)):
+            out, end = dec(data, len(data) * 8, 0, models)
+            if end != nbits:
+                raise AssertionError("a replayed segment did not decode to its end")
+            n += len(out)
+        return n
+
+    t_dec, _ = measure(decode_all, runs)
+    return t_enc, t_dec
+
+
+def _whole_process(stream: Path, pure: bool, runs: int) -> list[float]:
+    """Wall seconds of ``mpeg4fa decode stream -o x.fap``, a fresh interpreter each run."""
+    env = {k: v for k, v in os.environ.items() if k != "MPEG4FA_PURE"}
+    if pure:
+        env["MPEG4FA_PURE"] = "1"
+    out = stream.with_suffix(".pure.fap" if pure else ".fap")
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "mpeg4fa", "decode", str(stream), "-o", str(out), "-q"],
+            check=True,
+            env=env,
+            cwd=ROOT,
+            capture_output=True,
+        )
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def _startup(runs: int) -> list[float]:
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "mpeg4fa", "--version"], check=True, cwd=ROOT, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def _in_process(table: FapTable, record: Recorded, runs: int) -> dict[str, Timing]:
+    """The coder alone, encode_stream and decode, on the core in use."""
+    t_cenc, t_cdec = _coder(record, runs)
+    t_enc, result = measure(lambda: encode_stream(table), runs)
+    t_dec, _ = measure(lambda: decode(result.data), runs)
+    return {"coder_encode": t_cenc, "coder_decode": t_cdec, "encode": t_enc, "decode": t_dec}
+
+
+def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
+    """The FAP-core section: both cores, their ratio, and the whole-process decode against the C++ figure."""
+    report.section(f"FAP core: compiled (C) against pure Python (issue 21; CPU s, median of {runs})")
+    out: dict[str, Any] = {"compiled_available": core.compiled_available()}
+    if not core.compiled_available():
+        report.line("compiled core", "not built (no C compiler at install time): nothing to compare")
+        return out
+    with core.using("pure"):
+        record = _record_segments(dense)
+    nsym = sum(len(s) for _, s in record)
+    dense_s = dense.num_frames / FPS
+    progress("FAP core: the coder alone, encode and decode in process, both cores")
+    figures: dict[str, dict[str, Timing]] = {}
+    for kind in ("compiled", "pure"):
+        with core.using(kind):
+            figures[kind] = _in_process(dense, record, runs)
+    labels = {
+        "coder_encode": "arithmetic coder alone, encode (every segment, one call each)",
+        "coder_decode": "arithmetic coder alone, decode",
+        "encode": "FAP encode in process, 66 FAPs (encode_stream)",
+        "decode": "FAP decode in process, 66 FAPs (decode)",
+    }
+    for key, label in labels.items():
+        c, p = figures["compiled"][key], figures["pure"][key]
+        rate_c, rate_p = nsym / c.median, nsym / p.median
+        report.line(
+            label,
+            f"C {rate_c / 1e6:.2f} M sym/s ({fmt_time(c, dense_s)}); Python {rate_p / 1e6:.2f} M sym/s; "
+            f"x{p.median / c.median:.1f}",
+            ">= 20 M sym/s (C)",
+            rate_c >= 20e6,
+        )
+        out[key] = {
+            "symbols": nsym,
+            "compiled": {**c.as_json(dense_s), "symbols_per_s": round(rate_c)},
+            "pure": {**p.as_json(dense_s), "symbols_per_s": round(rate_p)},
+            "ratio": round(p.median / c.median, 2),
+        }
+    progress("FAP core: whole-process decode (3 runs each core, 300 s and 20-minute streams)")
+    whole: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        long_table = dense_table(LONG_SECONDS, seed=1)
+        streams = {}
+        for name, table in (("7500_frames", dense), ("20_minutes", long_table)):
+            path = Path(tmp) / f"{name}.fba"
+            path.write_bytes(encode_stream(table).data)
+            streams[name] = (path, table.num_frames)
+        startup = statistics.median(_startup(3))
+        cxx_rate = CXX_FRAMES / CXX_SECONDS
+        for name, (path, frames) in streams.items():
+            wc = _whole_process(path, False, 3)
+            wp = _whole_process(path, True, 3)
+            mc, mp = statistics.median(wc), statistics.median(wp)
+            cxx = frames / cxx_rate  # the C++ figure at its frames per second
+            report.line(
+                f"whole-process `mpeg4fa decode` to .fap, {frames:,} frames (wall, median of 3)",
+                f"C {mc:.2f} s, Python {mp:.2f} s (x{mp / mc:.1f}); C++ {cxx:.2f} s",
+                "< the C++ decoder",
+                mc < cxx,
+            )
+            whole[name] = {
+                "frames": frames,
+                "compiled_wall_s": [round(x, 3) for x in wc],
+                "pure_wall_s": [round(x, 3) for x in wp],
+                "cxx_s_at_its_rate": round(cxx, 3),
+            }
+        report.line("  start-up alone (`mpeg4fa --version`, wall, median of 3)", f"{startup:.2f} s")
+        whole["startup_wall_s"] = round(startup, 3)
+    out["whole_process"] = whole
+    return out
