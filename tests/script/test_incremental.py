@@ -176,6 +176,18 @@ def test_an_error_at_its_line_and_column_of_the_whole_input() -> None:
     assert str(got.value) == str(batch.value)
 
 
+def test_the_pauses_cap_is_the_batch_error() -> None:
+    text = "<PAUSE 600> One. <PAUSE 600> Two. Three."
+    with pytest.raises(ScriptError) as batch:
+        parse_script(text, max_duration_ms=1000)
+    reader = SentenceReader(max_duration_ms=1000)
+    given = [s.pause_ms or s.normalized_text for c in text for s in reader.feed(c)]
+    assert given == [600]  # "One." waits for the next sentence, and the second pause is over the cap
+    with pytest.raises(ScriptError) as got:
+        reader.close()
+    assert str(got.value) == str(batch.value)
+
+
 def test_bookmark_positions_across_chunks() -> None:
     text = "a.\n  b <FAP 3 10 0>c.\n\td <FAP 2 1 4 5>"
     chunks = ["a.\n  b <F", "AP 3 10 0>c", ".\n\td <FAP 2 1 4 5", ">"]
