@@ -43,6 +43,17 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.Complete
     return result
 
 
+def _run_installed(bindir: Path, argvs: list[list[str]], cwd: Path) -> None:
+    """``mpeg4fa ARGV`` for each command line, in order, with the installed package: each in a process of its
+    own, forked from one interpreter of that venv that has imported mpeg4fa (``tests/robustness/
+    forked_cli.py``, without the checkout on ``sys.path``): one interpreter and numpy start-up for them all.
+    The console script itself runs in the tests of ``--version``.  Each must exit 0."""
+    from tests.robustness.forked_cli import run_many
+
+    for argv, row in zip(argvs, run_many(argvs, cwd, python=bindir / "python", checkout=False)):
+        assert row["exit"] == 0, (argv, row)
+
+
 def _compiler_available() -> bool:
     """Whether setup.py can build the compiled FAP core here: a C compiler and the Python headers."""
     headers = Path(sysconfig.get_paths()["include"], "Python.h").is_file()
@@ -124,12 +135,18 @@ def test_the_command_line_runs_from_outside_the_checkout(installed: tuple[Path, 
     # Each of these reads package data (the face, viseme and interop tables) from the installed wheel.
     assert "open_jaw" in _run([mpeg4fa, "tables", "faps"], cwd=tmp_path).stdout
     (tmp_path / "s.txt").write_text(SCRIPT, encoding="utf-8")
-    _run([mpeg4fa, "encode", "s.txt", "-o", "s.mp4"], cwd=tmp_path)
-    _run([mpeg4fa, "decode", "s.mp4", "-o", "fap.fap"], cwd=tmp_path)
-    _run([mpeg4fa, "decode", "s.mp4", "--path", "vtts", "-o", "vtts.fap"], cwd=tmp_path)
+    _run_installed(
+        bindir,
+        [
+            ["encode", "s.txt", "-o", "s.mp4"],
+            ["decode", "s.mp4", "-o", "fap.fap"],
+            ["decode", "s.mp4", "--path", "vtts", "-o", "vtts.fap"],
+            ["conform", "s.mp4"],
+            ["render", "--sheet", "visemes", "-o", "sheet.png"],
+        ],
+        tmp_path,
+    )
     assert (tmp_path / "fap.fap").read_bytes() == (tmp_path / "vtts.fap").read_bytes()
-    _run([mpeg4fa, "conform", "s.mp4"], cwd=tmp_path)
-    _run([mpeg4fa, "render", "--sheet", "visemes", "-o", "sheet.png"], cwd=tmp_path)
     assert (tmp_path / "sheet.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -187,7 +204,6 @@ def test_a_build_without_a_c_compiler_installs_the_pure_core(
     (work / "s.txt").write_text(SCRIPT, encoding="utf-8")
     outputs = []
     for where in (bindir, built[0]):  # the fallback's install, then the normal one
-        _run([str(where / "mpeg4fa"), "encode", "s.txt", "-o", "s.mp4"], cwd=work)
-        _run([str(where / "mpeg4fa"), "decode", "s.mp4", "-o", "fap.fap"], cwd=work)
+        _run_installed(where, [["encode", "s.txt", "-o", "s.mp4"], ["decode", "s.mp4", "-o", "fap.fap"]], work)
         outputs.append(((work / "s.mp4").read_bytes(), (work / "fap.fap").read_bytes()))
     assert outputs[0] == outputs[1]

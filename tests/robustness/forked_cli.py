@@ -5,11 +5,16 @@ imports mpeg4fa once and forks a child per command line, which runs ``mpeg4fa/__
 ``python -m`` does) with its own stdout and stderr and exits with the command's exit status.  What a
 command line gives is that status and its stderr.  Starting ``python -m mpeg4fa`` itself (the interpreter
 and numpy, about a second) is what ``test_cli_options`` and ``test_cli`` still do in plain subprocesses.
+
+``run_many(..., python=..., checkout=False)`` runs them with another interpreter and without the checkout
+on ``sys.path`` (``tests/test_packaging.py``: the mpeg4fa of a fresh venv's installed wheel); the runner
+loads ``tests/cli_child.py`` by its path.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -21,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 _RUNNER = textwrap.dedent(
     """
-    import json, os, sys
-    from tests.cli_child import run_as_main
+    import json, os, runpy, sys
+    run_as_main = runpy.run_path(os.environ["MPEG4FA_CLI_CHILD"])["run_as_main"]  # tests/cli_child.py
     import mpeg4fa.cli.commands  # imported once; each command line runs in a forked child
     mpeg4fa.cli.commands.load_all()  # every command's modules (main() imports only its command's)
     argvs = json.loads(sys.argv[1])
@@ -53,22 +58,39 @@ _RUNNER = textwrap.dedent(
 )
 
 
-def run_script(script: str, argvs: list[list[str]], cwd: Path, timeout: float = 600) -> list[dict[str, object]]:
-    """``python -c SCRIPT JSON(argvs)`` in ``cwd``: the JSON line it prints for each command line, in order."""
+def run_script(
+    script: str,
+    argvs: list[list[str]],
+    cwd: Path,
+    timeout: float = 600,
+    python: str | Path = sys.executable,
+    checkout: bool = True,
+) -> list[dict[str, object]]:
+    """``python -c SCRIPT JSON(argvs)`` in ``cwd``: the JSON line it prints for each command line, in order.
+
+    ``checkout``: the checkout is the script's ``PYTHONPATH`` (its mpeg4fa and ``tests``); without it the
+    script gets this process's environment less ``PYTHONPATH``, and imports the mpeg4fa ``python`` has."""
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
+    if not checkout:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["MPEG4FA_CLI_CHILD"] = str(ROOT / "tests" / "cli_child.py")
     run = subprocess.run(
-        [sys.executable, "-c", script, json.dumps(argvs)],
+        [str(python), "-c", script, json.dumps(argvs)],
         cwd=cwd,
         capture_output=True,
         text=True,
         timeout=timeout,
         check=False,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        env=env,
     )
     rows = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
     assert len(rows) == len(argvs), (run.returncode, run.stderr[-3000:], rows[-1:])
     return rows
 
 
-def run_many(argvs: list[list[str]], cwd: Path) -> list[dict[str, object]]:
-    """Each command line's ``{"exit": status, "stderr": text}``, run in ``cwd`` (which gets a ``stderr.txt``)."""
-    return run_script(_RUNNER, argvs, cwd)
+def run_many(
+    argvs: list[list[str]], cwd: Path, python: str | Path = sys.executable, checkout: bool = True
+) -> list[dict[str, object]]:
+    """Each command line's ``{"exit": status, "stderr": text}``, run in ``cwd`` (which gets a ``stderr.txt``)
+    one after another (``python`` and ``checkout``: see :func:`run_script`)."""
+    return run_script(_RUNNER, argvs, cwd, python=python, checkout=checkout)
