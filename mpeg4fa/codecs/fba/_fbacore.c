@@ -335,7 +335,8 @@ static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
 
 typedef struct {
     const unsigned char *data;
-    Py_ssize_t nbits; /* bits of data that exist; later bits read as 0 */
+    Py_ssize_t nbytes; /* the buffer's length: no byte at or past it is read */
+    Py_ssize_t nbits; /* bits of data that exist (<= 8 * nbytes); later bits read as 0 */
     Py_ssize_t p; /* the next bit to read */
     Py_ssize_t nread; /* data bits read, stuffed bits not counted */
     int zerorun;
@@ -403,10 +404,41 @@ static Py_ssize_t broken_invariant(void) {
 }
 
 /* Decode one segment; fills symbols[count]; returns the end, or -1 with an exception set. */
+static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0; }
+
+/* `count` (1..31) data bits.  When no run of 22 zeros can complete among them and they all lie within
+ * nbits, they are taken at once (from a 64-bit load when 8 bytes are there); otherwise one at a time. */
+static inline uint32_t read_data_bits(BitSource *r, int count) {
+    if (r->zerorun + count <= ZERO_RUN_LIMIT && r->p + count <= r->nbits) {
+        Py_ssize_t first = r->p >> 3;
+        int skip = (int)(r->p & 7);
+        uint64_t word = 0;
+        if (first + 8 <= r->nbytes) {
+            for (int i = 0; i < 8; i++) word = (word << 8) | r->data[first + i];
+        } else {
+            for (int i = 0; i < 8; i++) word = (word << 8) | (first + i < r->nbytes ? r->data[first + i] : 0);
+        }
+        uint32_t bits = (uint32_t)((word << skip) >> (64 - count));
+        r->p += count;
+        r->nread += count;
+        r->zerorun = bits ? __builtin_ctz(bits) : r->zerorun + count;
+        return bits;
+    }
+    uint32_t bits = 0;
+    for (int i = 0; i < count; i++) bits = (bits << 1) | (uint32_t)read_data_bit(r);
+    return bits;
+}
+
+/* Decode one segment; fills symbols[count]; returns the end, or -1 with an exception set.
+ *
+ * The renormalisation of decode_a_symbol doubles the interval while it lies in one half (E1/E2) or
+ * straddles the middle within the middle half (E3), reading one bit per doubling.  As in arith.py, the
+ * doublings are done in two batches: the k1 leading bits that low and high share, then the k3 straddling
+ * doublings (leading 1s of low and 0s of high below their top bits); E1/E2 cannot follow E3.  The code
+ * register takes the same shifts and the k1 + k3 bits read. */
 static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *models, Py_ssize_t count,
                               Py_ssize_t *symbols, PyObject *offsets) {
-    int64_t low = 0, high = TOP, code = 0;
-    for (int i = 0; i < 16; i++) code = (code << 1) | read_data_bit(r); /* decoder_reset() */
+    uint32_t low = 0, high = TOP, code = read_data_bits(r, 16); /* decoder_reset() */
     for (Py_ssize_t k = 0; k < count; k++) {
         if (offsets != NULL) {
             Py_ssize_t shifts = r->nread - 16;
@@ -417,20 +449,21 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             }
             Py_DECREF(v);
         }
-        int64_t length = high - low + 1;
+        int64_t length = (int64_t)high - low + 1;
         int64_t total, c_low, c_high;
         Py_ssize_t symbol;
         ModelObject *m = models[k].adaptive;
+        if (code < low || code > high) return broken_invariant();
         if (m == NULL) { /* uniform: cumul[s] = n - s */
             total = models[k].size;
-            int64_t cum = cum_count(code - low + 1, total, length);
+            int64_t cum = cum_count((int64_t)code - low + 1, total, length);
             if (cum < 0 || cum >= total) return broken_invariant();
             symbol = (Py_ssize_t)(total - 1 - cum);
             c_high = total - symbol;
             c_low = c_high - 1;
         } else { /* decode_a_symbol's search, as one descent of the tree; then [VE] update */
             total = m->total;
-            int64_t cum = cum_count(code - low + 1, total, length);
+            int64_t cum = cum_count((int64_t)code - low + 1, total, length);
             if (cum < 0 || cum >= total) return broken_invariant();
             int32_t t = (int32_t)(total - cum);
             int32_t below;
@@ -439,24 +472,23 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             c_low = c_high - m->freq[symbol];
             model_update(m, symbol);
         }
-        high = low - 1 + muldiv(length, c_high, total);
-        low += muldiv(length, c_low, total);
-        for (;;) {
-            if (high < Q2) {
-            } else if (low >= Q2) {
-                code -= Q2;
-                low -= Q2;
-                high -= Q2;
-            } else if (low >= Q1 && high < Q3) {
-                code -= Q1;
-                low -= Q1;
-                high -= Q1;
-            } else {
-                break;
-            }
-            low <<= 1;
-            high = (high << 1) | 1;
-            code = (code << 1) | read_data_bit(r);
+        high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
+        low = (uint32_t)((int64_t)low + muldiv(length, c_low, total));
+        int k1 = 16 - bit_length(low ^ high), k3 = 0;
+        if (k1) {
+            low = (low << k1) & TOP;
+            high = ((high << k1) & TOP) | ((1u << k1) - 1);
+        }
+        if (low >= Q1 && high < Q3) { /* now low < Q2 <= high: the straddle case applies at least once */
+            int ones = 15 - bit_length(~low & 0x7FFF), zeros = 15 - bit_length(high & 0x7FFF);
+            k3 = ones < zeros ? ones : zeros;
+            low = (low & Q2) | ((low << k3) & 0x7FFF);
+            high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1u << k3) - 1);
+        }
+        if (k1 + k3) {
+            uint32_t bits = read_data_bits(r, k1 + k3);
+            if (k1) code = ((code << k1) & TOP) | (bits >> k3);
+            if (k3) code = (code & Q2) | ((code << k3) & 0x7FFF) | (bits & ((1u << k3) - 1));
         }
         symbols[k] = symbol;
     }
@@ -505,7 +537,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
         PyErr_NoMemory();
         goto done;
     }
-    BitSource r = {buffer.buf, nbits, pos, 0, 0, 0, -1, -1, -1};
+    BitSource r = {buffer.buf, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
     Py_ssize_t end = decode_core(&r, pos, models, count, symbols, offsets == Py_None ? NULL : offsets);
     if (end < 0) goto done;
     list = PyList_New(count);
@@ -871,7 +903,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         int64_t defs[3] = {0, 0, 0};
         if (nvis) {
             where = AT_VISEME_SEGMENT;
-            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
             if ((end = decode_core(&r, pos, vis, nvis, symbols, NULL)) < 0) goto segment_error;
             pos = end;
             where = AT_VISEME_DEF;
@@ -883,7 +915,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         if (nexpr) {
             where = AT_EXPRESSION_SEGMENT;
             at = pos;
-            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
             if ((end = decode_core(&r, pos, expr, nexpr, symbols + nvis, NULL)) < 0) goto segment_error;
             pos = end;
             where = AT_INIT_FACE;
@@ -903,7 +935,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         where = AT_FAP_SEGMENT;
         at = pos;
         {
-            BitSource r = {data, nbits, pos, 0, 0, 0, -1, -1, -1};
+            BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
             if ((end = decode_core(&r, pos, low, nlow, symbols + nhigh, NULL)) < 0) goto segment_error;
             pos = end;
         }
