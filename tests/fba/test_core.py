@@ -375,3 +375,40 @@ def test_usage_errors_are_the_same() -> None:
         core.COMPILED.Model(0)
     with pytest.raises(TypeError):
         core.COMPILED.encode_segment([models.FenwickModel(3)], [1])
+
+
+@needs_compiled
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    fap_quant=st.sampled_from((0, 1, 2, 7, 31)),
+    spread=st.sampled_from((2, 40, 2**31, 2**45)),
+)
+def test_p_levels_and_their_reconstruction_are_the_same(seed: int, fap_quant: int, spread: int) -> None:
+    """The encoder's P quantiser and layout.apply_p_levels on both cores, values from tiny to past int32 and
+    past what the C functions take: the same levels (or None), the same state, the same error."""
+    from mpeg4fa.codecs.fba.encoder import _PLevels
+    from mpeg4fa.codecs.fba.layout import ReconstructionError, apply_p_levels, layout_for
+    from mpeg4fa.codecs.fba.quant import high_level_ranges, max_level
+
+    rng = random.Random(seed)
+    mask = [rng.random() < 0.6 for _ in range(68)]
+    layout = layout_for(mask, fap_quant)
+    hl_inter = high_level_ranges(fap_quant)[1]
+    recon = [rng.randint(-spread, spread) for _ in range(76)]
+    x = [r + rng.randint(-spread, spread) if rng.random() < 0.8 else r for r in recon]
+    limit = max_level(fap_quant)
+    vis = [rng.randint(-20, 20) for _ in layout.viseme_cols]
+    expr = [rng.randint(-70, 70) for _ in layout.expression_cols]
+    faps = [rng.randint(-2000, 2000) for _ in layout.low_cols]
+    results = []
+    for kind in ("pure", "compiled"):
+        with core.using(kind):
+            levels = _PLevels()(layout, list(x), list(recon), limit, hl_inter)
+            state = list(recon)
+            try:
+                applied: object = apply_p_levels(layout, vis, expr, (1, 0, 1), faps, state)
+            except ReconstructionError as e:
+                applied = (str(e), e.column)
+            results.append((levels, applied, state))
+    assert results[1] == results[0]

@@ -1036,6 +1036,207 @@ done:
     return result;
 }
 
+/* ---- p_levels: the encoder's P-plane quantiser (encoder._PLevels) ----------------------------------------
+ *
+ * (fba.md s5 [VE] quant) The level of each coded field of a P plane: the quantised difference between the
+ * frame and the decoder state, rounded half toward zero at |d| <= step / 2, else up; step 0 is lossless.
+ * None when a level leaves its P range (the encoder then codes an I plane); NotImplemented when a value is
+ * beyond what this function takes (|value| >= 2**40), so that Python's path decides.
+ */
+
+#define LEVEL_VALUE_LIMIT ((int64_t)1 << 40)
+
+static int load_row(PyObject *list, int64_t *out) {
+    for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
+        int overflow;
+        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(list, i), &overflow);
+        if (v == -1 && PyErr_Occurred()) return -1;
+        if (overflow || v >= LEVEL_VALUE_LIMIT || v <= -LEVEL_VALUE_LIMIT) return 1;
+        out[i] = v;
+    }
+    return 0;
+}
+
+static inline int64_t quant_level(int64_t d, int64_t step, int64_t half) {
+    if (!step) return d;
+    int64_t a = d < 0 ? -d : d;
+    int64_t q = a <= half ? 0 : (a + half) / step;
+    return d < 0 ? -q : q;
+}
+
+static PyObject *fbacore_p_levels(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *x_arg, *recon_arg, *high_arg, *low_arg;
+    long long limit;
+    Py_ssize_t nvis;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!Ln:p_levels", &PyList_Type, &x_arg, &PyList_Type, &recon_arg, &PyList_Type,
+                          &high_arg, &PyList_Type, &low_arg, &limit, &nvis))
+        return NULL;
+    Py_ssize_t nhigh = PyList_GET_SIZE(high_arg) / 4, nlow = PyList_GET_SIZE(low_arg) / 3;
+    if (PyList_GET_SIZE(x_arg) != NUM_FIELDS || PyList_GET_SIZE(recon_arg) != NUM_FIELDS || nhigh > 7 || nvis < 0 ||
+        nvis > nhigh || nlow > NUM_FIELDS || PyList_GET_SIZE(high_arg) != 4 * nhigh ||
+        PyList_GET_SIZE(low_arg) != 3 * nlow) {
+        PyErr_SetString(UsageError_cls, "p_levels: bad rows or tables");
+        return NULL;
+    }
+    int64_t x[NUM_FIELDS], recon[NUM_FIELDS], high[4 * 7], low[3 * NUM_FIELDS], levels[7 + NUM_FIELDS];
+    int loaded = load_row(x_arg, x);
+    if (loaded == 0) loaded = load_row(recon_arg, recon);
+    if (loaded < 0) return NULL;
+    if (loaded > 0) Py_RETURN_NOTIMPLEMENTED;
+    if (load_int64s(high_arg, high, 4 * nhigh, "p_levels high-level table") < 0 ||
+        load_int64s(low_arg, low, 3 * nlow, "p_levels low-level table") < 0)
+        return NULL;
+    for (Py_ssize_t i = 0; i < nhigh; i++)
+        if (high[4 * i] < 0 || high[4 * i] >= NUM_FIELDS || high[4 * i + 1] < 0 || high[4 * i + 1] > LEVEL_VALUE_LIMIT)
+            goto bad_table;
+    for (Py_ssize_t i = 0; i < nlow; i++)
+        if (low[3 * i] < 0 || low[3 * i] >= NUM_FIELDS || low[3 * i + 1] < 0 || low[3 * i + 1] > LEVEL_VALUE_LIMIT ||
+            low[3 * i + 2] != low[3 * i + 1] >> 1)
+            goto bad_table;
+    for (Py_ssize_t i = 0; i < nhigh; i++) {
+        const int64_t *h = high + 4 * i;
+        int64_t q = quant_level(x[h[0]] - recon[h[0]], h[1], h[1] >> 1);
+        if (q < h[2] || q > h[3]) Py_RETURN_NONE;
+        levels[i] = q;
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        const int64_t *l = low + 3 * i;
+        int64_t q = quant_level(x[l[0]] - recon[l[0]], l[1], l[2]);
+        if (q > limit || q < -limit) Py_RETURN_NONE;
+        levels[nhigh + i] = q;
+    }
+    PyObject *parts[3] = {PyList_New(nvis), PyList_New(nhigh - nvis), PyList_New(nlow)};
+    Py_ssize_t starts[3] = {0, nvis, nhigh}, counts[3] = {nvis, nhigh - nvis, nlow};
+    for (int part = 0; part < 3; part++) {
+        if (parts[part] == NULL) goto fail;
+        for (Py_ssize_t i = 0; i < counts[part]; i++) {
+            PyObject *v = PyLong_FromLongLong(levels[starts[part] + i]);
+            if (v == NULL) goto fail;
+            PyList_SET_ITEM(parts[part], i, v);
+        }
+    }
+    return Py_BuildValue("NNN", parts[0], parts[1], parts[2]);
+fail:
+    for (int part = 0; part < 3; part++) Py_XDECREF(parts[part]);
+    return NULL;
+bad_table:
+    PyErr_SetString(UsageError_cls, "p_levels: bad table");
+    return NULL;
+}
+
+/* ---- apply_p_levels: a P plane's levels applied to the decoder state (layout.apply_p_levels) --------------
+ *
+ * (fba.md s5 [VD] dequant, prediction) value = state + level * multiplier, for the high-level fields
+ * (select fields checked against their ranges) and the low-level FAPs (checked against int32); the 1-bit
+ * fields as sent.  Every value is computed and checked before the state changes.  False when a check fails
+ * (Python's apply_levels then raises its error), NotImplemented when the arguments are not what this
+ * function takes (lengths that differ from the tables, values beyond 2**40): Python's path runs.
+ */
+
+static int load_levels(PyObject *seq, int64_t *out, Py_ssize_t count) {
+    if (!PyList_Check(seq) || PyList_GET_SIZE(seq) != count) return 1;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        int overflow;
+        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(seq, i), &overflow);
+        if (v == -1 && PyErr_Occurred()) return -1;
+        if (overflow || v >= LEVEL_VALUE_LIMIT || v <= -LEVEL_VALUE_LIMIT) return 1;
+        out[i] = v;
+    }
+    return 0;
+}
+
+static PyObject *fbacore_apply_p_levels(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *recon_arg, *high_arg, *low_arg, *vis_arg, *expr_arg, *faps_arg, *defs_arg;
+    int has_vis, has_expr;
+    if (!PyArg_ParseTuple(args, "O!O!O!OOOOpp:apply_p_levels", &PyList_Type, &recon_arg, &PyList_Type, &high_arg,
+                          &PyList_Type, &low_arg, &vis_arg, &expr_arg, &faps_arg, &defs_arg, &has_vis, &has_expr))
+        return NULL;
+    Py_ssize_t nhigh = PyList_GET_SIZE(high_arg) / 6, nlow = PyList_GET_SIZE(low_arg) / 3;
+    if (PyList_GET_SIZE(recon_arg) != NUM_FIELDS || nhigh > 7 || nlow > NUM_FIELDS ||
+        PyList_GET_SIZE(high_arg) != 6 * nhigh || PyList_GET_SIZE(low_arg) != 3 * nlow) {
+        PyErr_SetString(UsageError_cls, "apply_p_levels: bad state or tables");
+        return NULL;
+    }
+    int64_t recon[NUM_FIELDS], high[6 * 7], low[3 * NUM_FIELDS], levels[7 + NUM_FIELDS], defs[3];
+    Py_ssize_t nvis = PyList_Check(vis_arg) ? PyList_GET_SIZE(vis_arg) : -1;
+    int loaded = load_row(recon_arg, recon);
+    if (loaded == 0 && (nvis < 0 || nvis > nhigh)) loaded = 1;
+    if (loaded == 0) loaded = load_levels(vis_arg, levels, nvis);
+    if (loaded == 0) loaded = load_levels(expr_arg, levels + nvis, nhigh - nvis);
+    if (loaded == 0) loaded = load_levels(faps_arg, levels + nhigh, nlow);
+    if (loaded == 0) {
+        PyObject *fast = PySequence_Fast(defs_arg, "defs");
+        if (fast == NULL) return NULL;
+        loaded = PySequence_Fast_GET_SIZE(fast) == 3 ? 0 : 1;
+        for (Py_ssize_t i = 0; loaded == 0 && i < 3; i++) {
+            int overflow;
+            defs[i] = PyLong_AsLongLongAndOverflow(PySequence_Fast_GET_ITEM(fast, i), &overflow);
+            if (defs[i] == -1 && PyErr_Occurred()) loaded = -1;
+            else if (overflow || defs[i] >= LEVEL_VALUE_LIMIT || defs[i] <= -LEVEL_VALUE_LIMIT) loaded = 1;
+        }
+        Py_DECREF(fast);
+    }
+    if (loaded < 0) return NULL;
+    if (loaded > 0) Py_RETURN_NOTIMPLEMENTED;
+    if (load_int64s(high_arg, high, 6 * nhigh, "apply_p_levels high-level table") < 0 ||
+        load_int64s(low_arg, low, 3 * nlow, "apply_p_levels low-level table") < 0)
+        return NULL;
+    for (Py_ssize_t i = 0; i < nhigh; i++)
+        if (high[6 * i] < 0 || high[6 * i] >= NUM_FIELDS || high[6 * i + 1] < 0 || high[6 * i + 1] > (1 << 20) ||
+            high[6 * i + 2] != 0)
+            goto bad_table;
+    for (Py_ssize_t i = 0; i < nlow; i++)
+        if (low[3 * i] < 0 || low[3 * i] >= NUM_FIELDS || low[3 * i + 1] < 0 || low[3 * i + 1] > (1 << 20) ||
+            low[3 * i + 2] != 0)
+            goto bad_table;
+    int64_t values[7 + NUM_FIELDS]; /* |state|, |level| < 2**40 and multipliers <= 2**20: no overflow */
+    for (Py_ssize_t i = 0; i < nhigh; i++) {
+        const int64_t *h = high + 6 * i;
+        values[i] = recon[h[0]] + levels[i] * h[1];
+        if (h[3] && (values[i] < h[4] || values[i] > h[5])) Py_RETURN_FALSE;
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        const int64_t *l = low + 3 * i;
+        values[nhigh + i] = recon[l[0]] + levels[nhigh + i] * l[1];
+        if (values[nhigh + i] < INT32_MIN_VALUE || values[nhigh + i] > INT32_MAX_VALUE) Py_RETURN_FALSE;
+    }
+    PyObject *items[7 + NUM_FIELDS + 3] = {NULL};
+    int cols[7 + NUM_FIELDS + 3];
+    int64_t news[7 + NUM_FIELDS + 3];
+    Py_ssize_t n = 0;
+    for (Py_ssize_t i = 0; i < nhigh; i++) {
+        cols[n] = (int)high[6 * i];
+        news[n++] = values[i];
+    }
+    if (has_vis) {
+        cols[n] = 3;
+        news[n++] = defs[0];
+    }
+    if (has_expr) {
+        cols[n] = 8;
+        news[n++] = defs[1];
+        cols[n] = 9;
+        news[n++] = defs[2];
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        cols[n] = (int)low[3 * i];
+        news[n++] = values[nhigh + i];
+    }
+    for (Py_ssize_t i = 0; i < n; i++) { /* every new int first: nothing changes if one cannot be made */
+        PyObject *v = PyLong_FromLongLong(news[i]);
+        if (v == NULL) {
+            for (Py_ssize_t j = 0; j < i; j++) Py_DECREF(items[j]);
+            return NULL;
+        }
+        items[i] = v;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) PyList_SetItem(recon_arg, cols[i], items[i]);
+    Py_RETURN_TRUE;
+bad_table:
+    PyErr_SetString(UsageError_cls, "apply_p_levels: bad table");
+    return NULL;
+}
+
 /* ---- module ------------------------------------------------------------------------------------------- */
 
 static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) {
@@ -1054,6 +1255,11 @@ static PyMethodDef fbacore_methods[] = {
      "decode_segment(data, nbits, pos, models, offsets=None) -> (symbols, end): arith.decode_segment"},
     {"encode_segment", fbacore_encode_segment, METH_VARARGS,
      "encode_segment(models, symbols, slack=None) -> (value, nbits): arith.encode_segment"},
+    {"p_levels", fbacore_p_levels, METH_VARARGS,
+     "p_levels(x, recon, high, low, limit, nvis) -> (viseme, expression, faps) | None: encoder._PLevels"},
+    {"apply_p_levels", fbacore_apply_p_levels, METH_VARARGS,
+     "apply_p_levels(recon, high, low, viseme, expression, faps, defs, has_viseme, has_expression) -> bool: "
+     "layout.apply_p_levels"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames) -> (pos, planes, values, pending): a run of P planes (fast_planes._compiled_p_run)"},

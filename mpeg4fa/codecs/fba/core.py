@@ -90,6 +90,10 @@ encode_segment: EncodeSegment = arith.encode_segment  # type: ignore[assignment]
 new_model: Callable[[int], AdaptiveModel] = FenwickModel
 decode_p_run: Callable[..., tuple[int, bytes, bytes, tuple[Any, ...] | None]] | None = None
 """A run of P planes in one call (fast_planes.FastPPlanes._compiled_p_run); None on the pure core."""
+p_levels: Callable[..., Any] | None = None
+"""The encoder's P-plane quantiser (encoder._PLevels); None on the pure core."""
+apply_p_levels: Callable[..., Any] | None = None
+"""A P plane's levels applied to the state (layout.apply_p_levels); None on the pure core."""
 _kind: CoreKind = "pure"
 
 
@@ -103,7 +107,7 @@ def select(kind: CoreKind) -> None:
     Raises:
         UsageError: the compiled core was asked for but is not built.
     """
-    global decode_segment, encode_segment, new_model, decode_p_run, CORE_NAME, _kind
+    global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
@@ -111,12 +115,16 @@ def select(kind: CoreKind) -> None:
         encode_segment = COMPILED.encode_segment
         new_model = COMPILED.Model
         decode_p_run = COMPILED.decode_p_run
+        p_levels = COMPILED.p_levels
+        apply_p_levels = COMPILED.apply_p_levels
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = arith.decode_segment  # type: ignore[assignment]
         encode_segment = arith.encode_segment  # type: ignore[assignment]
         new_model = FenwickModel
         decode_p_run = None
+        p_levels = None
+        apply_p_levels = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

@@ -281,6 +281,7 @@ class _PLevels:
         self._high: tuple[tuple[int, int, int, int], ...] = ()
         self._low: tuple[tuple[int, int, int], ...] = ()
         self._nvis = 0
+        self._flat: tuple[list[int], list[int]] = ([], [])  # _high and _low flattened (the compiled core's)
 
     def __call__(
         self, layout: Layout, x: list[int], recon: list[int], limit: int, hl_inter: tuple[tuple[int, int], ...]
@@ -293,6 +294,12 @@ class _PLevels:
             self._high = tuple((c, s, lo, hi) for c, s, (lo, hi) in vis + expr)
             self._nvis = len(vis)
             self._low = tuple((c, s, s >> 1) for c, s in zip(layout.low_cols, layout.low_steps))
+            self._flat = ([v for row in self._high for v in row], [v for row in self._low for v in row])
+        compiled = _core.p_levels
+        if compiled is not None:
+            got = compiled(x, recon, self._flat[0], self._flat[1], limit, self._nvis)
+            if got is not NotImplemented:
+                return got  # type: ignore[no-any-return]
         high = []
         for col, step, low, top in self._high:
             q = quant(x[col] - recon[col], step)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 from ...face.tables import HIGH_LEVEL_FIELDS, NUM_FAPS
 from ...table.fap_table import field_slice
+from . import core as _core
 from .constants import LOW_LEVEL_FAPS
 from .quant import dequant, fap_step, field_step
 
@@ -45,6 +46,9 @@ class Layout:
     # select bounds or None) and the low-level multipliers (the step, or 1 when lossless).
     p_high: tuple[tuple[int, int, tuple[int, int] | None], ...] = field(default=(), compare=False, repr=False)
     low_mults: tuple[int, ...] = field(default=(), compare=False, repr=False)
+    # The same, flattened for the compiled core (_fbacore.apply_p_levels): (column, multiplier, 0, has bounds,
+    # min, max) per high-level column, (column, multiplier, 0) per low-level one.
+    p_tables: tuple[list[int], list[int]] = field(default=((), ()), compare=False, repr=False)  # type: ignore[assignment]
 
 
 _LAYOUTS: dict[tuple[tuple[bool, ...], int], Layout] = {}
@@ -67,6 +71,9 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
     low = tuple(n for n in LOW_LEVEL_FAPS if mask[n - 1])
     low_steps = tuple(fap_step(n, fap_quant) for n in low)
     high_cols = viseme_cols + expression_cols
+    low_cols = tuple(field_slice(n).start for n in low)
+    p_high = tuple((c, field_step(c, fap_quant) or 1, _SELECT_RANGES.get(c)) for c in high_cols)
+    low_mults = tuple(step or 1 for step in low_steps)
     return Layout(
         fap_quant=fap_quant,
         mask=tuple(bool(m) for m in mask[:NUM_FAPS]),
@@ -75,11 +82,21 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
         expression_cols=expression_cols,
         expression_steps=tuple(field_step(c, fap_quant) for c in expression_cols),
         low_faps=low,
-        low_cols=tuple(field_slice(n).start for n in low),
+        low_cols=low_cols,
         low_steps=low_steps,
-        p_high=tuple((c, field_step(c, fap_quant) or 1, _SELECT_RANGES.get(c)) for c in high_cols),
-        low_mults=tuple(step or 1 for step in low_steps),
+        p_high=p_high,
+        low_mults=low_mults,
+        p_tables=_flat_tables(p_high, low_cols, low_mults),
     )
+
+
+def _flat_tables(
+    p_high: tuple[tuple[int, int, tuple[int, int] | None], ...], low_cols: tuple[int, ...], low_mults: tuple[int, ...]
+) -> tuple[list[int], list[int]]:
+    high: list[int] = []
+    for col, mult, bounds in p_high:
+        high += (col, mult, 0, 1, *bounds) if bounds is not None else (col, mult, 0, 0, 0, 0)
+    return high, [v for col, mult in zip(low_cols, low_mults) for v in (col, mult, 0)]
 
 
 def apply_levels(
@@ -142,6 +159,24 @@ def apply_p_levels(
     Every new value is computed and checked before ``recon`` changes; when a check fails the reference
     :func:`apply_levels` runs instead, so the error (and the state it leaves) is the reference's.
     """
+    compiled = _core.apply_p_levels
+    if compiled is not None:
+        high_table, low_table = layout.p_tables
+        done = compiled(
+            recon,
+            high_table,
+            low_table,
+            viseme,
+            expression,
+            faps,
+            defs,
+            bool(layout.viseme_cols),
+            bool(layout.expression_cols),
+        )
+        if done is not NotImplemented:
+            if not done:  # a check failed: the reference raises its error
+                apply_levels(layout, False, viseme, expression, defs, faps, recon)
+            return
     high = [recon[col] + q * mult for (col, mult, _), q in zip(layout.p_high, (*viseme, *expression))]
     for (_, _, bounds), value in zip(layout.p_high, high):
         if bounds is not None and not bounds[0] <= value <= bounds[1]:
