@@ -5,11 +5,12 @@ not tell whether the suite got slower.  The line gives three readings:
 
 - the wall time, from when pytest loaded ``tests/conftest.py`` to the end of the last worker;
 - the CPU time of the workers and of every process they started (``getrusage`` of this process's
-  children, which pytest-xdist has reaped by then) against what the run's cores could give in that wall
-  time: well under 100 % when other work shared the cores;
+  children, which pytest-xdist has reaped by then), per core: what the wall time would be if the run had
+  the cores to itself and its work were evenly spread; and that as a share of the wall time, well under
+  100 % when other work shared the cores (the wall time then says more about the machine than the suite);
 - the benchmark's calibration loop (``tools/bench/measuring.calibration_s``: a fixed pure-Python loop, no
-  mpeg4fa code), run once the wall time is read, against the median of ``bench/reference.json``'s, and the
-  wall time scaled by their ratio: what the run would have taken on the reference host at its speed.
+  mpeg4fa code), run once the wall time is read, against the median of ``bench/reference.json``'s, and both
+  times scaled by their ratio: what they would be on the reference host at its speed.
 
 It is printed by the controller only (never by a pytest-xdist worker), and only under pytest-xdist: the
 loop costs 7 of its own times (0.4-2 s), after the wall time is read, which a single-file run need not pay.
@@ -48,17 +49,21 @@ def _minutes(seconds: float) -> str:
 
 
 def run_time_line(wall_s: float, cpu_s: float, cores: int, calibration_s: float, reference_s: float | None) -> str:
-    """The summary line: wall time, CPU used against what ``cores`` cores give, the host's calibration and
-    the wall time at the reference host's speed (left out without a reference)."""
+    """The summary line: the wall time, the CPU time per core (what the wall time would be with the cores to
+    the run alone and its work evenly spread), the share of the cores the run had, the host's calibration,
+    and both times at the reference host's speed (left out without a reference)."""
+    per_core = cpu_s / cores
     line = (
-        f"run time: {_minutes(wall_s)} wall; {cpu_s:,.0f} s of CPU in the workers and the processes they "
-        f"started ({cpu_s / (wall_s * cores):.0%} of {cores} cores); calibration loop {calibration_s:.3f} s"
+        f"run time: {_minutes(wall_s)} wall, {_minutes(per_core)} of CPU per core ({cpu_s:,.0f} s in the "
+        f"workers and the processes they started, {per_core / wall_s:.0%} of what {cores} cores give in that "
+        f"time); calibration loop {calibration_s:.3f} s"
     )
     if reference_s is None:
         return line
+    scale = reference_s / calibration_s
     return (
-        f"{line} (reference host {reference_s:.3f} s): {_minutes(wall_s * reference_s / calibration_s)} "
-        "at the reference host's speed"
+        f"{line}, reference host {reference_s:.3f} s: {_minutes(wall_s * scale)} wall, "
+        f"{_minutes(per_core * scale)} per core at its speed"
     )
 
 

@@ -9,16 +9,17 @@ from pathlib import Path
 from tests.run_time import REFERENCE, reference_calibration, run_time_line
 
 
-def test_the_line_scales_the_wall_time_by_the_calibration_ratio() -> None:
-    assert run_time_line(240.4, 430.0, 2, 0.25, 0.05) == (
-        "run time: 4 min 00 s wall; 430 s of CPU in the workers and the processes they started (89% of 2 cores); "
-        "calibration loop 0.250 s (reference host 0.050 s): 48 s at the reference host's speed"
+def test_the_line_gives_the_cpu_per_core_and_scales_both_times_by_the_calibration_ratio() -> None:
+    assert run_time_line(600.4, 480.0, 2, 0.25, 0.05) == (
+        "run time: 10 min 00 s wall, 4 min 00 s of CPU per core (480 s in the workers and the processes they "
+        "started, 40% of what 2 cores give in that time); calibration loop 0.250 s, reference host 0.050 s: "
+        "2 min 00 s wall, 48 s per core at its speed"
     )
-    # a host as fast as the reference: the scaled time is the wall time
-    assert run_time_line(59.6, 119.0, 2, 0.056, 0.056).endswith("1 min 00 s at the reference host's speed")
+    # a host as fast as the reference: the scaled times are the measured ones
+    assert run_time_line(59.6, 119.0, 2, 0.056, 0.056).endswith(": 1 min 00 s wall, 1 min 00 s per core at its speed")
     assert run_time_line(75, 300, 4, 0.1, None) == (
-        "run time: 1 min 15 s wall; 300 s of CPU in the workers and the processes they started (100% of 4 cores); "
-        "calibration loop 0.100 s"
+        "run time: 1 min 15 s wall, 1 min 15 s of CPU per core (300 s in the workers and the processes they "
+        "started, 100% of what 4 cores give in that time); calibration loop 0.100 s"
     )
 
 
