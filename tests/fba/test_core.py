@@ -333,7 +333,7 @@ def test_arbitrary_bits_decode_the_same(data: bytes, sizes: list[int], adaptive:
     assert core.COMPILED is not None
     data = bytes(zeros // 8) + data
     nbits = len(data) * 8
-    pos = min(start, nbits)
+    pos = start  # past nbits too: zeros are read, then EndOfStream
     py_models = [models.FenwickModel(n) if adaptive else n for n in sizes]
     c_models = [core.COMPILED.Model(n) if adaptive else n for n in sizes]
     py = outcome(lambda: arith.decode_segment(data, nbits, pos, py_models, []))

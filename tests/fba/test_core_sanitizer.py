@@ -76,7 +76,7 @@ for _ in range(300):
     data = bytes(rng.getrandbits(8) if rng.random() < 0.7 else 0 for _ in range(rng.randint(0, 40)))
     cm = [module.Model(n) for n in sizes]
     pm = [models.FenwickModel(n) for n in sizes]
-    for pos in (0, min(3, len(data) * 8), len(data) * 8):
+    for pos in (0, min(3, len(data) * 8), len(data) * 8, len(data) * 8 + 5):
         try:
             py = arith.decode_segment(data, len(data) * 8, pos, pm, [])
         except Mpeg4faError as e:

@@ -61,6 +61,11 @@ typedef struct {
     Py_ssize_t top; /* the largest power of two <= n: the first step of the descent */
     int32_t *freq; /* n counts */
     int32_t *tree; /* 1-based Fenwick tree over freq: tree[i] = sum of freq[i - (i & -i) .. i - 1] */
+    /* FenwickModel's repeat cache: the last symbol coded (-1: none), prefix(hit), and the increments of hit
+     * not yet added to the tree (freq and total are always exact; tree is once pend is flushed). */
+    Py_ssize_t hit;
+    int32_t hit_below;
+    int32_t pend;
 } ModelObject;
 
 static PyTypeObject ModelType;
@@ -97,8 +102,17 @@ static Py_ssize_t model_search(const ModelObject *m, int32_t t, int32_t *below) 
     return pos;
 }
 
+static void model_flush_pending(ModelObject *m) {
+    if (m->pend) {
+        for (Py_ssize_t i = m->hit + 1; i <= m->n; i += i & -i) m->tree[i] += m->pend;
+        m->pend = 0;
+    }
+}
+
 /* [VE] update: halve every count when the total has reached MAX_FREQUENCY, then count the symbol. */
 static void model_update(ModelObject *m, Py_ssize_t symbol) {
+    model_flush_pending(m);
+    m->hit = -1;
     if (m->total == MAX_FREQUENCY) {
         int32_t total = 0;
         for (Py_ssize_t i = 0; i < m->n; i++) {
@@ -111,6 +125,40 @@ static void model_update(ModelObject *m, Py_ssize_t symbol) {
     m->freq[symbol] += 1;
     m->total += 1;
     for (Py_ssize_t i = symbol + 1; i <= m->n; i += i & -i) m->tree[i] += 1;
+}
+
+/* The coders' steps, with the repeat cache (FAP levels often repeat from plane to plane): coding the last
+ * symbol again needs neither a prefix sum nor a descent, and its tree increments wait in pend. */
+static inline int32_t model_below(ModelObject *m, Py_ssize_t s) {
+    if (s == m->hit) return m->hit_below;
+    model_flush_pending(m);
+    m->hit = s;
+    m->hit_below = model_prefix(m, s);
+    return m->hit_below;
+}
+
+static inline Py_ssize_t model_find_cached(ModelObject *m, int32_t t, int32_t *below) {
+    Py_ssize_t s = m->hit;
+    if (s >= 0 && m->hit_below < t && t <= m->hit_below + m->freq[s]) {
+        *below = m->hit_below;
+        return s;
+    }
+    model_flush_pending(m);
+    s = model_search(m, t, below);
+    m->hit = s;
+    m->hit_below = *below;
+    return s;
+}
+
+/* Count symbol s, which is m->hit (model_below or model_find_cached came first). */
+static inline void model_count(ModelObject *m, Py_ssize_t s) {
+    if (m->total == MAX_FREQUENCY) {
+        model_update(m, s); /* halving rebuilds the tree; the cache starts again */
+        return;
+    }
+    m->freq[s] += 1;
+    m->total += 1;
+    m->pend += 1;
 }
 
 static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
@@ -135,6 +183,9 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     }
     self->n = n;
     self->total = (int32_t)n;
+    self->hit = -1;
+    self->hit_below = 0;
+    self->pend = 0;
     for (Py_ssize_t i = 0; i < n; i++) self->freq[i] = 1;
     model_build_tree(self);
     Py_ssize_t top = 1;
@@ -174,6 +225,7 @@ static int model_cum_arg(ModelObject *self, PyObject *arg, int32_t *t) {
 static PyObject *model_bounds(ModelObject *self, PyObject *arg) {
     Py_ssize_t s;
     if (model_symbol_arg(self, arg, &s) < 0) return NULL;
+    model_flush_pending(self);
     int32_t high = self->total - model_prefix(self, s);
     return Py_BuildValue("ii", (int)(high - self->freq[s]), (int)high);
 }
@@ -181,6 +233,7 @@ static PyObject *model_bounds(ModelObject *self, PyObject *arg) {
 static PyObject *model_find_bounds(ModelObject *self, PyObject *arg) {
     int32_t t, below;
     if (model_cum_arg(self, arg, &t) < 0) return NULL;
+    model_flush_pending(self);
     Py_ssize_t s = model_search(self, t, &below);
     int32_t high = self->total - below;
     return Py_BuildValue("nii", s, (int)(high - self->freq[s]), (int)high);
@@ -189,6 +242,7 @@ static PyObject *model_find_bounds(ModelObject *self, PyObject *arg) {
 static PyObject *model_find(ModelObject *self, PyObject *arg) {
     int32_t t, below;
     if (model_cum_arg(self, arg, &t) < 0) return NULL;
+    model_flush_pending(self);
     return PyLong_FromSsize_t(model_search(self, t, &below));
 }
 
@@ -211,8 +265,9 @@ static PyObject *model_update_method(ModelObject *self, PyObject *arg) {
     Py_RETURN_NONE;
 }
 
-static PyObject *model_flush(ModelObject *Py_UNUSED(self), PyObject *Py_UNUSED(ignored)) {
-    Py_RETURN_NONE; /* nothing is pending: the tree is always exact */
+static PyObject *model_flush(ModelObject *self, PyObject *Py_UNUSED(ignored)) {
+    model_flush_pending(self);
+    Py_RETURN_NONE;
 }
 
 static PyObject *model_cumul_list(ModelObject *self, PyObject *Py_UNUSED(ignored)) {
@@ -264,7 +319,7 @@ static PyMethodDef model_methods[] = {
     {"code", (PyCFunction)model_code, METH_O, "The encoder's step: bounds(symbol), then update(symbol)"},
     {"decode", (PyCFunction)model_decode, METH_O, "The decoder's step: find_bounds(cum), then update"},
     {"update", (PyCFunction)model_update_method, METH_O, "[VE] update after a coded symbol"},
-    {"flush", (PyCFunction)model_flush, METH_NOARGS, "Nothing to do (kept for FenwickModel's interface)"},
+    {"flush", (PyCFunction)model_flush, METH_NOARGS, "Apply the repeat cache's pending increments to the tree"},
     {"cumul_list", (PyCFunction)model_cumul_list, METH_NOARGS, "The spec's cumul table"},
     {NULL, NULL, 0, NULL},
 };
@@ -467,10 +522,10 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             if (cum < 0 || cum >= total) return broken_invariant();
             int32_t t = (int32_t)(total - cum);
             int32_t below;
-            symbol = model_search(m, t, &below);
+            symbol = model_find_cached(m, t, &below);
             c_high = total - below;
             c_low = c_high - m->freq[symbol];
-            model_update(m, symbol);
+            model_count(m, symbol);
         }
         high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
         low = (uint32_t)((int64_t)low + muldiv(length, c_low, total));
@@ -519,7 +574,8 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     PyObject *result = NULL, *fast = NULL, *list = NULL;
     SegmentModel *models = NULL;
     Py_ssize_t *symbols = NULL;
-    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits) {
+    /* A position past nbits reads zeros and ends in EndOfStream, as in arith.py. */
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > PY_SSIZE_T_MAX / 4) {
         PyErr_Format(UsageError_cls, "bit position %zd / %zd bits outside the %zd-byte buffer", pos, nbits,
                      buffer.len);
         goto done;
@@ -666,9 +722,9 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
             c_low = c_high - 1;
         } else {
             total = m->total;
-            c_high = total - model_prefix(m, (Py_ssize_t)s);
+            c_high = total - model_below(m, (Py_ssize_t)s);
             c_low = c_high - m->freq[s];
-            model_update(m, (Py_ssize_t)s);
+            model_count(m, (Py_ssize_t)s);
         }
         high = low - 1 + muldiv(length, c_high, total);
         low += muldiv(length, c_low, total);
