@@ -17,6 +17,7 @@ import zipfile
 import zlib
 from collections.abc import Callable
 from dataclasses import replace
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,7 @@ def budget(nbytes: int) -> int:
 
 
 # -- the reproducers -------------------------------------------------------------------------------------
+# (made once per process and argument, @cache: several tests read the same 70 KB inputs, seconds to build)
 
 
 def jump_fap(last: int = MAX_FRAMES - 1) -> bytes:
@@ -62,6 +64,7 @@ def jump_fap(last: int = MAX_FRAMES - 1) -> bytes:
     return f"2.1 jump 25 2\n{MASK_3}\n0 5\n{MASK_3}\n{last} 5\n".encode()
 
 
+@cache
 def skip_fba(skip: int = MAX_FRAMES - 2) -> bytes:
     """One I plane that skips ``skip`` frames (4 bits per 15 frames: 70 KB for 2^21)."""
     w = BitWriter()
@@ -72,6 +75,7 @@ def skip_fba(skip: int = MAX_FRAMES - 2) -> bytes:
     return w.getvalue()
 
 
+@cache
 def zeros_npz(frames: int) -> bytes:
     """A valid .npz of ``frames`` empty frames, deflated as it is written (the zeros are never held)."""
     out = io.BytesIO()
@@ -112,6 +116,7 @@ def as_legacy_prosody(ttsi_file: bytes) -> bytes:
     return write_ttsi_file(stream)
 
 
+@cache
 def long_ttsi(phonemes: int = 20_000) -> bytes:
     """One sentence whose prosody (0.1's coding) gives ``phonemes`` phonemes of 4095 ms (20,000: 22.75 h,
     70 KB)."""
