@@ -16,12 +16,13 @@ gives every bookmark a time (here a bookmark never pushed takes the end of speec
 from __future__ import annotations
 
 import bisect
+from collections.abc import Sequence
 
 import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
-from ..script import Script
+from ..script import Bookmark, Script
 from ..table.fap_table import NUM_FIELDS, FapTable
 from ..timing.timeline import PhonemeTiming
 from .convert import ConverterOptions, ExpressionSlots, _fill, fade_step, frame_count, viseme_rows
@@ -41,7 +42,8 @@ class StreamingConverter:
         self.options = options or ConverterOptions()
         self.clock = TickClock(self.options.fps)
         self.dominance = Dominance(self.options.coarticulation, self.clock)
-        self._bookmarks = script.bookmarks
+        self._bookmarks: dict[int, Bookmark] = {b.index: b for b in script.bookmarks}  # not pushed yet
+        self._count = len(self._bookmarks)  # bookmarks known
         self._next_bookmark = 0
         self._tracks: dict[TrackKey, list[Segment]] = {b.track: [] for b in script.bookmarks}
         self._watermark = 0  # ms: no future event is earlier
@@ -55,17 +57,17 @@ class StreamingConverter:
         self._slots = ExpressionSlots(fade_step(self.options.fps))  # FAP 2's slots, across chunks
         self._present_from: dict[int, int] = {}  # the first-use rule's first frame of each FAP (not trimmed)
 
-    def extend(self, script: Script) -> None:
-        """Take ``script``, the script so far grown by sentences (a receiver's), for its new bookmarks.
+    def add_bookmarks(self, bookmarks: Sequence[Bookmark]) -> None:
+        """Take the next bookmarks of a script that grows sentence by sentence (a receiver's), in script
+        order; a bookmark is forgotten once pushed, so memory stays flat however long the script.
 
         Raises:
-            UsageError: under the ``script`` presence rule a new bookmark drives a FAP not yet present
-                after frames went out (that rule needs the whole script first), or ``script`` drops a bookmark.
+            UsageError: a bookmark out of order, or under the ``script`` presence rule one that drives a
+                FAP not yet present after frames went out (that rule needs the whole script first).
         """
-        bookmarks = script.bookmarks
-        if len(bookmarks) < len(self._bookmarks):
-            raise UsageError("the script lost bookmarks: extend() takes the script grown, not another")
-        for b in bookmarks[len(self._bookmarks) :]:
+        for b in bookmarks:
+            if b.index != self._count:
+                raise UsageError(f"bookmark {b.index} added, bookmark {self._count} expected")
             if b.track not in self._tracks:
                 if self.options.presence == "script" and self._next_frame:
                     raise UsageError(
@@ -73,7 +75,8 @@ class StreamingConverter:
                         "the whole script before the first frame"
                     )
                 self._tracks[b.track] = []
-        self._bookmarks = bookmarks
+            self._bookmarks[b.index] = b
+            self._count += 1
 
     # -- events ---------------------------------------------------------------------------------------
     def _advance(self, time_ms: int, what: str) -> None:
@@ -99,8 +102,8 @@ class StreamingConverter:
                 f"bookmark {index} arrives, expected bookmark {self._next_bookmark}",
                 hint="bookmarks are reported in script order",
             )
-        if index >= len(self._bookmarks):
-            raise InputError(f"bookmark {index} does not exist: the script has {len(self._bookmarks)}")
+        if index >= self._count:
+            raise InputError(f"bookmark {index} does not exist: the script has {self._count}")
         self._advance(time_ms, f"bookmark {index}")
         self._add_bookmark(index, time_ms)
         return self._emit()
@@ -108,7 +111,7 @@ class StreamingConverter:
     def finish(self, duration_ms: int) -> FapTable:
         """No more events: the speech lasted ``duration_ms``; returns the remaining frames."""
         self._advance(duration_ms, "the end of speech")
-        while self._next_bookmark < len(self._bookmarks):
+        while self._next_bookmark < self._count:
             self._add_bookmark(self._next_bookmark, duration_ms)  # never reported: end of speech
         for part in self._unresolved:
             self._merge(VisemeSegment(part.start, part.end, 0))
@@ -124,7 +127,7 @@ class StreamingConverter:
 
     # -- state ----------------------------------------------------------------------------------------
     def _add_bookmark(self, index: int, time_ms: int) -> None:
-        b = self._bookmarks[index]
+        b = self._bookmarks.pop(index)
         if b.fap not in self._present_from:  # bookmarks arrive in time order: this is the FAP's first
             self._present_from[b.fap] = self.clock.first_frame_at_or_after(self.clock.ms(time_ms))
         append_bookmark(

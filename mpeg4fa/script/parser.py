@@ -24,7 +24,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from itertools import islice
 
-from ..errors import MAX_REPORTED_ERRORS, Diagnostic, ScriptError, excerpt_around
+from ..errors import MAX_REPORTED_ERRORS, Diagnostic, ScriptError, UsageError, excerpt_around
 from ..fileio import display_name, read_input_bytes
 from .bookmark import Bookmark, validate_bookmark
 from .limits import MAX_BOOKMARKS, MAX_SENTENCES, MAX_WORDS, duration_text, max_duration_in_force, over_duration_message
@@ -481,12 +481,14 @@ class ScriptBuilder:
     across the sentences added.
     """
 
-    def __init__(self, source: str = "<ttsi>", *, max_duration_ms: int | None = None) -> None:
+    def __init__(self, source: str = "<ttsi>", *, max_duration_ms: int | None = None, keep: bool = True) -> None:
         self.source = source
         self._cap = max_duration_ms or max_duration_in_force()
+        self.keep = keep  # False: sentences are given, not kept (a receiver's: memory stays flat)
         self._pieces: list[str] = []
         self._size = 0  # characters in the plain text so far
         self._sentences: list[Sentence] = []
+        self.count = 0
         self._bookmarks = self._words = self._paused = 0
 
     @property
@@ -499,7 +501,7 @@ class ScriptBuilder:
         Raises:
             ScriptError: the text has errors or a ``<PAUSE>``, a bad pause, or a cap of one script is passed.
         """
-        k = len(self._sentences)
+        k = self.count
         where = f"{self.source}[sentence {k}]"
         if k == MAX_SENTENCES:
             raise ScriptError([Diagnostic(f"more than {MAX_SENTENCES:,} sentences (the cap of a script)", 1, 1, where)])
@@ -512,7 +514,7 @@ class ScriptBuilder:
                 what = f"the silence sentences add up to {duration_text(self._paused)} here"
                 raise ScriptError([Diagnostic(over_duration_message(what, self._cap), 1, 1, where)])
             pause = Sentence(k, "", size, size, (), (), pause_ms=item)
-            self._sentences.append(pause)
+            self._keep(pause)
             return pause
         part = parse_script(item, where, max_duration_ms=self._cap)
         if any(s.pause_ms is not None for s in part.sentences):
@@ -523,9 +525,10 @@ class ScriptBuilder:
             cap_of = MAX_WORDS if what == "words" else MAX_BOOKMARKS
             raise ScriptError([Diagnostic(f"more than {cap_of:,} {what} (the cap of a script)", 1, 1, where)])
         base = size + (1 if size else 0)
-        if size:
+        if size and self.keep:
             self._pieces.append(" ")
-        self._pieces.append(part.text)
+        if self.keep:
+            self._pieces.append(part.text)
         self._size = base + len(part.text)
         words = tuple(Word(w.text, w.start + base, w.end + base, words_seen + j, k) for j, w in enumerate(part.words))
         marks = tuple(
@@ -541,13 +544,24 @@ class ScriptBuilder:
         start = part.sentences[0].start if part.sentences else 0
         end = part.sentences[-1].end if part.sentences else 0
         sentence = Sentence(k, part.text[start:end], base + start, base + end, words, marks)
-        self._sentences.append(sentence)
+        self._keep(sentence)
         self._bookmarks += len(marks)
         self._words += len(words)
         return sentence
 
+    def _keep(self, sentence: Sentence) -> None:
+        self.count += 1
+        if self.keep:
+            self._sentences.append(sentence)
+
     def script(self) -> Script:
-        """The script of the sentences added so far."""
+        """The script of the sentences added so far.
+
+        Raises:
+            UsageError: a builder that does not keep its sentences.
+        """
+        if not self.keep:
+            raise UsageError("this script builder keeps no sentences (keep=False)")
         return Script("".join(self._pieces), tuple(self._sentences), self.source)
 
 

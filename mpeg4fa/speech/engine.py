@@ -54,7 +54,7 @@ from typing import Any, BinaryIO
 
 from ..errors import InputError, SpeechError, UsageError
 from ..numtext import shown
-from ..script import Script
+from ..script import Script, Sentence
 from ..script.limits import duration_text, max_duration_in_force, over_duration_message
 from ..timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, Timeline, WordTiming
 from .ssml import SentenceDocument, build_document, mark_name
@@ -409,8 +409,7 @@ def _request(doc: SentenceDocument, voice: str, rate: int, pitch: int, timeout_s
     return marshal.dumps(request)
 
 
-def _silent(script: Script, doc: SentenceDocument) -> SentenceAudio:
-    sentence = script.sentences[doc.sentence]
+def _silent(sentence: Sentence, doc: SentenceDocument) -> SentenceAudio:
     return SentenceAudio(0, b"", (), tuple((0, 0) for _ in sentence.words), tuple((i, 0) for i in doc.marks), (), "", 0)
 
 
@@ -420,9 +419,8 @@ def _pause(pause_ms: int, sample_rate: int) -> SentenceAudio:
     return SentenceAudio(samples, samples, ((0, "", _PAUSE_MNEMONIC),), (), (), (), "", 0)
 
 
-def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm: bytes) -> SentenceAudio:
+def _analyse(sentence: Sentence, doc: SentenceDocument, header: dict[str, Any], pcm: bytes) -> SentenceAudio:
     """Turn one worker reply into phoneme, word and bookmark sample positions."""
-    sentence = script.sentences[doc.sentence]
     samples = len(pcm) // 2
     rate = header.get("sample_rate")
     if not isinstance(rate, int) or rate <= 0 or not isinstance(header.get("events"), list):
@@ -516,7 +514,7 @@ def _analyse(script: Script, doc: SentenceDocument, header: dict[str, Any], pcm:
 
 
 def speak_document(
-    script: Script,
+    sentence: Sentence,
     doc: SentenceDocument,
     pool: WorkerPool,
     voice: str,
@@ -527,13 +525,12 @@ def speak_document(
 ) -> SentenceAudio:
     """One sentence's audio and events on its own sample clock: a ``<PAUSE>``'s silence (at ``pause_rate``),
     nothing for a sentence with nothing to speak, else what a worker speaks."""
-    pause_ms = script.sentences[doc.sentence].pause_ms
-    if pause_ms:
-        return _pause(pause_ms, pause_rate)
+    if sentence.pause_ms:
+        return _pause(sentence.pause_ms, pause_rate)
     if not doc.spoken:
-        return _silent(script, doc)
+        return _silent(sentence, doc)
     header, pcm = pool.run(_request(doc, voice, rate, pitch, timeout_s))
-    return _analyse(script, doc, header, pcm)
+    return _analyse(sentence, doc, header, pcm)
 
 
 def check_options(voice: str, rate: int, pitch: int, timeout_s: float, workers: int) -> None:
@@ -592,7 +589,7 @@ def synthesize(
     pause_rate = engine_info().sample_rate if any(x.pause_ms for x in script.sentences) else 0
 
     def job(doc: SentenceDocument) -> SentenceAudio:
-        return speak_document(script, doc, pool, voice, rate, pitch, timeout_s, pause_rate)
+        return speak_document(script.sentences[doc.sentence], doc, pool, voice, rate, pitch, timeout_s, pause_rate)
 
     builder = _TimelineBuilder(script)
     executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="espeak")
@@ -610,7 +607,7 @@ def synthesize(
             builder.add(pending.popleft().result())
             elapsed = samples_to_ms(builder.offset, builder.sample_rate or pause_rate or 1)
             if elapsed > cap:
-                over_cap(script, len(builder.sentences) - 1, elapsed, cap)
+                over_cap(script.sentences[len(builder.sentences) - 1], script.source, elapsed, cap)
             for sentence in sentences:
                 pending.append(executor.submit(job, build_document(script, sentence)))
                 break
@@ -636,13 +633,14 @@ def synthesize(
     return builder.finish(engine)
 
 
-def over_cap(script: Script, k: int, elapsed: int, cap: int) -> None:
-    sentence = script.sentences[k]
+def over_cap(sentence: Sentence, source: str, elapsed: int, cap: int) -> None:
+    """Raises the InputError of speech that reaches ``elapsed`` ms, past the ``cap``, at ``sentence``."""
+    k = sentence.index
     text = sentence.normalized_text
     what = f"<PAUSE {sentence.pause_ms}>" if sentence.pause_ms is not None else repr(text[:40] + "…" * (len(text) > 40))
     raise InputError(
         over_duration_message(f"the speech reaches {duration_text(elapsed)} at sentence {k} ({what})", cap),
-        source=script.source,
+        source=source,
     )
 
 

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..script import Script
+from ..errors import UsageError
+from ..script import Script, Sentence
 from ..script.limits import max_duration_in_force
 from ..timing.timeline import BookmarkTiming, PhonemeTiming, SentenceTiming, WordTiming
 from .engine import (
@@ -107,19 +108,19 @@ class SpeechStream:
         a, b = self._ms(start), self._ms(stop)
         return PhonemeTiming(ipa, a, b - a, mnemonic) if b > a else None
 
-    def speak(self, script: Script, index: int) -> SpokenSentence:
-        """Speak sentence ``index`` of ``script`` (the script so far; sentences must come in order).
+    def speak(self, sentence: Sentence, source: str = "<script>") -> SpokenSentence:
+        """Speak ``sentence`` (sentences must come in script order; ``source`` names the script in errors).
 
         Raises:
             InputError: the speech passes the duration cap.
             SpeechError: as :func:`~.engine.synthesize`.
         """
+        index = sentence.index
         if index != self._count:
-            raise ValueError(f"sentence {index} given, sentence {self._count} expected")
-        sentence = script.sentences[index]
-        doc = build_document(script, sentence)
+            raise UsageError(f"sentence {index} given, sentence {self._count} expected")
+        doc = build_document(Script(sentence.text, (sentence,), source), sentence)  # it needs the sentence only
         pause_rate = self._clock_rate() if sentence.pause_ms else 0
-        part = speak_document(script, doc, self._pool, self.voice, self.rate, self.pitch, self.timeout_s, pause_rate)
+        part = speak_document(sentence, doc, self._pool, self.voice, self.rate, self.pitch, self.timeout_s, pause_rate)
         self.sample_rate, self.version = same_engine(part, self.sample_rate, self.version)
         base = self.offset
         phonemes: list[PhonemeTiming] = []
@@ -137,7 +138,7 @@ class SpeechStream:
         self._count += 1
         elapsed = self._ms(self.offset)
         if elapsed > self.cap:
-            over_cap(script, index, elapsed, self.cap)
+            over_cap(sentence, source, elapsed, self.cap)
         timing = SentenceTiming(index, self._ms(base), elapsed)
         return SpokenSentence(index, tuple(phonemes), words, marks, timing, part.pcm, base, part.unreported)
 

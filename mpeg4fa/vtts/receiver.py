@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import heapq
 from array import array
+from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from fractions import Fraction
@@ -41,7 +42,7 @@ from ..converter.convert import check_bookmark_order, derived_bookmark_time
 from ..converter.streaming import StreamingConverter
 from ..errors import InputError, ScriptError, UsageError
 from ..face.tables import NUM_FAPS
-from ..script import Script, ScriptBuilder
+from ..script import Script, ScriptBuilder, Sentence
 from ..speech.stream import SpeechStream
 from ..speech.wav import Segment
 from ..systems import AccessUnit, FlexMuxHeader, iter_flexmux
@@ -166,11 +167,10 @@ class _Bookmarks:
         self.notes: list[str] = []
 
     def resolve(
-        self, script: Script, k: int, reported: dict[int, int | None], words: dict[int, WordTiming] | None
+        self, sentence: Sentence, reported: dict[int, int | None], words: dict[int, WordTiming] | None
     ) -> list[tuple[int, int]]:
-        """The (index, ms) of sentence ``k``'s bookmarks that are known now (``words``: its words' times by
+        """The (index, ms) of ``sentence``'s bookmarks that are known now (``words``: its words' times by
         global index when the timeline's words match the script's, else None)."""
-        sentence = script.sentences[k]
         out = []
         for b in sentence.bookmarks:
             t = reported.get(b.index)
@@ -261,7 +261,7 @@ class VttsReceiver:
         )
         self._fba_index = 0
         self._timeline = (
-            TimelineDecoder(streams["timeline"].decoder_specific_info, f"{source} (timeline stream)")
+            TimelineDecoder(streams["timeline"].decoder_specific_info, f"{source} (timeline stream)", keep=False)
             if "timeline" in streams and timing != "tts"
             else None
         )
@@ -285,13 +285,15 @@ class VttsReceiver:
         if self.buffered:
             self.notes.append(f"the stream is decoded when the input ends: {self.buffered}")
         self.timing_used = "timeline" if self._timeline is not None else "tts"
-        self._builder = ScriptBuilder(f"{source} (TTSI)")
-        self._script = Script("", (), f"{source} (TTSI)")
+        self._builder = ScriptBuilder(f"{source} (TTSI)", keep=False)  # memory stays flat: no whole script
+        self._sentences: deque[Sentence] = deque()  # complete, not yet timed and converted
+        self._groups_base = 0  # the TTSI decoder's groups before this one are dropped (consumed)
+        self._first_rate: int | None = None  # the stream's first Speech_Rate (the batch decoder's voice rate)
         self._group_ms = 0  # the open sentence's access units: their durations so far, in ms
         self._group_end: Fraction | None = None  # when its last unit ends (seconds)
         self._carried: dict[int, TimelineSentence] = {}
         self._with_words = False
-        self._wordless: int | None = None  # the first sentence with words that the timeline gives none
+        self._wordless: tuple[int, int] | None = None  # the first sentence with words but no word times, its words
         self._last_phoneme_ms = 0
         self._end_ms = 0  # the carried timeline's duration so far
         self._done = 0  # sentences complete (in the script)
@@ -302,7 +304,6 @@ class VttsReceiver:
         self._queue: list[tuple[int, int, int, PhonemeTiming | None]] = []  # (ms, kind, seq, phoneme): a heap
         self._seq = 0
         self._raw_frames = 0
-        self._converted = 0  # sentences timed and converted
         self._finished = False
 
     # -- input ----------------------------------------------------------------------------------------
@@ -330,16 +331,18 @@ class VttsReceiver:
         elif unit.stream == "timeline":
             if self._timeline is not None:
                 s = self._timeline.push(unit.payload)
-                self._carried[len(self._timeline.sentences) - 1] = s
+                self._carried[self._timeline.count - 1] = s
         elif unit.stream == "ttsi":
-            before = len(self._ttsi.groups)
+            before = self._groups_base + len(self._ttsi.groups)
             self._ttsi.push(unit.payload)
-            if len(self._ttsi.groups) > before > self._done:  # a new sentence: the one before is complete
+            if self._first_rate is None and self._ttsi.groups[-1][-1].speech_rate is not None:
+                self._first_rate = self._ttsi.groups[-1][-1].speech_rate
+            if self._groups_base + len(self._ttsi.groups) > before > self._done:  # a new sentence: the last is done
                 events += self._sentence_done()
             end = unit.dts_seconds + unit.duration * unit.time_base
             self._group_ms += int(unit.duration * unit.time_base * 1000)
             self._group_end = end
-            carried = self._carried.get(len(self._ttsi.groups) - 1)
+            carried = self._carried.get(self._groups_base + len(self._ttsi.groups) - 1)
             if carried is not None and 0 < carried.duration_ms <= self._group_ms:
                 events += self._sentence_done()
         return events
@@ -360,9 +363,9 @@ class VttsReceiver:
     def _sentence_done(self) -> list[ReceiverEvent]:
         """The open sentence is complete: add it to the script; time and convert it when it can be."""
         k = self._done
-        if k >= len(self._ttsi.groups):
+        if k >= self._groups_base + len(self._ttsi.groups):
             return []
-        parts = self._ttsi.groups[k]
+        parts = self._ttsi.groups[k - self._groups_base]
         self._group_ms, self._group_end = 0, None
         item: str | int
         if parts[0].silence:
@@ -384,12 +387,14 @@ class VttsReceiver:
                     path=["TTS_Sentence", "TTS_Text"],
                 ) from None
         try:
-            self._builder.add(item)
+            self._sentences.append(self._builder.add(item))
         except ScriptError as e:
             raise InputError(f"TTS_Text: {e}", source=self._ttsi.source, path=["TTS_Sentence", "TTS_Text"]) from None
-        self._ttsi.groups[k] = parts[:1]  # its text is in the script now (the first part keeps its ID)
         self._done += 1
-        self._script = self._builder.script()
+        groups = self._ttsi.groups  # drop the consumed ones; the last stays for the next unit's ID check
+        drop = min(self._done - self._groups_base, len(groups) - 1)
+        del groups[:drop]
+        self._groups_base += drop
         return self._convert_waiting()
 
     def _options_ready(self) -> bool:
@@ -405,77 +410,71 @@ class VttsReceiver:
             if self._loop is not None and self._loop.fps != options.fps:
                 options = replace(options, fps=self._loop.fps)
             self._converter = StreamingConverter(Script("", ()), options)
-        converted = self._converted
-        while converted < self._done:
-            events += self._time_sentence(converted)
-            converted += 1
-            self._converted = converted
+        while self._sentences:
+            events += self._time_sentence(self._sentences.popleft())
         return events + self._frames()
 
     def _speaker_for(self) -> SpeechStream:
         if self._speaker is None:
             params = self.params
             voice = self._voice or params.speech.get("voice") or voice_of_language(self._ttsi.language)
-            rates = [p.speech_rate for g in self._ttsi.groups for p in g if p.speech_rate is not None]
-            rate = int(params.speech.get("rate", 0) or 0) or (speech_rate_wpm(rates[0]) if rates else 0) or 175
+            first = self._first_rate
+            rate = int(params.speech.get("rate", 0) or 0) or (speech_rate_wpm(first) if first is not None else 0) or 175
             pitch = int(params.speech.get("pitch", 0) or 0) or 50
             self._speaker = SpeechStream(voice=voice, rate=rate, pitch=pitch)
             if self._timeline is None:
                 self.notes.append(f"timing from the decoder's TTS, espeak-ng voice {self._speaker.voice}")
         return self._speaker
 
-    def _time_sentence(self, k: int) -> list[ReceiverEvent]:
+    def _time_sentence(self, sentence: Sentence) -> list[ReceiverEvent]:
         assert self._converter is not None
-        script = self._script
-        self._converter.extend(script)
+        self._converter.add_bookmarks(sentence.bookmarks)
         events: list[ReceiverEvent] = []
         spoken = None
         if self._timeline is None or self._audio:
             speaker = self._speaker_for()
-            spoken = speaker.speak(script, k)
+            spoken = speaker.speak(sentence, self._builder.source)
             if self._audio:
                 events.append(Audio(spoken.first_sample, spoken.audio, speaker.clock_rate))
         if self._timeline is not None:
-            phonemes, words, reported, aligned = self._carried_sentence(k)
+            phonemes, words, reported, aligned = self._carried_sentence(sentence)
         else:
             assert spoken is not None
             phonemes = spoken.phonemes
             words = spoken.words
             reported = {b.index: b.time_ms for b in spoken.bookmarks}
             aligned = True
-        sentence = script.sentences[k]
         by_index = {w_index.index: w for w_index, w in zip(sentence.words, words)} if aligned else None
         for p in phonemes:
             self._enqueue(p.start_ms, 0, p)
-        for index, t in self._bookmarks.resolve(script, k, reported, by_index):
+        for index, t in self._bookmarks.resolve(sentence, reported, by_index):
             self._enqueue(t, 1, None, index)
         horizon = self._speaker.pending_start_ms if self._timeline is None and self._speaker else None
         return events + self._drain(horizon)
 
     def _carried_sentence(
-        self, k: int
+        self, sentence: Sentence
     ) -> tuple[tuple[PhonemeTiming, ...], tuple[WordTiming, ...], dict[int, int | None], bool]:
         assert self._timeline is not None
+        k = sentence.index
         s = self._carried.pop(k, None)
         if s is None:
             raise InputError(
-                f"the timeline stream times {len(self._timeline.sentences)} sentence(s), the TTSI stream has "
-                f"more than {k}",
+                f"the timeline stream times {self._timeline.count} sentence(s), the TTSI stream has more than {k}",
                 source=self._timeline.source,
                 path=["Timeline_Sentence"],
             )
-        sentence = self._script.sentences[k]
         if s.words:
             if self._wordless is not None:  # the batch decoder finds the first sentence that lacks them
-                missing = self._script.sentences[self._wordless]
+                index, count = self._wordless
                 raise InputError(
-                    f"sentence {self._wordless}: 0 word time(s) for {len(missing.words)} word(s)",
+                    f"sentence {index}: 0 word time(s) for {count} word(s)",
                     source=self._timeline.source,
                     path=["Timeline_Sentence", "Number_of_Words"],
                 )
             self._with_words = True
         elif sentence.words and self._wordless is None:
-            self._wordless = k
+            self._wordless = (k, len(sentence.words))
         events = sentence_events(s, sentence, self._with_words, self._last_phoneme_ms, self._timeline.source)
         if events.phonemes:
             self._last_phoneme_ms = events.phonemes[-1].start_ms
@@ -540,17 +539,16 @@ class VttsReceiver:
                     self._speaker.close()
 
     def _finish(self) -> list[ReceiverEvent]:
-        events = self._sentence_done() if len(self._ttsi.groups) > self._done else []
+        events = self._sentence_done()
         if not self._options_ready():  # a FAP stream declared, no plane: the encoder's grid
             self._loop = None
             self._fba = None
         events += self._convert_waiting()
         assert self._converter is not None
         if self._timeline is not None:
-            if len(self._timeline.sentences) != self._done:
+            if self._timeline.count != self._done:
                 raise InputError(
-                    f"the timeline stream times {len(self._timeline.sentences)} sentence(s), the TTSI stream has "
-                    f"{self._done}",
+                    f"the timeline stream times {self._timeline.count} sentence(s), the TTSI stream has {self._done}",
                     source=self._timeline.source,
                     path=["Timeline_Sentence"],
                 )

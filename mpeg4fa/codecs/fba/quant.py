@@ -8,6 +8,8 @@ two expression intensities) with step ``fap_quant``; a step of 0 means lossless 
 
 from __future__ import annotations
 
+from functools import cache
+
 from ...face.tables import HIGH_LEVEL_FIELDS
 from .constants import MAX_RANGE_CODE, QP, RANGE_DELTA
 
@@ -69,6 +71,7 @@ def max_level(fap_quant: int) -> int:
     return range_from_code(MAX_RANGE_CODE, fap_quant)
 
 
+@cache  # 32 fap_quant values: one result each, the same object (the P-level tables are keyed on it)
 def high_level_ranges(fap_quant: int) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]:
     """I-plane and P-plane ranges of the 7 coded high-level symbols (fba.md s4 [VD] init()/plane_data).
 

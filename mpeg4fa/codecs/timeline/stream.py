@@ -170,27 +170,29 @@ def carried_view(timeline: Timeline) -> Timeline:
 class TimelineDecoder:
     """Incremental decoding: :meth:`push` each access unit, :meth:`timeline` with the TTSI stream's script."""
 
-    def __init__(self, config: bytes, source: str = "<timeline>") -> None:
+    def __init__(self, config: bytes, source: str = "<timeline>", *, keep: bool = True) -> None:
         self.source = source
         read_timeline_config(config, f"{source} (decoder configuration)")
-        self.sentences: list[TimelineSentence] = []
+        self.keep = keep  # False: a receiver, which uses each unit as it comes (memory stays flat)
+        self.sentences: list[TimelineSentence] = []  # with keep
+        self.count = 0
         self.nbytes = len(config)
         self.clock = 0  # the end of the last sentence
         self.cap = max_duration_in_force()
 
     def push(self, payload: bytes) -> TimelineSentence:
-        where = f"{self.source} access unit {len(self.sentences)}"
+        where = f"{self.source} access unit {self.count}"
         s = read_timeline_sentence(payload, where)
-        expected = len(self.sentences) % 1024
+        expected = self.count % 1024
         if s.tts_sentence_id != expected:
             raise InputError(
-                f"TTS_Sentence_ID {s.tts_sentence_id} where sentence {len(self.sentences)} ({expected}) was "
+                f"TTS_Sentence_ID {s.tts_sentence_id} where sentence {self.count} ({expected}) was "
                 "expected: a sentence is missing or out of order",
                 source=where,
                 bit=0,
                 path=["Timeline_Sentence", "TTS_Sentence_ID"],
             )
-        if self.sentences and s.start_ms != self.clock:
+        if self.count and s.start_ms != self.clock:
             raise InputError(
                 f"the sentence starts at {s.start_ms} ms, where the previous one and its gap end at {self.clock} ms",
                 source=where,
@@ -206,16 +208,16 @@ class TimelineDecoder:
         )
         if end > self.cap:
             raise InputError(
-                over_duration_message(
-                    f"the timeline reaches {duration_text(end)} at sentence {len(self.sentences)}", self.cap
-                ),
+                over_duration_message(f"the timeline reaches {duration_text(end)} at sentence {self.count}", self.cap),
                 source=where,
                 bit=48,
                 path=["Timeline_Sentence", "Sentence_Duration"],
             )
         self.clock = s.start_ms + s.duration_ms + s.gap_after_ms
         self.nbytes += len(payload)
-        self.sentences.append(s)
+        self.count += 1
+        if self.keep:
+            self.sentences.append(s)
         return s
 
     def timeline(self, script: Script) -> Timeline:
@@ -223,7 +225,10 @@ class TimelineDecoder:
 
         Raises:
             InputError: the units do not fit the script.
+            UsageError: a decoder that does not keep its units.
         """
+        if not self.keep:
+            raise UsageError("this timeline decoder keeps no units (keep=False)")
         if len(self.sentences) != len(script.sentences):
             raise InputError(
                 f"the timeline stream times {len(self.sentences)} sentence(s), the TTSI stream has "
