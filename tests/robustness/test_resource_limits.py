@@ -124,8 +124,10 @@ def _npz_rows(rows: int) -> bytes:
     return _npz(members, zipfile.ZIP_BZIP2)
 
 
+@functools.cache
 def _fba_skip(frames: int) -> bytes:
-    """An object plane header and one plane that skips ``frames`` frames (4 bits per 15 frames)."""
+    """An object plane header and one plane that skips ``frames`` frames (4 bits per 15 frames; made once per
+    process: the cap's 2^21 frames take a second, and four readers read them)."""
     from mpeg4fa.bits import BitWriter
     from mpeg4fa.codecs.fba.syntax import CodingState, FbaPlane, SyntaxWriter, fba_object_plane
 
