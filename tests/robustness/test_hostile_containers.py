@@ -469,9 +469,11 @@ def test_cli_vtts_resync_every_plane_lost(tmp_path: Path, kind: str) -> None:
 
 
 # -- 5. bad data is exit 1 and names its file, in every command ----------------------------------------------
+@cache
 def long_ttsi_only() -> bytes:
     """A TTSI-only MP4 whose VTTS parameters ask for 1000 fps over 36 min of prosody: 2,165,760 frames, past
-    every frame cap, found by the converter (which is not told the file's name)."""
+    every frame cap, found by the converter (which is not told the file's name).  Made once per process (a
+    second and a half; a test and the command lines' files read it)."""
     script = parse_script("<PAUSE 60000>Hello world. " * 36, "<long>")
     data = mp4_bytes(encode_script(script, VttsOptions(), timeline=small_timeline(script)), fap_stream=False)
     return rebuilt(data, b"m4fa", lambda body: body.replace(b'"fps":"25"', b'"fps":"1000"'))
