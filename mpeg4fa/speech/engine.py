@@ -669,7 +669,7 @@ class _TimelineBuilder:
         self.offset = 0
         self.sample_rate = 0
         self.version = ""
-        self.phonemes: list[tuple[int, str, str]] = []
+        self.phonemes: list[tuple[int, str, str, int]] = []  # (start, IPA, mnemonic, its sentence's end)
         self.words: list[tuple[int, int]] = []
         self.bookmarks: list[tuple[int, int]] = []
         self.sentences: list[tuple[int, int]] = []
@@ -678,7 +678,8 @@ class _TimelineBuilder:
     def add(self, part: SentenceAudio) -> None:
         self.sample_rate, self.version = same_engine(part, self.sample_rate, self.version)
         base = self.offset
-        self.phonemes += [(base + s, ipa, mn) for s, ipa, mn in part.phonemes]
+        end = base + part.samples
+        self.phonemes += [(base + s, ipa, mn, end) for s, ipa, mn in part.phonemes]
         self.words += [(base + a, base + b) for a, b in part.words]
         self.bookmarks += [(i, base + s) for i, s in part.bookmarks]
         self.sentences.append((base, base + part.samples))
@@ -695,8 +696,10 @@ class _TimelineBuilder:
 
         total = ms(self.offset)
         phonemes = []
-        for k, (start, ipa, mnemonic) in enumerate(self.phonemes):
-            stop = self.phonemes[k + 1][0] if k + 1 < len(self.phonemes) else self.offset
+        for k, (start, ipa, mnemonic, end) in enumerate(self.phonemes):
+            # A phoneme lasts until the next one starts, never past its sentence: a sentence's timeline is
+            # complete when it is spoken (a receiver's and a streaming encoder's; spec_notes "Timeline").
+            stop = min(self.phonemes[k + 1][0], end) if k + 1 < len(self.phonemes) else end
             if ms(stop) > ms(start):  # events at one instant (end-of-clause markers) take no time: dropped
                 phonemes.append(PhonemeTiming(ipa, ms(start), ms(stop) - ms(start), mnemonic))
         words = [WordTiming(w.text, ms(a), ms(b)) for w, (a, b) in zip(self.script.words, self.words)]

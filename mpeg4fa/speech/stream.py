@@ -5,9 +5,8 @@ sample clock, converting to milliseconds at the end; :class:`SpeechStream` does 
 time, so the events it gives for sentence k are, in ms, exactly those of the whole script's timeline: a
 position is converted from its sample on the global clock, never by adding milliseconds.
 
-A phoneme lasts until the next phoneme starts, which may be in a later sentence (one that speaks nothing
-adds no samples and no phoneme), so each sentence's last phoneme is held until the next phoneme or
-:meth:`SpeechStream.finish`: :attr:`SpokenSentence.phonemes` are the phonemes final so far.
+A phoneme lasts until the next phoneme starts and never past its sentence's end, so a sentence's events
+are complete as soon as it is spoken.
 """
 
 from __future__ import annotations
@@ -39,8 +38,8 @@ __all__ = ["SpeechStream", "SpokenSentence"]
 
 @dataclass(frozen=True)
 class SpokenSentence:
-    """What one sentence added: the phonemes that became final (the previous sentence's last one included),
-    its words and bookmarks (ms on the whole script's clock), where it lies, and its audio."""
+    """One sentence's phonemes, words and bookmarks (ms on the whole script's clock), where it lies, and its
+    audio."""
 
     index: int
     phonemes: tuple[PhonemeTiming, ...]
@@ -79,18 +78,12 @@ class SpeechStream:
         self.sample_rate = 0  # of the speech so far (0 before any), as the batch builder keeps it
         self.version = ""
         self._engine_rate = 0
-        self._pending: tuple[int, str, str] | None = None  # the last phoneme: (start sample, IPA, mnemonic)
         self._count = 0
 
     @property
     def clock_rate(self) -> int:
         """The sample rate of the audio and of the positions' conversion to ms."""
         return self._clock_rate()
-
-    @property
-    def pending_start_ms(self) -> int | None:
-        """The start of the phoneme held for the next sentence (its end is not known yet), or None."""
-        return None if self._pending is None else self._ms(self._pending[0])
 
     def _clock_rate(self) -> int:
         """The rate positions convert at: the speech's (before any, the rate the engine says it uses)."""
@@ -124,12 +117,11 @@ class SpeechStream:
         self.sample_rate, self.version = same_engine(part, self.sample_rate, self.version)
         base = self.offset
         phonemes: list[PhonemeTiming] = []
-        for start, ipa, mnemonic in part.phonemes:
-            if self._pending is not None:
-                done = self._phoneme(*self._pending, base + start)
-                if done is not None:
-                    phonemes.append(done)
-            self._pending = (base + start, ipa, mnemonic)
+        stops = [s for s, _, _ in part.phonemes[1:]] + [part.samples]
+        for (start, ipa, mnemonic), stop in zip(part.phonemes, stops):
+            done = self._phoneme(base + start, ipa, mnemonic, base + stop)
+            if done is not None:
+                phonemes.append(done)
         words = tuple(
             WordTiming(w.text, self._ms(base + a), self._ms(base + b)) for w, (a, b) in zip(sentence.words, part.words)
         )
@@ -142,14 +134,10 @@ class SpeechStream:
         timing = SentenceTiming(index, self._ms(base), elapsed)
         return SpokenSentence(index, tuple(phonemes), words, marks, timing, part.pcm, base, part.unreported)
 
-    def finish(self) -> tuple[tuple[PhonemeTiming, ...], int]:
-        """The last phoneme (it lasts to the end) and the speech's duration in ms."""
-        last: tuple[PhonemeTiming, ...] = ()
-        if self._pending is not None:
-            done = self._phoneme(*self._pending, self.offset)
-            last = (done,) if done is not None else ()
-            self._pending = None
-        return last, self._ms(self.offset)
+    @property
+    def duration_ms(self) -> int:
+        """The speech so far, in ms."""
+        return self._ms(self.offset)
 
     def close(self) -> None:
         self._pool.close()

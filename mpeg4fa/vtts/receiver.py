@@ -449,8 +449,7 @@ class VttsReceiver:
             self._enqueue(p.start_ms, 0, p)
         for index, t in self._bookmarks.resolve(sentence, reported, by_index):
             self._enqueue(t, 1, None, index)
-        horizon = self._speaker.pending_start_ms if self._timeline is None and self._speaker else None
-        return events + self._drain(horizon)
+        return events + self._drain()
 
     def _carried_sentence(
         self, sentence: Sentence
@@ -486,11 +485,11 @@ class VttsReceiver:
         heapq.heappush(self._queue, (ms, kind, index if kind else self._seq, phoneme))
         self._seq += 1
 
-    def _drain(self, horizon: int | None) -> list[ReceiverEvent]:
-        """Push the queued events up to ``horizon`` (ms; None: all) to the converter, in time order."""
+    def _drain(self) -> list[ReceiverEvent]:
+        """Push the queued events to the converter, in time order."""
         assert self._converter is not None
         out: list[FapTable] = []
-        while self._queue and (horizon is None or self._queue[0][0] <= horizon):
+        while self._queue:
             ms, kind, index, phoneme = heapq.heappop(self._queue)
             if kind == 0:
                 assert phoneme is not None
@@ -554,12 +553,10 @@ class VttsReceiver:
                 )
             duration = self._end_ms
         else:
-            last, duration = self._speaker_for().finish() if self._done else ((), 0)
-            for p in last:
-                self._enqueue(p.start_ms, 0, p)
+            duration = self._speaker_for().duration_ms if self._done else 0
         for index, t in self._bookmarks.finish(duration):
             self._enqueue(t, 1, None, index)
-        events += self._drain(None)
+        events += self._drain()
         events += self._raw([self._converter.finish(duration)])
         if self._loop is not None:
             raw_total = self._loop.raw_first + len(self._loop.raw_mask)
