@@ -320,13 +320,16 @@ def _text_parts(
 
 
 def _timed(seq: TtsSequence, parts: list[TtsSentence], k: int, start: int, duration: int) -> list[TtsiAccessUnit]:
-    """Access units of one sentence: the first carries its duration, continuation parts 1 ms each."""
+    """Access units of one sentence, one after the other from its start: every part but the last 1 ms, the
+    last the rest of the sentence (0 ms each when the sentence is shorter than its parts).  So all of a
+    long sentence's text is there at its start, when a receiver's TTS must speak it (spec_notes "TTSI
+    carriage"), and the durations add up to the sentence's."""
     m = len(parts)
-    first = duration - (m - 1) if duration >= m else duration
+    short = duration < m
     out = []
     t = start
     for j, part in enumerate(parts):
-        d = first if j == 0 else (1 if duration >= m else 0)
+        d = 0 if short else (1 if j < m - 1 else duration - (m - 1))
         out.append(TtsiAccessUnit(write_tts_sentence(seq, part), t, d, k))
         t += d
     return out
