@@ -22,17 +22,82 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from ..face.tables import NUM_FAPS
-from ..script import Bookmark, Script
+from ..script import Bookmark, Script, Sentence
 from ..table.fap_table import NUM_FIELDS, FapTable
-from ..timing.timeline import PhonemeTiming
-from .convert import ConverterOptions, ExpressionSlots, _fill, fade_step, frame_count, viseme_rows
+from ..timing.timeline import PhonemeTiming, WordTiming
+from .convert import (
+    ConverterOptions,
+    ExpressionSlots,
+    _fill,
+    check_bookmark_order,
+    derived_bookmark_time,
+    fade_step,
+    frame_count,
+    viseme_rows,
+)
 from .curves import Segment
 from .tracks import TrackKey, append_bookmark
 from .visemes import PP, Dominance, TickClock, VisemeSegment, closure_frame, visemes_of_phonemes
 
-__all__ = ["StreamingConverter"]
+__all__ = ["BookmarkClock", "StreamingConverter"]
 
 _TRANSPARENT = -1
+
+
+class BookmarkClock:
+    """Bookmark times as they become known, in script order: the rules of
+    :func:`~mpeg4fa.converter.resolve_bookmark_times` one sentence at a time (a receiver's, a streaming
+    encoder's).  A bookmark without a time that its words cannot give takes the end of speech: it, and
+    every bookmark after it, waits for :meth:`finish`.
+
+    Raises (resolve, finish):
+        InputError: a reported time before the previous bookmark's.
+    """
+
+    def __init__(self, source: str | None) -> None:
+        self.source = source
+        self.previous, self.previous_index = 0, -1
+        self.deferred: list[tuple[int, int | None]] = []  # (index, reported time or None), script order
+        self.notes: list[str] = []
+
+    def resolve(
+        self, sentence: Sentence, reported: dict[int, int | None], words: dict[int, WordTiming] | None
+    ) -> list[tuple[int, int]]:
+        """The (index, ms) of ``sentence``'s bookmarks that are known now (``words``: its words' times by
+        global index when the timeline's words match the script's, else None)."""
+        out = []
+        for b in sentence.bookmarks:
+            t = reported.get(b.index)
+            if not self.deferred and t is None:
+                derived = derived_bookmark_time(b, sentence, words)
+                if derived is not None:
+                    t = max(derived[0], self.previous)
+                    self.notes.append(f"bookmark {b.index} has no time in the timeline: {t} ms ({derived[1]})")
+                else:
+                    self.deferred.append((b.index, None))
+                    continue
+            elif self.deferred:
+                self.deferred.append((b.index, t))
+                continue
+            assert t is not None
+            check_bookmark_order(b.index, t, self.previous_index, self.previous, self.source)
+            out.append((b.index, t))
+            self.previous, self.previous_index = t, b.index
+        return out
+
+    def finish(self, duration_ms: int) -> list[tuple[int, int]]:
+        """The bookmarks that waited for the end of speech (``duration_ms``), with their times."""
+        out = []
+        for index, t in self.deferred:
+            if t is None:
+                t = max(duration_ms, self.previous)
+                self.notes.append(f"bookmark {index} has no time in the timeline: {t} ms (end of speech)")
+            else:
+                check_bookmark_order(index, t, self.previous_index, self.previous, self.source)
+            out.append((index, t))
+            self.previous, self.previous_index = t, index
+        self.deferred = []
+        return out
 
 
 class StreamingConverter:
@@ -107,6 +172,23 @@ class StreamingConverter:
         self._advance(time_ms, f"bookmark {index}")
         self._add_bookmark(index, time_ms)
         return self._emit()
+
+    def push_events(self, phonemes: Sequence[PhonemeTiming], bookmarks: Sequence[tuple[int, int]]) -> FapTable:
+        """Push ``phonemes`` and ``bookmarks`` ((index, ms), script order) merged in time order (a phoneme
+        before a bookmark at the same ms); returns the frames they made final, as one table."""
+        events = sorted(
+            [(p.start_ms, 0, j) for j, p in enumerate(phonemes)] + [(t, 1, j) for j, (_, t) in enumerate(bookmarks)]
+        )
+        chunks = []
+        for ms, kind, j in events:
+            if kind == 0:
+                chunks.append(self.push_phoneme(phonemes[j]))
+            else:
+                chunks.append(self.push_bookmark(bookmarks[j][0], ms))
+        chunks = [c for c in chunks if len(c)]
+        if not chunks:
+            return FapTable.empty(self.options.fps, 0)
+        return chunks[0] if len(chunks) == 1 else FapTable.concat(chunks)
 
     def finish(self, duration_ms: int) -> FapTable:
         """No more events: the speech lasted ``duration_ms``; returns the remaining frames."""

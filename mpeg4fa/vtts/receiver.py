@@ -21,7 +21,6 @@ when the input ends, with a note saying so.
 
 from __future__ import annotations
 
-import heapq
 from array import array
 from collections import deque
 from collections.abc import Iterator
@@ -38,8 +37,7 @@ from ..codecs.timeline import TimelineDecoder
 from ..codecs.timeline.stream import sentence_events
 from ..codecs.timeline.syntax import TimelineSentence
 from ..codecs.ttsi import TtsiDecoder, speech_rate_wpm, voice_of_language
-from ..converter.convert import check_bookmark_order, derived_bookmark_time
-from ..converter.streaming import StreamingConverter
+from ..converter.streaming import BookmarkClock, StreamingConverter
 from ..errors import InputError, ScriptError, UsageError
 from ..face.tables import NUM_FAPS
 from ..script import Script, ScriptBuilder, Sentence
@@ -154,57 +152,6 @@ class _CodingLoop:
         return FapTable.empty(self.fps, 0)
 
 
-class _Bookmarks:
-    """Bookmark times as they become known, in script order: the converter's rules
-    (:func:`~mpeg4fa.converter.resolve_bookmark_times`) one sentence at a time.  A bookmark without a
-    time that its words cannot give takes the end of speech: it, and every bookmark after it, waits for
-    the end."""
-
-    def __init__(self, source: str | None) -> None:
-        self.source = source
-        self.previous, self.previous_index = 0, -1
-        self.deferred: list[tuple[int, int | None]] = []  # (index, reported time or None), script order
-        self.notes: list[str] = []
-
-    def resolve(
-        self, sentence: Sentence, reported: dict[int, int | None], words: dict[int, WordTiming] | None
-    ) -> list[tuple[int, int]]:
-        """The (index, ms) of ``sentence``'s bookmarks that are known now (``words``: its words' times by
-        global index when the timeline's words match the script's, else None)."""
-        out = []
-        for b in sentence.bookmarks:
-            t = reported.get(b.index)
-            if not self.deferred and t is None:
-                derived = derived_bookmark_time(b, sentence, words)
-                if derived is not None:
-                    t = max(derived[0], self.previous)
-                    self.notes.append(f"bookmark {b.index} has no time in the timeline: {t} ms ({derived[1]})")
-                else:
-                    self.deferred.append((b.index, None))
-                    continue
-            elif self.deferred:
-                self.deferred.append((b.index, t))
-                continue
-            assert t is not None
-            check_bookmark_order(b.index, t, self.previous_index, self.previous, self.source)
-            out.append((b.index, t))
-            self.previous, self.previous_index = t, b.index
-        return out
-
-    def finish(self, duration_ms: int) -> list[tuple[int, int]]:
-        out = []
-        for index, t in self.deferred:
-            if t is None:
-                t = max(duration_ms, self.previous)
-                self.notes.append(f"bookmark {index} has no time in the timeline: {t} ms (end of speech)")
-            else:
-                check_bookmark_order(index, t, self.previous_index, self.previous, self.source)
-            out.append((index, t))
-            self.previous, self.previous_index = t, index
-        self.deferred = []
-        return out
-
-
 class VttsReceiver:
     """Decode a FlexMux stream along the VTTS path as its access units arrive (module docstring).
 
@@ -300,9 +247,7 @@ class VttsReceiver:
         self._speaker: SpeechStream | None = None
         self._converter: StreamingConverter | None = None
         self._loop: _CodingLoop | None = None
-        self._bookmarks = _Bookmarks(f"{source} (timeline stream)" if self._timeline else None)
-        self._queue: list[tuple[int, int, int, PhonemeTiming | None]] = []  # (ms, kind, seq, phoneme): a heap
-        self._seq = 0
+        self._bookmarks = BookmarkClock(f"{source} (timeline stream)" if self._timeline else None)
         self._raw_frames = 0
         self._finished = False
 
@@ -445,11 +390,8 @@ class VttsReceiver:
             reported = {b.index: b.time_ms for b in spoken.bookmarks}
             aligned = True
         by_index = {w_index.index: w for w_index, w in zip(sentence.words, words)} if aligned else None
-        for p in phonemes:
-            self._enqueue(p.start_ms, 0, p)
-        for index, t in self._bookmarks.resolve(sentence, reported, by_index):
-            self._enqueue(t, 1, None, index)
-        return events + self._drain()
+        marks = self._bookmarks.resolve(sentence, reported, by_index)
+        return events + self._raw([self._converter.push_events(phonemes, marks)])
 
     def _carried_sentence(
         self, sentence: Sentence
@@ -480,23 +422,6 @@ class VttsReceiver:
         self._end_ms = max(self._end_ms, events.end_ms)
         reported = {b.index: b.time_ms for b in events.bookmarks}
         return events.phonemes, events.words, reported, bool(events.words) or not sentence.words
-
-    def _enqueue(self, ms: int, kind: int, phoneme: PhonemeTiming | None, index: int = -1) -> None:
-        heapq.heappush(self._queue, (ms, kind, index if kind else self._seq, phoneme))
-        self._seq += 1
-
-    def _drain(self) -> list[ReceiverEvent]:
-        """Push the queued events to the converter, in time order."""
-        assert self._converter is not None
-        out: list[FapTable] = []
-        while self._queue:
-            ms, kind, index, phoneme = heapq.heappop(self._queue)
-            if kind == 0:
-                assert phoneme is not None
-                out.append(self._converter.push_phoneme(phoneme))
-            else:
-                out.append(self._converter.push_bookmark(index, ms))
-        return self._raw(out)
 
     def _raw(self, chunks: list[FapTable]) -> list[ReceiverEvent]:
         chunks = [c for c in chunks if len(c)]
@@ -554,9 +479,7 @@ class VttsReceiver:
             duration = self._end_ms
         else:
             duration = self._speaker_for().duration_ms if self._done else 0
-        for index, t in self._bookmarks.finish(duration):
-            self._enqueue(t, 1, None, index)
-        events += self._drain()
+        events += self._raw([self._converter.push_events((), self._bookmarks.finish(duration))])
         events += self._raw([self._converter.finish(duration)])
         if self._loop is not None:
             raw_total = self._loop.raw_first + len(self._loop.raw_mask)
