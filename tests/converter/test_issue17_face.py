@@ -63,14 +63,19 @@ def _values(track: list[Segment]) -> np.ndarray:  # type: ignore[type-arg]
 
 def _limited_reference(seg: Segment, tau: Fraction) -> tuple[Fraction, Fraction]:
     """Value and slope per unit tau of the limited curve, in FAPU, written out on its own: the paper's (4)
-    with the g_s basis t (1 - t)^2 replaced by eps (t/eps) (1 - t/eps)^2 on [0, eps] and 0 after."""
+    with the g_s basis t (1 - t)^2 replaced by eps (t/eps) (1 - t/eps)^2 on [0, eps] and 0 after.
+
+    Exact (fractions), in factored form, the same polynomials in fewer operations (the tests call it some
+    50,000 times): (2t^3 - 3t^2 + 1) a_s + (-2t^3 + 3t^2) a = a_s + t^2 (3 - 2t) (a - a_s), its derivative
+    6t (1 - t) (a - a_s); x^3 - 2x^2 + x = x (x - 1)^2, its derivative 3x^2 - 4x + 1 = (3x - 1)(x - 1)."""
     a_s, g, a, eps = Fraction(seg.a_s, ONE), Fraction(seg.g_s, ONE), Fraction(seg.target), seg.brake
-    value = (2 * tau**3 - 3 * tau**2 + 1) * a_s + (-2 * tau**3 + 3 * tau**2) * a
-    slope = (6 * tau**2 - 6 * tau) * a_s + (-6 * tau**2 + 6 * tau) * a
+    rise = a - a_s
+    value = a_s + tau * tau * (3 - 2 * tau) * rise
+    slope = 6 * tau * (1 - tau) * rise
     if tau < eps:
         x = tau / eps
-        value += g * eps * (x**3 - 2 * x**2 + x)
-        slope += g * (3 * x**2 - 4 * x + 1)
+        value += g * eps * x * (x - 1) ** 2
+        slope += g * (3 * x - 1) * (x - 1)
     return value, slope
 
 
