@@ -186,8 +186,54 @@ def _encode_script(args: argparse.Namespace, kind: str, data: bytes) -> bytes | 
     return mp4_bytes(encoded, args.fba_sample_entry, fap_stream=fap_stream)
 
 
+def _streams_script(args: argparse.Namespace, kind: str) -> bool:
+    """Whether to encode as the script arrives: a script piped in, a FlexMux stream piped out."""
+    if not (kind == "flexmux" and str(args.input) == "-" and str(args.output) == "-" and not args.timing):
+        return False
+    if getattr(args, "from_format", None):
+        return False
+    from ..table.io import sniff_table
+
+    peek = sys.stdin.buffer.peek(64)[:64] if hasattr(sys.stdin.buffer, "peek") else b""
+    return not peek or sniff_table(peek) is None
+
+
+def _encode_streaming(args: argparse.Namespace) -> int:
+    from ..vtts.encoder import VttsOptions
+    from ..vtts.stream_encoder import encode_streaming
+
+    options = VttsOptions(
+        converter=converter_options(args),
+        fba=_fba_options(args),
+        ttsi=_ttsi_options(args),
+        voice=args.voice,
+        rate=args.rate,
+        pitch=args.pitch,
+        timeline=not args.no_timeline,
+    )
+    if args.time_codes:
+        raise UsageError(
+            "--time-codes: a script encoded as it arrives codes its FAP stream sentence by sentence, "
+            "and time codes would count from each sentence"
+        )
+    done = encode_streaming(
+        sys.stdin.buffer, sys.stdout.buffer, options, fap_stream=not args.no_fap_stream, name=display_name(args.input)
+    )
+    seconds = Fraction(done.duration_ms, 1000)
+    _report(
+        args,
+        f"streamed: {done.sentences} sentence(s), {done.duration_ms} ms, {done.frames} frames at "
+        f"{options.converter.fps} fps; TTSI {_bitrate(done.ttsi_bytes, seconds)}; "
+        f"timeline {_bitrate(done.timeline_bytes, seconds) if options.timeline else 'not carried'}; "
+        + ("FAP stream not carried" if args.no_fap_stream else f"FAP {_bitrate(done.fba_bytes, seconds)}"),
+    )
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     kind = _container(args)  # before reading, so that a usage error never consumes stdin
+    if _streams_script(args, kind):
+        return _encode_streaming(args)
     got = read_table_input(args, parse_fps(args.fps) if args.fps is not None else 25)
     if isinstance(got, LoadedTable):
         if args.timing:
@@ -209,9 +255,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="script or FAP table -> MP4 / FlexMux / raw FAP or TTSI stream",
         description="Encode a script (text with <FAP ...> bookmarks: speech -> converter -> FAP stream; the "
         "text with its bookmarks -> TTSI stream; the speech's exact timing -> timeline stream) or a FAP table "
-        "(FAP stream only). Deterministic to the byte.",
+        "(FAP stream only). Deterministic to the byte. A script piped to a FlexMux stream on stdout "
+        "(encode - --container flexmux -o -) is encoded as it arrives: each sentence's access units go out "
+        "once the sentence is complete (at . ! ? followed by the next sentence, a blank line, or the end).",
         epilog="examples:\n  mpeg4fa encode examples/hello.txt -o hello.mp4\n"
         "  mpeg4fa encode examples/hello.txt --container flexmux -o - | mpeg4fa decode - -o -\n"
+        "  ... | mpeg4fa encode - --container flexmux -o - | ...   (a piped script: encoded sentence by sentence)\n"
         "  mpeg4fa encode table.fap --fap-quant 0 -o table.fba",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -621,16 +621,20 @@ def synthesize(
     if not builder.sample_rate:  # nothing was spoken: ask the engine what it would have used
         info = engine_info()
         builder.sample_rate, builder.version = info.sample_rate, info.version
-    engine = {
+    return builder.finish(engine_description(builder.version, builder.sample_rate, voice, rate, pitch))
+
+
+def engine_description(version: str, sample_rate: int, voice: str, rate: int, pitch: int) -> dict[str, str]:
+    """The ``engine`` of a timeline this engine made (what travels as the m4fa speech parameters)."""
+    return {
         "name": ENGINE_NAME,
-        "version": builder.version,
+        "version": version,
         "voice": voice,
         "rate": str(rate),
         "pitch": str(pitch),
-        "sample_rate": str(builder.sample_rate),
+        "sample_rate": str(sample_rate),
         "espeakng_loader": _paths().loader_version,
     }
-    return builder.finish(engine)
 
 
 def over_cap(sentence: Sentence, source: str, elapsed: int, cap: int) -> None:

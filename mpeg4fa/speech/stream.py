@@ -24,6 +24,7 @@ from .engine import (
     DEFAULT_VOICE,
     WorkerPool,
     check_options,
+    engine_description,
     engine_info,
     over_cap,
     resolve_voice,
@@ -133,6 +134,15 @@ class SpeechStream:
             over_cap(sentence, source, elapsed, self.cap)
         timing = SentenceTiming(index, self._ms(base), elapsed)
         return SpokenSentence(index, tuple(phonemes), words, marks, timing, part.pcm, base, part.unreported)
+
+    @property
+    def engine(self) -> dict[str, str]:
+        """The timeline's ``engine`` (the m4fa speech parameters), known before the first sentence: the
+        version and rate the engine reports, which its speech then has (checked as it comes)."""
+        info = engine_info()
+        return engine_description(
+            self.version or info.version, self.sample_rate or info.sample_rate, self.voice, self.rate, self.pitch
+        )
 
     @property
     def duration_ms(self) -> int:

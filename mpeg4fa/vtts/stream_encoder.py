@@ -24,7 +24,7 @@ the FAP stream (if carried), then the timeline (if carried).
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import BinaryIO
 
@@ -33,15 +33,32 @@ from ..codecs.fba import EncoderOptions, encode_stream
 from ..codecs.fba.legacy import LegacyStop
 from ..codecs.fba.params import StreamParams
 from ..codecs.fba.syntax import StreamHeader, SyntaxWriter, visual_object, visual_object_sequence_start
+from ..codecs.timeline import TimelineDecoder
+from ..codecs.timeline.stream import encode_timeline_sentence, sentence_events
 from ..codecs.timeline.syntax import write_timeline_config
-from ..errors import UsageError
-from ..systems import FlexMuxStream
+from ..codecs.ttsi.encoder import encode_ttsi_sentence, ttsi_config
+from ..codecs.ttsi.syntax import write_audio_specific_config
+from ..converter.streaming import BookmarkClock, StreamingConverter
+from ..errors import InputError, UsageError
+from ..script import Script, Sentence
+from ..script.incremental import read_sentences_binary
+from ..speech.stream import SpeechStream
+from ..systems import AccessUnit, FlexMuxStream
 from ..systems.flexmux import FlexMuxWriter, StreamingFlexMux
 from ..table.fap_table import FapTable
-from .encoder import FBA_PLANE_START, MS, _carriage, split_encoded
+from ..timing.timeline import PhonemeTiming, WordTiming
+from .encoder import FBA_PLANE_START, MS, VttsOptions, _carriage, split_encoded
 from .params import USER_DATA_KEY, VttsParams
 
-__all__ = ["ChunkEncoder", "FbaUnit", "open_streaming_flexmux", "streaming_descriptions"]
+__all__ = [
+    "ChunkEncoder",
+    "FbaUnit",
+    "StreamedEncoding",
+    "StreamingEncoder",
+    "encode_streaming",
+    "open_streaming_flexmux",
+    "streaming_descriptions",
+]
 
 FbaUnit = tuple[bytes, int, int, bool]
 """A carried FAP-stream access unit as :func:`~.encoder.split_encoded` gives it: (payload, frame, frames,
@@ -179,3 +196,173 @@ def open_streaming_flexmux(
     """
     streams = streaming_descriptions(params.converter.fps, ttsi_config, fba_config, timeline=timeline)
     return StreamingFlexMux(FlexMuxWriter(out, streams, flush=flush, user_data=[(USER_DATA_KEY, params.to_bytes())]))
+
+
+@dataclass
+class StreamedEncoding:
+    """What a streaming encode wrote: sentences, speech and frames, and each stream's bytes as ``encode``
+    reports them (TTSI: its access units; the timeline and FAP streams: with their configurations)."""
+
+    sentences: int = 0
+    duration_ms: int = 0
+    frames: int = 0
+    ttsi_bytes: int = 0
+    timeline_bytes: int = 0
+    fba_bytes: int = 0
+    legacy_stops: list[LegacyStop] = field(default_factory=list)
+
+
+class StreamingEncoder:
+    """The VTTS encoder for a script that arrives sentence by sentence (``encode -`` on a pipe).
+
+    Each complete sentence (:mod:`mpeg4fa.script.incremental`) is spoken (:class:`~mpeg4fa.speech.stream.
+    SpeechStream`), its TTSI access units and timeline unit are made at once, the streaming converter gives
+    the frames that are final, and the FAP stream codes them as one chunk (:class:`ChunkEncoder`); the
+    units go out through a :class:`~mpeg4fa.systems.flexmux.StreamingFlexMux` as soon as the decoding order
+    allows.  The stream header goes out with the first sentence, so a script that fails before it leaves
+    nothing.  The bytes differ from the batch encoder's only in the FAP stream's plane pattern (an I plane
+    for each chunk); every decoding path gives what it gives for any FAP stream: the VTTS path equals the
+    FAP path (tests).
+
+    Raises (``add``, ``finish``):
+        InputError: speech over the duration cap, values the FAP stream cannot code.
+        UsageError: a timeline the timeline stream cannot carry exactly, or options it cannot stream
+            (time codes).
+        SpeechError: the TTS failed.
+    """
+
+    def __init__(
+        self, out: BinaryIO, options: VttsOptions, *, fap_stream: bool = True, source: str = "<stdin>"
+    ) -> None:
+        self.out, self.options, self.source = out, options, source
+        self.fps = options.converter.fps
+        self.chunks = ChunkEncoder(options.fba, self.fps) if fap_stream else None
+        self.speaker = SpeechStream(voice=options.voice, rate=options.rate, pitch=options.pitch)
+        self.converter = StreamingConverter(Script("", ()), options.converter)
+        self.bookmarks = BookmarkClock(source)
+        self.ttsi = ttsi_config(options.ttsi, self.speaker.voice)
+        self.ttsi_bytes = write_audio_specific_config(self.ttsi)
+        self.checker = TimelineDecoder(write_timeline_config(), "<encoder>", keep=False) if options.timeline else None
+        self.mux: StreamingFlexMux | None = None
+        self.summary = StreamedEncoding()
+        self._tick = Fraction(self.fps.denominator, self.fps.numerator)
+        self._last_phoneme_ms = 0
+
+    def _open(self) -> StreamingFlexMux:
+        if self.mux is None:
+            params = VttsParams(self.options.converter, self.speaker.engine)
+            fba_config = self.chunks.config if self.chunks is not None else None
+            self.mux = open_streaming_flexmux(
+                self.out, params, self.ttsi_bytes, fba_config, timeline=self.options.timeline
+            )
+        return self.mux
+
+    def add(self, sentence: Sentence) -> None:
+        """Speak, convert and code ``sentence`` (the next of the script), and write what can go out."""
+        mux = self._open()
+        spoken = self.speaker.speak(sentence, self.source)
+        start, end = spoken.timing.start_ms, spoken.timing.end_ms
+        for au in encode_ttsi_sentence(self.ttsi, sentence, (start, end), spoken.phonemes, self.options.ttsi):
+            mux.push(AccessUnit("ttsi", au.start_ms, au.start_ms, au.duration_ms, MS, True, au.payload))
+            self.summary.ttsi_bytes += len(au.payload)
+        marks = {b.index: b.time_ms for b in spoken.bookmarks}
+        if self.checker is not None:
+            unit = encode_timeline_sentence(sentence, spoken.timing, spoken.phonemes, spoken.words, marks, end)
+            self._check(unit.payload, sentence, spoken.phonemes, spoken.words, marks)
+            mux.push(AccessUnit("timeline", unit.start_ms, unit.start_ms, unit.duration_ms, MS, True, unit.payload))
+            self.summary.timeline_bytes += len(unit.payload)
+        self.converter.add_bookmarks(sentence.bookmarks)
+        words = {w.index: t for w, t in zip(sentence.words, spoken.words)}
+        times = self.bookmarks.resolve(sentence, marks, words)
+        self._frames(self.converter.push_events(spoken.phonemes, times))
+        done = Fraction(end, 1000)  # no TTSI or timeline unit of a later sentence starts before this one ends
+        mux.advance("ttsi", done)
+        mux.advance("timeline", done)
+        self.summary.sentences += 1
+        self.summary.duration_ms = end
+
+    def _check(
+        self,
+        payload: bytes,
+        sentence: Sentence,
+        phonemes: tuple[PhonemeTiming, ...],
+        words: tuple[WordTiming, ...],
+        marks: dict[int, int | None],
+    ) -> None:
+        """The unit decodes to the events it was made from (the batch encoder's exactness check, per unit)."""
+        assert self.checker is not None
+        back = sentence_events(self.checker.push(payload), sentence, True, self._last_phoneme_ms, "<encoder>")
+        sent = tuple(replace(p, mnemonic=None) for p in phonemes)
+        if back.phonemes != sent or back.words != words or {b.index: b.time_ms for b in back.bookmarks} != marks:
+            raise UsageError(
+                f"sentence {sentence.index}: its timeline cannot be carried exactly: encode without the "
+                "timeline stream (--no-timeline)"
+            )
+        if back.phonemes:
+            self._last_phoneme_ms = back.phonemes[-1].start_ms
+
+    def _frames(self, table: FapTable) -> None:
+        if not len(table):
+            return
+        first = self.summary.frames
+        self.summary.frames += len(table)
+        if self.chunks is None or self.mux is None:
+            return
+        for payload, frame, frames, intra in self.chunks.push(table):
+            self.mux.push(AccessUnit("fba", frame, frame, frames, self._tick, intra, payload))
+            self.summary.fba_bytes += len(payload)
+        self.mux.advance("fba", (first + len(table)) * self._tick)
+
+    def finish(self) -> StreamedEncoding:
+        """The script ended: the last frames, and the stream's end.
+
+        Raises:
+            InputError: the script had nothing to speak (nothing was written).
+        """
+        try:
+            if self.mux is None:
+                raise InputError(
+                    "the script has no words to speak (and no <PAUSE>): nothing to animate", source=self.source
+                )
+            duration = self.speaker.duration_ms
+            self._frames(self.converter.push_events((), self.bookmarks.finish(duration)))
+            self._frames(self.converter.finish(duration))
+            if self.chunks is not None:
+                self.summary.legacy_stops = list(self.chunks.legacy_stops)
+                self.summary.fba_bytes += len(self.chunks.config)
+            if self.checker is not None:
+                self.summary.timeline_bytes += len(write_timeline_config())
+            self.summary.duration_ms = duration
+            self.mux.close()
+            return self.summary
+        finally:
+            self.speaker.close()
+
+    def close(self) -> None:
+        """Stop without finishing (an error): the stream is left cut, which a reader reports."""
+        self.speaker.close()
+
+
+def encode_streaming(
+    source: BinaryIO,
+    out: BinaryIO,
+    options: VttsOptions | None = None,
+    *,
+    fap_stream: bool = True,
+    name: str = "<stdin>",
+) -> StreamedEncoding:
+    """Encode the script read from ``source`` to a FlexMux stream on ``out``, sentence by sentence as the
+    script arrives (:class:`StreamingEncoder`).
+
+    Raises:
+        ScriptError: the script has errors (the sentences before them have gone out).
+        InputError, UsageError, SpeechError: as :class:`StreamingEncoder`.
+    """
+    encoder = StreamingEncoder(out, options or VttsOptions(), fap_stream=fap_stream, source=name)
+    try:
+        for sentence in read_sentences_binary(source, name):
+            encoder.add(sentence)
+    except BaseException:
+        encoder.close()
+        raise
+    return encoder.finish()
