@@ -5,16 +5,19 @@ Measured on the 66-FAP table corpus (all 66 low-level FAPs moving, fap_quant 1, 
 * the arithmetic coder alone: every segment the encoder writes for the 300-second table (7,500 frames),
   replayed through ``core.encode_segment`` / ``core.decode_segment`` with fresh models of each core, one call
   per segment as the codec makes them (symbols per CPU second);
-* FAP encode and decode in process (``encode_stream``, ``decode``), the same table;
-* whole-process ``mpeg4fa decode`` of the .fba stream to a .fap table, a fresh interpreter each run (wall
-  seconds, median of 3): the 300-second stream, the one the issue timed a C++ decoder derived from the MPEG-4
-  reference software on (0.40 s, whole process, built at -O1), and a 20-minute one (30,000 frames).
-  ``MPEG4FA_PURE=1`` selects the Python core; ``mpeg4fa --version`` alone shows what start-up costs.
+* FAP encode and decode in process (``encode_stream``, ``decode``), the same table, and the part of that
+  decode spent in the compiled P-plane runs (``core.decode_p_run``, timed call by call);
+* whole-process ``mpeg4fa decode`` of the .fba stream to a .fap table, a fresh interpreter each run (the
+  child's CPU seconds, and wall seconds; median of 3): the 300-second stream, the one the issue timed a C++
+  decoder derived from the MPEG-4 reference software on (0.40 s, whole process, built at -O1), and a
+  20-minute one (30,000 frames), against that decoder's 0.40 s per 7,500 frames.  ``MPEG4FA_PURE=1`` selects
+  the Python core; ``mpeg4fa --version`` alone shows what start-up costs.
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -28,8 +31,8 @@ from mpeg4fa.codecs.fba import core, decode, encode_stream
 from mpeg4fa.table.fap_table import FapTable
 
 from .corpus import FPS, ROOT, dense_table
-from .measuring import Timing, measure
-from .report import Report, fmt_time, progress
+from .measuring import Timing, calibration_s, measure
+from .report import Report, against_reference, fmt_time, progress
 
 CXX_SECONDS = 0.40  # the issue's C++ reference-derived decoder: whole process, the 7,500-frame stream
 CXX_FRAMES = 7_500
@@ -104,33 +107,64 @@ def _coder(record: Recorded, runs: int) -> tuple[Timing, Timing]:
     return t_enc, t_dec
 
 
-def _whole_process(stream: Path, pure: bool, runs: int) -> list[float]:
-    """Wall seconds of ``mpeg4fa decode stream -o x.fap``, a fresh interpreter each run."""
+def _child(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """(CPU, wall) seconds of one command: the child's user + system time, which a busy machine disturbs less
+    than the wall time (the process is single-threaded: on an idle machine the two agree)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, cwd=ROOT, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, wall
+
+
+def _whole_process(stream: Path, pure: bool, runs: int) -> Timing:
+    """``mpeg4fa decode stream -o x.fap``, a fresh interpreter each run."""
     env = {k: v for k, v in os.environ.items() if k != "MPEG4FA_PURE"}
     if pure:
         env["MPEG4FA_PURE"] = "1"
     out = stream.with_suffix(".pure.fap" if pure else ".fap")
-    times = []
+    timing = Timing([], [])
     for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "mpeg4fa", "decode", str(stream), "-o", str(out), "-q"],
-            check=True,
-            env=env,
-            cwd=ROOT,
-            capture_output=True,
-        )
-        times.append(time.perf_counter() - t0)
-    return times
+        cpu, wall = _child([sys.executable, "-m", "mpeg4fa", "decode", str(stream), "-o", str(out), "-q"], env)
+        timing.cpu.append(cpu)
+        timing.wall.append(wall)
+    return timing
 
 
-def _startup(runs: int) -> list[float]:
-    times = []
+def _startup(runs: int) -> Timing:
+    timing = Timing([], [])
     for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "mpeg4fa", "--version"], check=True, cwd=ROOT, capture_output=True)
-        times.append(time.perf_counter() - t0)
-    return times
+        cpu, wall = _child([sys.executable, "-m", "mpeg4fa", "--version"])
+        timing.cpu.append(cpu)
+        timing.wall.append(wall)
+    return timing
+
+
+def _p_runs_alone(data: bytes, runs: int) -> tuple[float, int]:
+    """CPU seconds spent inside the compiled P-plane runs (``core.decode_p_run``: headers, segments, levels,
+    rows) while ``decode(data)`` runs, and the symbols they decoded (median run)."""
+    real = core.decode_p_run
+    assert real is not None
+    spent: list[float] = []
+    symbols = [0]
+
+    def timed(*args: Any) -> Any:
+        t0 = time.process_time()
+        out = real(*args)
+        spent[-1] += time.process_time() - t0
+        symbols[0] += len(out[1]) // 40 * (len(args[4]) + len(args[5]) + len(args[6]))
+        return out
+
+    core.decode_p_run = timed
+    try:
+        for _ in range(runs):
+            spent.append(0.0)
+            symbols[0] = 0
+            decode(data)
+    finally:
+        core.decode_p_run = real
+    return statistics.median(spent), symbols[0]
 
 
 def _in_process(table: FapTable, record: Recorded, runs: int) -> dict[str, Timing]:
@@ -144,7 +178,7 @@ def _in_process(table: FapTable, record: Recorded, runs: int) -> dict[str, Timin
 def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
     """The FAP-core section: both cores, their ratio, and the whole-process decode against the C++ figure."""
     report.section(f"FAP core: compiled (C) against pure Python (issue 21; CPU s, median of {runs})")
-    out: dict[str, Any] = {"compiled_available": core.compiled_available()}
+    out: dict[str, Any] = {"compiled_available": core.compiled_available(), "calibration_s": [calibration_s()]}
     if not core.compiled_available():
         report.line("compiled core", "not built (no C compiler at install time): nothing to compare")
         return out
@@ -179,6 +213,15 @@ def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
             "pure": {**p.as_json(dense_s), "symbols_per_s": round(rate_p)},
             "ratio": round(p.median / c.median, 2),
         }
+    with core.using("compiled"):
+        alone, p_symbols = _p_runs_alone(encode_stream(dense).data, runs)
+    report.line(
+        "  of the decode: the compiled P-plane runs alone (decode_p_run, C)",
+        f"{p_symbols / alone / 1e6:.1f} M sym/s ({p_symbols:,} symbols in {alone:.3f} s)",
+        ">= 20 M sym/s",
+        p_symbols / alone >= 20e6,
+    )
+    out["p_runs_alone"] = {"cpu_s": round(alone, 4), "symbols": p_symbols}
     progress("FAP core: whole-process decode (3 runs each core, 300 s and 20-minute streams)")
     whole: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -188,26 +231,34 @@ def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
             path = Path(tmp) / f"{name}.fba"
             path.write_bytes(encode_stream(table).data)
             streams[name] = (path, table.num_frames)
-        startup = statistics.median(_startup(3))
+        startup = _startup(3)
         cxx_rate = CXX_FRAMES / CXX_SECONDS
         for name, (path, frames) in streams.items():
             wc = _whole_process(path, False, 3)
             wp = _whole_process(path, True, 3)
-            mc, mp = statistics.median(wc), statistics.median(wp)
             cxx = frames / cxx_rate  # the C++ figure at its frames per second
             report.line(
-                f"whole-process `mpeg4fa decode` to .fap, {frames:,} frames (wall, median of 3)",
-                f"C {mc:.2f} s, Python {mp:.2f} s (x{mp / mc:.1f}); C++ {cxx:.2f} s",
+                f"whole-process `mpeg4fa decode` to .fap, {frames:,} frames (CPU; wall), median of 3",
+                f"C {wc.median:.2f} s ({statistics.median(wc.wall):.2f} s); Python {wp.median:.2f} s "
+                f"({statistics.median(wp.wall):.2f} s); x{wp.median / wc.median:.1f}; C++ {cxx:.2f} s",
                 "< the C++ decoder",
-                mc < cxx,
+                wc.median < cxx,
             )
             whole[name] = {
                 "frames": frames,
-                "compiled_wall_s": [round(x, 3) for x in wc],
-                "pure_wall_s": [round(x, 3) for x in wp],
+                "compiled": wc.as_json(),
+                "pure": wp.as_json(),
                 "cxx_s_at_its_rate": round(cxx, 3),
             }
-        report.line("  start-up alone (`mpeg4fa --version`, wall, median of 3)", f"{startup:.2f} s")
-        whole["startup_wall_s"] = round(startup, 3)
+        report.line(
+            "  start-up alone (`mpeg4fa --version`: interpreter, numpy, the CLI; CPU; wall)",
+            f"{startup.median:.2f} s ({statistics.median(startup.wall):.2f} s)",
+        )
+        whole["startup"] = startup.as_json()
+    out["calibration_s"].append(calibration_s())
+    report.line(
+        "  calibration loop (no mpeg4fa code) before / after this section",
+        " / ".join(f"{c:.3f} s" for c in out["calibration_s"]) + against_reference(out["calibration_s"]),
+    )
     out["whole_process"] = whole
     return out
