@@ -25,14 +25,20 @@ NEGATIVE_SUITE = ROOT / "conformance" / "suites" / "mpeg4fa-negative.json"
 DECODE = f"{shlex.quote(sys.executable)} -m mpeg4fa decode {{input}} -o {{output}} -q"
 
 
-def _wrapper(tmp_path: Path, body: str) -> str:
-    """A decoder command: a Python script that decodes with mpeg4fa into ``text`` and then runs ``body``."""
+def _wrapper(tmp_path: Path, body: str, decode: str) -> str:
+    """A decoder command: a Python script that decodes with mpeg4fa into ``text`` (the .fap text that
+    ``mpeg4fa decode SOURCE -o OUT.fap -q`` writes, through ``decode``: decode_server's command, mpeg4fa's
+    command line without an interpreter start) and then runs ``body``."""
     script = tmp_path / "wrapper.py"
     script.write_text(
-        "import sys, subprocess\n"
+        "import os, shlex, subprocess, sys\n"
         "source, target = sys.argv[1], sys.argv[2]\n"
-        "text = subprocess.run([sys.executable, '-m', 'mpeg4fa', 'decode', source, '-o', '-', '-q'],\n"
-        "                      capture_output=True, check=True).stdout.decode()\n" + body
+        "decoded = target + '.mpeg4fa.fap'\n"
+        f"argv = [{{'{{input}}': source, '{{output}}': decoded}}.get(a, a) for a in shlex.split({decode!r})]\n"
+        "subprocess.run(argv, check=True)\n"
+        "with open(decoded, 'rb') as f:\n"
+        "    text = f.read().decode()\n"
+        "os.remove(decoded)\n" + body
     )
     return f"{shlex.quote(sys.executable)} {shlex.quote(str(script))} {{input}} {{output}}"
 
@@ -53,7 +59,7 @@ def test_mpeg4fa_behind_a_wrapper_passes_the_suites(served: dict[str, str]) -> N
     assert run.returncode == 0 and " pass" in run.stdout, run.stdout + run.stderr
 
 
-def test_a_wrong_value_fails_with_the_first_difference(tmp_path: Path) -> None:
+def test_a_wrong_value_fails_with_the_first_difference(tmp_path: Path, served: dict[str, str]) -> None:
     changed = _wrapper(
         tmp_path,
         "lines = text.split('\\n')\n"
@@ -61,26 +67,35 @@ def test_a_wrong_value_fails_with_the_first_difference(tmp_path: Path) -> None:
         "values[1] = str(int(values[1]) + 1)\n"
         "lines[8] = ' '.join(values)\n"
         "open(target, 'w').write('\\n'.join(lines))\n",
+        served["decode"],
     )
     run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", changed)
     assert run.returncode == 3, run.stdout + run.stderr
     assert "fail" in run.stdout and "the tables differ" in run.stdout and "frame 3" in run.stdout, run.stdout
 
 
-def test_non_canonical_text_fails_and_says_so(tmp_path: Path) -> None:
-    crlf = _wrapper(tmp_path, "open(target, 'w', newline='').write(text.replace('\\n', '\\r\\n'))\n")
+def test_non_canonical_text_fails_and_says_so(tmp_path: Path, served: dict[str, str]) -> None:
+    body = "open(target, 'w', newline='').write(text.replace('\\n', '\\r\\n'))\n"
+    crlf = _wrapper(tmp_path, body, served["decode"])
     run = run_mpeg4fa_text("conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", crlf)
     assert run.returncode == 3 and "not written as canonical .fap text" in run.stdout, run.stdout
 
 
-def test_a_failing_silent_or_hanging_decoder_is_an_error(tmp_path: Path) -> None:
+def test_a_failing_silent_or_hanging_decoder_is_an_error(tmp_path: Path, served: dict[str, str]) -> None:
     for body, needle, extra in (
         ("sys.stderr.write('bad stream\\n'); sys.exit(4)\n", "the decoder exited 4: bad stream", []),
         ("pass\n", "the decoder wrote no {output} file", []),
         ("import time; time.sleep(30)\n", "did not finish within 1 s", ["--decoder-timeout", "1"]),
     ):
         run = run_mpeg4fa_text(
-            "conform", "--suite", FAP_SUITE, "-k", "masks_skips", "--decoder", _wrapper(tmp_path, body), *extra
+            "conform",
+            "--suite",
+            FAP_SUITE,
+            "-k",
+            "masks_skips",
+            "--decoder",
+            _wrapper(tmp_path, body, served["decode"]),
+            *extra,
         )
         assert run.returncode == 3 and "error" in run.stdout and needle in run.stdout, (body, run.stdout)
 
