@@ -226,7 +226,9 @@ class SentenceReader:
             plain = self._plain[: w + 1]
             marks = [m for m in self._marks if m[0] <= w]
             pauses = [p for p in self._pauses if p[0] <= w]
-        self._changed_at = None
+        # What lies after the last word character has not been looked at yet: a sentence end there (the
+        # "." of "there. " before the next word) counts at the next look.
+        self._changed_at = None if final else self._change_after(self._last_word)
         try:
             part = _structure(plain, marks, pauses, _Lines(plain, self.source))
         except ScriptError:  # a cap passed within the window
@@ -256,7 +258,16 @@ class SentenceReader:
             self._marks = [(o - cut, b) for o, b in self._marks[given_marks:]]
             self._pauses = [(p - cut, ms) for p, ms in self._pauses if p > cut]
             self._last_word -= cut
+            if self._changed_at is not None:
+                self._changed_at -= cut
         return out
+
+    def _change_after(self, w: int) -> int | None:
+        """The first non-word character or pause of the window after offset ``w``, or None."""
+        changes = [p for p, _ in self._pauses if p > w]
+        if (other := _NON_WORD_CHAR.search(self._plain, w + 1)) is not None:
+            changes.append(other.start())
+        return min(changes) if changes else None
 
 
 def iter_sentences(

@@ -234,6 +234,11 @@ class StreamingEncoder:
     def __init__(
         self, out: BinaryIO, options: VttsOptions, *, fap_stream: bool = True, source: str = "<stdin>"
     ) -> None:
+        if options.converter.presence == "script":
+            raise UsageError(
+                "--presence script puts every FAP of the script in the mask from frame 0, which a script encoded "
+                "as it arrives cannot know: use first-use (the default), or give the script as a file"
+            )
         self.out, self.options, self.source = out, options, source
         self.fps = options.converter.fps
         self.chunks = ChunkEncoder(options.fba, self.fps) if fap_stream else None

@@ -139,6 +139,38 @@ def test_a_sentence_is_given_when_the_next_sentence_starts(text: str) -> None:
         assert when[s.index] == first_char + 1
 
 
+@given(scripts(), st.data())
+@settings(max_examples=examples(200), deadline=None)
+def test_in_chunks_a_sentence_is_given_with_the_next_sentences_first_word(text: str, data: st.DataObject) -> None:
+    """As above, fed in random chunks: a sentence is given with the chunk that brings the next text
+    sentence's first word character, even when its own full stop came after the last word of a chunk
+    ("there." in one chunk, "Tea. " in the next: a reader that forgot the "." waited for the end)."""
+    try:
+        script = parse_script(text)
+    except ScriptError:
+        return
+    cuts = sorted(data.draw(st.sets(st.integers(1, max(len(text) - 1, 1)), max_size=8)))
+    chunks = [text[a:b] for a, b in itertools.pairwise([0, *cuts, len(text)]) if b > a]
+    given, _ = _read(chunks)
+    when = {k: fed for fed, k in given}
+    ends = list(itertools.accumulate(len(c) for c in chunks))
+    texts = [s for s in script.sentences if s.pause_ms is None and s.words]
+    for s in script.sentences:
+        following = [t for t in texts if t.index > s.index]
+        if not following:
+            continue
+        first_char = _source_offset(text, following[0].words[0].start)
+        chunk_end = next(e for e in ends if e > first_char)  # the chunk holding that character
+        assert when[s.index] == chunk_end
+
+
+def test_a_full_stop_at_a_chunk_end_is_not_forgotten() -> None:
+    reader = SentenceReader()
+    assert reader.feed("Hello there. ") == []
+    assert [s.text for s in reader.feed("Tea. ")] == ["Hello there."]
+    assert [s.text for s in reader.feed("Ten. More")] == ["Tea.", "Ten."]
+
+
 @pytest.mark.parametrize("size", [1, 7, 64])
 def test_long_sentences(size: int) -> None:
     text = ("word " * 30 + "<FAP 3 1 1>. next words here, and more\n\n" + "text <PAUSE 9> " * 5) * 3
