@@ -8,9 +8,10 @@ frames and the audio come out as :class:`Frames` and :class:`Audio` events, and 
 :func:`~mpeg4fa.vtts.decoder.vtts_path` of the whole stream bit for bit (tests).
 
 When a sentence is complete (TTSI has no end-of-sentence signal; a long sentence is split over access
-units with one TTS_Sentence_ID): with a timeline stream, when its units' durations reach the timeline
-unit's Sentence_Duration (the encoder's carriage, spec_notes "Receiver"); otherwise when a unit of the next
-sentence, or any unit later than the sentence's last, arrives, or the input ends.
+units with one TTS_Sentence_ID): with a timeline stream (whichever the timing), when its units' durations
+reach the timeline unit's Sentence_Duration (the encoder's carriage, spec_notes "Receiver"), which is at its
+first unit's arrival for a sentence of one unit; otherwise when a unit of the next sentence, or any unit
+later than the sentence's last, arrives, or the input ends: a sentence later.
 
 A frame goes out once nothing still to come can change it: the converter holds the frames a phoneme still
 open can reach (one phoneme and the coarticulation window, about 110 ms at the defaults), so the end of
@@ -35,8 +36,9 @@ from ..codecs.fba.encoder import PatternPlanner
 from ..codecs.fba.planes import Unsent, next_row
 from ..codecs.timeline import TimelineDecoder
 from ..codecs.timeline.stream import sentence_events
-from ..codecs.timeline.syntax import TimelineSentence
+from ..codecs.timeline.syntax import TimelineSentence, read_timeline_sentence
 from ..codecs.ttsi import TtsiDecoder, speech_rate_wpm, voice_of_language
+from ..codecs.ttsi.syntax import TtsSequence
 from ..converter.streaming import BookmarkClock, StreamingConverter
 from ..errors import InputError, ScriptError, UsageError
 from ..face.tables import NUM_FAPS
@@ -239,6 +241,8 @@ class VttsReceiver:
         self._group_ms = 0  # the open sentence's access units: their durations so far, in ms
         self._group_end: Fraction | None = None  # when its last unit ends (seconds)
         self._carried: dict[int, TimelineSentence] = {}
+        self._spans: dict[int, int] = {}  # Sentence_Duration of the timeline units not yet used (completion)
+        self._span_count = 0  # timeline units read for their durations alone (timing from the TTS); -1: none
         self._with_words = False
         self._wordless: tuple[int, int] | None = None  # the first sentence with words but no word times, its words
         self._last_phoneme_ms = 0
@@ -250,6 +254,11 @@ class VttsReceiver:
         self._bookmarks = BookmarkClock(f"{source} (timeline stream)" if self._timeline else None)
         self._raw_frames = 0
         self._finished = False
+
+    @property
+    def ttsi_sequence(self) -> TtsSequence:
+        """The TTSI stream's TTS_Sequence (what its access units are read with)."""
+        return self._ttsi.sequence
 
     # -- input ----------------------------------------------------------------------------------------
     def push(self, unit: AccessUnit) -> list[ReceiverEvent]:
@@ -277,6 +286,13 @@ class VttsReceiver:
             if self._timeline is not None:
                 s = self._timeline.push(unit.payload)
                 self._carried[self._timeline.count - 1] = s
+                self._spans[self._timeline.count - 1] = s.duration_ms
+            elif self._span_count >= 0:  # timed by the TTS: the units still say when a sentence is complete
+                try:
+                    self._spans[self._span_count] = read_timeline_sentence(unit.payload, "<timeline>").duration_ms
+                    self._span_count += 1
+                except InputError:  # not used then (the batch decoder does not read it either)
+                    self._span_count, self._spans = -1, {}
         elif unit.stream == "ttsi":
             before = self._groups_base + len(self._ttsi.groups)
             self._ttsi.push(unit.payload)
@@ -287,8 +303,8 @@ class VttsReceiver:
             end = unit.dts_seconds + unit.duration * unit.time_base
             self._group_ms += int(unit.duration * unit.time_base * 1000)
             self._group_end = end
-            carried = self._carried.get(self._groups_base + len(self._ttsi.groups) - 1)
-            if carried is not None and 0 < carried.duration_ms <= self._group_ms:
+            span = self._spans.get(self._groups_base + len(self._ttsi.groups) - 1)
+            if span is not None and 0 < span <= self._group_ms:
                 events += self._sentence_done()
         return events
 
@@ -312,6 +328,7 @@ class VttsReceiver:
             return []
         parts = self._ttsi.groups[k - self._groups_base]
         self._group_ms, self._group_end = 0, None
+        self._spans.pop(k, None)
         item: str | int
         if parts[0].silence:
             item = sum(p.silence_duration for p in parts)
