@@ -347,11 +347,19 @@ static PyTypeObject ModelType = {
 
 /* One model of a segment: an adaptive Model, or a uniform I-plane model of `size` symbols. */
 typedef struct {
-    ModelObject *adaptive; /* borrowed; NULL for a uniform model */
+    ModelObject *adaptive; /* a reference held for the call (release_models); NULL for a uniform model */
     int64_t size;
 } SegmentModel;
 
-/* Read the models of a segment (ints or Models); returns the count, or -1 with an exception set. */
+static void release_models(SegmentModel *models, Py_ssize_t count) {
+    if (models == NULL) return;
+    for (Py_ssize_t i = 0; i < count; i++) Py_XDECREF(models[i].adaptive);
+    PyMem_Free(models);
+}
+
+/* Read the models of a segment (ints or Models); returns the count, or -1 with an exception set.  Each Model
+ * is referenced until release_models: an allocation during the call may run a finalizer that changes the
+ * list the models came from. */
 static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
     Py_ssize_t count = PySequence_Fast_GET_SIZE(fast);
     PyObject **items = PySequence_Fast_ITEMS(fast);
@@ -367,18 +375,19 @@ static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
             if (size == -1 && PyErr_Occurred()) PyErr_Clear();
             if (size < 1 || size > MAX_UNIFORM) {
                 PyErr_Format(UsageError_cls, "a uniform model has 1..%d symbols, got %R", MAX_UNIFORM, item);
-                PyMem_Free(models);
+                release_models(models, i);
                 return -1;
             }
             models[i].adaptive = NULL;
             models[i].size = size;
         } else if (Py_IS_TYPE(item, &ModelType)) {
+            Py_INCREF(item);
             models[i].adaptive = (ModelObject *)item;
             models[i].size = ((ModelObject *)item)->n;
         } else {
             PyErr_Format(PyExc_TypeError, "a segment's model is an int or a _fbacore.Model, not %.100s",
                          Py_TYPE(item)->tp_name);
-            PyMem_Free(models);
+            release_models(models, i);
             return -1;
         }
     }
@@ -573,7 +582,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (!PyArg_ParseTuple(args, "y*nnO|O:decode_segment", &buffer, &nbits, &pos, &models_arg, &offsets)) return NULL;
     PyObject *result = NULL, *fast = NULL, *list = NULL;
     SegmentModel *models = NULL;
-    Py_ssize_t *symbols = NULL;
+    Py_ssize_t *symbols = NULL, count = 0;
     /* A position past nbits reads zeros and ends in EndOfStream, as in arith.py. */
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > PY_SSIZE_T_MAX / 4) {
         PyErr_Format(UsageError_cls, "bit position %zd / %zd bits outside the %zd-byte buffer", pos, nbits,
@@ -586,7 +595,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     }
     fast = PySequence_Fast(models_arg, "models must be a sequence");
     if (fast == NULL) goto done;
-    Py_ssize_t count = segment_models(fast, &models);
+    count = segment_models(fast, &models);
     if (count < 0) goto done;
     symbols = PyMem_New(Py_ssize_t, count > 0 ? count : 1);
     if (symbols == NULL) {
@@ -607,7 +616,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
 done:
     Py_XDECREF(list);
     PyMem_Free(symbols);
-    PyMem_Free(models);
+    release_models(models, count);
     Py_XDECREF(fast);
     PyBuffer_Release(&buffer);
     return result;
@@ -682,6 +691,7 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (!PyArg_ParseTuple(args, "OO|O:encode_segment", &models_arg, &symbols_arg, &slack)) return NULL;
     PyObject *result = NULL, *fast_models = NULL, *fast_symbols = NULL;
     SegmentModel *models = NULL;
+    Py_ssize_t count = 0, nmodels = 0;
     BitSink w = {NULL, 64, 0, 0, 0};
     if (slack != Py_None && !PyList_Check(slack)) {
         PyErr_SetString(PyExc_TypeError, "slack must be a list or None");
@@ -691,28 +701,38 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (fast_models == NULL) goto done;
     fast_symbols = PySequence_Fast(symbols_arg, "symbols must be a sequence");
     if (fast_symbols == NULL) goto done;
-    Py_ssize_t count = PySequence_Fast_GET_SIZE(fast_models);
+    count = PySequence_Fast_GET_SIZE(fast_models);
     if (count != PySequence_Fast_GET_SIZE(fast_symbols)) {
         PyErr_Format(UsageError_cls, "%zd models for %zd symbols", count, PySequence_Fast_GET_SIZE(fast_symbols));
         goto done;
     }
-    if (segment_models(fast_models, &models) < 0) goto done;
+    if ((nmodels = segment_models(fast_models, &models)) < 0) goto done;
     w.buf = PyMem_Calloc(w.cap, 1);
     if (w.buf == NULL) {
         PyErr_NoMemory();
         goto done;
     }
-    PyObject **items = PySequence_Fast_ITEMS(fast_symbols);
     int64_t low = 0, high = TOP;
     for (Py_ssize_t k = 0; k < count; k++) {
-        int overflow;
-        long long s = PyLong_AsLongLongAndOverflow(items[k], &overflow);
-        if (s == -1 && PyErr_Occurred()) goto done;
-        if (overflow || s < 0 || s >= models[k].size) {
-            PyErr_Format(UsageError_cls, "symbol %S outside its model's 0..%lld", items[k],
-                         (long long)models[k].size - 1);
+        /* A symbol's __index__ may run Python code: the list is read afresh for each symbol. */
+        if (k >= PySequence_Fast_GET_SIZE(fast_symbols)) {
+            PyErr_SetString(PyExc_RuntimeError, "the symbols changed during encode_segment");
             goto done;
         }
+        PyObject *item = PySequence_Fast_GET_ITEM(fast_symbols, k);
+        Py_INCREF(item);
+        int overflow;
+        long long s = PyLong_AsLongLongAndOverflow(item, &overflow);
+        if (s == -1 && PyErr_Occurred()) {
+            Py_DECREF(item);
+            goto done;
+        }
+        if (overflow || s < 0 || s >= models[k].size) {
+            PyErr_Format(UsageError_cls, "symbol %S outside its model's 0..%lld", item, (long long)models[k].size - 1);
+            Py_DECREF(item);
+            goto done;
+        }
+        Py_DECREF(item);
         int64_t length = high - low + 1;
         int64_t total, c_low, c_high;
         ModelObject *m = models[k].adaptive;
@@ -762,7 +782,7 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
     result = Py_BuildValue("Nn", value, w.nbits);
 done:
     PyMem_Free(w.buf);
-    PyMem_Free(models);
+    release_models(models, nmodels);
     Py_XDECREF(fast_symbols);
     Py_XDECREF(fast_models);
     return result;
@@ -828,7 +848,13 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
         return -1;
     }
     for (Py_ssize_t i = 0; i < count; i++) {
-        out[i] = PyLong_AsLongLong(PySequence_Fast_GET_ITEM(fast, i));
+        PyObject *item = PySequence_Fast_GET_ITEM(fast, i);
+        if (!PyLong_CheckExact(item)) { /* no __index__: no Python code runs while the list is read */
+            PyErr_Format(PyExc_TypeError, "%s: ints expected", what);
+            Py_DECREF(fast);
+            return -1;
+        }
+        out[i] = PyLong_AsLongLong(item);
         if (out[i] == -1 && PyErr_Occurred()) {
             Py_DECREF(fast);
             return -1;
@@ -906,7 +932,9 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         }
     for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
         int overflow;
-        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(recon_arg, i), &overflow);
+        PyObject *item = PyList_GET_ITEM(recon_arg, i);
+        if (!PyLong_CheckExact(item)) goto finished; /* Python's path takes it */
+        long long v = PyLong_AsLongLongAndOverflow(item, &overflow);
         if (v == -1 && PyErr_Occurred()) goto done;
         if (overflow || v >= RECON_LIMIT || v <= -RECON_LIMIT) goto finished; /* Python's path takes it */
         recon[i] = v;
@@ -1082,9 +1110,9 @@ done:
     PyMem_Free(symbols);
     PyMem_Free(high_table);
     PyMem_Free(low_table);
-    PyMem_Free(vis);
-    PyMem_Free(expr);
-    PyMem_Free(low);
+    release_models(vis, nvis);
+    release_models(expr, nexpr);
+    release_models(low, nlow);
     Py_XDECREF(fast_vis);
     Py_XDECREF(fast_expr);
     Py_XDECREF(fast_low);
@@ -1105,7 +1133,9 @@ done:
 static int load_row(PyObject *list, int64_t *out) {
     for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
         int overflow;
-        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(list, i), &overflow);
+        PyObject *item = PyList_GET_ITEM(list, i);
+        if (!PyLong_CheckExact(item)) return 1; /* no __index__ runs: Python's path takes it */
+        long long v = PyLong_AsLongLongAndOverflow(item, &overflow);
         if (v == -1 && PyErr_Occurred()) return -1;
         if (overflow || v >= LEVEL_VALUE_LIMIT || v <= -LEVEL_VALUE_LIMIT) return 1;
         out[i] = v;
@@ -1193,7 +1223,9 @@ static int load_levels(PyObject *seq, int64_t *out, Py_ssize_t count) {
     if (!PyList_Check(seq) || PyList_GET_SIZE(seq) != count) return 1;
     for (Py_ssize_t i = 0; i < count; i++) {
         int overflow;
-        long long v = PyLong_AsLongLongAndOverflow(PyList_GET_ITEM(seq, i), &overflow);
+        PyObject *item = PyList_GET_ITEM(seq, i);
+        if (!PyLong_CheckExact(item)) return 1;
+        long long v = PyLong_AsLongLongAndOverflow(item, &overflow);
         if (v == -1 && PyErr_Occurred()) return -1;
         if (overflow || v >= LEVEL_VALUE_LIMIT || v <= -LEVEL_VALUE_LIMIT) return 1;
         out[i] = v;
@@ -1226,7 +1258,12 @@ static PyObject *fbacore_apply_p_levels(PyObject *Py_UNUSED(module), PyObject *a
         loaded = PySequence_Fast_GET_SIZE(fast) == 3 ? 0 : 1;
         for (Py_ssize_t i = 0; loaded == 0 && i < 3; i++) {
             int overflow;
-            defs[i] = PyLong_AsLongLongAndOverflow(PySequence_Fast_GET_ITEM(fast, i), &overflow);
+            PyObject *item = PySequence_Fast_GET_ITEM(fast, i);
+            if (!PyLong_CheckExact(item)) {
+                loaded = 1;
+                break;
+            }
+            defs[i] = PyLong_AsLongLongAndOverflow(item, &overflow);
             if (defs[i] == -1 && PyErr_Occurred()) loaded = -1;
             else if (overflow || defs[i] >= LEVEL_VALUE_LIMIT || defs[i] <= -LEVEL_VALUE_LIMIT) loaded = 1;
         }

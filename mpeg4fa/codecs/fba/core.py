@@ -22,8 +22,9 @@ from typing import Any, Literal, Protocol
 
 from ...bits import EndOfStream
 from ...errors import UsageError
-from . import arith
 from .arith import StuffingError
+from .arith import decode_segment as _pure_decode_segment
+from .arith import encode_segment as _pure_encode_segment
 from .models import FenwickModel
 
 __all__ = [
@@ -71,11 +72,12 @@ class EncodeSegment(Protocol):
 
 def _load() -> ModuleType | None:
     try:
-        from . import _fbacore  # type: ignore[attr-defined]  # built by setup.py; absent without a compiler
+        # Absolute: "from . import" would make this module depend on the package (tests/test_imports.py).
+        import mpeg4fa.codecs.fba._fbacore as compiled  # type: ignore[import-not-found]  # setup.py builds it
     except ImportError:
         return None
-    _fbacore._configure(EndOfStream, StuffingError, UsageError)
-    module: ModuleType = _fbacore
+    compiled._configure(EndOfStream, StuffingError, UsageError)
+    module: ModuleType = compiled
     return module
 
 
@@ -85,8 +87,8 @@ COMPILED: ModuleType | None = _load()
 CORE_NAME = ""
 """The core in use, as ``mpeg4fa --version`` reports it."""
 
-decode_segment: DecodeSegment = arith.decode_segment  # type: ignore[assignment]
-encode_segment: EncodeSegment = arith.encode_segment  # type: ignore[assignment]
+decode_segment: DecodeSegment = _pure_decode_segment  # type: ignore[assignment]
+encode_segment: EncodeSegment = _pure_encode_segment  # type: ignore[assignment]
 new_model: Callable[[int], AdaptiveModel] = FenwickModel
 decode_p_run: Callable[..., tuple[int, bytes, bytes, tuple[Any, ...] | None]] | None = None
 """A run of P planes in one call (fast_planes.FastPPlanes._compiled_p_run); None on the pure core."""
@@ -119,8 +121,8 @@ def select(kind: CoreKind) -> None:
         apply_p_levels = COMPILED.apply_p_levels
         CORE_NAME = "compiled (C)"
     else:
-        decode_segment = arith.decode_segment  # type: ignore[assignment]
-        encode_segment = arith.encode_segment  # type: ignore[assignment]
+        decode_segment = _pure_decode_segment  # type: ignore[assignment]
+        encode_segment = _pure_encode_segment  # type: ignore[assignment]
         new_model = FenwickModel
         decode_p_run = None
         p_levels = None

@@ -15,11 +15,12 @@ from fractions import Fraction
 
 import numpy as np
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...bits import BitWriter
 from ...errors import InputError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, FapTable, field_fap
-from . import core as _core
 from .constants import (
     DEFAULT_RANGE_CODES,
     FAP_PARAMSET_MASK,

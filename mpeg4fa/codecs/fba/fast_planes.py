@@ -10,9 +10,10 @@ from __future__ import annotations
 from array import array
 from typing import Any, NoReturn
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...bits import BitReader
 from ...errors import InputError
-from . import core as _core
 from .constants import FAP_PARAMSET_MASK
 from .layout import INT32, ReconstructionError, apply_levels
 from .planes import PlaneInfo, Rows, too_many_frames

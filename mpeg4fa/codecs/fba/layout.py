@@ -9,9 +9,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...face.tables import HIGH_LEVEL_FIELDS, NUM_FAPS
 from ...table.fap_table import field_slice
-from . import core as _core
 from .constants import LOW_LEVEL_FAPS
 from .quant import dequant, fap_step, field_step
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...bits.syntax_io import SyntaxElement
 from ...bits.syntax_io import SyntaxIO as _BaseIO
 from ...bits.syntax_io import SyntaxReader as _BaseReader
@@ -22,7 +24,6 @@ from ...bits.syntax_io import SyntaxWriter as _BaseWriter
 from ...errors import InputError, UnsupportedError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES
-from . import core as _core
 from .constants import (
     BAP_PARAMSET_MASK,
     DCT_CODING,
