@@ -412,3 +412,19 @@ def test_p_levels_and_their_reconstruction_are_the_same(seed: int, fap_quant: in
                 applied = (str(e), e.column)
             results.append((levels, applied, state))
     assert results[1] == results[0]
+
+
+@needs_compiled
+def test_a_symbol_whose_index_changes_the_list_cannot_crash_the_encoder() -> None:
+    """The C encoder reads each symbol afresh: a symbol whose __index__ empties the list ends in an error."""
+    assert core.COMPILED is not None
+    symbols: list[Any] = []
+
+    class Shrinking:
+        def __index__(self) -> int:
+            symbols.clear()
+            return 1
+
+    symbols[:] = [Shrinking(), 1, 2]
+    with pytest.raises(RuntimeError, match="changed"):
+        core.COMPILED.encode_segment([3, 3, 3], symbols)

@@ -803,7 +803,6 @@ done:
 
 #define NUM_FIELDS 76
 #define PLANE_START_CODE 0x000001BBu
-#define RUN_STOP 0
 #define RUN_PENDING_ERROR 1
 #define RUN_PENDING_FINISH 2
 #define RECON_LIMIT ((int64_t)1 << 62) /* values C takes; each plane adds far less than 2**62 */
@@ -892,7 +891,6 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     int64_t *high_table = NULL, *low_table = NULL, recon[NUM_FIELDS];
     Py_ssize_t *symbols = NULL;
     Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
-    int status = RUN_STOP;
     Py_INCREF(pending);
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
         PyList_GET_SIZE(recon_arg) != NUM_FIELDS) {
@@ -1047,7 +1045,6 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             Py_XDECREF(e);
             Py_XDECREF(g);
             if (pending == NULL) goto done;
-            status = RUN_PENDING_FINISH;
             pos = start;
             goto finished;
         }
@@ -1077,14 +1074,12 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         if (value == NULL) goto done;
         Py_SETREF(pending, Py_BuildValue("(inNini)", RUN_PENDING_ERROR, start, value, where, at, seen));
         if (pending == NULL) goto done;
-        status = RUN_PENDING_ERROR;
         pos = start;
         goto finished;
     }
     end_of_plane:
         Py_SETREF(pending, Py_BuildValue("(inOini)", RUN_PENDING_ERROR, start, Py_None, where, at, seen));
         if (pending == NULL) goto done;
-        status = RUN_PENDING_ERROR;
         pos = start;
         goto finished;
     }
@@ -1102,7 +1097,6 @@ finished:
         Py_XDECREF(plane_bytes);
         Py_XDECREF(value_bytes);
     }
-    (void)status;
 done:
     Py_XDECREF(pending);
     PyMem_Free(planes.items);
