@@ -1,21 +1,27 @@
-/* The compiled FAP-stream core: the FBA adaptive arithmetic coder (fba.md s7) in C.
+/* The compiled FAP-stream core: the FBA adaptive arithmetic coder (fba.md s7) and the hot loops around it.
  *
- * This is a second implementation of mpeg4fa/codecs/fba/arith.py and models.py, which stay the readable
- * reference; mpeg4fa/codecs/fba/core.py chooses between them (MPEG4FA_PURE=1 forces the Python one) and
- * tests/fba/test_core.py checks the two against each other bit for bit.
+ * This is a second implementation of parts of mpeg4fa/codecs/fba/ (arith.py, models.py, fast_planes.py,
+ * encoder._PLevels, layout.apply_p_levels), which stay the readable reference; core.py chooses between the
+ * two (MPEG4FA_PURE=1 forces the Python one) and tests/fba/test_core.py checks them against each other bit
+ * for bit (spec_notes.md, "Compiled FAP core").
  *
  *   Model           models.FenwickModel: the adaptive counts of one P-plane symbol ([VE] update,
- *                   [VD] init_arith), with a Fenwick tree over them.
+ *                   [VD] init_arith), with a Fenwick tree over them and the same repeat cache.
  *   decode_segment  arith.decode_segment: [VD] decoder_reset, decode_a_symbol, bit_out_psc_layer, and the
  *                   true end of the segment ([VB] adjust_bits without its stuffing blind spot).
  *   encode_segment  arith.encode_segment: [VE] AR_Encode, bit_opp_bits, bit_in_psc_layer, encoder_flush.
+ *   decode_p_run    fast_planes.FastPPlanes._fast_p_plane for a run of P planes (14496-2 s6.2.10
+ *                   fba_object_plane_header, decode_pfap; dequantisation and prediction).
+ *   p_levels        encoder._PLevels: the P-plane quantiser ([VE] quant of the difference to the state).
+ *   apply_p_levels  layout.apply_p_levels: a P plane's levels applied to the state.
  *
- * Renormalisation is done one bit at a time, as the reference routines do it; the Python functions batch
- * it, with the same result (tested).  Errors are raised with the exception classes core.py registers
- * (_configure), with the same messages and bit offsets as arith.py.  All arithmetic is on integers:
- * register values stay within 0..65535 and length * count below 2**31 (counts <= 16383, length <= 65536);
- * int64_t is used for the products all the same.  Every read of the input is bounds-checked against both
- * nbits and the buffer's length; bits past nbits read as 0, as in arith.py.
+ * The decoder renormalises in two batches, as arith.py does; the encoder one bit at a time, as the
+ * reference routines do (the same bits, tested).  Errors are raised with the exception classes core.py
+ * registers (_configure), with the same messages and bit offsets as arith.py; anything else unusual goes
+ * back to the Python code.  All arithmetic is on integers: register values stay within 0..65535 and
+ * length * count below 2**32 (counts <= 16383, length <= 65536), int64_t wherever a product could be
+ * larger.  Every read of the input is bounds-checked against both nbits and the buffer's length; bits past
+ * nbits read as 0, as in arith.py.  tests/fba/test_core_sanitizer.py runs it under ASan and UBSan.
  */
 
 #define PY_SSIZE_T_CLEAN
