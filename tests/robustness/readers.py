@@ -265,6 +265,29 @@ def read_flexmux_stream(data: bytes) -> object:
     return stream_fap_path(io.BytesIO(data), out, "fap", SOURCE)
 
 
+def read_vtts_receiver(data: bytes) -> object:
+    """The VTTS receiver (``decode - --path vtts``): FlexMux read as it arrives, without the speech engine."""
+    from mpeg4fa.vtts.receiver import receive
+
+    try:
+        return sum(1 for _ in receive(io.BytesIO(data), SOURCE, speech=False))
+    except InputError as e:  # a FAP-only stream has no VTTS path (read_vtts takes its FAP path instead)
+        if "speech is switched off" not in e.message and "has no TTSI stream" not in e.message:
+            raise
+    return None
+
+
+def read_script_stream(data: bytes) -> object:
+    """A script read as it arrives (``encode -``), in 7-byte pieces."""
+    from mpeg4fa.script.incremental import read_sentences_binary
+
+    class Trickle(io.BytesIO):
+        def read1(self, size: int = -1) -> bytes:
+            return super().read1(min(size, 7) if size > 0 else 7)
+
+    return sum(1 for _ in read_sentences_binary(Trickle(data), SOURCE))
+
+
 def read_flexmux_events(data: bytes) -> object:
     return sum(1 for _ in iter_flexmux(io.BytesIO(data), SOURCE))
 
@@ -503,6 +526,7 @@ READERS: dict[str, Reader] = {
         Reader("flexmux", lambda d: read_flexmux(d, SOURCE), flexmux_seeds, "bits"),
         Reader("flexmux_iter", read_flexmux_events, flexmux_seeds, "bits"),
         Reader("flexmux_stream", read_flexmux_stream, flexmux_seeds, "bits"),
+        Reader("vtts_receiver", read_vtts_receiver, flexmux_seeds, "bits"),
         Reader("vtts", read_vtts, container_seeds, "bits"),
         Reader("inspect", read_inspect, lambda: [*container_seeds(), *fba_seeds()[:1], *ttsi_seeds()[:1]], "bits"),
         Reader("fap", _table("fap"), table_seeds("fap"), "text"),
@@ -510,6 +534,7 @@ READERS: dict[str, Reader] = {
         Reader("json", _table("json"), table_seeds("json"), "text"),
         Reader("npz", _table("npz"), table_seeds("npz"), "bits"),
         Reader("script", lambda d: parse_script_bytes(d, SOURCE), script_seeds, "text"),
+        Reader("script_stream", read_script_stream, script_seeds, "text"),
         Reader("timeline", read_timeline_bytes, timeline_seeds, "text"),
         Reader("params", lambda d: VttsParams.from_bytes(d, SOURCE), params_seeds, "text"),
         Reader("suite", read_suite, suite_seeds, "text"),
@@ -546,6 +571,7 @@ _VECTOR_KINDS = {
     "flexmux": (".m4fx",),
     "flexmux_iter": (".m4fx",),
     "flexmux_stream": (".m4fx",),
+    "vtts_receiver": (".m4fx",),
     "vtts": (".mp4", ".m4fx"),
     "fap": (".fap",),
     "script": (".txt",),  # (inspect renders everything twice: too slow for big vectors)
@@ -680,6 +706,7 @@ def length_fields(name: str, data: bytes) -> list[tuple[int, int]]:
         "flexmux": _flexmux_fields,
         "flexmux_iter": _flexmux_fields,
         "flexmux_stream": _flexmux_fields,
+        "vtts_receiver": _flexmux_fields,
         "npz": _npz_fields,
     }
     finder: Callable[[bytes], list[tuple[int, int]]] | None = finders.get(name)
