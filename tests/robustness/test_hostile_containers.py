@@ -19,7 +19,7 @@ from pathlib import Path
 import construct as cs
 import pytest
 
-from mpeg4fa.codecs.fba import EncoderOptions
+from mpeg4fa.codecs.fba import EncoderOptions, decode
 from mpeg4fa.codecs.fba import inspect as fba_inspect
 from mpeg4fa.errors import InputError
 from mpeg4fa.script import parse_script
@@ -400,6 +400,15 @@ def damaged(kind: str, planes: list[int]) -> bytes:
     return bytes(out)
 
 
+def intra_planes() -> list[int]:
+    """The I planes of :func:`vtts_encoded` (one a frame, no skips: plane k is frame k): every 4th, and where
+    the mask grows (each FAP enters at its first bookmark)."""
+    stream = demux(container("mp4")).fba_stream
+    assert stream is not None
+    intra = decode(stream).params.intra
+    return [k for k, is_intra in enumerate(intra) if is_intra]
+
+
 def ttsi_only(data: bytes) -> FapTable:
     """The VTTS table of the container without its FAP stream: the converter's own."""
     demuxed = demux(data)
@@ -408,7 +417,7 @@ def ttsi_only(data: bytes) -> FapTable:
 
 @pytest.mark.parametrize("kind", ["mp4", "flexmux"])
 def test_vtts_resync_every_plane_lost(kind: str) -> None:
-    every = list(range(0, 14, 4))  # every I plane: the P planes after each lean on it
+    every = intra_planes()  # every I plane: the P planes after each lean on it
     data = damaged(kind, every)
     with pytest.raises(InputError):
         vtts_path(demux(data), speech=False)  # without resync the damage is an error
@@ -428,11 +437,13 @@ def test_vtts_resync_first_i_plane_lost(kind: str) -> None:
 @pytest.mark.parametrize("kind", ["mp4", "flexmux"])
 def test_vtts_resync_middle_loss_keeps_the_surviving_pattern(kind: str) -> None:
     clean = vtts_path(demux(container(kind)), speech=False).table
-    result = vtts_path(demux(damaged(kind, [4])), resync=True, speech=False)
+    first, second, third = intra_planes()[:3]
+    assert first == 0 and third - second >= 2
+    result = vtts_path(demux(damaged(kind, [second])), resync=True, speech=False)
     assert any("coded with the plane pattern that survived" in note for note in result.notes), result.notes
     table = result.table
-    assert table[:4] == clean[:4] and table[8:] == clean[8:]  # from the next I plane on: exact
-    assert (table.values[4:8] == clean.values[3]).all()  # the lost frames hold, as on the FAP path
+    assert table[:second] == clean[:second] and table[third:] == clean[third:]  # from the next I plane: exact
+    assert (table.values[second:third] == clean.values[second - 1]).all()  # the lost frames hold, as on the FAP path
 
 
 @pytest.mark.parametrize("kind", ["mp4", "flexmux"])
@@ -457,7 +468,7 @@ def test_vtts_resync_any_damaged_fap_byte(kind: str) -> None:
 
 @pytest.mark.parametrize("kind", ["mp4", "flexmux"])
 def test_cli_vtts_resync_every_plane_lost(tmp_path: Path, kind: str) -> None:
-    data = damaged(kind, list(range(0, 14, 4)))
+    data = damaged(kind, intra_planes())
     path = tmp_path / f"lost.{'mp4' if kind == 'mp4' else 'm4fx'}"
     path.write_bytes(data)
     out = tmp_path / "out.fap"
