@@ -35,7 +35,11 @@ from ..errors import ScriptError, UsageError
 from .bookmark import Bookmark
 from .limits import MAX_BOOKMARKS, MAX_SENTENCES, MAX_WORDS, max_duration_in_force
 from .parser import (
+    _ABBREVIATION_WINDOW,
+    _ABBREVIATIONS,
+    _END_RE,
     _PLAIN_RUN,
+    _RUN_BEFORE,
     _TAG_STOP,
     Script,
     Sentence,
@@ -52,6 +56,7 @@ __all__ = ["SentenceReader", "iter_sentences", "read_sentences", "read_sentences
 _WORD_CHAR = re.compile(r"\w")
 _NON_WORD_CHAR = re.compile(r"\W")
 _READ_SIZE = 4096
+_END_OVERLAP = 64  # characters scanned again for a sentence end that began before the last scan's end
 
 
 class _PlacedLines(_Lines):
@@ -133,6 +138,7 @@ class SentenceReader:
         self._offset = 0  # the window's start in the script's plain text
         self._last_word = -1  # the last word character in the window
         self._changed_at: int | None = None  # the first non-word character or pause since the last look
+        self._scanned = 0  # the window before this offset holds no sentence end (see _end_before)
         self._given: list[Sentence] = []
         self._words = 0
         self._bookmarks = 0  # given with sentences
@@ -221,7 +227,7 @@ class SentenceReader:
             plain, marks, pauses = self._plain, self._marks, self._pauses
         else:
             w = self._last_word
-            if w < 0 or self._changed_at is None or self._changed_at > w:
+            if w < 0 or self._changed_at is None or self._changed_at > w or not self._end_before(w):
                 return []  # no sentence can have ended before the last word character
             plain = self._plain[: w + 1]
             marks = [m for m in self._marks if m[0] <= w]
@@ -258,9 +264,30 @@ class SentenceReader:
             self._marks = [(o - cut, b) for o, b in self._marks[given_marks:]]
             self._pauses = [(p - cut, ms) for p, ms in self._pauses if p > cut]
             self._last_word -= cut
+            self._scanned = max(self._scanned - cut, 0)
             if self._changed_at is not None:
                 self._changed_at -= cut
         return out
+
+    def _end_before(self, w: int) -> bool:
+        """Whether the window has a sentence end (the parser's ``_END_RE``, abbreviations aside) or a pause
+        before offset ``w``.  Only text not scanned before is searched (with a little overlap for a match
+        that began there), so that a long sentence, whose window grows with each chunk, costs linear time:
+        the parser's structure is run on the window only when a sentence can have ended."""
+        if any(p <= w for p, _ in self._pauses):
+            return True
+        plain = self._plain
+        for m in _END_RE.finditer(plain, max(self._scanned - _END_OVERLAP, 0), w + 1):
+            if m.end() > w:
+                break
+            group = m.group()
+            if group.startswith(".") and len(group) == 1:
+                before = _RUN_BEFORE.search(plain, max(m.start() - _ABBREVIATION_WINDOW, 0), m.start())
+                if before and before.group(1).lower() in _ABBREVIATIONS:
+                    continue
+            return True
+        self._scanned = w + 1
+        return False
 
     def _change_after(self, w: int) -> int | None:
         """The first non-word character or pause of the window after offset ``w``, or None."""
