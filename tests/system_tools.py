@@ -22,6 +22,7 @@ TOOLS = {
     "mediainfo": ("mediainfo", "checking the MP4 output"),
     "git": ("git", "the packaging and clean-checkout tests"),
     "chromium": ("chromium", "the HTML player in a headless browser"),
+    "gcc": ("gcc", "the compiled FAP core's sanitizer build (and pip's build of the extension)"),
 }
 """Program -> (its Debian/Ubuntu package, what it is used for).  tests/test_system_tools.py checks that
 every program a test looks up with ``shutil.which`` is here."""

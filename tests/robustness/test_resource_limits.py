@@ -356,7 +356,11 @@ def _cases() -> Iterator[Case]:
     yield Case("flexmux_stream-repeated-packets", "flexmux_stream", _flexmux_repeated)
     yield Case("flexmux_iter-repeated-packets", "flexmux_iter", _flexmux_repeated)
     yield Case("vtts-flexmux-repeated-packets", "vtts", _flexmux_repeated)
+    yield Case("vtts_receiver-repeated-packets", "vtts_receiver", _flexmux_repeated)
     yield Case("script-7000-pauses", "script", lambda: b"<PAUSE 60000>" * 7000)
+    yield Case("script_stream-7000-pauses", "script_stream", lambda: b"<PAUSE 60000>" * 7000)
+    yield Case("script_stream-one-100k-sentence", "script_stream", lambda: b"e.g. " * 19_000)  # no sentence end
+    yield Case("script_stream-7000-bookmarks", "script_stream", lambda: b"a <FAP 3 1 10>" * 7000)
     yield Case("script-6000-pause-sentences", "script", lambda: b"<PAUSE 60000>a. " * 6000)
     yield Case("script-7000-bookmarks", "script", lambda: b"a <FAP 3 1 10>" * 7000)
     yield Case("cli-check-7000-bookmarks", "cli", lambda: cli_input(["check", "@IN.txt"], b"a <FAP 3 1 10>" * 7000))
