@@ -155,13 +155,20 @@ class StreamingConverter:
         self._watermark = time_ms
 
     def push_phoneme(self, phoneme: PhonemeTiming) -> FapTable:
+        self._take_phoneme(phoneme)
+        return self._emit()
+
+    def push_bookmark(self, index: int, time_ms: int) -> FapTable:
+        self._take_bookmark(index, time_ms)
+        return self._emit()
+
+    def _take_phoneme(self, phoneme: PhonemeTiming) -> None:
         self._advance(phoneme.start_ms, "phoneme")
         if self.options.visemes:
             for part in visemes_of_phonemes([phoneme], self.clock, self.unknown_phonemes):
                 self._add_part(part)
-        return self._emit()
 
-    def push_bookmark(self, index: int, time_ms: int) -> FapTable:
+    def _take_bookmark(self, index: int, time_ms: int) -> None:
         if index != self._next_bookmark:
             raise InputError(
                 f"bookmark {index} arrives, expected bookmark {self._next_bookmark}",
@@ -171,24 +178,21 @@ class StreamingConverter:
             raise InputError(f"bookmark {index} does not exist: the script has {self._count}")
         self._advance(time_ms, f"bookmark {index}")
         self._add_bookmark(index, time_ms)
-        return self._emit()
 
     def push_events(self, phonemes: Sequence[PhonemeTiming], bookmarks: Sequence[tuple[int, int]]) -> FapTable:
         """Push ``phonemes`` and ``bookmarks`` ((index, ms), script order) merged in time order (a phoneme
-        before a bookmark at the same ms); returns the frames they made final, as one table."""
+        before a bookmark at the same ms); returns the frames they made final, as one table (a frame that is
+        final does not change with later events, so making them once after all the events gives the frames
+        that pushing one event at a time gives)."""
         events = sorted(
             [(p.start_ms, 0, j) for j, p in enumerate(phonemes)] + [(t, 1, j) for j, (_, t) in enumerate(bookmarks)]
         )
-        chunks = []
         for ms, kind, j in events:
             if kind == 0:
-                chunks.append(self.push_phoneme(phonemes[j]))
+                self._take_phoneme(phonemes[j])
             else:
-                chunks.append(self.push_bookmark(bookmarks[j][0], ms))
-        chunks = [c for c in chunks if len(c)]
-        if not chunks:
-            return FapTable.empty(self.options.fps, 0)
-        return chunks[0] if len(chunks) == 1 else FapTable.concat(chunks)
+                self._take_bookmark(bookmarks[j][0], ms)
+        return self._emit()
 
     def finish(self, duration_ms: int) -> FapTable:
         """No more events: the speech lasted ``duration_ms``; returns the remaining frames."""

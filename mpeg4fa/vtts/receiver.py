@@ -32,7 +32,7 @@ from typing import BinaryIO
 import numpy as np
 
 from ..codecs.fba.decoder import IncrementalDecoder
-from ..codecs.fba.encoder import PatternPlanner
+from ..codecs.fba.encoder import PatternPlanner, signatures
 from ..codecs.fba.planes import Unsent, next_row
 from ..codecs.timeline import TimelineDecoder
 from ..codecs.timeline.stream import sentence_events
@@ -110,9 +110,11 @@ class _CodingLoop:
             self.raw_values = np.concatenate([self.raw_values, chunk.values.astype(np.int64)])
             self.raw_last = (chunk.mask[-1:], chunk.values[-1:].astype(np.int64))
 
-    def ready(self, raw_done: bool = False) -> FapTable:
+    def ready(self, raw_done: bool = False) -> FapTable | None:
         """The frames that can be coded now; with ``raw_done`` the converter has given its last frame, and
         planes past it code that frame (the batch path's fit to the FAP stream's grid)."""
+        if not self.planes:
+            return None
         masks: list[tuple[bool, ...]] = []
         rows: list[list[int]] = []
         counts: list[int] = []
@@ -126,8 +128,7 @@ class _CodingLoop:
                 mask, values = self.raw_last
             else:
                 break
-            table = FapTable(self.fps, mask, values)
-            self.planner.feed(table, frame, "I" if intra else "P", {frame: fq})
+            self.planner.plane(values[0].tolist(), mask[0], signatures(mask)[0], frame, intra, fq)
             state = self.states[-NUM_FIELDS:].tolist()
             del self.states[:]
             assert self.planner.layout is not None
@@ -151,7 +152,7 @@ class _CodingLoop:
                 np.array(rows, np.int64)[index],
                 unclamped_fap12=not self.clamp_fap12,
             )
-        return FapTable.empty(self.fps, 0)
+        return None
 
 
 class VttsReceiver:
@@ -310,15 +311,12 @@ class VttsReceiver:
 
     def _fba_unit(self, unit: AccessUnit) -> list[ReceiverEvent]:
         assert self._fba is not None
-        run = self._fba.push_run(unit.payload, self._fba_index)
+        plane, count, fps = self._fba.push_plane(unit.payload, self._fba_index)
         self._fba_index += 1
-        if run.plane is None:
-            return []
         if self._loop is None:
-            self._loop = _CodingLoop(run.fps, self._unsent, self._lr_copy, self._clamp)
-        self._loop.add_plane(run.plane.frame, run.plane.is_intra, run.plane.fap_quant, run.count)
-        events = self._convert_waiting()
-        return events + self._frames()
+            self._loop = _CodingLoop(fps, self._unsent, self._lr_copy, self._clamp)
+        self._loop.add_plane(plane.frame, plane.is_intra, plane.fap_quant, count)
+        return self._convert_waiting()  # its frames, and those of sentences that waited for the frame rate
 
     # -- sentences ------------------------------------------------------------------------------------
     def _sentence_done(self) -> list[ReceiverEvent]:
@@ -458,7 +456,7 @@ class VttsReceiver:
             return []
         first = self._loop.next_frame
         table = self._loop.ready(raw_done)
-        return [Frames(first, table)] if len(table) else []
+        return [Frames(first, table)] if table is not None else []
 
     # -- the end --------------------------------------------------------------------------------------
     def finish(self) -> list[ReceiverEvent]:

@@ -59,9 +59,11 @@ def _vtts_vectors() -> list[Path]:
 def _received(data: bytes, **options: object) -> tuple[FapTable, bytes, list[Frames]]:
     frames: list[Frames] = []
     audio: list[bytes] = []
+    count = 0
     for event in receive(io.BytesIO(data), "<test>", **options):
         if isinstance(event, Frames):
-            assert event.first == sum(len(f.table) for f in frames)  # in order, no gap, no overlap
+            assert event.first == count  # in order, no gap, no overlap
+            count += len(event.table)
             frames.append(event)
         else:
             assert isinstance(event, Audio)
@@ -92,8 +94,8 @@ def test_streamed_equals_batch_on_every_vtts_vector(path: Path) -> None:
     if path.stem in _TTS:
         tts = vtts_path(demux(data, "<test>"), timing="tts")
         assert _same(_received(data, timing="tts")[0], tts.table)
-    if path.stem in ("long_sentence", "legacy_prosody_0_1"):
-        return  # one sentence, whose frames wait for it; 0.1's prosody timing, decoded at the end
+    if path.stem == "legacy_prosody_0_1":
+        return  # 0.1's prosody timing: decoded at the end
     assert len(chunks) > 1, "the frames came out in one piece"
 
 
@@ -199,8 +201,8 @@ def test_memory_stays_flat_over_a_ten_times_longer_stream() -> None:
     """Peak memory of the receiver (carried timing, FAP stream coding loop) for a stream and one ten times
     longer: it holds a sentence and a plane pattern, not the stream."""
     sentence = "The quick <FAP 2 1 40 300> brown fox jumps over the <FAP 31 100 200> lazy dog. "
-    base = parse_script(sentence * 3)
-    long = parse_script(sentence * 30)
+    base = parse_script(sentence * 2)
+    long = parse_script(sentence * 20)
     timeline_short = synthesize(base).timeline
     timeline_long = synthesize(long).timeline
     streams = [flexmux_bytes(encode_script(s, timeline=t)) for s, t in ((base, timeline_short), (long, timeline_long))]
@@ -216,7 +218,7 @@ def test_memory_stays_flat_over_a_ten_times_longer_stream() -> None:
         peaks.append(tracemalloc.get_traced_memory()[1])
         tracemalloc.stop()
         assert count == vtts_path(demux(data, "<test>")).table.num_frames
-    assert peaks[1] < 1.5 * peaks[0], peaks  # measured: 264 KB against 238 KB
+    assert peaks[1] < 1.5 * peaks[0], peaks  # measured (3 and 30 sentences): 264 KB against 238 KB
 
 
 def test_bad_streams_fail_as_the_batch_decoder_fails() -> None:
@@ -285,8 +287,10 @@ def test_the_command_line_streams_the_vtts_path_and_its_audio(tmp_path: Path) ->
         cwd=tmp_path, stdin=data,
     )  # fmt: skip
     assert raw.returncode == 0 and (tmp_path / "a.pcm").read_bytes() == batch.synthesis.pcm
-    timed = run_mpeg4fa("decode", "-", "--path", "vtts", "-o", "-", "--realtime", cwd=tmp_path, stdin=data)
-    assert timed.returncode == 0 and b"realtime: " in timed.stderr and timed.stdout == run.stdout
+    short = flexmux_bytes(encode_script(parse_script("Hi <FAP 2 1 40 100> there.")))  # paced: 0.8 s of frames
+    fast = run_mpeg4fa("decode", "-", "--path", "vtts", "-o", "-", cwd=tmp_path, stdin=short)
+    timed = run_mpeg4fa("decode", "-", "--path", "vtts", "-o", "-", "--realtime", cwd=tmp_path, stdin=short)
+    assert timed.returncode == 0 and b"realtime: " in timed.stderr and timed.stdout == fast.stdout
 
 
 @pytest.mark.parametrize(

@@ -241,6 +241,27 @@ class IncrementalDecoder:
         Raises:
             InputError: malformed data (bit offsets relative to this access unit).
         """
+        plane = self._plane(payload, index)
+        rows = self._dec.rows
+        self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy, self.clamp_fap12)
+        run = FrameRun(plane[2], *self._last, rows.counts[-1], not self.clamp_fap12, plane[0])
+        rows.keep_last()
+        return run
+
+    def push_plane(self, payload: bytes, index: int) -> tuple[PlaneInfo, int, Fraction]:
+        """Decode access unit ``index`` for its plane alone (a VTTS receiver codes its own table with the
+        plane pattern): the plane, the frames it covers and the frame rate; no output frames are made.
+
+        Raises:
+            InputError: as :meth:`push_run`.
+        """
+        plane, count, fps = self._plane(payload, index)
+        self._dec.rows.keep_last()
+        if plane is None:  # next_plane() always records the plane it decodes: not reached
+            raise InputError("an access unit without a plane", source=self.source, path=["fba_object_plane"])
+        return plane, count, fps
+
+    def _plane(self, payload: bytes, index: int) -> tuple[PlaneInfo | None, int, Fraction]:
         dec = self._dec
         self._bytes += len(payload)
         dec.max_frames = frame_limit(self._bytes, self._max_frames)
@@ -282,8 +303,4 @@ class IncrementalDecoder:
                 source=self.source,
                 hint="give the frame rate (--fps)",
             )
-        rows = dec.rows
-        self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy, self.clamp_fap12)
-        run = FrameRun(rate, *self._last, rows.counts[-1], not self.clamp_fap12, plane)
-        rows.keep_last()
-        return run
+        return plane, dec.rows.counts[-1], rate

@@ -49,7 +49,7 @@ from .syntax import (
 )
 from .temporal import TimeCode, fields_from_fps, time_code_for
 
-__all__ = ["EncodeResult", "PatternPlanner", "PlannedPlane", "encode", "encode_stream", "plan"]
+__all__ = ["EncodeResult", "PatternPlanner", "PlannedPlane", "encode", "encode_stream", "plan", "signatures"]
 
 FAST_P_PLANES = True
 """Quantise and write P planes through the fast paths (False: the generic syntax path, the reference)."""
@@ -105,7 +105,7 @@ def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) 
     )
 
 
-def _signatures(mask: np.ndarray) -> list[bytes]:
+def signatures(mask: np.ndarray) -> list[bytes]:
     packed = np.packbits(mask, axis=1) if mask.size else np.zeros((mask.shape[0], 9), np.uint8)
     return [row.tobytes() for row in packed]
 
@@ -132,7 +132,7 @@ def plan(
         return planner.feed(table, 0, pattern.frame_types(), dict(zip(pattern.plane_frames, pattern.fap_quant)))
     values = table.values  # a row at a time: a whole long table as lists would cost more than it saves
     tmask = table.mask
-    sigs = _signatures(tmask)
+    sigs = signatures(tmask)
     planes: list[PlannedPlane] = []
     recon = [0] * 76
     layout: Layout | None = None
@@ -191,8 +191,7 @@ class PatternPlanner:
             UsageError: a pattern that does not start with an I plane.
         """
         values, tmask = table.values, table.mask
-        sigs = _signatures(tmask)
-        recon, fast, states = self.recon, FAST_P_PLANES, self.states
+        sigs = signatures(tmask)
         planes: list[PlannedPlane] = []
         for j, kind in enumerate(kinds):
             k = first + j
@@ -201,30 +200,37 @@ class PatternPlanner:
                     raise UsageError(f"frame {k} is skipped before any plane")
                 self.last.skip += 1
                 continue
-            x = values[j].tolist()
-            fq = quants[k]
-            limit = max_level(fq)
-            if kind == "P":
-                layout = self.layout
-                if layout is None:
-                    raise UsageError(f"frame {k}: a P plane before the first I plane")
-                if sigs[j] != self.sig:  # hold what the table lacks, drop what the mask does not send
-                    row = tmask[j]
-                    x = [x[c] if row[field_fap(c) - 1] else recon[c] for c in range(76)]
-                levels = self._p_levels(layout, x, recon, limit, high_level_ranges(fq)[1])
-                if levels is None:
-                    raise InputError(
-                        f"frame {k}: the pattern codes it as a P plane but a change exceeds the "
-                        f"P range at fap_quant {fq}"
-                    )
-                plane = _plane(k, False, layout, levels, x, recon, fast, states)
-            else:
-                layout = self.layout = layout_for(tmask[j].tolist(), fq)
-                self.sig = sigs[j]
-                plane = _plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states)
-            planes.append(plane)
-            self.last = plane
+            planes.append(self.plane(values[j].tolist(), tmask[j], sigs[j], k, kind == "I", quants[k], table))
         return planes
+
+    def plane(
+        self, x: list[int], present: np.ndarray, sig: bytes, k: int, intra: bool, fq: int, table: FapTable | None = None
+    ) -> PlannedPlane:
+        """Plan frame ``k`` (fields ``x``, FAPs ``present``, their :func:`signatures` row ``sig``) as the
+        pattern's plane, I or P at fap_quant ``fq``: one step of :meth:`feed` (a receiver's, a plane at a
+        time).  ``table``: the table the frame is from, for an error's hint (None: the frame alone)."""
+        recon = self.recon
+        limit = max_level(fq)
+        if intra:
+            new = self.layout = layout_for(present.tolist(), fq)
+            self.sig = sig
+            if table is None:
+                table = FapTable(Fraction(25), present[None, :], np.array([x]))  # the frame alone, for the hint
+            plane = _plane(k, True, new, _i_levels(new, x, limit, k, table), x, recon, False, self.states)
+        else:
+            layout = self.layout
+            if layout is None:
+                raise UsageError(f"frame {k}: a P plane before the first I plane")
+            if sig != self.sig:  # hold what the table lacks, drop what the mask does not send
+                x = [x[c] if present[field_fap(c) - 1] else recon[c] for c in range(76)]
+            levels = self._p_levels(layout, x, recon, limit, high_level_ranges(fq)[1])
+            if levels is None:
+                raise InputError(
+                    f"frame {k}: the pattern codes it as a P plane but a change exceeds the P range at fap_quant {fq}"
+                )
+            plane = _plane(k, False, layout, levels, x, recon, FAST_P_PLANES, self.states)
+        self.last = plane
+        return plane
 
 
 _Levels = tuple[list[int], list[int], list[int]]
