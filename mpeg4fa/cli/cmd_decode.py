@@ -274,6 +274,8 @@ def run(args: argparse.Namespace) -> int:
         peek = sys.stdin.buffer.peek(16)[:16] if hasattr(sys.stdin.buffer, "peek") else b""
         if peek and input_kind(peek, "<stdin>", args.format) == "flexmux":
             if args.path == "vtts":
+                if args.audio == "-":
+                    raise UsageError("--audio -: the frames stream to stdout; give the audio a file or a named pipe")
                 return _stream_vtts(args)
             if args.realtime:
                 raise UsageError("--realtime paces the VTTS path's receiver (--path vtts)")

@@ -118,6 +118,8 @@ class AudioSink:
     def __init__(self, path: str, audio_format: str = "wav") -> None:
         if audio_format not in AUDIO_FORMATS:
             raise UsageError(f"audio format must be one of {', '.join(AUDIO_FORMATS)}, not {audio_format!r}")
+        if path == "-":
+            raise UsageError("the streamed audio needs a file or a named pipe, not - (stdout has the frames)")
         self.path, self.format = path, audio_format
         try:
             self._f: BinaryIO = open(path, "wb")  # noqa: SIM115 - closed by close()

@@ -300,6 +300,7 @@ def test_the_command_line_streams_the_vtts_path_and_its_audio(tmp_path: Path) ->
         (("--audio-format", "s16le"), b"--audio-format says how --audio is written"),
         (("--path", "fap", "--realtime", "--stream"), b"--realtime paces the VTTS path"),
         (("--path", "vtts", "--resync"), b"--resync does not apply"),
+        (("--path", "vtts", "--audio", "-"), b"--audio -: the frames stream to stdout"),
     ],
 )
 def test_options_that_cannot_apply_are_refused(tmp_path: Path, args: tuple[str, ...], message: bytes) -> None:
