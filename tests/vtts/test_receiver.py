@@ -9,9 +9,6 @@ from __future__ import annotations
 
 import io
 import itertools
-import os
-import subprocess
-import sys
 import threading
 import tracemalloc
 from pathlib import Path
@@ -33,6 +30,7 @@ from mpeg4fa.vtts.params import USER_DATA_KEY
 from mpeg4fa.vtts.receiver import Audio, Frames, VttsReceiver, receive
 from mpeg4fa.vtts.streaming import AudioSink
 from tests.cli_run import run_mpeg4fa
+from tests.vtts.live import popen_mpeg4fa
 
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "conformance" / "vectors"
@@ -143,14 +141,7 @@ def test_frames_come_out_before_the_input_ends_through_a_pipe(tmp_path: Path) ->
     _, units = read_flexmux(data)
     pieces = _cut_before_sentences(data, units)
     assert len(pieces) == 4
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mpeg4fa", "decode", "-", "--path", "vtts", "-o", "-", "-q"],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        cwd=tmp_path,
-        env=env,
-    )
+    proc = popen_mpeg4fa("decode", "-", "--path", "vtts", "-o", "-", "-q", cwd=tmp_path)
     assert proc.stdin is not None and proc.stdout is not None
     lines: list[bytes] = []
     grew = threading.Condition()

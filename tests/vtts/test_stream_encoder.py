@@ -8,9 +8,6 @@ through pipes it must emit a sentence's units before its input ends.
 from __future__ import annotations
 
 import io
-import os
-import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -25,8 +22,7 @@ from mpeg4fa.vtts.decoder import demux, fap_path, vtts_path
 from mpeg4fa.vtts.encoder import VttsOptions, encode_script, flexmux_bytes
 from mpeg4fa.vtts.stream_encoder import encode_streaming
 from tests.cli_run import run_mpeg4fa
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.vtts.live import popen_mpeg4fa
 
 SCRIPTS = [
     "Hello <FAP 2 1 40 300> there. How are <FAP 31 120 200> you today? <PAUSE 250> Fine, thanks!",
@@ -86,22 +82,11 @@ def test_options_the_stream_cannot_follow_and_scripts_without_speech() -> None:
 
 def test_the_pipeline_of_the_issue_through_pipes(tmp_path: Path) -> None:
     """printf 'Hello <FAP 2 1 40 300> there.\\n' | mpeg4fa encode - ... -o - | mpeg4fa decode - --path vtts ..."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    encode = subprocess.Popen(
-        [sys.executable, "-m", "mpeg4fa", "encode", "-", "--container", "flexmux", "-o", "-", "-q"],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        cwd=tmp_path,
-        env=env,
-    )
-    decoder = subprocess.Popen(
-        [sys.executable, "-m", "mpeg4fa", "decode", "-", "--path", "vtts", "-o", "-", "--audio", "a.wav", "-q"],
-        stdin=encode.stdout,
-        stdout=subprocess.PIPE,
-        cwd=tmp_path,
-        env=env,
-    )
+    encode = popen_mpeg4fa("encode", "-", "--container", "flexmux", "-o", "-", "-q", cwd=tmp_path)
     assert encode.stdin is not None and encode.stdout is not None
+    decoder = popen_mpeg4fa(
+        "decode", "-", "--path", "vtts", "-o", "-", "--audio", "a.wav", "-q", cwd=tmp_path, stdin=encode.stdout
+    )
     encode.stdout.close()  # the decoder holds the pipe now
     encode.stdin.write(b"Hello <FAP 2 1 40 300> there.\n")
     encode.stdin.close()
@@ -117,14 +102,7 @@ def test_the_pipeline_of_the_issue_through_pipes(tmp_path: Path) -> None:
 def test_units_go_out_before_the_script_ends(tmp_path: Path) -> None:
     """Fed a sentence at a time, the encoder writes each sentence's access units while its input is open."""
     sentences = [b"One <FAP 2 1 40 300> two three. ", b"Four five six. ", b"Seven eight nine. ", b"Ten. "]
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mpeg4fa", "encode", "-", "--container", "flexmux", "-o", "-", "-q"],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        cwd=tmp_path,
-        env=env,
-    )
+    proc = popen_mpeg4fa("encode", "-", "--container", "flexmux", "-o", "-", "-q", cwd=tmp_path)
     assert proc.stdin is not None and proc.stdout is not None
     units: list[AccessUnit] = []
     grew = threading.Condition()
