@@ -72,9 +72,13 @@ class _PlacedLines(_Lines):
         return line + self._line0, column + (self._column0 if line == 1 else 0)
 
 
-def _decided(text: str) -> int:
+def _decided(text: str, searched: int = 0) -> int:
     """The length of the longest prefix of ``text`` (starting at a token boundary) that the lexer reads the
-    same whatever follows: all but a trailing backslash or a ``<`` whose tag has not ended yet."""
+    same whatever follows: all but a trailing backslash or a ``<`` whose tag has not ended yet.
+
+    ``searched``: a ``<`` at the start of ``text`` is known to have no end of its tag before this offset (the
+    rest of an earlier call), so that a tag left open over many chunks is searched once, not again each time.
+    """
     i, n = 0, len(text)
     while i < n:
         run = _PLAIN_RUN.match(text, i)
@@ -85,7 +89,7 @@ def _decided(text: str) -> int:
                 return i
             i += 2 if text[i + 1] in "<\\" else 1
         elif text[i] == "<":
-            found = _TAG_STOP.search(text, i + 1)
+            found = _TAG_STOP.search(text, max(i + 1, searched) if i == 0 else i + 1)
             if found is None:
                 return i
             i = found.start() + 1 if text[found.start()] == ">" else i + 1  # an unterminated tag: '<' alone
@@ -130,6 +134,7 @@ class SentenceReader:
         self._cap = max_duration_ms or max_duration_in_force()
         self._chunks: list[str] = []  # the whole input, for the batch parser's error report
         self._pending = ""  # source text not lexed yet (a tag or escape still open)
+        self._searched = 0  # _pending holds no end of its open tag before this offset
         self._line0 = self._column0 = 0  # where _pending starts in the source (0-based)
         self._done_plain: list[str] = []  # plain text before the window
         self._plain = ""  # the window: plain text from self._offset on
@@ -158,7 +163,8 @@ class SentenceReader:
         if self._failed:
             return []
         self._pending += chunk
-        self._lex(_decided(self._pending))
+        self._lex(_decided(self._pending, self._searched))
+        self._searched = len(self._pending)  # what is left is undecided: an open tag (or escape) and no end
         return [] if self._failed else self._give(final=False)
 
     def close(self) -> list[Sentence]:
