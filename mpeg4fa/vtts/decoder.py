@@ -300,9 +300,7 @@ def _vtts_path(
         options = replace(options, fps=grid.params.fps)  # every other option (the rules included) kept
     carried, what = _carried_timeline(demuxed, ttsi, timing)
     if carried is None and not speech:
-        raise InputError(
-            f"the container carries no timeline ({what}) and speech is switched off", source=demuxed.source
-        )
+        raise InputError(no_speech_message(timing), source=demuxed.source)
     synthesis = None
     if carried is None or audio:
         chosen = voice or params.speech.get("voice") or voice_of_language(ttsi.language)
@@ -351,7 +349,16 @@ def _carried_timeline(demuxed: Demuxed, ttsi: DecodedTtsi, timing: str) -> tuple
             source=demuxed.source,
             hint="--timing-from tts (or auto) times the text with the decoder's own TTS",
         )
-    return None, "the container carries no timeline"
+    return None, "no timeline stream, no mpeg4fa 0.1 TTSI prosody"
+
+
+def no_speech_message(timing: str) -> str:
+    """The error of a VTTS decode that needs the decoder's TTS with the speech engine switched off."""
+    if timing == "tts":
+        return "--timing-from tts times the text with the decoder's TTS, and speech is switched off"
+    return (
+        "the container carries no timeline (no timeline stream, no mpeg4fa 0.1 TTSI prosody) and speech is switched off"
+    )
 
 
 def _stream_rate(ttsi: DecodedTtsi) -> int | None:

@@ -48,7 +48,7 @@ from ..speech.wav import Segment
 from ..systems import AccessUnit, FlexMuxHeader, iter_flexmux
 from ..table.fap_table import NUM_FIELDS, FapTable
 from ..timing.timeline import PhonemeTiming, WordTiming
-from .decoder import TIMING_MODES, demux_flexmux, vtts_path
+from .decoder import TIMING_MODES, demux_flexmux, fap_path, no_speech_message, vtts_path
 from .naming import named
 from .params import FLEXMUX_LOCATION, USER_DATA_KEY, VttsParams
 
@@ -228,10 +228,7 @@ class VttsReceiver:
                 hint="--timing-from tts (or auto) times the text with the decoder's own TTS",
             )
         if self._timeline is None and not speech and self.buffered is None:
-            raise InputError(
-                "the container carries no timeline (the container carries no timeline) and speech is switched off",
-                source=source,
-            )
+            raise InputError(no_speech_message(timing), source=source)
         if self.buffered:
             self.notes.append(f"the stream is decoded when the input ends: {self.buffered}")
         self.timing_used = "timeline" if self._timeline is not None else "tts"
@@ -479,9 +476,8 @@ class VttsReceiver:
 
     def _finish(self) -> list[ReceiverEvent]:
         events = self._sentence_done()
-        if not self._options_ready():  # a FAP stream declared, no plane: the encoder's grid
-            self._loop = None
-            self._fba = None
+        if not self._options_ready():  # a FAP stream declared, no plane: malformed, as the batch decoder says
+            fap_path(demux_flexmux(self.header, [], self.source))
         events += self._convert_waiting()
         assert self._converter is not None
         if self._timeline is not None:

@@ -127,10 +127,12 @@ def test_streams_it_cannot_follow_as_they_arrive_are_decoded_at_their_end() -> N
     table, _, chunks = _received(data, notes=notes)
     assert _same(table, vtts_path(demux(data, "<test>")).table) and len(chunks) == 1
     assert any("decoded when the input ends" in n and "presence rule" in n for n in notes)
-    legacy = ROOT / "conformance" / "frozen" / "legacy_prosody_0_1.mp4"
-    if legacy.exists():  # mpeg4fa 0.1's TTSI prosody: a timing the receiver takes only whole
-        data = _flexmux_of(legacy)
-        assert _same(_received(data)[0], vtts_path(demux(data, "<test>")).table)
+    # mpeg4fa 0.1's TTSI prosody: a timing the receiver takes only whole
+    data = _flexmux_of(ROOT / "conformance" / "frozen" / "legacy_prosody_0_1.mp4")
+    notes.clear()
+    table, _, chunks = _received(data, notes=notes)
+    assert _same(table, vtts_path(demux(data, "<test>")).table) and len(chunks) == 1
+    assert any("decoded when the input ends" in n and "prosody" in n for n in notes)
 
 
 def test_frames_come_out_before_the_input_ends_through_a_pipe(tmp_path: Path) -> None:
@@ -213,6 +215,7 @@ def test_memory_stays_flat_over_a_ten_times_longer_stream() -> None:
 
 
 def test_bad_streams_fail_as_the_batch_decoder_fails() -> None:
+    rejected = 0
     for path in sorted((ROOT / "conformance" / "negative").iterdir()):
         if path.suffix not in (".mp4", ".m4fx"):
             continue
@@ -228,10 +231,19 @@ def test_bad_streams_fail_as_the_batch_decoder_fails() -> None:
         except InputError:
             with pytest.raises(InputError):
                 _received(data)
+            rejected += 1
             continue
+    assert rejected >= 5, rejected  # the damaged TTSI and timeline vectors reach the receiver
     cut = _flexmux_of(VECTORS / "transitions_hermite.mp4")
     with pytest.raises(InputError):
         _received(cut[: len(cut) // 2])  # a stream cut in the middle
+    header, units = read_flexmux(cut)  # a FAP stream declared, none of its units sent
+    planeless = write_flexmux(list(header.streams), [u for u in units if u.stream != "fba"], user_data=header.user_data)
+    with pytest.raises(InputError) as batch:
+        vtts_path(demux(planeless, "<test>"))
+    with pytest.raises(InputError) as streamed:
+        _received(planeless)
+    assert streamed.value.message == batch.value.message
 
 
 def test_the_receiver_is_finished_once() -> None:

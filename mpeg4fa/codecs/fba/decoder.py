@@ -147,7 +147,6 @@ class FrameRun:
     values: list[int]
     count: int
     unclamped_fap12: bool = False  # the blend and intensities as dequantised (decode's clamp_fap12=False)
-    plane: PlaneInfo | None = None  # the plane that coded them (IncrementalDecoder.push_run)
 
     def table(self) -> FapTable:
         return FapTable(
@@ -241,10 +240,10 @@ class IncrementalDecoder:
         Raises:
             InputError: malformed data (bit offsets relative to this access unit).
         """
-        plane = self._plane(payload, index)
+        _, count, fps = self._plane(payload, index)
         rows = self._dec.rows
         self._last = next_row(self._last, rows.masks[-1], rows.state(-1), self.unsent, self.lr_copy, self.clamp_fap12)
-        run = FrameRun(plane[2], *self._last, rows.counts[-1], not self.clamp_fap12, plane[0])
+        run = FrameRun(fps, *self._last, count, not self.clamp_fap12)
         rows.keep_last()
         return run
 

@@ -214,8 +214,6 @@ class PatternPlanner:
         if intra:
             new = self.layout = layout_for(present.tolist(), fq)
             self.sig = sig
-            if table is None:
-                table = FapTable(Fraction(25), present[None, :], np.array([x]))  # the frame alone, for the hint
             plane = _plane(k, True, new, _i_levels(new, x, limit, k, table), x, recon, False, self.states)
         else:
             layout = self.layout
@@ -236,13 +234,17 @@ class PatternPlanner:
 _Levels = tuple[list[int], list[int], list[int]]
 
 
-def _i_levels(layout: Layout, x: list[int], limit: int, k: int, table: FapTable) -> _Levels:
+def _i_levels(layout: Layout, x: list[int], limit: int, k: int, table: FapTable | None) -> _Levels:
+    """The I-plane levels of frame ``k`` (fields ``x``); ``table``: the table it is from, for an error's hint
+    (None: the frame alone)."""
     viseme = [quant(x[c], s) for c, s in zip(layout.viseme_cols, layout.viseme_steps)]
     expression = [quant(x[c], s) for c, s in zip(layout.expression_cols, layout.expression_steps)]
     faps = []
     for col, step in zip(layout.low_cols, layout.low_steps):
         q = quant(x[col], step)
         if q > limit or q < -limit:
+            if table is None:  # the frame alone (a receiver plans a plane at a time)
+                table = FapTable(Fraction(25), np.array([layout.mask]), np.array([x]))
             raise _frame_error(k, col, x[col], layout.fap_quant, table)
         faps.append(q)
     return viseme, expression, faps
