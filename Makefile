@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.mpeg4fa-installed
 
 .PHONY: demo test check bench clean
 
-$(STAMP): pyproject.toml mpeg4fa/_version.py setup.py mpeg4fa/codecs/fba/_fbacore.c
+$(STAMP): pyproject.toml mpeg4fa/_version.py setup.py mpeg4fa/codecs/fba/_fbacore.c mpeg4fa/table/_fapformat.c
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,plot,render,dev]'
 	touch $(STAMP)

@@ -1,14 +1,17 @@
-"""The optional compiled FAP-stream core (mpeg4fa/codecs/fba/_fbacore.c); everything else is in pyproject.toml.
+"""The optional compiled parts: the FAP-stream core (mpeg4fa/codecs/fba/_fbacore.c) and the .fap writer
+(mpeg4fa/table/_fapformat.c); everything else is in pyproject.toml.
 
-``optional=True``: where no C compiler or no Python headers exist the build of the extension fails with a
-warning and the package installs without it (mpeg4fa/codecs/fba/core.py then uses the pure-Python coder).
-``MPEG4FA_NO_EXTENSION=1`` leaves it out on purpose (tests/test_packaging.py checks that fallback).
+``optional=True``: where no C compiler or no Python headers exist the build of an extension fails with a
+warning and the package installs without it (mpeg4fa/codecs/fba/core.py then uses the pure-Python coder,
+mpeg4fa/table/fapfile.py the Python writer).
+``MPEG4FA_NO_EXTENSION=1`` leaves both out on purpose (tests/test_packaging.py checks that fallback).
 """
 
 import os
 
 from setuptools import Extension, setup
 
+FLAGS = ["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"]
 ext_modules = []
 if os.environ.get("MPEG4FA_NO_EXTENSION") != "1":
     ext_modules.append(
@@ -16,8 +19,11 @@ if os.environ.get("MPEG4FA_NO_EXTENSION") != "1":
             "mpeg4fa.codecs.fba._fbacore",
             ["mpeg4fa/codecs/fba/_fbacore.c"],
             optional=True,
-            extra_compile_args=["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"],
+            extra_compile_args=FLAGS,
         )
+    )
+    ext_modules.append(
+        Extension("mpeg4fa.table._fapformat", ["mpeg4fa/table/_fapformat.c"], optional=True, extra_compile_args=FLAGS)
     )
 
 setup(ext_modules=ext_modules)

@@ -182,11 +182,13 @@ def test_the_wheel_carries_the_compiled_core_where_it_can_be_built(
 ) -> None:
     bindir, _, in_wheel = built
     compiled = [name for name in in_wheel if re.fullmatch(r"mpeg4fa/codecs/fba/_fbacore\..+\.so", name)]
+    writer = [name for name in in_wheel if re.fullmatch(r"mpeg4fa/table/_fapformat\..+\.so", name)]
     if _compiler_available():
         assert len(compiled) == 1, sorted(n for n in in_wheel if "_fbacore" in n)
+        assert len(writer) == 1, sorted(n for n in in_wheel if "_fapformat" in n)
         assert _core_line(bindir, tmp_path) == "FAP core: compiled (C)"
     else:  # this machine has no compiler or no Python headers: the wheel is the pure-Python fallback
-        assert not compiled
+        assert not compiled and not writer
         assert _core_line(bindir, tmp_path) == "FAP core: pure Python (compiled core not built)"
 
 
@@ -197,7 +199,7 @@ def test_a_build_without_a_c_compiler_installs_the_pure_core(
     installs, and the pure-Python core codes the same stream and table as the wheel built normally."""
     tmp = tmp_path_factory.mktemp("packaging_no_cc")
     bindir, _, in_wheel = _build_and_install(tmp, {**os.environ, "CC": "/bin/false"})
-    assert not [name for name in in_wheel if "_fbacore" in name and name.endswith(".so")]
+    assert not [name for name in in_wheel if name.endswith(".so")]
     work = tmp / "work"
     work.mkdir()
     assert _core_line(bindir, work) == "FAP core: pure Python (compiled core not built)"

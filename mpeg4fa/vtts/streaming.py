@@ -25,7 +25,7 @@ from ..errors import InputError, UsageError
 from ..speech.wav import streaming_wav_header, wav_header
 from ..systems import AccessUnit, FlexMuxHeader, iter_flexmux
 from ..table.fap_table import FapTable
-from ..table.fapfile import fap_frame_lines, fap_header_lines, fap_run_lines
+from ..table.fapfile import fap_frame_text, fap_header_lines, fap_run_lines
 from .naming import named
 from .receiver import Audio, receive
 
@@ -224,11 +224,11 @@ def stream_vtts_path(
                 if written == 0:
                     out.write("\n".join(fap_header_lines(table.fps, 0, name or "mpeg4fa")) + "\n")
                 if pacing is None:
-                    out.write("\n".join(fap_frame_lines(table, written)) + "\n")
+                    out.write(fap_frame_text(table, written) + "\n")
                 else:
                     for k in range(len(table)):
                         pacing.wait(written + k, table.fps)
-                        out.write("\n".join(fap_frame_lines(table[k : k + 1], written + k)) + "\n")
+                        out.write(fap_frame_text(table[k : k + 1], written + k) + "\n")
                         out.flush()
                 out.flush()
                 written += len(table)

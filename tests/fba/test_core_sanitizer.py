@@ -1,9 +1,10 @@
-"""The compiled FAP core built with -fsanitize=address,undefined: the cross-check of both cores, run under it.
+"""The compiled FAP core and .fap writer built with -fsanitize=address,undefined: the cross-checks, run under it.
 
 The extension is compiled into tmp_path with gcc (AddressSanitizer and UndefinedBehaviorSanitizer, every
 report fatal), loaded in a child Python that preloads libasan (the interpreter itself is not
 instrumented), and made to decode and encode conformance vectors, damaged copies of them, random bytes
-and random segments, each compared with the pure-Python core.  A read past a buffer, a use after free, a
+and random segments, each compared with the pure-Python core; the writer (``table/_fapformat.c``) writes
+the decoded tables and random ones, compared with the Python writer, and is given mismatched buffers.  A read past a buffer, a use after free, a
 signed overflow or a shift out of range ends the child with the sanitizer's report.  Skipped where gcc,
 the Python headers or libasan are missing.
 """
@@ -21,6 +22,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "mpeg4fa" / "codecs" / "fba" / "_fbacore.c"
+WRITER = ROOT / "mpeg4fa" / "table" / "_fapformat.c"
 
 CHILD = r"""
 import importlib.util, random, sys
@@ -30,11 +32,22 @@ spec = importlib.util.spec_from_file_location("mpeg4fa.codecs.fba._fbacore", sys
 module = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(module)
 sys.modules["mpeg4fa.codecs.fba._fbacore"] = module  # core.py imports this one
+spec = importlib.util.spec_from_file_location("mpeg4fa.table._fapformat", sys.argv[3])
+writer = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(writer)
+sys.modules["mpeg4fa.table._fapformat"] = writer  # table/fapfile.py imports this one
 
 from mpeg4fa.codecs.fba import arith, core, decode, encode_stream, models
 from mpeg4fa.errors import Mpeg4faError
+from mpeg4fa.table import fapfile
+from mpeg4fa.table.fap_table import FapTable
 
 assert core.COMPILED is module and core.current() == "compiled", core.CORE_NAME
+assert fapfile.COMPILED_FRAME_LINES is writer.frame_lines
+
+
+def same_text(table, first=0):
+    assert fapfile.fap_frame_text(table, first) == fapfile.fap_frame_text(table, first, compiled=False)
 
 
 def outcome(run):
@@ -66,6 +79,7 @@ for data in streams:
     for cut in range(0, len(data), max(1, len(data) // 40)):
         both(data[:cut])
     table = decode(data, fps=25).table
+    same_text(table, rng.choice((0, 5, 2**40)))
     with core.using("pure"):
         pure = encode_stream(table).data
     assert encode_stream(table).data == pure
@@ -88,6 +102,21 @@ for _ in range(300):
         assert py == c
     symbols = [rng.randrange(n) for n in sizes]
     assert module.encode_segment(cm, symbols, []) == arith.encode_segment(pm, symbols, [])
+import numpy as np
+for _ in range(50):
+    n = rng.randint(0, 60)
+    nprng = np.random.default_rng(rng.getrandbits(32))
+    mask = nprng.random((n, 68)) < 0.5
+    values = np.zeros((n, 76), np.int64)
+    values[:, 10:] = nprng.integers(-2**31, 2**31, size=(n, 66))
+    same_text(FapTable(25, mask, values), rng.randint(0, 2**50))
+for frames, mask_len, values_len in ((2, 136, 607), (2, 135, 608), (3, 136, 608), (-1, 0, 0)):
+    try:
+        writer.frame_lines(bytes(mask_len), bytes(values_len), frames, 0, bytes(76))
+    except ValueError:
+        pass
+    else:
+        raise AssertionError("mismatched buffers were taken")
 print("sanitized cross-check passed")
 """
 
@@ -101,16 +130,7 @@ def _asan_runtime() -> str | None:
     return found if found and Path(found).is_file() else None
 
 
-@pytest.mark.xdist_group("sanitizer")
-def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None:
-    include = sysconfig.get_paths()["include"]
-    if not (Path(include) / "Python.h").is_file():
-        pytest.skip(f"the Python headers are missing ({include}/Python.h): no extension can be built here")
-    libasan = _asan_runtime()
-    if libasan is None:
-        pytest.skip("gcc or its AddressSanitizer runtime (libasan) is missing")
-    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
-    built = tmp_path / f"_fbacore{suffix}"
+def _compile(source: Path, built: Path, include: str) -> None:
     cc = subprocess.run(
         [
             "gcc",
@@ -127,7 +147,7 @@ def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None
             "-Werror",
             "-Wno-missing-field-initializers",
             f"-I{include}",
-            str(SOURCE),
+            str(source),
             "-o",
             str(built),
         ],
@@ -136,6 +156,20 @@ def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None
         check=False,
     )
     assert cc.returncode == 0, cc.stderr
+
+
+@pytest.mark.xdist_group("sanitizer")
+def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None:
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        pytest.skip(f"the Python headers are missing ({include}/Python.h): no extension can be built here")
+    libasan = _asan_runtime()
+    if libasan is None:
+        pytest.skip("gcc or its AddressSanitizer runtime (libasan) is missing")
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    built = {name: tmp_path / f"{name}{suffix}" for name in ("_fbacore", "_fapformat")}
+    for source, name in ((SOURCE, "_fbacore"), (WRITER, "_fapformat")):
+        _compile(source, built[name], include)
     vectors = tmp_path / "vectors"
     vectors.mkdir()
     for path in sorted((ROOT / "conformance" / "vectors").glob("*.fba"))[:6]:
@@ -150,7 +184,7 @@ def test_the_compiled_core_is_clean_under_asan_and_ubsan(tmp_path: Path) -> None
     }
     env.pop("MPEG4FA_PURE", None)
     run = subprocess.run(
-        [sys.executable, "-c", CHILD, str(built), str(vectors)],
+        [sys.executable, "-c", CHILD, str(built["_fbacore"]), str(vectors), str(built["_fapformat"])],
         capture_output=True,
         text=True,
         env=env,
