@@ -14,14 +14,30 @@ the marks are markup.
 
 from __future__ import annotations
 
-from xml.sax.saxutils import quoteattr
-
 from ..errors import UsageError
 from ..script import Script
 
 __all__ = ["SSML_ENGINES", "script_ssml"]
 
 SSML_ENGINES: tuple[str, ...] = ("polly", "azure")
+# An attribute value's escapes (those of xml.sax.saxutils.quoteattr, whose import pulls in urllib, http and
+# ssl: a tenth of every command's start-up), always in double quotes.
+_ATTRIBUTE_ESCAPES = (
+    ("&", "&amp;"),
+    ("<", "&lt;"),
+    (">", "&gt;"),
+    ('"', "&quot;"),
+    ("\n", "&#10;"),
+    ("\r", "&#13;"),
+    ("\t", "&#9;"),
+)
+
+
+def _attribute(value: str) -> str:
+    """``value`` as a double-quoted XML attribute value."""
+    for raw, reference in _ATTRIBUTE_ESCAPES:
+        value = value.replace(raw, reference)
+    return f'"{value}"'
 
 
 def _body(script: Script) -> str:
@@ -51,7 +67,7 @@ def script_ssml(
     if engine == "azure":
         body = body.replace('<mark name="', '<bookmark mark="')
         return (
-            f'<speak version="1.0" xmlns="http://www.w3.org/2001/10/synthesis" xml:lang={quoteattr(language)}>'
-            f"<voice name={quoteattr(voice)}>{body}</voice></speak>"
+            f'<speak version="1.0" xmlns="http://www.w3.org/2001/10/synthesis" xml:lang={_attribute(language)}>'
+            f"<voice name={_attribute(voice)}>{body}</voice></speak>"
         )
     raise UsageError(f"unknown SSML engine {engine!r} (expected one of {', '.join(SSML_ENGINES)})")

@@ -47,3 +47,16 @@ def test_usage_errors_are_exit_2(tmp_path: Path) -> None:
         assert run.returncode == 2, (args, run.stderr)
         assert "Traceback" not in run.stderr and run.stderr.strip().splitlines()[-1].startswith("mpeg4fa ssml: error:")
         assert not (tmp_path / "out.ssml").exists()
+
+
+def test_voice_and_language_are_escaped_as_xml_attributes() -> None:
+    """The library takes any voice and language (the CLI refuses quotes): an XML parser gives them back."""
+    import xml.etree.ElementTree as ET
+
+    from mpeg4fa.interop.ssml import script_ssml
+    from mpeg4fa.script import parse_script
+
+    voice, language = 'Sonia "Neural" & <co>\tx\ny', "en-GB'"
+    root = ET.fromstring(script_ssml(parse_script("Hello.\n"), "azure", voice=voice, language=language))
+    assert root.get("{http://www.w3.org/XML/1998/namespace}lang") == language
+    assert root[0].get("name") == voice
