@@ -165,12 +165,15 @@ class SyntaxReader(SyntaxIO):
     def tell(self) -> int:
         return self.bits.tell()
 
+    # u, flag and marker_bit test self.trace themselves: they run for every element of an I plane, and
+    # record()'s call alone cost a tenth of the syntax path when nothing is traced.
     def u(self, name: str, nbits: int, value: int = 0) -> int:
         try:
             got = self.bits.read_u(nbits)
         except EndOfStream as e:
             raise self.error(e.message, bit=e.bit, name=name, cls=EndOfStream) from None
-        self.record(self.bits.tell() - nbits, nbits, name, got)
+        if self.trace is not None:
+            self.record(self.bits.tell() - nbits, nbits, name, got)
         return got
 
     def flag(self, name: str, value: bool = False) -> bool:
@@ -178,8 +181,13 @@ class SyntaxReader(SyntaxIO):
             got = self.bits.read_flag()  # the common 1-bit case without the generic shift arithmetic
         except EndOfStream as e:
             raise self.error(e.message, bit=e.bit, name=name, cls=EndOfStream) from None
-        self.record(self.bits.tell() - 1, 1, name, int(got))
+        if self.trace is not None:
+            self.record(self.bits.tell() - 1, 1, name, int(got))
         return got
+
+    def marker_bit(self, name: str = "marker_bit") -> None:
+        if not self.flag(name):
+            raise self.error("marker_bit must be 1, found 0", bit=self.tell() - 1, name=name)
 
     def bytes_(self, name: str, length: int, value: bytes = b"") -> bytes:
         start = self.bits.tell()

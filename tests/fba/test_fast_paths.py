@@ -1,7 +1,8 @@
 """The codec's fast paths against the plain reference implementations they replace.
 
 P planes are quantised, written and read without the generic syntax machinery (encoder.FAST_P_PLANES,
-stream_decoder.FAST_P_PLANES), and the adaptive models skip their Fenwick tree while a symbol repeats.  Every
+stream_decoder.FAST_P_PLANES), an I plane's range lists are read in one go (syntax.FAST_RANGE_LISTS), and
+the adaptive models skip their Fenwick tree while a symbol repeats.  Every
 output must equal the reference's bit for bit, errors included (message, bit offset, syntax path).
 """
 
@@ -21,6 +22,7 @@ from mpeg4fa.bits import BitWriter
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream, reconstruct
 from mpeg4fa.codecs.fba import encoder as fba_encoder
 from mpeg4fa.codecs.fba import stream_decoder as fba_decoder
+from mpeg4fa.codecs.fba import syntax as fba_syntax
 from mpeg4fa.codecs.fba.arith import ArithEncoder, decode_segment, encode_segment
 from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
@@ -36,12 +38,12 @@ from .fba_strategies import encoder_options, fba_tables
 
 @contextmanager
 def reference_paths() -> Iterator[None]:
-    saved = fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES
-    fba_encoder.FAST_P_PLANES = fba_decoder.FAST_P_PLANES = False
+    saved = fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES, fba_syntax.FAST_RANGE_LISTS
+    fba_encoder.FAST_P_PLANES = fba_decoder.FAST_P_PLANES = fba_syntax.FAST_RANGE_LISTS = False
     try:
         yield
     finally:
-        fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES = saved
+        fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES, fba_syntax.FAST_RANGE_LISTS = saved
 
 
 def outcome(fn: Callable[[], Any]) -> Any:

@@ -22,6 +22,7 @@ __all__ = [
     "high_level_ranges",
     "max_level",
     "quant",
+    "range_bounds",
     "range_from_code",
     "suggest_fap_quant",
 ]
@@ -58,6 +59,12 @@ def _divisor(fap_quant: int) -> int:
 def range_from_code(code: int, fap_quant: int) -> int:
     """(fba.md s5 [VD] decode_new_minmax) The magnitude of a range bound: ``code * 60 / fap_quant``."""
     return code * RANGE_DELTA // _divisor(fap_quant)
+
+
+@cache
+def range_bounds(fap_quant: int) -> tuple[int, ...]:
+    """:func:`range_from_code` of every 5-bit code at ``fap_quant`` (an I plane looks up four per FAP)."""
+    return tuple(range_from_code(code, fap_quant) for code in range(MAX_RANGE_CODE + 1))
 
 
 def code_for_range(level: int, fap_quant: int) -> int | None:

@@ -42,7 +42,7 @@ from .constants import (
 )
 from .core import SegmentModel as Model
 from .layout import Layout, layout_for
-from .quant import high_level_ranges, range_from_code
+from .quant import high_level_ranges, range_bounds
 
 __all__ = [
     "FIELD_NAMES_BY_FAP",
@@ -74,6 +74,13 @@ __all__ = [
 ]
 
 FIELD_NAMES_BY_FAP = {f.number: f.name for f in FAPS}
+# The element names of an I plane's masks and range codes, made once (formatting them per element was a
+# tenth of an I plane's time).
+_MASK_NAMES = tuple(f"fap_mask[{index + 1}]" for index in range(NUM_FAPS))
+_RANGE_NAMES = {
+    name: {number: f"{name}[{FIELD_NAMES_BY_FAP[number]}]" for number in LOW_LEVEL_FAPS}
+    for name in ("i_new_max", "i_new_min", "p_new_max", "p_new_min")
+}
 _VISEME_SYMBOLS = HIGH_LEVEL_SYMBOL_FIELDS[:3]  # columns 0, 1, 2
 _EXPRESSION_SYMBOLS = HIGH_LEVEL_SYMBOL_FIELDS[3:]  # columns 4, 5, 6, 7
 
@@ -379,13 +386,14 @@ class CodingState:
                     self.codes[number][slot] = code
         faps = self.layout.low_faps
         self.low_names = [FIELD_NAMES_BY_FAP[n] for n in faps]
+        bound = range_bounds(fq)  # range_from_code(code, fq) for each 5-bit code
         i_max, i_min, p_max, p_min = [], [], [], []
         for n in faps:
             c = self.codes[n]
-            i_max.append(range_from_code(c[0], fq))
-            i_min.append(-range_from_code(c[1], fq))
-            p_max.append(range_from_code(c[2], fq))
-            p_min.append(-range_from_code(c[3], fq))
+            i_max.append(bound[c[0]])
+            i_min.append(-bound[c[1]])
+            p_max.append(bound[c[2]])
+            p_min.append(-bound[c[3]])
         self.low_i_max, self.low_i_min, self.low_p_max, self.low_p_min = i_max, i_min, p_max, p_min
         self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
         self.low_p_models = [_core.new_model(hi - lo + 1) for lo, hi in zip(p_min, p_max)]
@@ -556,7 +564,7 @@ def fba_object_plane_data(io: SyntaxIO, st: CodingState, plane: FbaPlane) -> Non
 def decode_fap_group_mask(io: SyntaxIO, plane: FbaPlane, g: int) -> None:
     """(14496-2 §6.2.10 decode_fap_group_mask(); fba.md s6 [VD]) One mask bit per FAP of group ``g + 1``."""
     for index in range(GROUP_BOUNDS[g], GROUP_BOUNDS[g + 1]):
-        plane.fap_mask[index] = io.flag(f"fap_mask[{index + 1}]", plane.fap_mask[index])
+        plane.fap_mask[index] = io.flag(_MASK_NAMES[index], plane.fap_mask[index])
 
 
 def decode_new_minmax(io: SyntaxIO, plane: FbaPlane) -> None:
@@ -567,14 +575,62 @@ def decode_new_minmax(io: SyntaxIO, plane: FbaPlane) -> None:
     """
     io.path.append("decode_new_minmax")
     for flag, codes, name in plane.new_ranges():
-        if not flag:
+        if not flag or _range_list_at_once(io, plane.fap_mask, codes):
             continue
         for number in LOW_LEVEL_FAPS:
             if number in MARKER_BEFORE:
                 io.marker_bit()
             if plane.fap_mask[number - 1]:
-                codes[number] = io.u(f"{name}[{FIELD_NAMES_BY_FAP[number]}]", 5, codes.get(number, 0))
+                codes[number] = io.u(_RANGE_NAMES[name][number], 5, codes.get(number, 0))
     io.path.pop()
+
+
+# A range list's bits for one mask: (width, the marker bits as a mask, (shift, FAP number) per 5-bit code).
+_RangeListBits = tuple[int, int, tuple[tuple[int, int], ...]]
+_RANGE_LIST_BITS: dict[tuple[bool, ...], _RangeListBits] = {}
+_MAX_RANGE_LISTS = 256  # masks remembered (a stream has a few; a damaged one could have many)
+FAST_RANGE_LISTS = True
+"""False: every range list is read element by element (the reference; tests/fba/test_fast_paths.py)."""
+
+
+def _range_list_bits(mask: tuple[bool, ...]) -> _RangeListBits:
+    layout = _RANGE_LIST_BITS.get(mask)
+    if layout is None:
+        items = []  # (FAP number, or 0 for a marker bit), in stream order
+        for number in LOW_LEVEL_FAPS:
+            if number in MARKER_BEFORE:
+                items.append(0)
+            if mask[number - 1]:
+                items.append(number)
+        width = sum(5 if number else 1 for number in items)
+        markers, fields, end = 0, [], width
+        for number in items:
+            end -= 5 if number else 1
+            if number:
+                fields.append((end, number))
+            else:
+                markers |= 1 << end
+        if len(_RANGE_LIST_BITS) >= _MAX_RANGE_LISTS:
+            _RANGE_LIST_BITS.clear()
+        layout = _RANGE_LIST_BITS[mask] = (width, markers, tuple(fields))
+    return layout
+
+
+def _range_list_at_once(io: SyntaxIO, fap_mask: list[bool], codes: dict[int, int]) -> bool:
+    """One list of :func:`decode_new_minmax` read in one go when reading without a trace: True if it was,
+    False (nothing read) when the element-by-element loop must run: writing, tracing, too few bits or a
+    marker bit that is 0, for which the loop raises the error at its element.  An I plane's range lists
+    were most of its time (up to 66 codes and 20 marker bits each)."""
+    if not FAST_RANGE_LISTS or not isinstance(io, SyntaxReader) or io.trace is not None:
+        return False
+    width, markers, fields = _range_list_bits(tuple(fap_mask))
+    value = io.bits.peek_u(width)
+    if value is None or value & markers != markers:
+        return False
+    for shift, number in fields:
+        codes[number] = (value >> shift) & 31
+    io.bits.seek(io.bits.tell() + width)
+    return True
 
 
 def decode_i_segment(io: SyntaxIO, st: CodingState, plane: FbaPlane) -> None:
