@@ -532,6 +532,9 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     stops: list[LegacyStop] = []
     spans: _Segments = []
     data = _assemble(payloads, starts, options, boundaries, segments, stops, spans)
+    # Each layout once (planes share their I plane's layout object): checking every plane's mask was a
+    # seventh of a long stream's encode.
+    distinct_masks = [layout.mask for layout in {id(p.layout): p.layout for p in planes}.values()]
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
@@ -542,7 +545,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         plane_start_codes=tuple(starts),
         time_codes=options.time_codes,
         profile_and_level_indication=options.profile_and_level_indication if options.header == "vos" else None,
-        partial_mask_type=options.partial_mask_type if any(_has_partial_group(p.layout.mask) for p in planes) else 1,
+        partial_mask_type=options.partial_mask_type if any(_has_partial_group(m) for m in distinct_masks) else 1,
     )
     intra = sum(p.is_intra for p in planes)
     where = tuple((a, b) for a, b, _ in spans)
