@@ -35,7 +35,7 @@ KINDS = ("mp4", "flexmux", "fba", "ttsi")
 
 def input_kind(data: bytes, source: str, forced: str | None) -> str:
     """The kind of ``data``: a container or a raw elementary stream."""
-    from ..vtts.decoder import container_kind
+    from ..systems import container_kind
 
     kind = forced or container_kind(data) or sniff(data)
     if kind is None:

@@ -40,7 +40,7 @@ def _plot_format(output: str) -> str:
 def _load(args: argparse.Namespace) -> tuple[FapTable, Script | None, tuple[int, ...]]:
     """The table to plot, and the script and bookmark times to mark (None, () for a bare table)."""
     from ..codecs import sniff
-    from ..vtts.decoder import container_kind
+    from ..systems import container_kind
 
     source = display_name(args.input)
     got = read_table_input(args)

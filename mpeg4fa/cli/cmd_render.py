@@ -134,7 +134,7 @@ def load_input(
     """The table to draw, the speech that goes with it and (``want_text``) the script with its times
     (None: none, or not wanted)."""
     from ..codecs import sniff
-    from ..vtts.decoder import container_kind
+    from ..systems import container_kind
 
     got = read_table_input(args)
     if isinstance(got, LoadedTable):

@@ -13,6 +13,8 @@ fields that say which stream it is (audioObjectType, samplingFrequencyIndex, vis
 visual profile_and_level_indication, the timeline's ``m4ft`` magic).
 """
 
+from __future__ import annotations
+
 from .access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave
 from .flexmux import (
     FlexMuxEvent,
@@ -24,6 +26,17 @@ from .flexmux import (
     write_flexmux,
 )
 from .mp4 import BoxInfo, IgnoredTrack, Mp4File, Mp4Track, TrackSpec, read_mp4, write_mp4
+
+
+def container_kind(data: bytes) -> str | None:
+    """``"mp4"`` or ``"flexmux"`` when the first bytes of ``data`` are those of one (an MP4 file's ``ftyp``
+    box, the FlexMux header message with its magic), else None."""
+    if data[4:8] == b"ftyp":
+        return "mp4"
+    if data[:1] == b"\x00" and b"M4FX" in data[:16]:
+        return "flexmux"
+    return None
+
 
 __all__ = [
     "STREAM_KINDS",
@@ -38,6 +51,7 @@ __all__ = [
     "Mp4Track",
     "StreamKind",
     "TrackSpec",
+    "container_kind",
     "interleave",
     "iter_flexmux",
     "read_flexmux",

@@ -27,7 +27,7 @@ from ..converter import convert
 from ..errors import InputError, UsageError
 from ..script import Script
 from ..speech import Synthesis, synthesize
-from ..systems import AccessUnit, FlexMuxHeader, read_flexmux, read_mp4
+from ..systems import AccessUnit, FlexMuxHeader, container_kind, read_flexmux, read_mp4
 from ..table.fap_table import FapTable
 from ..timing.sources import ProsodySource
 from ..timing.timeline import Timeline
@@ -81,14 +81,6 @@ class VttsResult:
     synthesis: Synthesis | None = None
     notes: tuple[str, ...] = field(default=())
     timing: str = "tts"  # what timed it: "timeline" (the timeline stream), "prosody" (0.1's coding), "tts"
-
-
-def container_kind(data: bytes) -> str | None:
-    if data[4:8] == b"ftyp":
-        return "mp4"
-    if data[:1] == b"\x00" and b"M4FX" in data[:16]:
-        return "flexmux"
-    return None
 
 
 def _check_order(units: tuple[AccessUnit, ...], what: str, source: str) -> None:
