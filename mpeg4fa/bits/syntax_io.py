@@ -38,6 +38,12 @@ class SyntaxElement:
     value: int | str
     note: str = ""
 
+    def under(self, label: str, bit_offset: int = 0) -> SyntaxElement:
+        """The element as a listing of the whole shows it: its path below ``label``, its offset moved by
+        ``bit_offset`` (``dataclasses.replace`` did this ten times slower, for every element listed)."""
+        path = f"{label} -> {self.path}" if self.path else label
+        return SyntaxElement(self.bit + bit_offset, self.nbits, path, self.name, self.value, self.note)
+
 
 class ElementSink(Protocol):
     """Where a syntax function's trace goes: a plain list, or an :class:`ElementWindow`."""

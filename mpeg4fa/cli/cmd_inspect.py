@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
-from dataclasses import replace
 
 from ..bits.listing import DEFAULT_MAX_ELEMENTS, MAX_ELEMENTS, Listing, Row, capped, write_json, write_text
 from ..bits.syntax_io import ElementWindow, SyntaxElement
@@ -57,7 +56,7 @@ def _unit_syntax(config: bytes, payload: bytes, label: str, window: ElementWindo
     trace: list[SyntaxElement] = []  # one sentence: a bounded number of elements (its text is one)
     read_tts_sentence(payload, read_audio_specific_config(config).tts_sequence, label, trace)
     for e in trace:
-        window.append(marked(replace(e, path=f"{label} -> {e.path}" if e.path else label)))
+        window.append(marked(e.under(label)))
 
 
 def _timeline_syntax(payload: bytes, label: str, window: ElementWindow) -> None:
@@ -67,7 +66,7 @@ def _timeline_syntax(payload: bytes, label: str, window: ElementWindow) -> None:
 
     class Prefixed:
         def append(self, e: SyntaxElement, /) -> None:
-            window.append(replace(e, path=f"{label} -> {e.path}" if e.path else label))
+            window.append(e.under(label))
 
     read_timeline_sentence(payload, label, Prefixed())
 
@@ -121,8 +120,8 @@ def _inspect_container(data: bytes, source: str, args: argparse.Namespace) -> Li
             window.before += found.window.before
             window.after += found.window.after
             window.stopped_at = found.window.stopped_at
-            prefix = "fba (reassembled stream) -> "
-            out.rows += [replace(r, element=replace(r.element, path=prefix + r.element.path)) for r in fba_rows(found)]
+            label = "fba (reassembled stream)"
+            out.rows += [Row(r.element.under(label), r.note, r.frame) for r in fba_rows(found)]
             out.error = found.error
             summary = fba_summary(found)
             if summary is not None:

@@ -24,10 +24,7 @@ def marked(e: SyntaxElement) -> SyntaxElement:
 
 
 def _shift(elements: list[SyntaxElement], byte_offset: int, prefix: str) -> list[SyntaxElement]:
-    return [
-        marked(replace(e, bit=e.bit + 8 * byte_offset, path=f"{prefix} -> {e.path}" if e.path else prefix))
-        for e in elements
-    ]
+    return [marked(e.under(prefix, 8 * byte_offset)) for e in elements]
 
 
 def inspect_ttsi(data: bytes, source: str = "<ttsi>", window: ElementWindow | None = None) -> list[SyntaxElement]:
