@@ -8,6 +8,7 @@ tests/fba/test_fast_paths.py compares the two).
 from __future__ import annotations
 
 from array import array
+from itertools import repeat
 from typing import Any, NoReturn
 
 import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
@@ -237,15 +238,26 @@ class FastPPlanes:
         if count:
             rows, infos = self.rows, self.infos
             index = self.infos_dropped + len(infos)
-            fq, mask = layout.fap_quant, layout.mask
             numbers = array("q", planes).tolist()
-            for i in range(0, 5 * count, 5):
-                frame, start, end, skip, seen = numbers[i : i + 5]
-                infos.append(PlaneInfo(index, frame, start, end, False, fq, skip, bool(seen), None))
-                index += 1
-                rows.frames.append(frame)
-                rows.counts.append(skip + 1)
-                rows.masks.append(mask)
+            frames, skips = numbers[0::5], numbers[3::5]
+            # Column by column (map over the columns, not a loop over the planes: a run is thousands).
+            infos += map(
+                PlaneInfo._make,
+                zip(
+                    range(index, index + count),
+                    frames,
+                    numbers[1::5],
+                    numbers[2::5],
+                    repeat(False),
+                    repeat(layout.fap_quant),
+                    skips,
+                    map(bool, numbers[4::5]),
+                    repeat(None),
+                ),
+            )
+            rows.frames += frames
+            rows.counts += [skip + 1 for skip in skips]
+            rows.masks += repeat(layout.mask, count)
             rows.values.frombytes(values)
             self.next_frame = numbers[-5] + numbers[-2] + 1
         bits.seek(pos)
