@@ -276,7 +276,8 @@ def _model_pair(n: int) -> tuple[Any, Any]:
 )
 def test_segments_code_the_same(sizes: list[int], adaptive: list[bool], seed: int, segments: int, skew: float) -> None:
     """Random models (uniform and adaptive), random symbols (often repeated: long zero runs and stuffing),
-    several segments in a row sharing the adaptive models: the same bits, slack, end and offsets."""
+    given as symbols or as levels with offsets, several segments in a row sharing the adaptive models: the
+    same bits, slack, end and offsets."""
     assert core.COMPILED is not None
     rng = random.Random(seed)
     pairs = [_model_pair(n) if a else (n, n) for n, a in zip(sizes, adaptive)]
@@ -288,8 +289,14 @@ def test_segments_code_the_same(sizes: list[int], adaptive: list[bool], seed: in
         symbols = [0 if rng.random() < skew else rng.randrange(n) for n in sizes]
         slack_py: list[int] = []
         slack_c: list[int] = []
-        got_py = arith.encode_segment(py_models, symbols, slack_py)
-        got_c = core.COMPILED.encode_segment(c_models, symbols, slack_c)
+        if rng.random() < 0.5:  # as the encoder calls it: levels and their minima
+            offsets = [rng.randint(-2000, 2000) for _ in symbols]
+            levels = [s + o for s, o in zip(symbols, offsets)]
+            got_py = arith.encode_segment(py_models, levels, slack_py, offsets)
+            got_c = core.COMPILED.encode_segment(c_models, levels, slack_c, offsets)
+        else:
+            got_py = arith.encode_segment(py_models, symbols, slack_py)
+            got_c = core.COMPILED.encode_segment(c_models, symbols, slack_c)
         assert got_c == got_py
         assert slack_c == slack_py
         value = (value << got_py[1]) | got_py[0]
@@ -428,3 +435,21 @@ def test_a_symbol_whose_index_changes_the_list_cannot_crash_the_encoder() -> Non
     symbols[:] = [Shrinking(), 1, 2]
     with pytest.raises(RuntimeError, match="changed"):
         core.COMPILED.encode_segment([3, 3, 3], symbols)
+
+
+def test_offsets_out_of_a_model_fail_alike() -> None:
+    """A level whose symbol (level - offset) leaves its model, and offsets of the wrong length: the same
+    UsageError from both cores."""
+    assert core.COMPILED is not None
+    for levels, offsets in (([5, 9], [5, 5]), ([5, 3], [5, 5]), ([5, 6], [5]), ([2**40, 2], [2**40 + 1, 0])):
+        outcomes = []
+        for encode_with, model in (
+            (arith.encode_segment, models.FenwickModel),
+            (core.COMPILED.encode_segment, core.COMPILED.Model),
+        ):
+            try:
+                outcomes.append(encode_with([model(4), 4], levels, None, offsets))
+            except UsageError as e:
+                outcomes.append(("UsageError", str(e)))
+        assert outcomes[0] == outcomes[1], (levels, offsets)
+        assert outcomes[0][0] == "UsageError"

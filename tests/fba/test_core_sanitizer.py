@@ -102,6 +102,9 @@ for _ in range(300):
         assert py == c
     symbols = [rng.randrange(n) for n in sizes]
     assert module.encode_segment(cm, symbols, []) == arith.encode_segment(pm, symbols, [])
+    offsets = [rng.randint(-500, 500) for _ in symbols]
+    levels = [s + o for s, o in zip(symbols, offsets)]
+    assert module.encode_segment(cm, levels, [], offsets) == arith.encode_segment(pm, levels, [], offsets)
 import numpy as np
 for _ in range(50):
     n = rng.randint(0, 60)

@@ -693,9 +693,10 @@ static PyObject *sink_value(const BitSink *w) {
 }
 
 static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *args) {
-    PyObject *models_arg, *symbols_arg, *slack = Py_None;
-    if (!PyArg_ParseTuple(args, "OO|O:encode_segment", &models_arg, &symbols_arg, &slack)) return NULL;
-    PyObject *result = NULL, *fast_models = NULL, *fast_symbols = NULL;
+    PyObject *models_arg, *symbols_arg, *slack = Py_None, *offsets_arg = Py_None;
+    if (!PyArg_ParseTuple(args, "OO|OO:encode_segment", &models_arg, &symbols_arg, &slack, &offsets_arg))
+        return NULL;
+    PyObject *result = NULL, *fast_models = NULL, *fast_symbols = NULL, *fast_offsets = NULL;
     SegmentModel *models = NULL;
     Py_ssize_t count = 0, nmodels = 0;
     BitSink w = {NULL, 64, 0, 0, 0};
@@ -711,6 +712,14 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (count != PySequence_Fast_GET_SIZE(fast_symbols)) {
         PyErr_Format(UsageError_cls, "%zd models for %zd symbols", count, PySequence_Fast_GET_SIZE(fast_symbols));
         goto done;
+    }
+    if (offsets_arg != Py_None) { /* symbol k is symbols[k] - offsets[k] (the encoder's levels minus minima) */
+        fast_offsets = PySequence_Fast(offsets_arg, "offsets must be a sequence");
+        if (fast_offsets == NULL) goto done;
+        if (PySequence_Fast_GET_SIZE(fast_offsets) != count) {
+            PyErr_Format(UsageError_cls, "%zd offsets for %zd symbols", PySequence_Fast_GET_SIZE(fast_offsets), count);
+            goto done;
+        }
     }
     if ((nmodels = segment_models(fast_models, &models)) < 0) goto done;
     w.buf = PyMem_Calloc(w.cap, 1);
@@ -732,6 +741,30 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
         if (s == -1 && PyErr_Occurred()) {
             Py_DECREF(item);
             goto done;
+        }
+        if (fast_offsets != NULL && !overflow) {
+            if (k >= PySequence_Fast_GET_SIZE(fast_offsets)) {
+                PyErr_SetString(PyExc_RuntimeError, "the offsets changed during encode_segment");
+                Py_DECREF(item);
+                goto done;
+            }
+            long long o = PyLong_AsLongLongAndOverflow(PySequence_Fast_GET_ITEM(fast_offsets, k), &overflow);
+            if (o == -1 && PyErr_Occurred()) {
+                Py_DECREF(item);
+                goto done;
+            }
+            /* both operands are well inside int64 for any coded level; beyond 2^62 the subtraction is refused */
+            if (!overflow && (s > (1LL << 62) || s < -(1LL << 62) || o > (1LL << 62) || o < -(1LL << 62)))
+                overflow = 1;
+            if (!overflow) {
+                s -= o;
+                if (s < 0 || s >= models[k].size) {
+                    PyErr_Format(UsageError_cls, "symbol %lld outside its model's 0..%lld", s,
+                                 (long long)models[k].size - 1);
+                    Py_DECREF(item);
+                    goto done;
+                }
+            }
         }
         if (overflow || s < 0 || s >= models[k].size) {
             PyErr_Format(UsageError_cls, "symbol %S outside its model's 0..%lld", item, (long long)models[k].size - 1);
@@ -789,6 +822,7 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
 done:
     PyMem_Free(w.buf);
     release_models(models, nmodels);
+    Py_XDECREF(fast_offsets);
     Py_XDECREF(fast_symbols);
     Py_XDECREF(fast_models);
     return result;

@@ -190,8 +190,14 @@ def _emit_slow(acc: int, nbits: int, zerorun: int, chunk: int, count: int) -> tu
     return acc, nbits, zerorun
 
 
-def encode_segment(models: Sequence[Model], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
-    """Code one segment (registers reset, ``symbols[i]`` with ``models[i]``, flush).
+def encode_segment(
+    models: Sequence[Model],
+    symbols: Sequence[int],
+    slack: list[int] | None = None,
+    offsets: Sequence[int] | None = None,
+) -> tuple[int, int]:
+    """Code one segment (registers reset, ``symbols[i]`` with ``models[i]``, flush); with ``offsets``, the
+    symbols are ``symbols[i] - offsets[i]`` (the encoder's levels and their range minima).
 
     Adaptive models are updated after each symbol.  The :class:`~.models.FenwickModel` operations are
     inlined here (they dominate the cost); a :class:`~.models.PlainModel` is not accepted.
@@ -207,6 +213,10 @@ def encode_segment(models: Sequence[Model], symbols: Sequence[int], slack: list[
     """
     if len(models) != len(symbols):
         raise UsageError(f"{len(models)} models for {len(symbols)} symbols")
+    if offsets is not None:
+        if len(offsets) != len(symbols):
+            raise UsageError(f"{len(offsets)} offsets for {len(symbols)} symbols")
+        symbols = [s - o for s, o in zip(symbols, offsets)]
     low, high, pending = 0, TOP, 0
     acc = nbits = zerorun = 0
     for model, symbol in zip(models, symbols):

@@ -66,7 +66,12 @@ class DecodeSegment(Protocol):
 
 class EncodeSegment(Protocol):
     def __call__(
-        self, models: Sequence[SegmentModel], symbols: Sequence[int], slack: list[int] | None = None, /
+        self,
+        models: Sequence[SegmentModel],
+        symbols: Sequence[int],
+        slack: list[int] | None = None,
+        offsets: Sequence[int] | None = None,
+        /,
     ) -> tuple[int, int]: ...
 
 

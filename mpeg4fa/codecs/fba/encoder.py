@@ -472,15 +472,15 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] 
     segments: _Segments = []
     if layout.viseme_cols:
         models, mins = st.viseme_p
-        value, nbits = _core.encode_segment(models, [q - m for q, m in zip(pp.viseme, mins)], slack)
+        value, nbits = _core.encode_segment(models, pp.viseme, slack, mins)
         segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 1) | pp.defs[0], count + nbits + 1
     if layout.expression_cols:
         models, mins = st.expression_p
-        value, nbits = _core.encode_segment(models, [q - m for q, m in zip(pp.expression, mins)], slack)
+        value, nbits = _core.encode_segment(models, pp.expression, slack, mins)
         segments.append((count, count + nbits, slack[-1]))
         acc, count = (((acc << nbits) | value) << 2) | (pp.defs[1] << 1) | pp.defs[2], count + nbits + 2
-    value, nbits = _core.encode_segment(st.low_p_models, [q - m for q, m in zip(pp.faps, st.low_p_min)], slack)
+    value, nbits = _core.encode_segment(st.low_p_models, pp.faps, slack, st.low_p_min)
     segments.append((count, count + nbits, slack[-1]))
     return (acc << nbits) | value, count + nbits, segments
 
