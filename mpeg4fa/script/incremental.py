@@ -25,6 +25,7 @@ cap passed) and raises, at :meth:`SentenceReader.close`, exactly the :class:`~mp
 
 from __future__ import annotations
 
+import bisect
 import codecs
 import re
 from collections.abc import Iterable, Iterator
@@ -280,7 +281,7 @@ class SentenceReader:
         before offset ``w``.  Only text not scanned before is searched (with a little overlap for a match
         that began there), so that a long sentence, whose window grows with each chunk, costs linear time:
         the parser's structure is run on the window only when a sentence can have ended."""
-        if any(p <= w for p, _ in self._pauses):
+        if self._pauses and self._pauses[0][0] <= w:  # they are in order: the first is the earliest
             return True
         plain = self._plain
         for m in _END_RE.finditer(plain, max(self._scanned - _END_OVERLAP, 0), w + 1):
@@ -297,7 +298,8 @@ class SentenceReader:
 
     def _change_after(self, w: int) -> int | None:
         """The first non-word character or pause of the window after offset ``w``, or None."""
-        changes = [p for p, _ in self._pauses if p > w]
+        after = bisect.bisect_right(self._pauses, w, key=lambda pause: pause[0])  # in order, as above
+        changes = [self._pauses[after][0]] if after < len(self._pauses) else []
         if (other := _NON_WORD_CHAR.search(self._plain, w + 1)) is not None:
             changes.append(other.start())
         return min(changes) if changes else None

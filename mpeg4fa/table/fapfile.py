@@ -99,7 +99,8 @@ def fap_frame_lines(table: FapTable, first_index: int = 0) -> list[str]:
 
     Frames become Python rows a block at a time (bounded memory); each distinct mask's flag line, value
     format and field picker are made once (a decoded stream repeats a few masks over thousands of frames),
-    and a frame's line is one ``%`` formatting: four times faster than joining ``str`` of each value.
+    and a frame's line is one ``%`` formatting (with these, 1.5 times faster than joining ``str`` of each
+    value; the compiled writer, :func:`fap_frame_text`, ten times).
     """
     lines: list[str] = []
     plans: dict[tuple[bool, ...], tuple[str, str, Callable[[list[int]], tuple[int, ...]]]] = {}
