@@ -288,7 +288,8 @@ def decode_paths(data: bytes, source: str, *, speech: bool = True) -> Decoded:
     """
     from ..codecs import sniff
     from ..codecs.fba import decode
-    from ..vtts.decoder import container_kind, demux, fap_path, vtts_path
+    from ..systems import container_kind
+    from ..vtts.decoder import demux, fap_path, vtts_path
 
     if container_kind(data) is None:
         kind = sniff(data)

@@ -525,10 +525,8 @@ class ScriptBuilder:
             cap_of = MAX_WORDS if what == "words" else MAX_BOOKMARKS
             raise ScriptError([Diagnostic(f"more than {cap_of:,} {what} (the cap of a script)", 1, 1, where)])
         base = size + (1 if size else 0)
-        if size and self.keep:
-            self._pieces.append(" ")
         if self.keep:
-            self._pieces.append(part.text)
+            self._pieces += [" ", part.text] if size else [part.text]
         self._size = base + len(part.text)
         words = tuple(Word(w.text, w.start + base, w.end + base, words_seen + j, k) for j, w in enumerate(part.words))
         marks = tuple(

@@ -39,7 +39,6 @@ __all__ = [
     "TIMING_MODES",
     "Demuxed",
     "VttsResult",
-    "container_kind",
     "demux",
     "demux_flexmux",
     "fap_path",

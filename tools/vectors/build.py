@@ -8,8 +8,9 @@ from pathlib import Path
 from mpeg4fa.codecs.fba.inspect import inspect
 from mpeg4fa.conformance import Result, Suite, Vector, compare_tables, decode_paths, md5_of, run_suite, save_suite
 from mpeg4fa.conformance.suite import PATHS
+from mpeg4fa.systems import container_kind
 from mpeg4fa.table.fap_table import FapTable, field_slice
-from mpeg4fa.vtts.decoder import container_kind, demux
+from mpeg4fa.vtts.decoder import demux
 
 from . import fap_vectors, negative_vectors, vtts_vectors  # noqa: F401  (the generators register themselves)
 from .common import (
