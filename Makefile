@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml mpeg4fa/_version.py setup.py mpeg4fa/codecs/fba/_fbacor
 demo: $(STAMP)
 	$(PY) tools/demo.py
 
+# One OpenBLAS thread in every process the suite starts: nothing in it does linear algebra, and the pool
+# spins for ~0.1 s of CPU each time numpy is imported (tests/test_startup.py checks the CLI's own setting).
 test: $(STAMP)
-	PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(abspath $(VENV))/pycache $(PY) -m pytest -q -n auto --dist loadgroup
+	OPENBLAS_NUM_THREADS=1 PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(abspath $(VENV))/pycache $(PY) -m pytest -q -n auto --dist loadgroup
 
 # Lint, format and types: the same pinned ruff and mypy (the dev extra) on every machine.
 check: $(STAMP)
