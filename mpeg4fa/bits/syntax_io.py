@@ -8,8 +8,7 @@ that ``inspect`` prints (bit offset, width, path, name, value).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 from ..errors import InputError, UsageError
 from .reader import BitReader, EndOfStream
@@ -27,9 +26,12 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, slots=True)
-class SyntaxElement:
-    """One element as an analyser shows it: where it is, what it is, what it holds."""
+class SyntaxElement(NamedTuple):
+    """One element as an analyser shows it: where it is, what it is, what it holds.
+
+    A named tuple, not a frozen dataclass: a trace makes one per element read, and a frozen dataclass took
+    ten times as long to make (its fields are set one by one through ``object.__setattr__``), most of the
+    time of ``mpeg4fa inspect`` on a FAP stream."""
 
     bit: int
     nbits: int | None  # None for arithmetic-coded symbols (their bits are shared)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from ...bits.syntax_io import ElementSink, ElementWindow, SyntaxElement
 from .rawfile import HEADER_SIZE, RECORD_HEADER, read_ttsi_file
 from .syntax import read_audio_specific_config, read_tts_sentence
@@ -20,7 +18,7 @@ def marked(e: SyntaxElement) -> SyntaxElement:
     """``e`` with the :data:`RECONSTRUCTED` note when it belongs to a reconstructed block."""
     if e.note or e.name in _VERIFIED or not _BLOCKS.intersection(e.path.split(" -> ")):
         return e
-    return replace(e, note=RECONSTRUCTED)
+    return e._replace(note=RECONSTRUCTED)
 
 
 def _shift(elements: list[SyntaxElement], byte_offset: int, prefix: str) -> list[SyntaxElement]:
