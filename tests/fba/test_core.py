@@ -453,3 +453,86 @@ def test_offsets_out_of_a_model_fail_alike() -> None:
                 outcomes.append(("UsageError", str(e)))
         assert outcomes[0] == outcomes[1], (levels, offsets)
         assert outcomes[0][0] == "UsageError"
+
+
+def _random_rows(rng: random.Random, spread: int) -> Any:
+    """Rows as the decoder keeps them: planes sharing mask tuples in runs, states, frames per plane.  The
+    high-level selects and flags within their ranges (as the decoder's checks keep them); the blend and
+    intensities anywhere in ``spread`` (clamped, or a table that takes them unclamped)."""
+    from mpeg4fa.codecs.fba.planes import Rows
+    from mpeg4fa.face.tables import HIGH_LEVEL_FIELDS
+
+    rows = Rows()
+    mask = tuple(rng.random() < 0.5 for _ in range(68))
+    for plane in range(rng.randint(1, 40)):
+        if rng.random() < 0.3:
+            mask = tuple(rng.random() < rng.choice((0.1, 0.5, 0.9)) for _ in range(68))
+        state = [rng.randint(-spread, spread) for _ in range(76)]
+        for column, f in enumerate(HIGH_LEVEL_FIELDS):
+            if not f.quantised:
+                state[column] = rng.randint(f.i_min, f.i_max)
+        rows.add(plane, rng.choice((0, 1, 1, 1, 2, 7)), mask, state)
+    return rows
+
+
+@needs_compiled
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    spread=st.sampled_from((3, 70, 2**31 - 1, 2**31, 2**40)),
+    unsent=st.sampled_from(("hold", "drop")),
+    lr_copy=st.booleans(),
+    clamp=st.booleans(),
+)
+def test_frames_from_planes_is_the_same_on_both_cores(
+    seed: int, spread: int, unsent: Any, lr_copy: bool, clamp: bool
+) -> None:
+    """The per-plane states on the frame grid: held or dropped, LR-copied, clamped, planes covering 0 to 7
+    frames, values from tiny to past int32 (where the C function hands back to numpy): the same table, or
+    the same error."""
+    from fractions import Fraction
+
+    from mpeg4fa.codecs.fba.planes import frames_from_planes
+
+    rows = _random_rows(random.Random(seed), spread)
+    results = []
+    for kind in ("pure", "compiled"):
+        with core.using(kind):
+            try:
+                table = frames_from_planes(Fraction(25), rows, sum(rows.counts), unsent, lr_copy, clamp)
+                results.append(("ok", table.mask.tobytes(), table.values.tobytes(), table.num_frames))
+            except Mpeg4faError as e:
+                results.append(("error", type(e), str(e)))
+    assert results[1] == results[0]
+
+
+@needs_compiled
+def test_frames_from_rows_takes_only_what_it_can_do() -> None:
+    """Masks that are not tuples of 68 bools, a negative count, more frames than max_frames: NotImplemented
+    (numpy's path runs); tables and lengths that do not fit: an error; nothing read past a buffer."""
+    from array import array
+
+    from mpeg4fa.codecs.fba.planes import _C_TABLES
+
+    assert core.COMPILED is not None
+    run = core.COMPILED.frames_from_rows
+    state = array("q", range(76))
+    good = (True,) * 68
+    assert run(state, [good], [2], *_C_TABLES, True, True, True, 10) is not NotImplemented
+    for masks, counts, max_frames in (
+        ([[True] * 68], [1], 10),
+        ([(True,) * 67], [1], 10),
+        ([(1,) * 68], [1], 10),
+        ([good], [-1], 10),
+        ([good], [11], 10),
+        ([good], [2**70], 10),
+    ):
+        assert run(state, masks, counts, *_C_TABLES, True, False, False, max_frames) is NotImplemented
+    field_fap, lr, clamped = _C_TABLES
+    for tables in ((field_fap[:-1], lr, clamped), (field_fap, lr[:-1], clamped), (bytes([68] * 76), lr, clamped)):
+        with pytest.raises(UsageError, match="bad tables"):
+            run(state, [good], [1], *tables, True, False, False, 10)
+    with pytest.raises(UsageError, match="lengths differ"):
+        run(state, [good, good], [1, 1], *_C_TABLES, True, False, False, 10)
+    with pytest.raises(UsageError, match="lengths differ"):
+        run(state[:-1], [good], [1], *_C_TABLES, True, False, False, 10)

@@ -113,6 +113,25 @@ for _ in range(50):
     values = np.zeros((n, 76), np.int64)
     values[:, 10:] = nprng.integers(-2**31, 2**31, size=(n, 66))
     same_text(FapTable(25, mask, values), rng.randint(0, 2**50))
+from array import array
+from fractions import Fraction
+from mpeg4fa.codecs.fba.planes import _C_TABLES, Rows, frames_from_planes
+for _ in range(100):  # the frame grid of random rows on both cores (the decodes above cover real ones)
+    rows, mask = Rows(), tuple(rng.random() < 0.5 for _ in range(68))
+    for plane in range(rng.randint(1, 30)):
+        mask = mask if rng.random() < 0.7 else tuple(rng.random() < 0.5 for _ in range(68))
+        low = [rng.randint(-2**31, 2**31 - 1) if rng.random() < 0.999 else 2**33 for _ in range(66)]
+        rows.add(plane, rng.randint(0, 3), mask, [0] * 10 + low)
+    options = (rng.choice(("hold", "drop")), rng.random() < 0.5, rng.random() < 0.5)
+    with core.using("pure"):
+        pure = frames_from_planes(Fraction(25), rows, 0, *options)
+    compiled = frames_from_planes(Fraction(25), rows, 0, *options)
+    assert (pure.mask == compiled.mask).all() and (pure.values == compiled.values).all()
+for masks, counts, values in (([(True,) * 67], [1], 76), ([(True,) * 68], [-1], 76), ([(True,) * 68], [1], 75)):
+    try:
+        module.frames_from_rows(array("q", [0] * values), masks, counts, *_C_TABLES, True, True, True, 10)
+    except Mpeg4faError:
+        pass
 for frames, mask_len, values_len in ((2, 136, 607), (2, 135, 608), (3, 136, 608), (-1, 0, 0)):
     try:
         writer.frame_lines(bytes(mask_len), bytes(values_len), frames, 0, bytes(76))

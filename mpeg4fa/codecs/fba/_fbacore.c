@@ -1,9 +1,9 @@
 /* The compiled FAP-stream core: the FBA adaptive arithmetic coder (fba.md s7) and the hot loops around it.
  *
  * This is a second implementation of parts of mpeg4fa/codecs/fba/ (arith.py, models.py, fast_planes.py,
- * encoder._PLevels, layout.apply_p_levels), which stay the readable reference; core.py chooses between the
- * two (MPEG4FA_PURE=1 forces the Python one) and tests/fba/test_core.py checks them against each other bit
- * for bit (spec_notes.md, "Compiled FAP core").
+ * encoder._PLevels, layout.apply_p_levels, planes.frames_from_planes), which stay the readable reference;
+ * core.py chooses between the two (MPEG4FA_PURE=1 forces the Python one) and tests/fba/test_core.py checks
+ * them against each other bit for bit (spec_notes.md, "Compiled FAP core").
  *
  *   Model           models.FenwickModel: the adaptive counts of one P-plane symbol ([VE] update,
  *                   [VD] init_arith), with a Fenwick tree over them and the same repeat cache.
@@ -14,6 +14,8 @@
  *                   fba_object_plane_header, decode_pfap; dequantisation and prediction).
  *   p_levels        encoder._PLevels: the P-plane quantiser ([VE] quant of the difference to the state).
  *   apply_p_levels  layout.apply_p_levels: a P plane's levels applied to the state.
+ *   frames_from_rows  planes.frames_from_planes: the per-plane states on the frame grid (unsent FAPs held
+ *                   or dropped, [VF] interpolateLR).
  *
  * The decoder renormalises in two batches, as arith.py does; the encoder one bit at a time, as the
  * reference routines do (the same bits, tested).  Errors are raised with the exception classes core.py
@@ -1364,6 +1366,137 @@ bad_table:
     return NULL;
 }
 
+/* ---- frames_from_rows: the decoder's per-plane states on the frame grid (planes.frames_from_planes) --------
+ *
+ * Per plane, in order: its state (clamped to 0..63 in the `clamped` columns), the left/right copy of an
+ * unsent FAP from its sent partner ([VF] interpolateLR), then "hold" (a FAP not sent keeps the value of the
+ * last plane that sent it; never sent: absent) or "drop" (exactly what the plane sends); fields of absent
+ * FAPs are 0; the row is written once for every frame the plane covers.  The tables are planes.py's
+ * (cited there): each field's FAP, the LR pairs' FAP and field indices, the clamped columns.  Returns
+ * (mask bytes, frames x 68 of 0/1; values bytes, frames x 76 native int32), or NotImplemented when the rows
+ * are not what this function takes (a mask that is not a tuple of 68, more than max_frames frames, a value
+ * past int32): planes.py's numpy path then runs, and raises what it raises.
+ */
+
+#define NUM_FAPS 68
+
+static PyObject *fbacore_frames_from_rows(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer vbuf, fbuf, lbuf, cbuf;
+    PyObject *masks_arg, *counts_arg, *result = NULL, *mask_out = NULL, *value_out = NULL;
+    int hold, lr_copy, clamp;
+    Py_ssize_t max_frames;
+    if (!PyArg_ParseTuple(args, "y*O!O!y*y*y*pppn:frames_from_rows", &vbuf, &PyList_Type, &masks_arg,
+                          &PyList_Type, &counts_arg, &fbuf, &lbuf, &cbuf, &hold, &lr_copy, &clamp, &max_frames))
+        return NULL;
+    /* Private copies of the lists: the finalizer of an object freed by a later allocation cannot change them
+     * (the values' buffer is held by vbuf: its exporter cannot resize it meanwhile). */
+    PyObject *masks = PyList_GetSlice(masks_arg, 0, PY_SSIZE_T_MAX);
+    PyObject *counts = PyList_GetSlice(counts_arg, 0, PY_SSIZE_T_MAX);
+    if (masks == NULL || counts == NULL) goto done;
+    const unsigned char *field_fap = fbuf.buf, *lr = lbuf.buf, *clamped = cbuf.buf;
+    Py_ssize_t planes = PyList_GET_SIZE(masks), nlr = lbuf.len / 4;
+    int tables_ok = fbuf.len == NUM_FIELDS && lbuf.len % 4 == 0 && cbuf.len <= NUM_FIELDS;
+    for (Py_ssize_t i = 0; tables_ok && i < NUM_FIELDS; i++) tables_ok = field_fap[i] < NUM_FAPS;
+    for (Py_ssize_t i = 0; tables_ok && i < nlr; i++)
+        tables_ok = lr[4 * i] < NUM_FAPS && lr[4 * i + 1] < NUM_FAPS && lr[4 * i + 2] < NUM_FIELDS &&
+                    lr[4 * i + 3] < NUM_FIELDS;
+    for (Py_ssize_t i = 0; tables_ok && i < cbuf.len; i++) tables_ok = clamped[i] < NUM_FIELDS;
+    if (!tables_ok) {
+        PyErr_SetString(UsageError_cls, "frames_from_rows: bad tables");
+        goto done;
+    }
+    if (PyList_GET_SIZE(counts) != planes || planes > PY_SSIZE_T_MAX / (8 * NUM_FIELDS) ||
+        vbuf.len != planes * 8 * NUM_FIELDS || max_frames < 0) {
+        PyErr_SetString(UsageError_cls, "frames_from_rows: the rows' lengths differ");
+        goto done;
+    }
+    Py_ssize_t total = 0;
+    for (Py_ssize_t p = 0; p < planes; p++) {
+        PyObject *item = PyList_GET_ITEM(counts, p);
+        Py_ssize_t count = PyLong_CheckExact(item) ? PyLong_AsSsize_t(item) : -1;
+        if (count == -1 && PyErr_Occurred()) PyErr_Clear();
+        if (count < 0 || count > max_frames - total) goto not_implemented;
+        total += count;
+    }
+    mask_out = PyBytes_FromStringAndSize(NULL, total * NUM_FAPS);
+    value_out = PyBytes_FromStringAndSize(NULL, total * NUM_FIELDS * (Py_ssize_t)sizeof(int32_t));
+    if (mask_out == NULL || value_out == NULL) goto done;
+    unsigned char *mask_at = (unsigned char *)PyBytes_AS_STRING(mask_out);
+    int32_t row[NUM_FIELDS];
+    char *value_at = PyBytes_AS_STRING(value_out);
+    unsigned char sent[NUM_FAPS] = {0}, got[NUM_FAPS], ever[NUM_FAPS] = {0};
+    int64_t last[NUM_FIELDS] = {0}, v[NUM_FIELDS];
+    PyObject *previous = NULL; /* the mask tuple `sent` was read from: a run of planes shares one */
+    for (Py_ssize_t p = 0; p < planes; p++) {
+        PyObject *mask = PyList_GET_ITEM(masks, p);
+        if (mask != previous) {
+            if (!PyTuple_CheckExact(mask) || PyTuple_GET_SIZE(mask) != NUM_FAPS) goto not_implemented;
+            for (int f = 0; f < NUM_FAPS; f++) {
+                PyObject *bit = PyTuple_GET_ITEM(mask, f);
+                if (bit != Py_True && bit != Py_False) goto not_implemented;
+                sent[f] = bit == Py_True;
+            }
+            previous = mask;
+        }
+        memcpy(v, (const char *)vbuf.buf + p * 8 * NUM_FIELDS, sizeof v);
+        if (clamp)
+            for (Py_ssize_t i = 0; i < cbuf.len; i++) {
+                int64_t *x = &v[clamped[i]];
+                *x = *x < 0 ? 0 : *x > 63 ? 63 : *x;
+            }
+        memcpy(got, sent, sizeof got);
+        if (lr_copy) /* the pairs are disjoint, and each looks at what the plane sent */
+            for (Py_ssize_t i = 0; i < nlr; i++) {
+                const unsigned char *pair = lr + 4 * i; /* left FAP, right FAP, their fields */
+                if (sent[pair[0]] && !sent[pair[1]]) {
+                    v[pair[3]] = v[pair[2]];
+                    got[pair[1]] = 1;
+                } else if (sent[pair[1]] && !sent[pair[0]]) {
+                    v[pair[2]] = v[pair[3]];
+                    got[pair[0]] = 1;
+                }
+            }
+        const unsigned char *present = got;
+        if (hold) {
+            for (int f = 0; f < NUM_FAPS; f++) ever[f] |= got[f];
+            present = ever;
+        }
+        for (int c = 0; c < NUM_FIELDS; c++) {
+            int f = field_fap[c];
+            int64_t x = 0;
+            if (got[f]) {
+                x = v[c];
+                last[c] = x;
+            } else if (hold && ever[f]) {
+                x = last[c];
+            }
+            if (x < INT32_MIN_VALUE || x > INT32_MAX_VALUE) goto not_implemented;
+            row[c] = (int32_t)x;
+        }
+        Py_ssize_t count = PyLong_AsSsize_t(PyList_GET_ITEM(counts, p)); /* checked above */
+        for (Py_ssize_t k = 0; k < count; k++) {
+            memcpy(mask_at, present, NUM_FAPS);
+            mask_at += NUM_FAPS;
+            memcpy(value_at, row, sizeof row);
+            value_at += sizeof row;
+        }
+    }
+    result = PyTuple_Pack(2, mask_out, value_out);
+    goto done;
+not_implemented:
+    result = Py_NewRef(Py_NotImplemented);
+done:
+    Py_XDECREF(masks);
+    Py_XDECREF(counts);
+    Py_XDECREF(mask_out);
+    Py_XDECREF(value_out);
+    PyBuffer_Release(&vbuf);
+    PyBuffer_Release(&fbuf);
+    PyBuffer_Release(&lbuf);
+    PyBuffer_Release(&cbuf);
+    return result;
+}
+
 /* ---- module ------------------------------------------------------------------------------------------- */
 
 static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) {
@@ -1387,6 +1520,9 @@ static PyMethodDef fbacore_methods[] = {
     {"apply_p_levels", fbacore_apply_p_levels, METH_VARARGS,
      "apply_p_levels(recon, high, low, viseme, expression, faps, defs, has_viseme, has_expression) -> bool: "
      "layout.apply_p_levels"},
+    {"frames_from_rows", fbacore_frames_from_rows, METH_VARARGS,
+     "frames_from_rows(values, masks, counts, field_fap, lr, clamped, hold, lr_copy, clamp, max_frames) -> "
+     "(mask, values) | NotImplemented: planes.frames_from_planes"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames) -> (pos, planes, values, pending): a run of P planes (fast_planes._compiled_p_run)"},

@@ -101,6 +101,8 @@ p_levels: Callable[..., Any] | None = None
 """The encoder's P-plane quantiser (encoder._PLevels); None on the pure core."""
 apply_p_levels: Callable[..., Any] | None = None
 """A P plane's levels applied to the state (layout.apply_p_levels); None on the pure core."""
+frames_from_rows: Callable[..., Any] | None = None
+"""The per-plane states on the frame grid (planes.frames_from_planes); None on the pure core."""
 _kind: CoreKind = "pure"
 
 
@@ -114,7 +116,8 @@ def select(kind: CoreKind) -> None:
     Raises:
         UsageError: the compiled core was asked for but is not built.
     """
-    global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, CORE_NAME, _kind
+    global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, frames_from_rows
+    global CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
@@ -124,6 +127,7 @@ def select(kind: CoreKind) -> None:
         decode_p_run = COMPILED.decode_p_run
         p_levels = COMPILED.p_levels
         apply_p_levels = COMPILED.apply_p_levels
+        frames_from_rows = COMPILED.frames_from_rows
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = _pure_decode_segment  # type: ignore[assignment]
@@ -132,6 +136,7 @@ def select(kind: CoreKind) -> None:
         decode_p_run = None
         p_levels = None
         apply_p_levels = None
+        frames_from_rows = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

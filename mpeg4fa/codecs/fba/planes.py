@@ -19,6 +19,8 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...errors import InputError, UsageError
 from ...face.tables import LR_PAIRS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice, frame_limit_hint
@@ -100,11 +102,28 @@ def frames_from_planes(
     fps: Fraction, rows: Rows, num_frames: int, unsent: Unsent, lr_copy: bool, clamp_fap12: bool = True
 ) -> FapTable:
     """Expand per-plane states to the frame grid, applying the unsent-FAP policy (and the clamp of the
-    blend and intensities to 0..63 unless ``clamp_fap12`` is False; see ``_CLAMPED``)."""
+    blend and intensities to 0..63 unless ``clamp_fap12`` is False; see ``_CLAMPED``).
+
+    On the compiled core, one pass in C (``_fbacore.frames_from_rows``) where it takes the rows; the numpy
+    code below is the reference, and what runs otherwise (tests/fba/test_core.py compares the two)."""
     if unsent not in ("hold", "drop"):
         raise UsageError(f"unsent must be 'hold' or 'drop', got {unsent!r}")
     if not rows.values:
         return FapTable(fps, *_empty(num_frames), unclamped_fap12=not clamp_fap12)
+    compiled = _core.frames_from_rows
+    if compiled is not None:
+        out = compiled(
+            rows.values, rows.masks, rows.counts, *_C_TABLES, unsent == "hold", lr_copy, clamp_fap12, MAX_FRAMES
+        )
+        if out is not NotImplemented:
+            mask, values = out
+            return FapTable(
+                fps,
+                np.frombuffer(mask, dtype=bool).reshape(-1, NUM_FAPS),
+                np.frombuffer(values, dtype=np.int32).reshape(-1, NUM_FIELDS),
+                unclamped_fap12=not clamp_fap12,
+            )
+    # The reference (and the pure core's path): the same steps as whole-array operations.
     vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()
     sent = _stack_masks(rows.masks)
     if clamp_fap12:
@@ -135,6 +154,17 @@ def frames_from_planes(
         np.repeat(vals.astype(np.int32), counts, axis=0),
         unclamped_fap12=not clamp_fap12,
     )
+
+
+# The compiled core's copy of the tables above: each field's FAP (0-based), the LR pairs as (left FAP, right
+# FAP, left field, right field), the clamped columns.
+_C_TABLES = (
+    bytes(int(f) - 1 for f in _FIELD_FAP),
+    bytes(
+        x for left, right in LR_PAIRS for x in (left - 1, right - 1, field_slice(left).start, field_slice(right).start)
+    ),
+    bytes(_CLAMPED),
+)
 
 
 def _empty(num_frames: int) -> tuple[np.ndarray, np.ndarray]:
