@@ -47,9 +47,15 @@ def _record_segments(table: FapTable) -> Recorded:
     record: Recorded = []
     real = core.encode_segment
 
-    def spy(models: Sequence[Any], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
-        record.append((list(models), list(symbols)))
-        return real(models, symbols, slack)
+    def spy(
+        models: Sequence[Any],
+        symbols: Sequence[int],
+        slack: list[int] | None = None,
+        offsets: Sequence[int] | None = None,
+    ) -> tuple[int, int]:
+        coded = list(symbols) if offsets is None else [s - o for s, o in zip(symbols, offsets)]
+        record.append((list(models), coded))
+        return real(models, symbols, slack, offsets)
 
     core.encode_segment = spy
     try:
