@@ -30,8 +30,8 @@ class SyntaxElement(NamedTuple):
     """One element as an analyser shows it: where it is, what it is, what it holds.
 
     A named tuple, not a frozen dataclass: a trace makes one per element read, and a frozen dataclass took
-    ten times as long to make (its fields are set one by one through ``object.__setattr__``), most of the
-    time of ``mpeg4fa inspect`` on a FAP stream."""
+    3-4 times as long to make (its fields are set one by one through ``object.__setattr__``); the inspect
+    reader's sweep of a FAP vector ran 27 % faster with the change."""
 
     bit: int
     nbits: int | None  # None for arithmetic-coded symbols (their bits are shared)
