@@ -66,9 +66,10 @@ typedef struct {
     PyObject_HEAD
     Py_ssize_t n;  /* symbols */
     int32_t total; /* == cumul[0] */
-    Py_ssize_t top; /* the largest power of two <= n: the first step of the descent */
+    Py_ssize_t size; /* the tree's size: the smallest power of two >= n (symbols n.. count 0) */
     int32_t *freq; /* n counts */
-    int32_t *tree; /* 1-based Fenwick tree over freq: tree[i] = sum of freq[i - (i & -i) .. i - 1] */
+    int32_t *tree; /* 1-based Fenwick tree over freq padded with zeros to size:
+                    * tree[i] = sum of freq[i - (i & -i) .. i - 1] */
     /* FenwickModel's repeat cache: the last symbol coded (-1: none), prefix(hit), and the increments of hit
      * not yet added to the tree (freq and total are always exact; tree is once pend is flushed). */
     Py_ssize_t hit;
@@ -79,12 +80,12 @@ typedef struct {
 static PyTypeObject ModelType;
 
 static void model_build_tree(ModelObject *m) {
-    Py_ssize_t n = m->n;
+    Py_ssize_t n = m->n, size = m->size;
     m->tree[0] = 0;
-    for (Py_ssize_t i = 1; i <= n; i++) m->tree[i] = m->freq[i - 1];
-    for (Py_ssize_t i = 1; i <= n; i++) {
+    for (Py_ssize_t i = 1; i <= size; i++) m->tree[i] = i <= n ? m->freq[i - 1] : 0;
+    for (Py_ssize_t i = 1; i <= size; i++) {
         Py_ssize_t j = i + (i & -i);
-        if (j <= n) m->tree[j] += m->tree[i];
+        if (j <= size) m->tree[j] += m->tree[i];
     }
 }
 
@@ -95,16 +96,18 @@ static int32_t model_prefix(const ModelObject *m, Py_ssize_t count) {
     return total;
 }
 
-/* The symbol s with prefix(s) < t <= prefix(s + 1), for 1 <= t <= total; *below = prefix(s). */
+/* The symbol s with prefix(s) < t <= prefix(s + 1), for 1 <= t <= total; *below = prefix(s).  The tree is
+ * padded to a power of two, so every step of the descent is in it and none needs a branch: the data decide
+ * each step, which a branch would mispredict half the time.  tree[size] = total >= t is never taken: the
+ * descent starts below it, and it never ends past n - 1 (the padding counts 0). */
 static Py_ssize_t model_search(const ModelObject *m, int32_t t, int32_t *below) {
     Py_ssize_t pos = 0;
     int32_t sum = 0;
-    for (Py_ssize_t step = m->top; step > 0; step >>= 1) {
-        Py_ssize_t next = pos + step;
-        if (next <= m->n && sum + m->tree[next] < t) {
-            pos = next;
-            sum += m->tree[next];
-        }
+    for (Py_ssize_t step = m->size >> 1; step > 0; step >>= 1) {
+        int32_t v = m->tree[pos + step];
+        int take = sum + v < t;
+        pos += take ? step : 0;
+        sum += take ? v : 0;
     }
     *below = sum;
     return pos;
@@ -112,7 +115,7 @@ static Py_ssize_t model_search(const ModelObject *m, int32_t t, int32_t *below) 
 
 static void model_flush_pending(ModelObject *m) {
     if (m->pend) {
-        for (Py_ssize_t i = m->hit + 1; i <= m->n; i += i & -i) m->tree[i] += m->pend;
+        for (Py_ssize_t i = m->hit + 1; i <= m->size; i += i & -i) m->tree[i] += m->pend;
         m->pend = 0;
     }
 }
@@ -132,7 +135,7 @@ static void model_update(ModelObject *m, Py_ssize_t symbol) {
     }
     m->freq[symbol] += 1;
     m->total += 1;
-    for (Py_ssize_t i = symbol + 1; i <= m->n; i += i & -i) m->tree[i] += 1;
+    for (Py_ssize_t i = symbol + 1; i <= m->size; i += i & -i) m->tree[i] += 1;
 }
 
 /* The coders' steps, with the repeat cache (FAP levels often repeat from plane to plane): coding the last
@@ -181,24 +184,24 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
         PyErr_Format(PyExc_ValueError, "a model has at most %d symbols, got %zd", MAX_FREQUENCY, n);
         return -1;
     }
+    Py_ssize_t size = 1;
+    while (size < n) size *= 2;
     PyMem_Free(self->freq);
     PyMem_Free(self->tree);
     self->freq = PyMem_New(int32_t, n);
-    self->tree = PyMem_New(int32_t, n + 1);
+    self->tree = PyMem_New(int32_t, size + 1);
     if (self->freq == NULL || self->tree == NULL) {
         PyErr_NoMemory();
         return -1;
     }
     self->n = n;
+    self->size = size;
     self->total = (int32_t)n;
     self->hit = -1;
     self->hit_below = 0;
     self->pend = 0;
     for (Py_ssize_t i = 0; i < n; i++) self->freq[i] = 1;
     model_build_tree(self);
-    Py_ssize_t top = 1;
-    while (top * 2 <= n) top *= 2;
-    self->top = top;
     return 0;
 }
 
@@ -485,8 +488,13 @@ static inline uint32_t read_data_bits(BitSource *r, int count) {
         Py_ssize_t first = r->p >> 3;
         int skip = (int)(r->p & 7);
         uint64_t word = 0;
-        if (first + 8 <= r->nbytes) {
-            for (int i = 0; i < 8; i++) word = (word << 8) | r->data[first + i];
+        if (first + 8 <= r->nbytes) { /* one unaligned load, big-endian */
+            memcpy(&word, r->data + first, 8);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+            word = __builtin_bswap64(word);
+#elif !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_BIG_ENDIAN__
+#error "_fbacore.c: unknown byte order"
+#endif
         } else {
             for (int i = 0; i < 8; i++) word = (word << 8) | (first + i < r->nbytes ? r->data[first + i] : 0);
         }
@@ -919,13 +927,54 @@ static PyObject *symbols_list(const Py_ssize_t *symbols, Py_ssize_t count) {
     return list;
 }
 
+/* The planes of a run as planes.PlaneInfo records (info_cls: a tuple subclass of 9 fields without a __dict__,
+ * as a NamedTuple is; made here, since one Python call per plane cost as much as decoding its symbols),
+ * and the Rows' frames and counts.  `planes` holds (frame, start, end, skip, start code seen) per plane. */
+static int run_records(const Int64s *planes, PyTypeObject *info_cls, Py_ssize_t first_index, PyObject *fap_quant,
+                       PyObject **infos_out, PyObject **frames_out, PyObject **counts_out) {
+    Py_ssize_t count = planes->len / 5;
+    PyObject *infos = PyList_New(count), *frames = PyList_New(count), *counts = PyList_New(count);
+    if (infos == NULL || frames == NULL || counts == NULL) goto fail;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        const int64_t *p = planes->items + 5 * i;
+        PyObject *frame = PyLong_FromLongLong(p[0]);
+        if (frame == NULL) goto fail;
+        PyList_SET_ITEM(frames, i, frame);
+        PyObject *frames_covered = PyLong_FromLongLong(p[3] + 1);
+        if (frames_covered == NULL) goto fail;
+        PyList_SET_ITEM(counts, i, frames_covered);
+        PyObject *info = info_cls->tp_alloc(info_cls, 9); /* items NULL until set: the GC skips them */
+        if (info == NULL) goto fail;
+        PyList_SET_ITEM(infos, i, info);
+        PyObject *items[9] = {PyLong_FromSsize_t(first_index + i), Py_NewRef(frame), PyLong_FromLongLong(p[1]),
+                              PyLong_FromLongLong(p[2]), Py_NewRef(Py_False), Py_NewRef(fap_quant),
+                              PyLong_FromLongLong(p[3]), Py_NewRef(p[4] ? Py_True : Py_False), Py_NewRef(Py_None)};
+        int ok = 1;
+        for (int j = 0; j < 9; j++) {
+            if (items[j] == NULL) ok = 0;
+            PyTuple_SET_ITEM(info, j, items[j]);
+        }
+        if (!ok) goto fail;
+    }
+    *infos_out = infos;
+    *frames_out = frames;
+    *counts_out = counts;
+    return 0;
+fail:
+    Py_XDECREF(infos);
+    Py_XDECREF(frames);
+    Py_XDECREF(counts);
+    return -1;
+}
+
 static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
     Py_buffer buffer;
-    Py_ssize_t nbits, pos, next_frame, max_frames;
+    Py_ssize_t nbits, pos, next_frame, max_frames, first_index;
     int start_code_seen;
-    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg;
-    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnn:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
-                          &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames))
+    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg, *info_arg, *fap_quant;
+    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnnOnO!:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
+                          &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames,
+                          &info_arg, &first_index, &PyLong_Type, &fap_quant))
         return NULL;
     PyObject *result = NULL, *fast_vis = NULL, *fast_expr = NULL, *fast_low = NULL, *pending = Py_None;
     SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
@@ -935,9 +984,26 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
     Py_INCREF(pending);
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
-        PyList_GET_SIZE(recon_arg) != NUM_FIELDS) {
+        PyList_GET_SIZE(recon_arg) != NUM_FIELDS || first_index < 0) {
         PyErr_SetString(UsageError_cls, "decode_p_run: bad position or state");
         goto done;
+    }
+    /* PlaneInfo: its records are made as tuples of its 9 fields (run_records) */
+    if (!PyType_Check(info_arg) || !PyType_IsSubtype((PyTypeObject *)info_arg, &PyTuple_Type) ||
+        ((PyTypeObject *)info_arg)->tp_basicsize != PyTuple_Type.tp_basicsize ||
+        ((PyTypeObject *)info_arg)->tp_itemsize != PyTuple_Type.tp_itemsize) {
+        PyErr_SetString(PyExc_TypeError, "decode_p_run: info_cls must be a NamedTuple class");
+        goto done;
+    }
+    {
+        PyObject *fields = PyObject_GetAttrString(info_arg, "_fields");
+        Py_ssize_t nfields = fields != NULL && PyTuple_Check(fields) ? PyTuple_GET_SIZE(fields) : -1;
+        Py_XDECREF(fields);
+        if (nfields != 9) {
+            PyErr_Clear();
+            PyErr_SetString(PyExc_TypeError, "decode_p_run: info_cls must be a NamedTuple of 9 fields");
+            goto done;
+        }
     }
     if ((fast_vis = PySequence_Fast(vis_arg, "viseme models")) == NULL ||
         (fast_expr = PySequence_Fast(expr_arg, "expression models")) == NULL ||
@@ -1132,12 +1198,17 @@ finished:
         PyList_SetItem(recon_arg, i, v);
     }
     {
-        PyObject *plane_bytes = PyBytes_FromStringAndSize((const char *)planes.items, planes.len * 8);
+        PyObject *infos, *frames, *counts;
+        if (run_records(&planes, (PyTypeObject *)info_arg, first_index, fap_quant, &infos, &frames, &counts) < 0)
+            goto done;
         PyObject *value_bytes = PyBytes_FromStringAndSize((const char *)values.items, values.len * 8);
-        if (plane_bytes != NULL && value_bytes != NULL)
-            result = Py_BuildValue("nOOO", pos, plane_bytes, value_bytes, pending);
-        Py_XDECREF(plane_bytes);
-        Py_XDECREF(value_bytes);
+        if (value_bytes != NULL)
+            result = Py_BuildValue("nNNNNOn", pos, infos, frames, counts, value_bytes, pending, next_frame);
+        else {
+            Py_DECREF(infos);
+            Py_DECREF(frames);
+            Py_DECREF(counts);
+        }
     }
 done:
     Py_XDECREF(pending);
@@ -1525,7 +1596,8 @@ static PyMethodDef fbacore_methods[] = {
      "(mask, values) | NotImplemented: planes.frames_from_planes"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
-     "max_frames) -> (pos, planes, values, pending): a run of P planes (fast_planes._compiled_p_run)"},
+     "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "
+     "a run of P planes (fast_planes._compiled_p_run)"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -7,7 +7,6 @@ tests/fba/test_fast_paths.py compares the two).
 
 from __future__ import annotations
 
-from array import array
 from itertools import repeat
 from typing import Any, NoReturn
 
@@ -220,7 +219,8 @@ class FastPPlanes:
         layout = st.layout
         vis_models = st.viseme_p[0] if layout.viseme_cols else []
         expr_models = st.expression_p[0] if layout.expression_cols else []
-        pos, planes, values, pending = run_p(
+        rows, infos = self.rows, self.infos
+        pos, run_infos, frames, counts, values, pending, self.next_frame = run_p(
             bits.data,
             bits.nbits,
             bits.tell(),
@@ -233,33 +233,17 @@ class FastPPlanes:
             self.recon,
             self.next_frame,
             self.max_frames,
+            PlaneInfo,
+            self.infos_dropped + len(infos),
+            layout.fap_quant,
         )
-        count = len(planes) // 40  # (frame, start, end, skip, start code seen) as int64, per plane
+        count = len(run_infos)
         if count:
-            rows, infos = self.rows, self.infos
-            index = self.infos_dropped + len(infos)
-            numbers = array("q", planes).tolist()
-            frames, skips = numbers[0::5], numbers[3::5]
-            # Column by column (map over the columns, not a loop over the planes: a run is thousands).
-            infos += map(
-                PlaneInfo._make,
-                zip(
-                    range(index, index + count),
-                    frames,
-                    numbers[1::5],
-                    numbers[2::5],
-                    repeat(False),
-                    repeat(layout.fap_quant),
-                    skips,
-                    map(bool, numbers[4::5]),
-                    repeat(None),
-                ),
-            )
+            infos += run_infos
             rows.frames += frames
-            rows.counts += [skip + 1 for skip in skips]
+            rows.counts += counts
             rows.masks += repeat(layout.mask, count)
             rows.values.frombytes(values)
-            self.next_frame = numbers[-5] + numbers[-2] + 1
         bits.seek(pos)
         if pending is not None:
             if not count:
