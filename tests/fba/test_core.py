@@ -243,6 +243,171 @@ def test_long_p_runs_with_model_halving_and_errors_late_in_a_run() -> None:
 
 
 @needs_compiled
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"skip_frames": False, "intra_period": 0},
+        {"intra_period": 37, "plane_start_codes": "all", "time_codes": True},
+        {"fap_quant": 0, "plane_start_codes": "none", "header": "none", "ranges": "default"},
+        {"fap_quant": 9, "intra_period": 1},
+    ],
+)
+def test_long_tables_code_the_same_with_the_encoder_options(options: dict[str, Any]) -> None:
+    """Runs of hundreds of P frames through the compiled planner, writer and joiner (``plan_p_run``,
+    ``encode_p_run``, ``join_planes``): held stretches (skipped frames), a mask that changes mid-run, jumps past
+    the P ranges (forced I planes), the intra period: the same stream, parameters, plane and segment bits and
+    legacy stops as the pure core's, and the same symbols."""
+    import numpy as np
+
+    from mpeg4fa.codecs.fba import EncoderOptions
+
+    rng = np.random.default_rng(11)
+    n = 700
+    mask = np.ones((n, 68), bool)
+    mask[300:420, 20:30] = False  # a new mask mid-run, and back
+    values = np.cumsum(rng.integers(-4, 5, (n, 76)), axis=0)
+    values[150:230] = values[150]  # held: skipped frames, but for the 1-bit fields' changes at 200 and 210
+    values[500:, 40] += 1700  # a jump past the P range: an I plane
+    values[:, :10] = 0
+    values[:, 3] = (np.arange(n) // 50) % 2  # viseme_def and init_face change now and then
+    values[:, 8] = (np.arange(n) // 70) % 2
+    table = FapTable(25, mask, np.clip(values, -1800, 1800))
+    opts = EncoderOptions(**options)
+    pure, compiled = on_both(lambda: encoded(encode_stream(table, opts)))
+    assert compiled == pure
+    assert pure[0] == "ok" and pure[1].intra_planes >= 3
+    if opts.skip_frames:
+        assert sum(pure[1].params.frame_types().count(c) for c in "-") >= 39
+
+
+@needs_compiled
+@pytest.mark.parametrize("fap_quant", [2, 7])
+def test_values_at_the_int32_edge_encode_alike(fap_quant: int) -> None:
+    """Values near +-2**31 at a step above 1: a level may reconstruct past int32, which the compiled planner
+    leaves to the Python loop: the same stream, or the same error, as the pure core."""
+    import numpy as np
+
+    mask = np.ones((30, 68), bool)
+    values = np.zeros((30, 76), np.int64)
+    values[:, 10:] = np.where(np.arange(30)[:, None] % 2, 2**31 - 1, 2**31 - 3)
+    values[5:, 11] = -(2**31)
+    table = FapTable(25, mask, values)
+    from mpeg4fa.codecs.fba import EncoderOptions
+
+    pure, compiled = on_both(lambda: encoded(encode_stream(table, EncoderOptions(fap_quant=fap_quant))))
+    assert compiled == pure
+
+
+@needs_compiled
+def test_a_bad_symbol_leaves_the_models_as_the_python_coder_does() -> None:
+    """encode_segment checks every symbol before it codes; a bad one is raised after the symbols before it
+    are counted, as in arith.encode_segment (which counts as it checks)."""
+    assert core.COMPILED is not None
+    states = []
+    for encode_with, model in (
+        (arith.encode_segment, models.FenwickModel),
+        (core.COMPILED.encode_segment, core.COMPILED.Model),
+    ):
+        ms = [model(4), model(4), model(4)]
+        with pytest.raises(UsageError, match="outside"):
+            encode_with(ms, [1, 3, 9])
+        states.append([m.cumul_list() for m in ms])
+    assert states[0] == states[1]
+    assert states[0][0] != models.FenwickModel(4).cumul_list()  # the first symbol was counted
+
+
+@needs_compiled
+@settings(max_examples=200, deadline=None)
+@given(
+    planes=st.lists(
+        st.tuples(
+            st.integers(0, 300).flatmap(lambda n: st.tuples(st.integers(0, 2**n - 1), st.just(n))),
+            st.booleans(),
+            st.lists(st.tuples(st.integers(0, 300), st.integers(0, 300), st.integers(-1, 2**14)), max_size=3),
+        ),
+        max_size=20,
+    ),
+    header_bytes=st.integers(0, 5),
+)
+def test_planes_are_joined_as_the_python_loop_joins_them(
+    planes: list[tuple[tuple[int, int], bool, list[tuple[int, int, int]]]], header_bytes: int
+) -> None:
+    """join_planes against encoder._write_planes' loop: the same bits, plane starts and segment spans."""
+    from mpeg4fa.bits import BitWriter
+    from mpeg4fa.codecs.fba.encoder import _write_planes
+
+    payloads = [p for p, _, _ in planes]
+    starts = [s for _, s, _ in planes]
+    segments = [list(segs) for _, _, segs in planes]
+    results = []
+    for kind in ("pure", "compiled"):
+        with core.using(kind):
+            out = BitWriter()
+            out.write_u(0xA5 * header_bytes, 8 * header_bytes)
+            placed = _write_planes(out, payloads, list(starts), segments)
+            results.append((out.getvalue(), out.tell(), placed))
+    assert results[1] == results[0]
+
+
+@needs_compiled
+def test_the_encoder_runs_take_only_what_they_can_do() -> None:
+    """The compiled planner, writer, joiner and bounds on arguments they do not take: NotImplemented (the
+    Python loop runs), or they stop before the plane (the Python path codes it), or a UsageError."""
+    import numpy as np
+
+    from mpeg4fa.codecs.fba.layout import layout_for
+
+    assert core.COMPILED is not None
+    c = core.COMPILED
+    layout = layout_for([True] * 68, 1)
+    values = np.zeros((4, 76), np.int32)
+    mask = np.ones((4, 68), bool)
+    qlow = [v for col in layout.low_cols for v in (col, 1, 0)]
+    args = (0, layout.mask_bytes, [0] * 76, [], qlow, 60, 0, [], layout.p_tables[1], False, False, True, 10)
+    high_free = layout_for([False, False] + [True] * 66, 1)
+    qlow = [v for col in high_free.low_cols for v in (col, 1, 0)]
+    args = (0, high_free.mask_bytes, [0] * 76, [], qlow, 60, 0, [], high_free.p_tables[1], False, False, True, 10)
+    mask[:, :2] = False
+    got = c.plan_p_run(values, mask, *args)
+    assert got is not NotImplemented and got[0] == 4  # every frame held: skipped
+    assert got[1] == 4
+    for bad_values, bad_mask in (
+        (values.astype(np.int64), mask),  # not int32
+        (values, mask.astype(np.uint8)),  # not bool
+        (values[:, ::2], mask),  # not contiguous
+        (values[:3], mask),  # frames differ
+    ):
+        assert c.plan_p_run(bad_values, bad_mask, *args) is NotImplemented
+    assert c.plan_p_run(values, mask, 0, b"\x01" * 67, *args[2:]) is NotImplemented  # a short mask row
+    assert c.plan_p_run(values, mask, 5, *args[1:]) is NotImplemented  # past the table
+    assert c.plan_p_run(values, mask, *args[:4], qlow[:-1], *args[5:]) is NotImplemented  # a ragged table
+    # the writer: a 1-bit field that is not 0 or 1, a skip past the budget, a level out of its model
+    model = c.Model(3)
+    low = [model]
+    for defs, skip, level, done in (((0, 2, 0), 0, 1, 1), ((0, 0, 0), 11, 1, 1), ((0, 0, 0), 0, 5, 1)):
+        got = c.encode_p_run(
+            [], [], [], [], low, [0], False, False, [[], []], [[], []], [[1], [level]], [(0, 0, 0), defs], [0, skip], 10
+        )
+        assert got[0] == done
+    with pytest.raises(UsageError, match="differ"):
+        c.encode_p_run([], [], [], [], low, [0], False, False, [[]], [], [[1]], [(0, 0, 0)], [0], 10)
+    # the joiner: a value wider than its bits, a negative one, a base off a byte, a start that is not a bool
+    for payloads, starts, base in (
+        ([(8, 3)], [False], 0),
+        ([(-1, 3)], [False], 0),
+        ([(1, 3)], [False], 4),
+        ([(1, 3)], [1], 0),
+        ([(1, 3)], [False, True], 0),
+    ):
+        assert c.join_planes(payloads, starts, None, base) is NotImplemented
+    assert c.level_bounds([], 3) is NotImplemented
+    assert c.level_bounds([[1, 2], [3]], 2) is NotImplemented
+    assert c.level_bounds([[1, 2**70]], 2) is NotImplemented
+    assert c.level_bounds([[1, -5], [4, 2]], 2) == ([4, 2], [1, -5])
+
+
+@needs_compiled
 def test_the_incremental_decoder_gives_the_same_frames() -> None:
     path = ROOT / "conformance" / "vectors" / "fap_intra_every_frame_flexmux.m4fx"
     demuxed = demux(path.read_bytes())

@@ -3,7 +3,8 @@
 The extension is compiled into tmp_path with gcc (AddressSanitizer and UndefinedBehaviorSanitizer, every
 report fatal), loaded in a child Python that preloads libasan (the interpreter itself is not
 instrumented), and made to decode and encode conformance vectors, damaged copies of them, random bytes
-and random segments, each compared with the pure-Python core; the writer (``table/_fapformat.c``) writes
+and random segments, and encode random tables with random options (the compiled planner, P-plane writer and
+joiner), each compared with the pure-Python core; the writer (``table/_fapformat.c``) writes
 the decoded tables and random ones, compared with the Python writer, and is given mismatched buffers.  A read past a buffer, a use after free, a
 signed overflow or a shift out of range ends the child with the sanitizer's report.  Skipped where gcc,
 the Python headers or libasan are missing.
@@ -113,6 +114,32 @@ for _ in range(50):
     values = np.zeros((n, 76), np.int64)
     values[:, 10:] = nprng.integers(-2**31, 2**31, size=(n, 66))
     same_text(FapTable(25, mask, values), rng.randint(0, 2**50))
+from mpeg4fa.codecs.fba import EncoderOptions
+for _ in range(40):  # the encoder's compiled runs (planner, writer, joiner) on random tables and options
+    n = rng.randint(1, 150)
+    nprng = np.random.default_rng(rng.getrandbits(32))
+    mask = np.ones((n, 68), bool)
+    mask[n // 2 :, rng.randrange(68)] = rng.random() < 0.5
+    values = np.cumsum(nprng.integers(-6, 7, (n, 76)), axis=0)
+    held = rng.randrange(n)
+    values[held : held + 20] = values[held]
+    values[:, :10] = 0
+    values[:, 3] = nprng.random(n) < 0.1
+    table = FapTable(25, mask, np.clip(values, -1800, 1800))
+    opts = EncoderOptions(
+        fap_quant=rng.choice((0, 1, 5)),
+        skip_frames=rng.random() < 0.7,
+        intra_period=rng.choice((0, 9, 250)),
+        plane_start_codes=rng.choice(("none", "intra", "all")),
+    )
+    with core.using("pure"):
+        pure = encode_stream(table, opts)
+    assert encode_stream(table, opts) == pure
+for payloads, starts, base in (([(2**200, 201), (0, 0)], [True, False], 8), ([(8, 3)], [False], 0), ([(-1, 3)], [False], 0)):
+    module.join_planes(payloads, starts, [[(0, 1, -1)], []] if len(payloads) == 2 else None, base)
+for low in ([[1], [5]], [[1], [2**70]], [[1], ["x"]]):
+    module.encode_p_run([], [], [], [], [module.Model(3)], [0], False, False, [[], []], [[], []], low,
+                        [(0, 0, 0), (0, 0, 0)], [0, 0], 10)
 from array import array
 from fractions import Fraction
 from mpeg4fa.codecs.fba.planes import _C_TABLES, Rows, frames_from_planes

@@ -406,6 +406,33 @@ static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
     return count;
 }
 
+/* The models of a plane's three segments (viseme, expression, low-level), read by segment_models. */
+typedef struct {
+    PyObject *fast[3];
+    SegmentModel *models[3];
+    Py_ssize_t count[3];
+} PlaneModels;
+
+static int plane_models_open(PlaneModels *pm, PyObject *vis, PyObject *expr, PyObject *low) {
+    PyObject *args[3] = {vis, expr, low};
+    static const char *what[3] = {"viseme models", "expression models", "low-level models"};
+    for (int i = 0; i < 3; i++) {
+        if ((pm->fast[i] = PySequence_Fast(args[i], what[i])) == NULL) return -1;
+        if ((pm->count[i] = segment_models(pm->fast[i], &pm->models[i])) < 0) {
+            pm->count[i] = 0;
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static void plane_models_close(PlaneModels *pm) {
+    for (int i = 0; i < 3; i++) {
+        release_models(pm->models[i], pm->count[i]);
+        Py_XDECREF(pm->fast[i]);
+    }
+}
+
 /* ---- decode_segment ----------------------------------------------------------------------------------- */
 
 typedef struct {
@@ -517,7 +544,7 @@ static inline uint32_t read_data_bits(BitSource *r, int count) {
  * doublings (leading 1s of low and 0s of high below their top bits); E1/E2 cannot follow E3.  The code
  * register takes the same shifts and the k1 + k3 bits read. */
 static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *models, Py_ssize_t count,
-                              Py_ssize_t *symbols, PyObject *offsets) {
+                              int64_t *symbols, PyObject *offsets) {
     uint32_t low = 0, high = TOP, code = read_data_bits(r, 16); /* decoder_reset() */
     for (Py_ssize_t k = 0; k < count; k++) {
         if (offsets != NULL) {
@@ -598,7 +625,8 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (!PyArg_ParseTuple(args, "y*nnO|O:decode_segment", &buffer, &nbits, &pos, &models_arg, &offsets)) return NULL;
     PyObject *result = NULL, *fast = NULL, *list = NULL;
     SegmentModel *models = NULL;
-    Py_ssize_t *symbols = NULL, count = 0;
+    int64_t *symbols = NULL;
+    Py_ssize_t count = 0;
     /* A position past nbits reads zeros and ends in EndOfStream, as in arith.py. */
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > PY_SSIZE_T_MAX / 4) {
         PyErr_Format(UsageError_cls, "bit position %zd / %zd bits outside the %zd-byte buffer", pos, nbits,
@@ -613,7 +641,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     if (fast == NULL) goto done;
     count = segment_models(fast, &models);
     if (count < 0) goto done;
-    symbols = PyMem_New(Py_ssize_t, count > 0 ? count : 1);
+    symbols = PyMem_New(int64_t, count > 0 ? count : 1);
     if (symbols == NULL) {
         PyErr_NoMemory();
         goto done;
@@ -624,7 +652,7 @@ static PyObject *fbacore_decode_segment(PyObject *Py_UNUSED(module), PyObject *a
     list = PyList_New(count);
     if (list == NULL) goto done;
     for (Py_ssize_t k = 0; k < count; k++) {
-        PyObject *v = PyLong_FromSsize_t(symbols[k]);
+        PyObject *v = PyLong_FromLongLong(symbols[k]);
         if (v == NULL) goto done;
         PyList_SET_ITEM(list, k, v);
     }
@@ -648,9 +676,29 @@ typedef struct {
     Py_ssize_t pending; /* opposite bits waiting for the next settled bit */
 } BitSink;
 
-static int put_raw(BitSink *w, int bit) {
-    if ((w->nbits >> 3) >= w->cap) {
-        Py_ssize_t cap = w->cap * 2;
+static inline uint64_t load_be64(const unsigned char *p) {
+    uint64_t word;
+    memcpy(&word, p, 8);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    word = __builtin_bswap64(word);
+#endif
+    return word;
+}
+
+static inline void store_be64(unsigned char *p, uint64_t word) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    word = __builtin_bswap64(word);
+#endif
+    memcpy(p, &word, 8);
+}
+
+/* `count` (0..32) bits, MSB first, as they are (no stuffing).  The buffer keeps 8 zero bytes past the last
+ * bit, so that the bits are ORed in with one 64-bit load and store. */
+static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
+    Py_ssize_t need = ((w->nbits + count) >> 3) + 9;
+    if (need > w->cap) {
+        Py_ssize_t cap = w->cap;
+        while (cap < need) cap *= 2;
         unsigned char *grown = PyMem_Realloc(w->buf, cap);
         if (grown == NULL) {
             PyErr_NoMemory();
@@ -660,10 +708,15 @@ static int put_raw(BitSink *w, int bit) {
         w->buf = grown;
         w->cap = cap;
     }
-    if (bit) w->buf[w->nbits >> 3] |= (unsigned char)(0x80 >> (w->nbits & 7));
-    w->nbits++;
+    if (count) {
+        unsigned char *at = w->buf + (w->nbits >> 3);
+        store_be64(at, load_be64(at) | ((uint64_t)bits << (64 - (w->nbits & 7) - count)));
+        w->nbits += count;
+    }
     return 0;
 }
+
+static int put_raw(BitSink *w, int bit) { return put_raw_bits(w, (uint32_t)bit, 1); }
 
 /* [VE] bit_in_psc_layer: never 23 zeros in a row inside coded data. */
 static int put_bit(BitSink *w, int bit) {
@@ -676,30 +729,115 @@ static int put_bit(BitSink *w, int bit) {
     return 0;
 }
 
+/* `count` (0..32) coded bits, MSB first, through bit_in_psc_layer: at once when no run of 22 zeros can
+ * complete before the last of them (a '1' stuffed after 22 zeros goes before the next bit), else one by one. */
+static inline int put_bits(BitSink *w, uint32_t bits, int count) {
+    if (w->zerorun + count <= ZERO_RUN_LIMIT) {
+        if (put_raw_bits(w, bits, count) < 0) return -1;
+        w->zerorun = bits ? __builtin_ctz(bits) : w->zerorun + count;
+        return 0;
+    }
+    for (int i = count - 1; i >= 0; i--)
+        if (put_bit(w, (int)((bits >> i) & 1)) < 0) return -1;
+    return 0;
+}
+
 /* [VE] bit_opp_bits: a settled bit, then the pending bits, all its opposite. */
-static int put_settled(BitSink *w, int bit) {
-    if (put_bit(w, bit) < 0) return -1;
-    for (; w->pending > 0; w->pending--)
-        if (put_bit(w, !bit) < 0) return -1;
+static inline int put_settled(BitSink *w, int bit) {
+    if (put_bits(w, (uint32_t)bit, 1) < 0) return -1;
+    for (; w->pending > 0;) {
+        int count = w->pending < 32 ? (int)w->pending : 32;
+        if (put_bits(w, bit ? 0 : (uint32_t)(((uint64_t)1 << count) - 1), count) < 0) return -1;
+        w->pending -= count;
+    }
     return 0;
 }
 
 /* The bits as arith.encode_segment returns them: one int, MSB first. */
 static PyObject *sink_value(const BitSink *w) {
     if (w->nbits <= 64) {
-        unsigned long long value = 0;
-        for (Py_ssize_t i = 0; i < w->nbits; i++) value = (value << 1) | ((w->buf[i >> 3] >> (7 - (i & 7))) & 1);
+        unsigned long long value = w->nbits ? load_be64(w->buf) >> (64 - w->nbits) : 0;
         return PyLong_FromUnsignedLongLong(value);
     }
+    /* right-aligned big-endian bytes, then one int */
     Py_ssize_t nbytes = (w->nbits + 7) >> 3;
-    PyObject *whole = PyObject_CallMethod((PyObject *)&PyLong_Type, "from_bytes", "y#s", (const char *)w->buf,
-                                          nbytes, "big");
-    if (whole == NULL) return NULL;
-    PyObject *shift = PyLong_FromSsize_t(nbytes * 8 - w->nbits);
-    PyObject *value = shift == NULL ? NULL : PyNumber_Rshift(whole, shift);
-    Py_XDECREF(shift);
-    Py_DECREF(whole);
+    int pad = (int)(nbytes * 8 - w->nbits);
+    unsigned char *aligned = PyMem_Malloc(nbytes);
+    if (aligned == NULL) return PyErr_NoMemory();
+    for (Py_ssize_t i = 0; i < nbytes; i++)
+        aligned[i] = (unsigned char)(pad ? ((i ? w->buf[i - 1] << (8 - pad) : 0) | (w->buf[i] >> pad)) : w->buf[i]);
+#if PY_VERSION_HEX >= 0x030D0000
+    PyObject *value = PyLong_FromUnsignedNativeBytes(aligned, (size_t)nbytes, Py_ASNATIVEBYTES_BIG_ENDIAN);
+#else
+    PyObject *value = _PyLong_FromByteArray(aligned, (size_t)nbytes, 0, 0);
+#endif
+    PyMem_Free(aligned);
     return value;
+}
+
+/* [VE] AR_Encode of symbols[0..count) (each already checked to lie in its model: encode_symbols_ok), then
+ * encoder_flush(); *slack receives arith.flush_slack of the flush.  The sink's zero run and pending bits
+ * start afresh: each segment is coded on its own. */
+static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count, const int64_t *symbols,
+                       int64_t *slack) {
+    int64_t low = 0, high = TOP;
+    w->zerorun = 0;
+    w->pending = 0;
+    for (Py_ssize_t k = 0; k < count; k++) {
+        int64_t s = symbols[k];
+        int64_t length = high - low + 1;
+        int64_t total, c_low, c_high;
+        ModelObject *m = models[k].adaptive;
+        if (m == NULL) {
+            total = models[k].size;
+            c_high = total - s;
+            c_low = c_high - 1;
+        } else {
+            total = m->total;
+            c_high = total - model_below(m, (Py_ssize_t)s);
+            c_low = c_high - m->freq[s];
+            model_count(m, (Py_ssize_t)s);
+        }
+        uint32_t hi = (uint32_t)(low - 1 + muldiv(length, c_high, total));
+        uint32_t lo = (uint32_t)(low + muldiv(length, c_low, total));
+        /* The renormalisation in two batches, as decode_core's: the k1 leading bits low and high share are
+         * settled (E1/E2: the first with the pending bits after it), then k3 straddling doublings (E3) add
+         * to the pending bits; E1/E2 cannot follow E3. */
+        int k1 = 16 - bit_length(lo ^ hi);
+        if (k1) {
+            uint32_t settled = lo >> (16 - k1);
+            if (put_settled(w, (int)(settled >> (k1 - 1))) < 0) return -1;
+            if (k1 > 1 && put_bits(w, settled & ((1u << (k1 - 1)) - 1), k1 - 1) < 0) return -1;
+            lo = (lo << k1) & TOP;
+            hi = ((hi << k1) & TOP) | ((1u << k1) - 1);
+        }
+        if (lo >= Q1 && hi < Q3) {
+            int ones = 15 - bit_length(~lo & 0x7FFF), zeros = 15 - bit_length(hi & 0x7FFF);
+            int k3 = ones < zeros ? ones : zeros;
+            w->pending += k3;
+            lo = (lo & Q2) | ((lo << k3) & 0x7FFF);
+            hi = (hi & Q2) | ((hi << k3) & 0x7FFF) | ((1u << k3) - 1);
+        }
+        low = lo;
+        high = hi;
+    }
+    /* encoder_flush(): one more pending bit, then the bit that selects the quarter holding the interval. */
+    *slack = low >= Q1 ? high - Q3 : -1; /* arith.flush_slack */
+    w->pending++;
+    return put_settled(w, low < Q1 ? 0 : 1);
+}
+
+static int sink_open(BitSink *w) {
+    w->cap = 128;
+    w->nbits = 0;
+    w->zerorun = 0;
+    w->pending = 0;
+    w->buf = PyMem_Calloc(w->cap, 1);
+    if (w->buf == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    return 0;
 }
 
 static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *args) {
@@ -708,8 +846,9 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
         return NULL;
     PyObject *result = NULL, *fast_models = NULL, *fast_symbols = NULL, *fast_offsets = NULL;
     SegmentModel *models = NULL;
+    int64_t *symbols = NULL;
     Py_ssize_t count = 0, nmodels = 0;
-    BitSink w = {NULL, 64, 0, 0, 0};
+    BitSink w = {NULL, 0, 0, 0, 0};
     if (slack != Py_None && !PyList_Check(slack)) {
         PyErr_SetString(PyExc_TypeError, "slack must be a list or None");
         return NULL;
@@ -732,13 +871,15 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
         }
     }
     if ((nmodels = segment_models(fast_models, &models)) < 0) goto done;
-    w.buf = PyMem_Calloc(w.cap, 1);
-    if (w.buf == NULL) {
+    symbols = PyMem_New(int64_t, count > 0 ? count : 1);
+    if (symbols == NULL) {
         PyErr_NoMemory();
         goto done;
     }
-    int64_t low = 0, high = TOP;
-    for (Py_ssize_t k = 0; k < count; k++) {
+    /* The symbols are read and checked first; a bad one (its error set) is raised after the symbols before it
+     * are coded, so that the models have counted them, as arith.encode_segment's have (it codes as it checks). */
+    Py_ssize_t k = 0;
+    for (; k < count; k++) {
         /* A symbol's __index__ may run Python code: the list is read afresh for each symbol. */
         if (k >= PySequence_Fast_GET_SIZE(fast_symbols)) {
             PyErr_SetString(PyExc_RuntimeError, "the symbols changed during encode_segment");
@@ -772,65 +913,48 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
                     PyErr_Format(UsageError_cls, "symbol %lld outside its model's 0..%lld", s,
                                  (long long)models[k].size - 1);
                     Py_DECREF(item);
-                    goto done;
+                    break;
                 }
             }
         }
         if (overflow || s < 0 || s >= models[k].size) {
             PyErr_Format(UsageError_cls, "symbol %S outside its model's 0..%lld", item, (long long)models[k].size - 1);
             Py_DECREF(item);
-            goto done;
+            break;
         }
         Py_DECREF(item);
-        int64_t length = high - low + 1;
-        int64_t total, c_low, c_high;
-        ModelObject *m = models[k].adaptive;
-        if (m == NULL) {
-            total = models[k].size;
-            c_high = total - s;
-            c_low = c_high - 1;
-        } else {
-            total = m->total;
-            c_high = total - model_below(m, (Py_ssize_t)s);
-            c_low = c_high - m->freq[s];
-            model_count(m, (Py_ssize_t)s);
-        }
-        high = low - 1 + muldiv(length, c_high, total);
-        low += muldiv(length, c_low, total);
-        for (;;) {
-            if (high < Q2) {
-                if (put_settled(&w, 0) < 0) goto done;
-            } else if (low >= Q2) {
-                if (put_settled(&w, 1) < 0) goto done;
-                low -= Q2;
-                high -= Q2;
-            } else if (low >= Q1 && high < Q3) {
-                w.pending++;
-                low -= Q1;
-                high -= Q1;
-            } else {
-                break;
-            }
-            low <<= 1;
-            high = (high << 1) | 1;
-        }
+        symbols[k] = s;
     }
-    /* encoder_flush(): one more pending bit, then the bit that selects the quarter holding the interval. */
+    if (k < count) { /* symbol k is bad */
+        PyObject *type, *value, *traceback;
+        PyErr_Fetch(&type, &value, &traceback);
+        int64_t ignored;
+        if (sink_open(&w) == 0 && encode_core(&w, models, k, symbols, &ignored) == 0) {
+            PyErr_Restore(type, value, traceback);
+        } else {
+            Py_XDECREF(type);
+            Py_XDECREF(value);
+            Py_XDECREF(traceback);
+        }
+        goto done;
+    }
+    if (sink_open(&w) < 0) goto done;
+    int64_t flush_slack;
+    if (encode_core(&w, models, count, symbols, &flush_slack) < 0) goto done;
     if (slack != Py_None) {
-        PyObject *v = PyLong_FromLongLong(low >= Q1 ? high - Q3 : -1); /* arith.flush_slack */
+        PyObject *v = PyLong_FromLongLong(flush_slack);
         if (v == NULL || PyList_Append(slack, v) < 0) {
             Py_XDECREF(v);
             goto done;
         }
         Py_DECREF(v);
     }
-    w.pending++;
-    if (put_settled(&w, low < Q1 ? 0 : 1) < 0) goto done;
     PyObject *value = sink_value(&w);
     if (value == NULL) goto done;
     result = Py_BuildValue("Nn", value, w.nbits);
 done:
     PyMem_Free(w.buf);
+    PyMem_Free(symbols);
     release_models(models, nmodels);
     Py_XDECREF(fast_offsets);
     Py_XDECREF(fast_symbols);
@@ -913,16 +1037,16 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
-static PyObject *symbols_list(const Py_ssize_t *symbols, Py_ssize_t count) {
+static PyObject *int64_list(const int64_t *items, Py_ssize_t count) {
     PyObject *list = PyList_New(count);
     if (list == NULL) return NULL;
-    for (Py_ssize_t k = 0; k < count; k++) {
-        PyObject *v = PyLong_FromSsize_t(symbols[k]);
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *v = PyLong_FromLongLong(items[i]);
         if (v == NULL) {
             Py_DECREF(list);
             return NULL;
         }
-        PyList_SET_ITEM(list, k, v);
+        PyList_SET_ITEM(list, i, v);
     }
     return list;
 }
@@ -976,11 +1100,12 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
                           &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames,
                           &info_arg, &first_index, &PyLong_Type, &fap_quant))
         return NULL;
-    PyObject *result = NULL, *fast_vis = NULL, *fast_expr = NULL, *fast_low = NULL, *pending = Py_None;
+    PyObject *result = NULL, *pending = Py_None;
+    PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
     SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
     int64_t *high_table = NULL, *low_table = NULL, recon[NUM_FIELDS];
-    Py_ssize_t *symbols = NULL;
+    int64_t *symbols = NULL;
     Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
     Py_INCREF(pending);
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
@@ -1005,18 +1130,14 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             goto done;
         }
     }
-    if ((fast_vis = PySequence_Fast(vis_arg, "viseme models")) == NULL ||
-        (fast_expr = PySequence_Fast(expr_arg, "expression models")) == NULL ||
-        (fast_low = PySequence_Fast(low_arg, "low-level models")) == NULL)
-        goto done;
-    if ((nvis = segment_models(fast_vis, &vis)) < 0 || (nexpr = segment_models(fast_expr, &expr)) < 0 ||
-        (nlow = segment_models(fast_low, &low)) < 0)
-        goto done;
+    if (plane_models_open(&pm, vis_arg, expr_arg, low_arg) < 0) goto done;
+    vis = pm.models[0], expr = pm.models[1], low = pm.models[2];
+    nvis = pm.count[0], nexpr = pm.count[1], nlow = pm.count[2];
     Py_ssize_t nhigh = nvis + nexpr;
     /* high: (column, multiplier, base, has bounds, min, max) per symbol; low: (column, multiplier, base) */
     high_table = PyMem_New(int64_t, 6 * nhigh + 1);
     low_table = PyMem_New(int64_t, 3 * nlow + 1);
-    symbols = PyMem_New(Py_ssize_t, nhigh + nlow + 1);
+    symbols = PyMem_New(int64_t, nhigh + nlow + 1);
     if (high_table == NULL || low_table == NULL || symbols == NULL) {
         PyErr_NoMemory();
         goto done;
@@ -1143,8 +1264,8 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             if (low_values[i] < INT32_MIN_VALUE || low_values[i] > INT32_MAX_VALUE) ok = 0;
         }
         if (!ok || next_frame + skip + 1 > max_frames) { /* Python finishes it: its checks, its errors */
-            PyObject *v = symbols_list(symbols, nvis), *e = symbols_list(symbols + nvis, nexpr),
-                     *g = symbols_list(symbols + nhigh, nlow);
+            PyObject *v = int64_list(symbols, nvis), *e = int64_list(symbols + nvis, nexpr),
+                     *g = int64_list(symbols + nhigh, nlow);
             if (v != NULL && e != NULL && g != NULL) {
                 Py_SETREF(pending, Py_BuildValue("(innnOOO(LLL)i)", RUN_PENDING_FINISH, start, pos, skip, v, e, g,
                                                  (long long)defs[0], (long long)defs[1], (long long)defs[2], seen));
@@ -1217,12 +1338,7 @@ done:
     PyMem_Free(symbols);
     PyMem_Free(high_table);
     PyMem_Free(low_table);
-    release_models(vis, nvis);
-    release_models(expr, nexpr);
-    release_models(low, nlow);
-    Py_XDECREF(fast_vis);
-    Py_XDECREF(fast_expr);
-    Py_XDECREF(fast_low);
+    plane_models_close(&pm);
     PyBuffer_Release(&buffer);
     return result;
 }
@@ -1437,6 +1553,530 @@ bad_table:
     return NULL;
 }
 
+/* ---- plan_p_run: the encoder's closed loop over a run of P frames (encoder.plan) ---------------------------
+ *
+ * The steps of encoder.plan for each frame from k0 while the frame is an ordinary P plane or a skipped frame:
+ * its mask is the run's (else an I plane is due), its levels fit their P ranges (_PLevels), and, unless it
+ * repeats the last plane (skip_frames and _holds: it is skipped), the intra period has not run out and the
+ * reconstruction passes apply_p_levels' checks.  It stops before the first frame that is anything else, and
+ * Python's loop decides that frame (an I plane, or the reference's error).  recon is updated in place.
+ *
+ * values: the table's int32 fields (frames x 76, C order); mask: its bools (frames x 68); mask_row: the
+ * run's mask (68 bytes 0/1); qhigh (column, step, min, max) and qlow (column, step, step >> 1): _PLevels'
+ * tables; ahigh (column, multiplier, 0, has bounds, min, max) and alow (column, multiplier, 0): the layout's
+ * p_tables; intra_due: the first frame at which the intra period asks for an I plane (frames past the table:
+ * never).  Returns (k_stop, skipped, frames, skips, viseme, expression, faps, defs): `skipped` frames are
+ * the plane before the run's, and per plane of the run its frame, skip count, levels (lists) and the 1-bit
+ * fields (x[3], x[8], x[9]); or NotImplemented when the arguments are not what this takes (Python's loop
+ * then runs).
+ */
+
+/* A list of `count` lists of `width` values each, `stride` apart from `first` (levels[i * stride + first ..]). */
+static PyObject *int64_rows(const int64_t *items, Py_ssize_t count, Py_ssize_t stride, Py_ssize_t first,
+                            Py_ssize_t width) {
+    PyObject *rows = PyList_New(count);
+    if (rows == NULL) return NULL;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *row = int64_list(items + i * stride + first, width);
+        if (row == NULL) {
+            Py_DECREF(rows);
+            return NULL;
+        }
+        PyList_SET_ITEM(rows, i, row);
+    }
+    return rows;
+}
+
+/* A table of ints from a list, `per` values an entry; -1 with an exception set, 1 if not all ints. */
+static int load_table(PyObject *list, int64_t *out, Py_ssize_t entries, Py_ssize_t per) {
+    if (!PyList_Check(list) || PyList_GET_SIZE(list) != entries * per) return 1;
+    return load_levels(list, out, entries * per);
+}
+
+static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *values_arg, *mask_arg, *recon_arg, *qhigh_arg, *qlow_arg, *ahigh_arg, *alow_arg;
+    Py_buffer mask_row;
+    Py_ssize_t k0, nvis, intra_due;
+    long long limit;
+    int has_vis, has_expr, skip_frames;
+    if (!PyArg_ParseTuple(args, "OOny*O!OOLnOOpppn:plan_p_run", &values_arg, &mask_arg, &k0, &mask_row, &PyList_Type,
+                          &recon_arg, &qhigh_arg, &qlow_arg, &limit, &nvis, &ahigh_arg, &alow_arg, &has_vis,
+                          &has_expr, &skip_frames, &intra_due))
+        return NULL;
+    PyObject *result = NULL;
+    Py_buffer vbuf = {0}, mbuf = {0};
+    int have_v = 0, have_m = 0;
+    Int64s planes = {NULL, 0, 0}, levels = {NULL, 0, 0}; /* planes: (frame, skip, x[3], x[8], x[9]) each */
+    if (PyObject_GetBuffer(values_arg, &vbuf, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto not_implemented;
+    have_v = 1;
+    if (PyObject_GetBuffer(mask_arg, &mbuf, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto not_implemented;
+    have_m = 1;
+    /* int32 and bool buffers of the same number of frames (numpy's 'i' / '?'; anything else: Python's loop) */
+    if (vbuf.itemsize != 4 || vbuf.format == NULL || strcmp(vbuf.format, "i") != 0 || mbuf.itemsize != 1 ||
+        mbuf.format == NULL || strcmp(mbuf.format, "?") != 0 || vbuf.len % (4 * NUM_FIELDS) != 0 ||
+        mbuf.len % 68 != 0 || vbuf.len / (4 * NUM_FIELDS) != mbuf.len / 68 || mask_row.len != 68 ||
+        PyList_GET_SIZE(recon_arg) != NUM_FIELDS)
+        goto not_implemented;
+    Py_ssize_t nframes = mbuf.len / 68;
+    if (!PyList_Check(qhigh_arg) || !PyList_Check(qlow_arg)) goto not_implemented;
+    Py_ssize_t nhigh = PyList_GET_SIZE(qhigh_arg) / 4, nlow = PyList_GET_SIZE(qlow_arg) / 3;
+    if (k0 < 0 || k0 > nframes || nhigh > 7 || nvis < 0 || nvis > nhigh || nlow > NUM_FIELDS) goto not_implemented;
+    int64_t recon[NUM_FIELDS], qh[4 * 7], ql[3 * NUM_FIELDS], ah[6 * 7], al[3 * NUM_FIELDS];
+    int loaded = load_row(recon_arg, recon);
+    if (loaded == 0) loaded = load_table(qhigh_arg, qh, nhigh, 4);
+    if (loaded == 0) loaded = load_table(qlow_arg, ql, nlow, 3);
+    if (loaded == 0) loaded = load_table(ahigh_arg, ah, nhigh, 6);
+    if (loaded == 0) loaded = load_table(alow_arg, al, nlow, 3);
+    if (loaded < 0) goto done;
+    if (loaded > 0) goto not_implemented;
+    for (Py_ssize_t i = 0; i < nhigh; i++) /* the two tables describe the same columns, with sane steps */
+        if (qh[4 * i] < 0 || qh[4 * i] >= NUM_FIELDS || qh[4 * i + 1] < 0 || qh[4 * i + 1] > (1 << 20) ||
+            ah[6 * i] != qh[4 * i] || ah[6 * i + 1] < 0 || ah[6 * i + 1] > (1 << 20) || ah[6 * i + 2] != 0)
+            goto not_implemented;
+    for (Py_ssize_t i = 0; i < nlow; i++)
+        if (ql[3 * i] < 0 || ql[3 * i] >= NUM_FIELDS || ql[3 * i + 1] < 0 || ql[3 * i + 1] > (1 << 20) ||
+            ql[3 * i + 2] != ql[3 * i + 1] >> 1 || al[3 * i] != ql[3 * i] || al[3 * i + 1] < 0 ||
+            al[3 * i + 1] > (1 << 20) || al[3 * i + 2] != 0)
+            goto not_implemented;
+    const int32_t *vals = vbuf.buf;
+    const unsigned char *masks = mbuf.buf, *row_mask = mask_row.buf;
+    Py_ssize_t nsym = nhigh + nlow, k = k0, skipped = 0;
+    for (; k < nframes; k++) {
+        if (memcmp(masks + 68 * k, row_mask, 68) != 0) break; /* a new mask: an I plane */
+        const int32_t *x = vals + NUM_FIELDS * k;
+        int64_t q[7 + NUM_FIELDS];
+        int fits = 1, zero = 1;
+        for (Py_ssize_t i = 0; fits && i < nhigh; i++) { /* _PLevels, high-level fields */
+            const int64_t *h = qh + 4 * i;
+            q[i] = quant_level(x[h[0]] - recon[h[0]], h[1], h[1] >> 1);
+            fits = q[i] >= h[2] && q[i] <= h[3];
+            zero &= q[i] == 0;
+        }
+        for (Py_ssize_t i = 0; fits && i < nlow; i++) { /* low-level FAPs */
+            const int64_t *l = ql + 3 * i;
+            int64_t level = quant_level(x[l[0]] - recon[l[0]], l[1], l[2]);
+            fits = level <= limit && level >= -limit;
+            q[nhigh + i] = level;
+            zero &= level == 0;
+        }
+        if (!fits) break; /* a level past its P range: an I plane */
+        if (skip_frames && zero && (!has_vis || x[3] == recon[3]) &&
+            (!has_expr || (x[8] == recon[8] && x[9] == recon[9]))) { /* _holds: the frame repeats the last */
+            if (planes.len) planes.items[planes.len - 4]++;
+            else skipped++;
+            continue;
+        }
+        if (k >= intra_due) break; /* the intra period */
+        int64_t next[7 + NUM_FIELDS]; /* apply_p_levels: every value checked before the state changes */
+        int ok = 1;
+        for (Py_ssize_t i = 0; ok && i < nhigh; i++) {
+            const int64_t *h = ah + 6 * i;
+            next[i] = recon[h[0]] + q[i] * h[1];
+            ok = !h[3] || (next[i] >= h[4] && next[i] <= h[5]);
+        }
+        for (Py_ssize_t i = 0; ok && i < nlow; i++) {
+            const int64_t *l = al + 3 * i;
+            next[nhigh + i] = recon[l[0]] + q[nhigh + i] * l[1];
+            ok = next[nhigh + i] >= INT32_MIN_VALUE && next[nhigh + i] <= INT32_MAX_VALUE;
+        }
+        if (!ok) break; /* the reference raises its error */
+        for (Py_ssize_t i = 0; i < nhigh; i++) recon[ah[6 * i]] = next[i];
+        if (has_vis) recon[3] = x[3];
+        if (has_expr) {
+            recon[8] = x[8];
+            recon[9] = x[9];
+        }
+        for (Py_ssize_t i = 0; i < nlow; i++) recon[al[3 * i]] = next[nhigh + i];
+        if (push_int64(&planes, k) < 0 || push_int64(&planes, 0) < 0 || push_int64(&planes, x[3]) < 0 ||
+            push_int64(&planes, x[8]) < 0 || push_int64(&planes, x[9]) < 0)
+            goto done;
+        for (Py_ssize_t i = 0; i < nsym; i++)
+            if (push_int64(&levels, q[i]) < 0) goto done;
+    }
+    {
+        Py_ssize_t count = planes.len / 5;
+        PyObject *parts[6] = {PyList_New(count), PyList_New(count), NULL, NULL, NULL, PyList_New(count)};
+        parts[2] = int64_rows(levels.items, count, nsym, 0, nvis);
+        parts[3] = int64_rows(levels.items, count, nsym, nvis, nhigh - nvis);
+        parts[4] = int64_rows(levels.items, count, nsym, nhigh, nlow);
+        int ok = 1;
+        for (int j = 0; j < 6; j++) ok &= parts[j] != NULL;
+        for (Py_ssize_t i = 0; ok && i < count; i++) {
+            const int64_t *p = planes.items + 5 * i;
+            PyObject *frame = PyLong_FromLongLong(p[0]), *skip = PyLong_FromLongLong(p[1]);
+            PyObject *defs = Py_BuildValue("(LLL)", (long long)p[2], (long long)p[3], (long long)p[4]);
+            if (frame == NULL || skip == NULL || defs == NULL) {
+                Py_XDECREF(frame);
+                Py_XDECREF(skip);
+                Py_XDECREF(defs);
+                ok = 0;
+                break;
+            }
+            PyList_SET_ITEM(parts[0], i, frame);
+            PyList_SET_ITEM(parts[1], i, skip);
+            PyList_SET_ITEM(parts[5], i, defs);
+        }
+        /* the state after the run, every int made before the list changes */
+        PyObject *state[NUM_FIELDS] = {NULL};
+        for (Py_ssize_t i = 0; ok && i < NUM_FIELDS; i++) ok = (state[i] = PyLong_FromLongLong(recon[i])) != NULL;
+        if (ok) {
+            for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) PyList_SetItem(recon_arg, i, state[i]);
+            result = Py_BuildValue("nnNNNNNN", k, skipped, parts[0], parts[1], parts[2], parts[3], parts[4], parts[5]);
+        } else {
+            for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) Py_XDECREF(state[i]);
+            for (int j = 0; j < 6; j++) Py_XDECREF(parts[j]);
+        }
+    }
+    goto done;
+not_implemented:
+    PyErr_Clear();
+    result = Py_NewRef(Py_NotImplemented);
+done:
+    PyMem_Free(planes.items);
+    PyMem_Free(levels.items);
+    if (have_v) PyBuffer_Release(&vbuf);
+    if (have_m) PyBuffer_Release(&mbuf);
+    PyBuffer_Release(&mask_row);
+    return result;
+}
+
+/* ---- encode_p_run: the payloads of a run of P planes (encoder._p_payload) ---------------------------------
+ *
+ * For each plane, the bits _p_payload makes: fba_object_plane_header (is_intra 0, fba_object_mask 01,
+ * skip_frames and number_of_frames_to_skip in 4-bit chunks), then decode_pfap's viseme segment and
+ * viseme_def, expression segment, init_face and expression_def, and the low-level segment, each segment
+ * coded afresh (encode_core) with the run's models (vis, expr, low: their levels minus the range minima
+ * vis_min, expr_min, low_min).  It stops before a plane _p_payload would not take or whose segments would
+ * raise (a 1-bit field not 0 or 1, a skip past max_frames, levels that are not ints of the models' counts
+ * and ranges): Python's path codes that plane, with its errors.  Every plane is checked before its first
+ * symbol is coded.  Returns (count, values, nbits, segments): per plane coded, its bits as an int (MSB
+ * first), their count, and its segments as (start, end, flush slack) from the plane's first bit.
+ */
+
+static int put_field(BitSink *w, uint64_t value, int count) {
+    for (int i = count - 1; i >= 0; i--)
+        if (put_raw(w, (int)((value >> i) & 1)) < 0) return -1;
+    return 0;
+}
+
+/* The levels of one segment of a plane as symbols (level - minimum); 1 if they are not ones it codes. */
+static int plane_symbols(PyObject *levels, const SegmentModel *models, const int64_t *mins, Py_ssize_t count,
+                         int64_t *out) {
+    int loaded = load_levels(levels, out, count);
+    if (loaded != 0) return loaded;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        out[i] -= mins[i];
+        if (out[i] < 0 || out[i] >= models[i].size) return 1;
+    }
+    return 0;
+}
+
+static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *vis_arg, *vis_min_arg, *expr_arg, *expr_min_arg, *low_arg, *low_min_arg;
+    PyObject *vis_levels, *expr_levels, *low_levels, *defs_arg, *skips_arg;
+    int has_vis, has_expr;
+    Py_ssize_t max_frames;
+    if (!PyArg_ParseTuple(args, "OOOOOOppO!O!O!O!O!n:encode_p_run", &vis_arg, &vis_min_arg, &expr_arg, &expr_min_arg,
+                          &low_arg, &low_min_arg, &has_vis, &has_expr, &PyList_Type, &vis_levels, &PyList_Type,
+                          &expr_levels, &PyList_Type, &low_levels, &PyList_Type, &defs_arg, &PyList_Type, &skips_arg,
+                          &max_frames))
+        return NULL;
+    PyObject *result = NULL;
+    PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
+    PyObject *out_values = NULL, *out_nbits = NULL, *out_segments = NULL;
+    SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
+    Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
+    int64_t *mins = NULL, *symbols = NULL;
+    BitSink w = {NULL, 0, 0, 0, 0};
+    Py_ssize_t nplanes = PyList_GET_SIZE(low_levels);
+    if (PyList_GET_SIZE(vis_levels) != nplanes || PyList_GET_SIZE(expr_levels) != nplanes ||
+        PyList_GET_SIZE(defs_arg) != nplanes || PyList_GET_SIZE(skips_arg) != nplanes) {
+        PyErr_SetString(UsageError_cls, "encode_p_run: the planes' lists differ in length");
+        return NULL;
+    }
+    if (plane_models_open(&pm, vis_arg, expr_arg, low_arg) < 0) goto done;
+    vis = pm.models[0], expr = pm.models[1], low = pm.models[2];
+    nvis = pm.count[0], nexpr = pm.count[1], nlow = pm.count[2];
+    Py_ssize_t nsym = nvis + nexpr + nlow;
+    mins = PyMem_New(int64_t, nsym + 1);
+    symbols = PyMem_New(int64_t, nsym + 1);
+    if (mins == NULL || symbols == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (load_int64s(vis_min_arg, mins, nvis, "viseme minima") < 0 ||
+        load_int64s(expr_min_arg, mins + nvis, nexpr, "expression minima") < 0 ||
+        load_int64s(low_min_arg, mins + nvis + nexpr, nlow, "low-level minima") < 0)
+        goto done;
+    for (Py_ssize_t i = 0; i < nsym; i++)
+        if (mins[i] <= -LEVEL_VALUE_LIMIT || mins[i] >= LEVEL_VALUE_LIMIT) {
+            PyErr_SetString(UsageError_cls, "encode_p_run: a range minimum past 2**40");
+            goto done;
+        }
+    if ((out_values = PyList_New(0)) == NULL || (out_nbits = PyList_New(0)) == NULL ||
+        (out_segments = PyList_New(0)) == NULL)
+        goto done;
+    Py_ssize_t count = 0;
+    for (; count < nplanes; count++) {
+        /* the plane's fields, all checked before its first symbol is coded */
+        int64_t defs[3] = {0, 0, 0}, skip = 0;
+        int loaded = 0, overflow;
+        PyObject *d = PyList_GET_ITEM(defs_arg, count), *skip_item = PyList_GET_ITEM(skips_arg, count);
+        if (!PyTuple_CheckExact(d) || PyTuple_GET_SIZE(d) != 3 || !PyLong_CheckExact(skip_item)) loaded = 1;
+        for (int i = 0; loaded == 0 && i < 3; i++) { /* 0 or 1 (False and True too, as in _p_payload) */
+            PyObject *item = PyTuple_GET_ITEM(d, i);
+            if (!PyLong_Check(item)) loaded = 1;
+            else if ((defs[i] = PyLong_AsLongLongAndOverflow(item, &overflow)) == -1 && PyErr_Occurred()) loaded = -1;
+            else if (overflow || (defs[i] != 0 && defs[i] != 1)) loaded = 1;
+        }
+        if (loaded == 0) {
+            if ((skip = PyLong_AsLongLongAndOverflow(skip_item, &overflow)) == -1 && PyErr_Occurred()) loaded = -1;
+            else if (overflow || skip < 0 || skip > max_frames) loaded = 1;
+        }
+        if (loaded == 0 && has_vis)
+            loaded = plane_symbols(PyList_GET_ITEM(vis_levels, count), vis, mins, nvis, symbols);
+        if (loaded == 0 && has_expr)
+            loaded = plane_symbols(PyList_GET_ITEM(expr_levels, count), expr, mins + nvis, nexpr, symbols + nvis);
+        if (loaded == 0)
+            loaded = plane_symbols(PyList_GET_ITEM(low_levels, count), low, mins + nvis + nexpr, nlow,
+                                   symbols + nvis + nexpr);
+        if (loaded < 0) goto done;
+        if (loaded > 0) break; /* Python's path codes this plane */
+        if (sink_open(&w) < 0) goto done;
+        /* fba_object_plane_header: is_intra 0, fba_object_mask 01, skip_frames, the skip in 4-bit chunks */
+        if (put_field(&w, 2 | (skip > 0), 4) < 0) goto done;
+        for (int64_t left = skip; skip > 0;) { /* chunks of 15 go on; the last is below 15 (maybe 0) */
+            int64_t chunk = left < 15 ? left : 15;
+            if (put_field(&w, (uint64_t)chunk, 4) < 0) goto done;
+            left -= chunk;
+            if (chunk != 15) break;
+        }
+        PyObject *segs = PyList_New(0);
+        if (segs == NULL) goto done;
+        struct {
+            int on;
+            const SegmentModel *models;
+            Py_ssize_t count;
+            const int64_t *symbols;
+            int nfields;
+        } parts[3] = {{has_vis, vis, nvis, symbols, 1},
+                      {has_expr, expr, nexpr, symbols + nvis, 2},
+                      {1, low, nlow, symbols + nvis + nexpr, 0}};
+        int ok = 1;
+        for (int part = 0; ok && part < 3; part++) {
+            if (!parts[part].on) continue;
+            Py_ssize_t start = w.nbits;
+            int64_t slack;
+            ok = encode_core(&w, parts[part].models, parts[part].count, parts[part].symbols, &slack) == 0;
+            PyObject *seg = ok ? Py_BuildValue("(nnL)", start, w.nbits, (long long)slack) : NULL;
+            ok = seg != NULL && PyList_Append(segs, seg) == 0;
+            Py_XDECREF(seg);
+            if (ok && part == 0) ok = put_raw(&w, (int)defs[0]) == 0; /* viseme_def */
+            if (ok && part == 1) ok = put_raw(&w, (int)defs[1]) == 0 && put_raw(&w, (int)defs[2]) == 0;
+        }
+        PyObject *value = ok ? sink_value(&w) : NULL, *nbits = value ? PyLong_FromSsize_t(w.nbits) : NULL;
+        ok = nbits != NULL && PyList_Append(out_values, value) == 0 && PyList_Append(out_nbits, nbits) == 0 &&
+             PyList_Append(out_segments, segs) == 0;
+        Py_XDECREF(value);
+        Py_XDECREF(nbits);
+        Py_DECREF(segs);
+        PyMem_Free(w.buf);
+        w.buf = NULL;
+        if (!ok) goto done;
+    }
+    result = Py_BuildValue("nOOO", count, out_values, out_nbits, out_segments);
+done:
+    PyMem_Free(w.buf);
+    PyMem_Free(mins);
+    PyMem_Free(symbols);
+    Py_XDECREF(out_values);
+    Py_XDECREF(out_nbits);
+    Py_XDECREF(out_segments);
+    plane_models_close(&pm);
+    return result;
+}
+
+/* ---- level_bounds: the largest and smallest level of each FAP over a run's P planes (encoder._range_codes) --
+ *
+ * rows: per plane its low-level levels (lists of `width` ints).  Returns (maxima, minima), or NotImplemented
+ * for anything else (no rows, a row of another length, a value that is not an int of 64 bits): Python's
+ * zip(*rows) then runs.
+ */
+
+static PyObject *fbacore_level_bounds(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *rows;
+    Py_ssize_t width;
+    if (!PyArg_ParseTuple(args, "O!n:level_bounds", &PyList_Type, &rows, &width)) return NULL;
+    Py_ssize_t count = PyList_GET_SIZE(rows);
+    if (count == 0 || width < 0 || width > NUM_FIELDS) Py_RETURN_NOTIMPLEMENTED;
+    int64_t top[NUM_FIELDS], bottom[NUM_FIELDS];
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *row = PyList_GET_ITEM(rows, i);
+        if (!PyList_Check(row) || PyList_GET_SIZE(row) != width) Py_RETURN_NOTIMPLEMENTED;
+        for (Py_ssize_t j = 0; j < width; j++) {
+            PyObject *item = PyList_GET_ITEM(row, j);
+            int overflow;
+            if (!PyLong_CheckExact(item)) Py_RETURN_NOTIMPLEMENTED;
+            long long v = PyLong_AsLongLongAndOverflow(item, &overflow);
+            if (v == -1 && PyErr_Occurred()) return NULL;
+            if (overflow) Py_RETURN_NOTIMPLEMENTED;
+            if (i == 0 || v > top[j]) top[j] = v;
+            if (i == 0 || v < bottom[j]) bottom[j] = v;
+        }
+    }
+    PyObject *maxima = int64_list(top, width), *minima = maxima ? int64_list(bottom, width) : NULL;
+    if (minima == NULL) {
+        Py_XDECREF(maxima);
+        return NULL;
+    }
+    return Py_BuildValue("NN", maxima, minima);
+}
+
+/* ---- join_planes: the planes one after another (encoder._assemble's loop) ----------------------------------
+ *
+ * payloads: per plane (value, nbits), its bits MSB first; starts: whether it is preceded by next_start_code()
+ * stuffing (a '0', then '1's to the byte boundary) and fba_object_plane_start_code; segments: per plane its
+ * segments (start, end, flush slack) from the payload's first bit, or None.  base: where the first plane
+ * goes, a multiple of 8.  Returns (data, nbits, boundaries, spans): the bits (zero-padded to a byte), their
+ * count, where each plane starts and where each segment is (from base's origin); NotImplemented when an
+ * argument is not what this takes (a value that does not fit its bits, a non-int): Python's loop runs.
+ */
+
+/* Unsigned `value` as `nbytes` big-endian bytes; 1 if it is negative or needs more, -1 on an error. */
+static int long_to_be_bytes(PyObject *value, unsigned char *out, Py_ssize_t nbytes) {
+#if PY_VERSION_HEX >= 0x030D0000
+    Py_ssize_t need = PyLong_AsNativeBytes(value, out, nbytes, Py_ASNATIVEBYTES_BIG_ENDIAN |
+                                                                  Py_ASNATIVEBYTES_UNSIGNED_BUFFER |
+                                                                  Py_ASNATIVEBYTES_REJECT_NEGATIVE);
+    if (need < 0) {
+        if (!PyErr_ExceptionMatches(PyExc_ValueError)) return -1;
+        PyErr_Clear();
+        return 1;
+    }
+    return need > nbytes ? 1 : 0;
+#else
+    /* unsigned: a negative value or one of more bytes raises OverflowError */
+    if (_PyLong_AsByteArray((PyLongObject *)value, out, (size_t)nbytes, 0, 0) < 0) {
+        if (!PyErr_ExceptionMatches(PyExc_OverflowError)) return -1;
+        PyErr_Clear();
+        return 1;
+    }
+    return 0;
+#endif
+}
+
+static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *payloads, *starts, *segments;
+    Py_ssize_t base;
+    if (!PyArg_ParseTuple(args, "O!O!On:join_planes", &PyList_Type, &payloads, &PyList_Type, &starts, &segments,
+                          &base))
+        return NULL;
+    Py_ssize_t count = PyList_GET_SIZE(payloads);
+    if (PyList_GET_SIZE(starts) != count || base < 0 || base % 8 != 0 ||
+        (segments != Py_None && (!PyList_Check(segments) || PyList_GET_SIZE(segments) != count)))
+        Py_RETURN_NOTIMPLEMENTED;
+    PyObject *result = NULL, *boundaries = PyList_New(count), *spans = PyList_New(0);
+    BitSink w = {NULL, 0, 0, 0, 0};
+    unsigned char *bytes = NULL;
+    Py_ssize_t bytes_cap = 0;
+    int skip_rest = 0; /* NotImplemented */
+    if (boundaries == NULL || spans == NULL || sink_open(&w) < 0) goto done;
+    for (Py_ssize_t i = 0; i < count && !skip_rest; i++) {
+        PyObject *payload = PyList_GET_ITEM(payloads, i), *start = PyList_GET_ITEM(starts, i);
+        PyObject *b = PyLong_FromSsize_t(base + w.nbits);
+        if (b == NULL) goto done;
+        PyList_SET_ITEM(boundaries, i, b);
+        if (start == Py_True) {
+            int stuffing = 8 - (int)(w.nbits & 7);
+            if (put_raw_bits(&w, (1u << (stuffing - 1)) - 1, stuffing) < 0 ||
+                put_raw_bits(&w, PLANE_START_CODE, 32) < 0)
+                goto done;
+        } else if (start != Py_False) {
+            skip_rest = 1;
+            break;
+        }
+        if (segments != Py_None) {
+            PyObject *segs = PyList_GET_ITEM(segments, i);
+            if (!PyList_Check(segs)) {
+                skip_rest = 1;
+                break;
+            }
+            for (Py_ssize_t j = 0; j < PyList_GET_SIZE(segs); j++) {
+                PyObject *seg = PyList_GET_ITEM(segs, j);
+                long long a, e, slack;
+                if (!PyTuple_Check(seg) || PyTuple_GET_SIZE(seg) != 3 || !PyArg_ParseTuple(seg, "LLL", &a, &e, &slack)) {
+                    PyErr_Clear();
+                    skip_rest = 1;
+                    break;
+                }
+                PyObject *span = Py_BuildValue("(LLL)", (long long)(base + w.nbits) + a, (long long)(base + w.nbits) + e,
+                                               slack);
+                if (span == NULL || PyList_Append(spans, span) < 0) {
+                    Py_XDECREF(span);
+                    goto done;
+                }
+                Py_DECREF(span);
+            }
+            if (skip_rest) break;
+        }
+        Py_ssize_t nbits;
+        PyObject *value;
+        if (!PyTuple_Check(payload) || PyTuple_GET_SIZE(payload) != 2 ||
+            !PyLong_CheckExact(value = PyTuple_GET_ITEM(payload, 0)) ||
+            !PyLong_CheckExact(PyTuple_GET_ITEM(payload, 1)) ||
+            (nbits = PyLong_AsSsize_t(PyTuple_GET_ITEM(payload, 1))) < 0 || nbits > ((Py_ssize_t)1 << 40)) {
+            PyErr_Clear();
+            skip_rest = 1;
+            break;
+        }
+        Py_ssize_t nbytes = (nbits + 7) >> 3;
+        if (nbytes + 1 > bytes_cap) {
+            PyMem_Free(bytes);
+            bytes_cap = 2 * nbytes + 16;
+            if ((bytes = PyMem_Malloc(bytes_cap)) == NULL) {
+                PyErr_NoMemory();
+                goto done;
+            }
+        }
+        /* the value as (nbits + pad) bits, its last pad bits 0: must be below 2**nbits */
+        int fits = long_to_be_bytes(value, bytes + 1, nbytes);
+        if (fits < 0) goto done;
+        int pad = (int)(nbytes * 8 - nbits);
+        if (fits > 0 || (nbytes && pad && (bytes[1] >> (8 - pad)) != 0)) {
+            skip_rest = 1;
+            break;
+        }
+        /* shift left by pad (the value is right-aligned in its bytes) and append, 24 bits at a time */
+        bytes[0] = 0;
+        Py_ssize_t left = nbits, at = 0; /* at: bits of the left-aligned value appended so far */
+        while (left > 0) {
+            int take = left < 24 ? (int)left : 24;
+            /* bits at..at+take of the left-aligned value = bits pad+at.. of bytes+1 */
+            Py_ssize_t bit = pad + at, byte = 1 + (bit >> 3);
+            uint32_t window = 0;
+            for (int k = 0; k < 4; k++) window = (window << 8) | (byte + k < nbytes + 1 ? bytes[byte + k] : 0);
+            uint32_t chunk = (window << (bit & 7)) >> (32 - take);
+            if (put_raw_bits(&w, chunk, take) < 0) goto done;
+            left -= take;
+            at += take;
+        }
+    }
+    if (skip_rest) {
+        result = Py_NewRef(Py_NotImplemented);
+        goto done;
+    }
+    {
+        PyObject *data = PyBytes_FromStringAndSize((const char *)w.buf, (w.nbits + 7) >> 3);
+        if (data != NULL) result = Py_BuildValue("NnOO", data, w.nbits, boundaries, spans);
+    }
+done:
+    PyMem_Free(bytes);
+    PyMem_Free(w.buf);
+    Py_XDECREF(boundaries);
+    Py_XDECREF(spans);
+    return result;
+}
+
 /* ---- frames_from_rows: the decoder's per-plane states on the frame grid (planes.frames_from_planes) --------
  *
  * Per plane, in order: its state (clamped to 0..63 in the `clamped` columns), the left/right copy of an
@@ -1594,6 +2234,18 @@ static PyMethodDef fbacore_methods[] = {
     {"frames_from_rows", fbacore_frames_from_rows, METH_VARARGS,
      "frames_from_rows(values, masks, counts, field_fap, lr, clamped, hold, lr_copy, clamp, max_frames) -> "
      "(mask, values) | NotImplemented: planes.frames_from_planes"},
+    {"plan_p_run", fbacore_plan_p_run, METH_VARARGS,
+     "plan_p_run(values, mask, k0, mask_row, recon, qhigh, qlow, limit, nvis, ahigh, alow, has_viseme, "
+     "has_expression, skip_frames, intra_due) -> (k_stop, skipped, frames, skips, viseme, expression, faps, defs) "
+     "| NotImplemented: encoder.plan over a run of P frames"},
+    {"encode_p_run", fbacore_encode_p_run, METH_VARARGS,
+     "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
+     "faps, defs, skips, max_frames) -> (count, values, nbits, segments): encoder._p_payload for a run of P planes"},
+    {"level_bounds", fbacore_level_bounds, METH_VARARGS,
+     "level_bounds(rows, width) -> (maxima, minima) | NotImplemented: encoder._range_codes' per-FAP bounds"},
+    {"join_planes", fbacore_join_planes, METH_VARARGS,
+     "join_planes(payloads, starts, segments, base) -> (data, nbits, boundaries, spans) | NotImplemented: "
+     "encoder._assemble's planes"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "

@@ -95,7 +95,9 @@ CORE_NAME = ""
 decode_segment: DecodeSegment = _pure_decode_segment  # type: ignore[assignment]
 encode_segment: EncodeSegment = _pure_encode_segment  # type: ignore[assignment]
 new_model: Callable[[int], AdaptiveModel] = FenwickModel
-decode_p_run: Callable[..., tuple[int, list[Any], list[int], list[int], bytes, tuple[Any, ...] | None, int]] | None = None
+decode_p_run: Callable[..., tuple[int, list[Any], list[int], list[int], bytes, tuple[Any, ...] | None, int]] | None = (
+    None
+)
 """A run of P planes in one call (fast_planes.FastPPlanes._compiled_p_run); None on the pure core."""
 p_levels: Callable[..., Any] | None = None
 """The encoder's P-plane quantiser (encoder._PLevels); None on the pure core."""
@@ -103,6 +105,14 @@ apply_p_levels: Callable[..., Any] | None = None
 """A P plane's levels applied to the state (layout.apply_p_levels); None on the pure core."""
 frames_from_rows: Callable[..., Any] | None = None
 """The per-plane states on the frame grid (planes.frames_from_planes); None on the pure core."""
+plan_p_run: Callable[..., Any] | None = None
+"""The encoder's closed loop over a run of P frames (encoder.plan); None on the pure core."""
+encode_p_run: Callable[..., tuple[int, list[int], list[int], list[Any]]] | None = None
+"""The payloads of a run of P planes (encoder._p_run_payloads); None on the pure core."""
+level_bounds: Callable[[list[list[int]], int], Any] | None = None
+"""Each FAP's largest and smallest level over a run (encoder._level_bounds); None on the pure core."""
+join_planes: Callable[..., Any] | None = None
+"""The planes of a stream one after another (encoder._write_planes); None on the pure core."""
 _kind: CoreKind = "pure"
 
 
@@ -117,7 +127,7 @@ def select(kind: CoreKind) -> None:
         UsageError: the compiled core was asked for but is not built.
     """
     global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, frames_from_rows
-    global CORE_NAME, _kind
+    global plan_p_run, encode_p_run, level_bounds, join_planes, CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
@@ -128,6 +138,10 @@ def select(kind: CoreKind) -> None:
         p_levels = COMPILED.p_levels
         apply_p_levels = COMPILED.apply_p_levels
         frames_from_rows = COMPILED.frames_from_rows
+        plan_p_run = COMPILED.plan_p_run
+        encode_p_run = COMPILED.encode_p_run
+        level_bounds = COMPILED.level_bounds
+        join_planes = COMPILED.join_planes
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = _pure_decode_segment  # type: ignore[assignment]
@@ -137,6 +151,10 @@ def select(kind: CoreKind) -> None:
         p_levels = None
         apply_p_levels = None
         frames_from_rows = None
+        plan_p_run = None
+        encode_p_run = None
+        level_bounds = None
+        join_planes = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

@@ -12,6 +12,7 @@ from __future__ import annotations
 from array import array
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import repeat
 
 import numpy as np
 
@@ -142,8 +143,37 @@ def plan(
     limit = max_level(fq)
     hl_inter = high_level_ranges(fq)[1]
     fast = FAST_P_PLANES
-    p_levels = _PLevels() if fast else _p_levels
-    for k in range(n):
+    quantiser = _PLevels() if fast else None
+    p_levels = _p_levels if quantiser is None else quantiser
+    run_p = _core.plan_p_run if quantiser is not None and states is None else None
+    k = 0
+    while k < n:
+        if run_p is not None and quantiser is not None and layout is not None:
+            # A run of P frames in one call: it stops before the first frame that is anything else, which
+            # the loop below then decides (the same steps, one frame at a time).
+            qhigh, qlow, nvis = quantiser.tables(layout, hl_inter)
+            got = run_p(
+                values,
+                tmask,
+                k,
+                layout.mask_bytes,
+                recon,
+                qhigh,
+                qlow,
+                limit,
+                nvis,
+                *layout.p_tables,
+                bool(layout.viseme_cols),
+                bool(layout.expression_cols),
+                options.skip_frames,
+                last_intra + options.intra_period if options.intra_period else n,
+            )
+            if got is not NotImplemented:
+                k, skipped, frames, skips, vis, expr, faps, defs = got
+                planes[-1].skip += skipped
+                planes += map(PlannedPlane, frames, repeat(False), repeat(layout), vis, expr, defs, faps, skips)
+                if k >= n:
+                    break
         x = values[k].tolist()
         mask_changed = layout is None or sigs[k] != sig
         if not mask_changed:
@@ -152,14 +182,17 @@ def plan(
             if levels is not None:
                 if options.skip_frames and planes and _holds(layout, levels, x, recon):
                     planes[-1].skip += 1
+                    k += 1
                     continue
                 if not (options.intra_period and k - last_intra >= options.intra_period):
                     planes.append(_plane(k, False, layout, levels, x, recon, fast, states))
+                    k += 1
                     continue
         layout = layout_for(tmask[k].tolist(), fq)
         sig = sigs[k]
         last_intra = k
         planes.append(_plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states))
+        k += 1
     return planes
 
 
@@ -292,9 +325,9 @@ class _PLevels:
         self._nvis = 0
         self._flat: tuple[list[int], list[int]] = ([], [])  # _high and _low flattened (the compiled core's)
 
-    def __call__(
-        self, layout: Layout, x: list[int], recon: list[int], limit: int, hl_inter: tuple[tuple[int, int], ...]
-    ) -> _Levels | None:
+    def tables(self, layout: Layout, hl_inter: tuple[tuple[int, int], ...]) -> tuple[list[int], list[int], int]:
+        """The tables flattened for the compiled core: (column, step, min, max) per high-level field, (column,
+        step, step >> 1) per low-level FAP, and how many of the high-level fields are the viseme's."""
         key = self._key
         if key is None or key[0] is not layout or key[1] is not hl_inter:
             self._key = (layout, hl_inter)
@@ -304,6 +337,12 @@ class _PLevels:
             self._nvis = len(vis)
             self._low = tuple((c, s, s >> 1) for c, s in zip(layout.low_cols, layout.low_steps))
             self._flat = ([v for row in self._high for v in row], [v for row in self._low for v in row])
+        return self._flat[0], self._flat[1], self._nvis
+
+    def __call__(
+        self, layout: Layout, x: list[int], recon: list[int], limit: int, hl_inter: tuple[tuple[int, int], ...]
+    ) -> _Levels | None:
+        self.tables(layout, hl_inter)
         compiled = _core.p_levels
         if compiled is not None:
             got = compiled(x, recon, self._flat[0], self._flat[1], limit, self._nvis)
@@ -380,12 +419,10 @@ def _range_codes(
         head = planes[start]
         fq = head.layout.fap_quant
         codes: dict[int, tuple[int, int, int, int]] = {}
-        columns = list(zip(*(p.faps for p in planes[start + 1 : stop])))  # per FAP, its P levels
+        highs, lows = _level_bounds([p.faps for p in planes[start + 1 : stop]], len(head.layout.low_faps))
         for j, number in enumerate(head.layout.low_faps):
             qi = head.faps[j]
-            p_high = max(columns[j]) if columns else 0
-            p_low = min(columns[j]) if columns else 0
-            needed = (max(qi, 0), max(-qi, 0), max(p_high, 0), max(-p_low, 0))
+            needed = (max(qi, 0), max(-qi, 0), max(highs[j], 0), max(-lows[j], 0))
             chosen = []
             for slot, level in enumerate(needed):
                 code = code_for_range(level, fq)
@@ -397,6 +434,19 @@ def _range_codes(
         out[start] = codes
         start = stop
     return out
+
+
+def _level_bounds(rows: list[list[int]], width: int) -> tuple[list[int], list[int]]:
+    """The largest and the smallest level of each of ``width`` FAPs over ``rows`` (0 and 0 without rows)."""
+    compiled = _core.level_bounds
+    if compiled is not None:
+        got = compiled(rows, width)
+        if got is not NotImplemented:
+            return got  # type: ignore[no-any-return]
+    if not rows:
+        return [0] * width, [0] * width
+    columns = list(zip(*rows))  # per FAP, its levels
+    return [max(c) for c in columns], [min(c) for c in columns]
 
 
 # -- writing ------------------------------------------------------------------------------------------------
@@ -485,6 +535,36 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] 
     return (acc << nbits) | value, count + nbits, segments
 
 
+def _p_run_payloads(
+    run: list[PlannedPlane], st: CodingState, payloads: list[tuple[int, int]], segments: list[_Segments]
+) -> int:
+    """:func:`_p_payload` for the P planes ``run`` in one call of the compiled core (``encode_p_run``), appended
+    to ``payloads`` and ``segments``; returns how many it coded (from the first: it stops before a plane that
+    the Python path must code)."""
+    layout = st.layout
+    vis, vis_min = st.viseme_p if layout.viseme_cols else ([], [])
+    expr, expr_min = st.expression_p if layout.expression_cols else ([], [])
+    count, values, nbits, segs = _core.encode_p_run(  # type: ignore[misc]
+        vis,
+        vis_min,
+        expr,
+        expr_min,
+        st.low_p_models,
+        st.low_p_min,
+        bool(layout.viseme_cols),
+        bool(layout.expression_cols),
+        [p.viseme for p in run],
+        [p.expression for p in run],
+        [p.faps for p in run],
+        [p.defs for p in run],
+        [p.skip for p in run],
+        MAX_FRAMES,
+    )
+    payloads += zip(values, nbits)
+    segments += segs
+    return count
+
+
 def encode_stream(
     table: FapTable,
     options: EncoderOptions | None = None,
@@ -509,8 +589,19 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     st = CodingState()
     payloads: list[tuple[int, int]] = []
     segments: list[_Segments] = []
-    symbols = 0
-    for index, pp in enumerate(planes):
+    index = 0
+    while index < len(planes):
+        pp = planes[index]
+        if FAST_P_PLANES and not pp.is_intra and _core.encode_p_run is not None and st.intra_seen:
+            # The P planes up to the next I plane in one call; it stops before a plane that _p_payload or the
+            # syntax path must code (which the code below then codes).
+            stop = index + 1
+            while stop < len(planes) and not planes[stop].is_intra:
+                stop += 1
+            index += _p_run_payloads(planes[index:stop], st, payloads, segments)
+            if index == stop:
+                continue
+            pp = planes[index]
         time_code = time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
         fast = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
         if fast is None:
@@ -524,7 +615,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         else:
             payloads.append(fast[:2])
             segments.append(fast[2])
-        symbols += len(pp.faps) + len(pp.viseme) + len(pp.expression)
+        index += 1
+    symbols = sum(len(pp.faps) + len(pp.viseme) + len(pp.expression) for pp in planes)
     starts = [
         options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra) for p in planes
     ]
@@ -606,24 +698,14 @@ def _assemble(
             visual_object(io, header)
         io.path.append("fba_object")
         io.u("fba_object_start_code", 32, FBA_OBJECT_START_CODE)
-        boundaries = []
-        spans: _Segments = []
-        for index, (payload, start) in enumerate(zip(payloads, starts)):
-            boundaries.append(out.tell())
-            if start:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code
-                count = 8 - (out.tell() & 7)
-                out.write_u((((1 << (count - 1)) - 1) << 32) | FBA_OBJECT_PLANE_START_CODE, count + 32)
-            if segments is not None:
-                at = out.tell()
-                spans.extend((at + a, at + b, slack) for a, b, slack in segments[index])
-            out.write_u(*payload)
+        boundaries, spans = _write_planes(out, payloads, starts, segments)
         next_start_code(io)
         io.u("visual_object_sequence_end_code", 32, VISUAL_OBJECT_SEQUENCE_END_CODE)
         data = out.getvalue()
-        emulated = [i for i, pos in enumerate(boundaries) if not starts[i] and _looks_like_start_code(data, pos)]
-        if emulated:
-            starts[emulated[0]] = True
-            forced.add(emulated[0])
+        emulated = _first_emulation(data, boundaries, starts)
+        if emulated is not None:
+            starts[emulated] = True
+            forced.add(emulated)
             continue
         left: list[LegacyStop] = []
         if spans:
@@ -649,6 +731,52 @@ def _assemble(
         if spans_out is not None:
             spans_out[:] = spans
         return data
+
+
+def _write_planes(
+    out: BitWriter, payloads: list[tuple[int, int]], starts: list[bool], segments: list[_Segments] | None
+) -> tuple[list[int], _Segments]:
+    """The planes after what ``out`` holds, each after its start code if ``starts`` says so; returns where each
+    plane starts and where each segment is (empty without ``segments``).  On the compiled core one call joins
+    them (``join_planes``), where the planes start at a byte boundary, as they do after fba_object_start_code."""
+    compiled = _core.join_planes
+    base = out.tell()
+    if compiled is not None and base % 8 == 0:
+        got = compiled(payloads, starts, segments, base)
+        if got is not NotImplemented:
+            data, nbits, joined_boundaries, joined_spans = got
+            out.write_u(int.from_bytes(data, "big") >> (-nbits % 8), nbits)
+            return joined_boundaries, joined_spans
+    boundaries = []
+    spans: _Segments = []
+    for index, (payload, start) in enumerate(zip(payloads, starts)):
+        boundaries.append(out.tell())
+        if start:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code
+            count = 8 - (out.tell() & 7)
+            out.write_u((((1 << (count - 1)) - 1) << 32) | FBA_OBJECT_PLANE_START_CODE, count + 32)
+        if segments is not None:
+            at = out.tell()
+            spans.extend((at + a, at + b, slack) for a, b, slack in segments[index])
+        out.write_u(*payload)
+    return boundaries, spans
+
+
+def _first_emulation(data: bytes, boundaries: list[int], starts: list[bool]) -> int | None:
+    """The first plane without a start code whose first bits read as a start-code prefix at the decoder's
+    byte-aligned check, or None: the decoder looks for the prefix 0x000001 at the byte boundary after the
+    plane's first bit (``nextbits_bytealigned()``).  Found from the prefixes in ``data``, which are few (the
+    start codes themselves), rather than by looking at every plane."""
+    prefix = START_CODE_PREFIX.to_bytes(3, "big")
+    prefixes = set()  # the bytes at which a start-code prefix begins
+    at = data.find(prefix)
+    while at >= 0:
+        prefixes.add(at)
+        at = data.find(prefix, at + 1)
+    if prefixes:
+        for i, pos in enumerate(boundaries):
+            if not starts[i] and (pos >> 3) + 1 in prefixes:  # the byte the decoder's check reads from
+                return i
+    return None
 
 
 def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]]:
@@ -679,9 +807,3 @@ def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]
             left.append(stop)
     left.reverse()
     return (data if out is None else bytes(out)), left
-
-
-def _looks_like_start_code(data: bytes, pos: int) -> bool:
-    aligned = pos + 8 - (pos & 7)
-    chunk = data[aligned >> 3 : (aligned >> 3) + 3]
-    return len(chunk) == 3 and int.from_bytes(chunk, "big") == START_CODE_PREFIX

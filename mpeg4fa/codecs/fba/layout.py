@@ -50,6 +50,8 @@ class Layout:
     # The same, flattened for the compiled core (_fbacore.apply_p_levels): (column, multiplier, 0, has bounds,
     # min, max) per high-level column, (column, multiplier, 0) per low-level one.
     p_tables: tuple[list[int], list[int]] = field(default=((), ()), compare=False, repr=False)  # type: ignore[assignment]
+    # The mask as 68 bytes 0/1, as a numpy bool row's buffer (the compiled planner compares frames with it).
+    mask_bytes: bytes = field(default=b"", compare=False, repr=False)
 
 
 _LAYOUTS: dict[tuple[tuple[bool, ...], int], Layout] = {}
@@ -88,6 +90,7 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
         p_high=p_high,
         low_mults=low_mults,
         p_tables=_flat_tables(p_high, low_cols, low_mults),
+        mask_bytes=bytes(bool(m) for m in mask[:NUM_FAPS]),
     )
 
 
