@@ -2077,6 +2077,60 @@ done:
     return result;
 }
 
+/* ---- zero_tails: the segments that end in a run of zeros (encoder._legacy_safe's screen) -------------------
+ *
+ * The indices of the spans (start, end, slack) of `data` whose last `count` bits, all within the segment and
+ * the data, are 0: the only ones legacy.legacy_stop can report (it needs at least MIN_ZEROS zeros at the
+ * end).  NotImplemented for anything else (a span that is not three ints, `count` outside 1..64).
+ */
+
+static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer data;
+    PyObject *spans;
+    int count;
+    if (!PyArg_ParseTuple(args, "y*O!i:zero_tails", &data, &PyList_Type, &spans, &count)) return NULL;
+    PyObject *out = NULL;
+    if (count < 1 || count > 64) goto not_implemented;
+    out = PyList_New(0);
+    if (out == NULL) goto done;
+    const unsigned char *bytes = data.buf;
+    int64_t nbits = (int64_t)data.len * 8;
+    for (Py_ssize_t i = 0; i < PyList_GET_SIZE(spans); i++) {
+        PyObject *span = PyList_GET_ITEM(spans, i);
+        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3 || !PyLong_CheckExact(PyTuple_GET_ITEM(span, 0)) ||
+            !PyLong_CheckExact(PyTuple_GET_ITEM(span, 1))) {
+            Py_CLEAR(out);
+            goto not_implemented;
+        }
+        int overflow1, overflow2;
+        long long start = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 0), &overflow1);
+        long long end = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 1), &overflow2);
+        if (overflow1 || overflow2 || PyErr_Occurred()) {
+            PyErr_Clear();
+            Py_CLEAR(out);
+            goto not_implemented;
+        }
+        if (end - start < count) continue;
+        int zero = 1; /* bits outside the data read as 0, as legacy.peek_bits reads them */
+        for (int64_t bit = end - count; zero && bit < end; bit++)
+            zero = bit < 0 || bit >= nbits || !((bytes[bit >> 3] >> (7 - (bit & 7))) & 1);
+        if (!zero) continue;
+        PyObject *index = PyLong_FromSsize_t(i);
+        if (index == NULL || PyList_Append(out, index) < 0) {
+            Py_XDECREF(index);
+            Py_CLEAR(out);
+            goto done;
+        }
+        Py_DECREF(index);
+    }
+    goto done;
+not_implemented:
+    out = Py_NewRef(Py_NotImplemented);
+done:
+    PyBuffer_Release(&data);
+    return out;
+}
+
 /* ---- frames_from_rows: the decoder's per-plane states on the frame grid (planes.frames_from_planes) --------
  *
  * Per plane, in order: its state (clamped to 0..63 in the `clamped` columns), the left/right copy of an
@@ -2246,6 +2300,9 @@ static PyMethodDef fbacore_methods[] = {
     {"join_planes", fbacore_join_planes, METH_VARARGS,
      "join_planes(payloads, starts, segments, base) -> (data, nbits, boundaries, spans) | NotImplemented: "
      "encoder._assemble's planes"},
+    {"zero_tails", fbacore_zero_tails, METH_VARARGS,
+     "zero_tails(data, spans, count) -> indices | NotImplemented: the segments ending in count zeros "
+     "(encoder._legacy_safe)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "

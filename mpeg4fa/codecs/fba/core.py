@@ -113,6 +113,8 @@ level_bounds: Callable[[list[list[int]], int], Any] | None = None
 """Each FAP's largest and smallest level over a run (encoder._level_bounds); None on the pure core."""
 join_planes: Callable[..., Any] | None = None
 """The planes of a stream one after another (encoder._write_planes); None on the pure core."""
+zero_tails: Callable[[bytes, list[Any], int], Any] | None = None
+"""The segments that end in a run of zeros (encoder._legacy_safe's screen); None on the pure core."""
 _kind: CoreKind = "pure"
 
 
@@ -127,7 +129,7 @@ def select(kind: CoreKind) -> None:
         UsageError: the compiled core was asked for but is not built.
     """
     global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, frames_from_rows
-    global plan_p_run, encode_p_run, level_bounds, join_planes, CORE_NAME, _kind
+    global plan_p_run, encode_p_run, level_bounds, join_planes, zero_tails, CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
@@ -142,6 +144,7 @@ def select(kind: CoreKind) -> None:
         encode_p_run = COMPILED.encode_p_run
         level_bounds = COMPILED.level_bounds
         join_planes = COMPILED.join_planes
+        zero_tails = COMPILED.zero_tails
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = _pure_decode_segment  # type: ignore[assignment]
@@ -155,6 +158,7 @@ def select(kind: CoreKind) -> None:
         encode_p_run = None
         level_bounds = None
         join_planes = None
+        zero_tails = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

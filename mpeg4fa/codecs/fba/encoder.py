@@ -13,6 +13,7 @@ from array import array
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import repeat
+from operator import attrgetter, itemgetter
 
 import numpy as np
 
@@ -35,7 +36,7 @@ from .constants import (
     ZERO_RUN_LIMIT,
 )
 from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, layout_for
-from .legacy import LegacyStop, legacy_stop, peek_bits
+from .legacy import MIN_ZEROS, LegacyStop, legacy_stop, peek_bits
 from .params import EncoderOptions, StreamParams
 from .quant import code_for_range, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
 from .syntax import (
@@ -616,10 +617,12 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
             payloads.append(fast[:2])
             segments.append(fast[2])
         index += 1
-    symbols = sum(len(pp.faps) + len(pp.viseme) + len(pp.expression) for pp in planes)
-    starts = [
-        options.plane_start_codes == "all" or (options.plane_start_codes == "intra" and p.is_intra) for p in planes
-    ]
+    # Column by column (map over the planes, not a Python loop: a stream has thousands of planes).
+    symbols = sum(sum(map(len, map(attrgetter(name), planes))) for name in ("faps", "viseme", "expression"))
+    intra_flags = tuple(map(attrgetter("is_intra"), planes))
+    starts = [options.plane_start_codes == "all"] * len(planes)
+    if options.plane_start_codes == "intra":
+        starts = list(intra_flags)
     boundaries: list[int] = []
     stops: list[LegacyStop] = []
     spans: _Segments = []
@@ -630,17 +633,17 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
-        plane_frames=tuple(p.frame for p in planes),
-        intra=tuple(p.is_intra for p in planes),
-        fap_quant=tuple(p.layout.fap_quant for p in planes),
+        plane_frames=tuple(map(attrgetter("frame"), planes)),
+        intra=intra_flags,
+        fap_quant=tuple(map(attrgetter("layout.fap_quant"), planes)),
         header=options.header,
         plane_start_codes=tuple(starts),
         time_codes=options.time_codes,
         profile_and_level_indication=options.profile_and_level_indication if options.header == "vos" else None,
         partial_mask_type=options.partial_mask_type if any(_has_partial_group(m) for m in distinct_masks) else 1,
     )
-    intra = sum(p.is_intra for p in planes)
-    where = tuple((a, b) for a, b, _ in spans)
+    intra = sum(intra_flags)
+    where = tuple(map(itemgetter(0, 1), spans))
     return EncodeResult(data, params, len(planes), intra, symbols, tuple(boundaries), tuple(stops), where)
 
 
@@ -792,6 +795,12 @@ def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]
     """
     out: bytearray | None = None
     left: list[LegacyStop] = []
+    screen = _core.zero_tails
+    # Only a segment ending in MIN_ZEROS zeros can be reported, and a segment's own bits never change here
+    # (a flush changed is a later segment's): the compiled core screens them all at once.
+    candidates = None if screen is None else screen(data, spans, MIN_ZEROS)
+    if candidates is not None and candidates is not NotImplemented:
+        spans = [spans[i] for i in candidates]
     for start, end, slack in reversed(spans):
         if slack < 0:  # the flush "0 1...1" ends in a '1'
             continue

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import compress
+from operator import lt, ne, not_
 from typing import Literal
 
 from ...errors import UsageError
@@ -105,11 +107,13 @@ class StreamParams:
         n = len(self.plane_frames)
         if len(self.intra) != n or len(self.fap_quant) != n:
             raise UsageError("plane_frames, intra and fap_quant must have one entry per plane")
-        if any(b <= a for a, b in zip(self.plane_frames, self.plane_frames[1:])):
+        # map over the planes rather than a generator: a decoded stream has a plane per frame
+        if not all(map(lt, self.plane_frames, self.plane_frames[1:])):
             raise UsageError("plane_frames must increase")
         if n and (self.plane_frames[0] != 0 or not self.intra[0] or self.plane_frames[-1] >= self.num_frames):
             raise UsageError("the first plane must be an I plane at frame 0, the last inside the table")
-        if any(not i and a != b for i, a, b in zip(self.intra[1:], self.fap_quant, self.fap_quant[1:])):
+        p_planes = list(map(not_, self.intra[1:]))  # plane j + 1 is a P plane: its fap_quant is plane j's
+        if any(map(ne, compress(self.fap_quant, p_planes), compress(self.fap_quant[1:], p_planes))):
             raise UsageError("fap_quant can only change at an I plane")
 
     @property

@@ -476,17 +476,20 @@ class StreamDecoder(FastPPlanes):
                 )
         num_frames = self.next_frame
         table = frames_from_planes(rate, self.rows, num_frames, unsent, lr_copy, clamp_fap12)
-        starts = tuple(i.has_start_code for i in self.infos)
+        # The records' columns at once (zip over the records, not a generator per field: one per frame).
+        _, frames, _, _, intra, fap_quant, _, starts, time_codes = (
+            tuple(zip(*self.infos)) if self.infos else ((),) * len(PlaneInfo._fields)
+        )
         params = (
             StreamParams(
                 fps=rate,
                 num_frames=num_frames,
-                plane_frames=tuple(i.frame for i in self.infos),
-                intra=tuple(i.is_intra for i in self.infos),
-                fap_quant=tuple(i.fap_quant for i in self.infos),
+                plane_frames=frames,
+                intra=intra,
+                fap_quant=fap_quant,
                 header=self.header.style,  # type: ignore[arg-type]
                 plane_start_codes=starts,
-                time_codes=any(i.time_code is not None for i in self.infos),
+                time_codes=any(t is not None for t in time_codes),
                 profile_and_level_indication=self.header.profile_and_level_indication,
                 partial_mask_type=self.partial_mask_type or 1,
             )

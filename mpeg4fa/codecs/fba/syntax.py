@@ -617,13 +617,26 @@ def _range_list_bits(mask: tuple[bool, ...]) -> _RangeListBits:
 
 
 def _range_list_at_once(io: SyntaxIO, fap_mask: list[bool], codes: dict[int, int]) -> bool:
-    """One list of :func:`decode_new_minmax` read in one go when reading without a trace: True if it was,
-    False (nothing read) when the element-by-element loop must run: writing, tracing, too few bits or a
-    marker bit that is 0, for which the loop raises the error at its element.  An I plane's range lists
-    were most of its time (up to 66 codes and 20 marker bits each)."""
-    if not FAST_RANGE_LISTS or not isinstance(io, SyntaxReader) or io.trace is not None:
+    """One list of :func:`decode_new_minmax` read or written in one go without a trace: True if it was, False
+    (nothing read or written) when the element-by-element loop must run: tracing, too few bits or a marker
+    bit that is 0 (reading), a code that is not 0..31 (writing), for which the loop raises the error at its
+    element.  An I plane's range lists were most of its time (up to 66 codes and 20 marker bits each)."""
+    if not FAST_RANGE_LISTS or io.trace is not None:
         return False
     width, markers, fields = _range_list_bits(tuple(fap_mask))
+    if isinstance(io, SyntaxWriter):  # the loop writes codes.get(number, 0) and stores what it wrote
+        packed = markers
+        for shift, number in fields:
+            code = codes.get(number, 0)
+            if code.__class__ is not int or not 0 <= code <= 31:
+                return False
+            packed |= code << shift
+        for _, number in fields:
+            codes[number] = codes.get(number, 0)
+        io.bits.write_u(packed, width)
+        return True
+    if not isinstance(io, SyntaxReader):
+        return False
     value = io.bits.peek_u(width)
     if value is None or value & markers != markers:
         return False
