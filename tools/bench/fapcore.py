@@ -23,11 +23,13 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from mpeg4fa.codecs.fba import core, decode, encode_stream
+from mpeg4fa.codecs.fba import encoder as fba_encoder
+from mpeg4fa.codecs.fba import stream_decoder as fba_stream_decoder
 from mpeg4fa.table.fap_table import FapTable
 
 from .corpus import FPS, ROOT, dense_table
@@ -173,6 +175,70 @@ def _p_runs_alone(data: bytes, runs: int) -> tuple[float, int]:
     return statistics.median(spent), symbols[0]
 
 
+# Where the in-process time goes (the profile that explains a miss of the 20 M symbols/s target): each stage's
+# CPU seconds, timed call by call around the functions that do it (inclusive: a stage's C part is inside it).
+DECODE_STAGES = (
+    ("P-plane runs (C: headers, segments, levels, state rows)", core, "decode_p_run"),
+    ("I planes and handed-back planes (Python syntax reader)", fba_stream_decoder.StreamDecoder, "_plane"),
+    ("frame grid and table checks (C grid, FapTable)", fba_stream_decoder, "frames_from_planes"),
+)
+ENCODE_STAGES = (
+    ("planner, whole (closed loop)", fba_encoder, "plan"),
+    ("  of it, the P-frame runs (C)", core, "plan_p_run"),
+    ("range codes (level bounds: C)", fba_encoder, "_range_codes"),
+    ("P-plane payloads (C)", core, "encode_p_run"),
+    ("I planes (Python syntax writer)", fba_encoder, "fba_object_plane"),
+    ("assembly (joining: C; start codes, legacy checks)", fba_encoder, "_assemble"),
+)
+
+
+def _stages(
+    fn: Callable[[], object], stages: Sequence[tuple[str, Any, str]], runs: int
+) -> tuple[float, list[tuple[str, float]]]:
+    """The median whole time of ``fn`` (CPU seconds) and each stage's time in the run of median length."""
+    spent: dict[str, float] = {}
+    saved = [(owner, name, getattr(owner, name)) for _, owner, name in stages]
+
+    def timed(label: str, real: Callable[..., Any]) -> Callable[..., Any]:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.process_time()
+            try:
+                return real(*args, **kwargs)
+            finally:
+                spent[label] = spent.get(label, 0.0) + time.process_time() - t0
+
+        return call
+
+    for (label, owner, name), (_, _, real) in zip(stages, saved):
+        setattr(owner, name, timed(label, real))
+    whole = []
+    try:
+        for _ in range(runs):
+            spent.clear()
+            t0 = time.process_time()
+            fn()
+            whole.append((time.process_time() - t0, dict(spent)))
+    finally:
+        for owner, name, real in saved:
+            setattr(owner, name, real)
+    whole.sort(key=lambda run: run[0])
+    total, parts = whole[len(whole) // 2]
+    return total, [(label, parts.get(label, 0.0)) for label, _, _ in stages]
+
+
+def _profile_lines(report: Report, what: str, total: float, parts: list[tuple[str, float]], nsym: int) -> None:
+    report.line(f"  where {what} goes (CPU, timed call by call)", f"{total * 1e3:.0f} ms in all")
+    top = 0.0
+    for label, seconds in parts:
+        if not label.startswith("  "):
+            top += seconds
+        report.line(
+            f"    {label}", f"{seconds * 1e3:.1f} ms ({seconds / total:.0%}), {seconds / nsym * 1e9:.0f} ns/symbol"
+        )
+    rest = total - top
+    report.line("    the rest (Python around the stages)", f"{rest * 1e3:.1f} ms ({rest / total:.0%})")
+
+
 def _in_process(table: FapTable, record: Recorded, runs: int) -> dict[str, Timing]:
     """The coder alone, encode_stream and decode, on the core in use."""
     t_cenc, t_cdec = _coder(record, runs)
@@ -220,14 +286,32 @@ def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
             "ratio": round(p.median / c.median, 2),
         }
     with core.using("compiled"):
-        alone, p_symbols = _p_runs_alone(encode_stream(dense).data, runs)
-    report.line(
-        "  of the decode: the compiled P-plane runs alone (decode_p_run, C)",
-        f"{p_symbols / alone / 1e6:.1f} M sym/s ({p_symbols:,} symbols in {alone:.3f} s)",
-        ">= 20 M sym/s",
-        p_symbols / alone >= 20e6,
-    )
-    out["p_runs_alone"] = {"cpu_s": round(alone, 4), "symbols": p_symbols}
+        data = encode_stream(dense).data
+        alone, p_symbols = _p_runs_alone(data, runs)
+        report.line(
+            "  of the decode: the compiled P-plane runs alone (decode_p_run, C)",
+            f"{p_symbols / alone / 1e6:.1f} M sym/s ({p_symbols:,} symbols in {alone:.3f} s)",
+            ">= 20 M sym/s",
+            p_symbols / alone >= 20e6,
+        )
+        out["p_runs_alone"] = {"cpu_s": round(alone, 4), "symbols": p_symbols}
+        # The misses explained: the stages of each, and the floor (the coder alone, which needs no Python)
+        floor = figures["compiled"]["coder_decode"].median / nsym
+        report.line(
+            "  the floor: the C decoder loop alone (coder alone, decode), per symbol",
+            f"{floor * 1e9:.0f} ns; 20 M sym/s needs 50 ns for all the work",
+            "<= 50 ns",
+            floor <= 50e-9,
+        )
+        profile: dict[str, Any] = {}
+        for what, fn, stages in (
+            ("the decode", lambda: decode(data), DECODE_STAGES),
+            ("the encode", lambda: encode_stream(dense), ENCODE_STAGES),
+        ):
+            total, parts = _stages(fn, stages, runs)
+            _profile_lines(report, what, total, parts, nsym)
+            profile[what.split()[-1]] = {"total_s": round(total, 4), **{k.strip(): round(v, 4) for k, v in parts}}
+        out["profile"] = profile
     progress("FAP core: whole-process decode (3 runs each core, 300 s and 20-minute streams)")
     whole: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:

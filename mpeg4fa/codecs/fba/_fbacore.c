@@ -997,18 +997,26 @@ typedef struct {
     Py_ssize_t len, cap;
 } Int64s;
 
-static int push_int64(Int64s *v, int64_t x) {
-    if (v->len == v->cap) {
-        Py_ssize_t cap = v->cap ? v->cap * 2 : 1024;
-        int64_t *grown = PyMem_Realloc(v->items, (size_t)cap * sizeof(int64_t));
-        if (grown == NULL) {
-            PyErr_NoMemory();
-            return -1;
-        }
-        v->items = grown;
-        v->cap = cap;
+/* Room for `extra` more values (the growth is amortised: doubling). */
+static int reserve_int64(Int64s *v, Py_ssize_t extra) {
+    if (v->len + extra <= v->cap) return 0;
+    Py_ssize_t cap = v->cap ? v->cap : 1024;
+    while (cap < v->len + extra) cap *= 2;
+    int64_t *grown = PyMem_Realloc(v->items, (size_t)cap * sizeof(int64_t));
+    if (grown == NULL) {
+        PyErr_NoMemory();
+        return -1;
     }
-    v->items[v->len++] = x;
+    v->items = grown;
+    v->cap = cap;
+    return 0;
+}
+
+/* `count` values at once (one check for a plane's record or state). */
+static inline int push_int64s(Int64s *v, const int64_t *x, Py_ssize_t count) {
+    if (reserve_int64(v, count) < 0) return -1;
+    memcpy(v->items + v->len, x, (size_t)count * sizeof(int64_t));
+    v->len += count;
     return 0;
 }
 
@@ -1284,11 +1292,8 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             recon[9] = defs[2];
         }
         for (Py_ssize_t i = 0; i < nlow; i++) recon[low_table[3 * i]] = low_values[i];
-        if (push_int64(&planes, next_frame) < 0 || push_int64(&planes, start) < 0 || push_int64(&planes, pos) < 0 ||
-            push_int64(&planes, skip) < 0 || push_int64(&planes, seen) < 0)
-            goto done;
-        for (int i = 0; i < NUM_FIELDS; i++)
-            if (push_int64(&values, recon[i]) < 0) goto done;
+        int64_t record[5] = {next_frame, start, pos, skip, seen};
+        if (push_int64s(&planes, record, 5) < 0 || push_int64s(&values, recon, NUM_FIELDS) < 0) goto done;
         next_frame += skip + 1;
         continue;
     rewind: /* not a plane this run decodes: Python reads it from its start */
@@ -1369,7 +1374,10 @@ static int load_row(PyObject *list, int64_t *out) {
 static inline int64_t quant_level(int64_t d, int64_t step, int64_t half) {
     if (!step) return d;
     int64_t a = d < 0 ? -d : d;
-    int64_t q = a <= half ? 0 : (a + half) / step;
+    int64_t q;
+    if (a <= half) q = 0;
+    else if (a + half <= 0xFFFFFFFF && step <= 0xFFFFFFFF) q = (uint32_t)(a + half) / (uint32_t)step; /* cheaper */
+    else q = (a + half) / step;
     return d < 0 ? -q : q;
 }
 
@@ -1687,11 +1695,8 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             recon[9] = x[9];
         }
         for (Py_ssize_t i = 0; i < nlow; i++) recon[al[3 * i]] = next[nhigh + i];
-        if (push_int64(&planes, k) < 0 || push_int64(&planes, 0) < 0 || push_int64(&planes, x[3]) < 0 ||
-            push_int64(&planes, x[8]) < 0 || push_int64(&planes, x[9]) < 0)
-            goto done;
-        for (Py_ssize_t i = 0; i < nsym; i++)
-            if (push_int64(&levels, q[i]) < 0) goto done;
+        int64_t record[5] = {k, 0, x[3], x[8], x[9]};
+        if (push_int64s(&planes, record, 5) < 0 || push_int64s(&levels, q, nsym) < 0) goto done;
     }
     {
         Py_ssize_t count = planes.len / 5;

@@ -489,7 +489,7 @@ class StreamDecoder(FastPPlanes):
                 fap_quant=fap_quant,
                 header=self.header.style,  # type: ignore[arg-type]
                 plane_start_codes=starts,
-                time_codes=any(t is not None for t in time_codes),
+                time_codes=time_codes.count(None) < len(time_codes),
                 profile_and_level_indication=self.header.profile_and_level_indication,
                 partial_mask_type=self.partial_mask_type or 1,
             )
