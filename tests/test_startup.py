@@ -68,3 +68,36 @@ def test_the_command_line_starts_no_blas_threads_and_leaves_the_environment() ->
     assert _python(_AFTER_A_COMMAND, env) == "1 None\n"
     # what the user set is kept (and OpenBLAS then starts its pool: the check above can fail)
     assert _python(_AFTER_A_COMMAND, {**env, "OPENBLAS_NUM_THREADS": "2"}) == "2 2\n"
+
+
+# A command run in the process, then the modules it loaded that a FAP-stream decode has no use for.
+_MODULES_OF_A_DECODE = """
+import os, runpy, sys
+sys.argv = ["mpeg4fa", "decode", sys.argv[1], "-o", sys.argv[2], "-q"]
+try:
+    runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
+except SystemExit as e:
+    assert e.code == 0, e.code
+heavy = ("mpeg4fa.converter", "mpeg4fa.speech.engine", "mpeg4fa.script.parser", "mpeg4fa.interop.importers",
+         "mpeg4fa.systems.mp4", "mpeg4fa.systems.flexmux", "mpeg4fa.vtts", "construct")
+print(sorted(m for m in sys.modules if m in heavy))
+"""
+
+
+def test_decoding_a_fap_stream_loads_neither_the_converter_nor_speech_nor_containers(tmp_path: Path) -> None:
+    """``mpeg4fa decode x.fba``: the script parser, converter, speech engine, importers and container modules
+    are imported by the commands and options that use them (their package names are resolved on first use,
+    mpeg4fa/_lazy.py); they were a third of this command's start-up."""
+    stream = next((ROOT / "conformance" / "vectors").glob("*.fba"))
+    out = tmp_path / "out.fap"
+    run = subprocess.run(
+        [sys.executable, "-c", _MODULES_OF_A_DECODE, str(stream), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        cwd=ROOT,
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout == "[]\n"
+    assert out.read_text().startswith("2.1")  # a .fap was written

@@ -10,18 +10,21 @@ import re
 import sys
 from collections.abc import Callable
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
-from ..converter import Coarticulation, ConverterOptions, Transition
-from ..converter.convert import EXPRESSION_SLOT_RULES, MAX_LAMBDA, MIN_LAMBDA, OVERSHOOT_RULES, PRESENCE_RULES
-from ..converter.visemes import MAX_REACH_MS
 from ..errors import InputError, UsageError
 from ..fileio import check_output_place, display_name, read_input_bytes
 from ..numtext import NumberError, parse_integer, parse_number, shown
-from ..script import Script, parse_script_bytes
-from ..speech.cli_support import add_speech_args
 from ..table.fap_table import FRAME_BUDGET_BASE, FRAMES_PER_INPUT_BYTE, MAX_FRAMES, parse_fps
 from ..table.io import FORMATS, read_table, read_table_bytes, sniff_table
-from ..table.loaded import LoadedTable
+
+if TYPE_CHECKING:
+    from ..converter import ConverterOptions
+    from ..script import Script
+    from ..table.loaded import LoadedTable
+
+# The converter, the script parser and the speech engine are imported by the functions that use them: a
+# command that neither speaks nor converts (decode, inspect, encode of a table) does not load them.
 
 # -- option types: every number given as text goes through mpeg4fa.numtext (a bad one is exit 2) --------
 
@@ -40,6 +43,8 @@ def fps_arg(text: str) -> Fraction:
 
 def lambda_arg(text: str) -> Fraction:
     """``--lambda``: a number or N/D in MIN_LAMBDA..MAX_LAMBDA."""
+    from ..converter.convert import MAX_LAMBDA, MIN_LAMBDA
+
     try:
         value = parse_number(text.strip(), rational=True)
     except NumberError as e:
@@ -98,6 +103,8 @@ def read_table_input(args: argparse.Namespace, default_fps: Fraction | int = 25)
 def spoken_script(data: bytes, source: str) -> Script:
     """IN as a script a command will speak or time: refused when it says nothing (no word, no pause),
     with a warning when nine words in ten are numbers (a FAP table given as a script?)."""
+    from ..script import parse_script_bytes
+
     script = parse_script_bytes(data, source)
     words = script.words
     if not words and not any(s.pause_ms for s in script.sentences):
@@ -164,6 +171,10 @@ def add_max_frames_arg(p: argparse.ArgumentParser) -> None:
 
 
 def add_converter_args(p: argparse.ArgumentParser) -> None:
+    from ..converter import Transition
+    from ..converter.convert import EXPRESSION_SLOT_RULES, OVERSHOOT_RULES, PRESENCE_RULES
+    from ..converter.visemes import MAX_REACH_MS
+
     add_max_frames_arg(p)
     g = p.add_argument_group("converter")
     g.add_argument("--fps", type=fps_arg, default=None, help="frame rate, exact: 25, 30000/1001, 29.97 (default 25)")
@@ -254,6 +265,8 @@ def _converter_value(args: argparse.Namespace, dest: str) -> object:
 
 
 def converter_options(args: argparse.Namespace) -> ConverterOptions:
+    from ..converter import Coarticulation, ConverterOptions, Transition
+
     lam = args.lam  # a Fraction from lambda_arg (or None)
     reaches = [_converter_value(args, d) for d in ("anticipation_ms", "carryover_ms", "min_hold_ms")]
     try:
@@ -275,5 +288,7 @@ def converter_options(args: argparse.Namespace) -> ConverterOptions:
 def add_script_args(p: argparse.ArgumentParser) -> None:
     """The options of a command that speaks a script and converts it: the groups "speech (espeak-ng)" and
     "converter"."""
+    from ..speech.cli_support import add_speech_args
+
     add_speech_args(p)
     add_converter_args(p)

@@ -8,19 +8,22 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ..errors import UsageError
 from ..fileio import write_output_bytes
 from ..numtext import NumberError, parse_integer, shown
-from ..script import Script
-from ..table.fap_table import FapTable
-from ..timing.timeline import MAX_DURATION_MS, Timeline
-from .expand import expand_expressions, expand_visemes
 from .fapdialects import FAP_DIALECTS, dialect_losses, write_fap_dialect
-from .importers import DEFAULT_TAIL_MS, IMPORT_FORMATS, ImportOptions, read_timing
-from .importers._common import MAX_TAIL_MS
-from .phonesets import PHONE_SETS
 from .visemesets import WEIGHT_SETS, weights_csv_bytes
+
+if TYPE_CHECKING:
+    from ..script import Script
+    from ..table.fap_table import FapTable
+    from ..timing.timeline import Timeline
+    from .importers import ImportOptions
+
+# The importers, the expansions and the timeline are imported where they are used: ``decode`` and ``convert``
+# add the table options from here on every run, and only ``import`` and ``animate`` read foreign timing.
 
 __all__ = [
     "add_import_args",
@@ -51,6 +54,11 @@ def _ms(low: int, high: int) -> Callable[[str], int]:
 
 def add_import_args(p: argparse.ArgumentParser) -> None:
     """Options of foreign-timing import (shared by ``import`` and ``animate``)."""
+    from ..timing.timeline import MAX_DURATION_MS
+    from .importers import DEFAULT_TAIL_MS
+    from .importers._common import MAX_TAIL_MS
+    from .phonesets import PHONE_SETS
+
     g = p.add_argument_group("timing import")
     g.add_argument(
         "--audio-duration-ms",
@@ -83,6 +91,8 @@ def add_import_args(p: argparse.ArgumentParser) -> None:
 
 
 def import_options(args: argparse.Namespace) -> ImportOptions:
+    from .importers import ImportOptions
+
     return ImportOptions(
         duration_ms=args.audio_duration_ms,
         tail_ms=args.tail_ms,
@@ -93,6 +103,8 @@ def import_options(args: argparse.Namespace) -> ImportOptions:
 
 def import_for_cli(path: str, format: str, script: Script | None, args: argparse.Namespace) -> Timeline:
     """Import ``path``; notes go to stderr as ``mpeg4fa: note: ...``."""
+    from .importers import read_timing
+
     result = read_timing(path, format, script=script, options=import_options(args))
     for note in result.notes:
         print(f"mpeg4fa: note: {note}", file=sys.stderr)
@@ -135,6 +147,8 @@ def check_table_output_args(args: argparse.Namespace, target: str | None) -> Non
 
 def transform_table(table: FapTable, args: argparse.Namespace) -> FapTable:
     """--expand-visemes, then --expand-expressions (each adds to low-level values already present)."""
+    from .expand import expand_expressions, expand_visemes
+
     if args.expand_visemes:
         table = expand_visemes(table)
     if args.expand_expressions:
@@ -158,4 +172,6 @@ def write_interop_output(table: FapTable, args: argparse.Namespace, name: str | 
 
 def timing_format_choices() -> tuple[str, ...]:
     """``--timing-format`` values: the project's timeline JSON and every importer."""
+    from .importers import IMPORT_FORMATS
+
     return ("mpeg4fa", *IMPORT_FORMATS)

@@ -16,24 +16,20 @@ import re
 import sys
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from ..numtext import shown
 from ..progress import CountProgress
-from ..script import Script
 from ..script.limits import DEFAULT_MAX_DURATION_MS, MAX_DURATION_LIMIT_MS, duration_text
-from ..timing.timeline import MAX_DURATION_MS, MAX_EVENTS, MAX_TIMELINE_BYTES, Timeline, timeline_to_json
-from .engine import (
-    DEFAULT_PITCH,
-    DEFAULT_RATE,
-    DEFAULT_TIMEOUT_S,
-    DEFAULT_VOICE,
-    MAX_TIMEOUT_S,
-    PITCH_RANGE,
-    RATE_RANGE,
-    Synthesis,
-    synthesize,
-)
+
+if TYPE_CHECKING:
+    from ..script import Script
+    from ..timing.timeline import Timeline
+    from .engine import Synthesis
+
+# The engine's module (worker processes, the library's loader) and the timeline's are imported where they are
+# used: every command that reads a script or a stream adds --max-duration from here, most never speak.
 
 __all__ = [
     "PROGRESS_MIN_SENTENCES",
@@ -70,6 +66,8 @@ def _int_in(low: int, high: int) -> Callable[[str], int]:
 
 
 def _seconds(text: str) -> float:
+    from .engine import MAX_TIMEOUT_S
+
     try:
         value = float(text)
     except ValueError:
@@ -113,6 +111,8 @@ def add_max_duration_arg(p: argparse.ArgumentParser | argparse._ArgumentGroup) -
 
 
 def add_speech_args(p: argparse.ArgumentParser) -> None:
+    from .engine import DEFAULT_PITCH, DEFAULT_RATE, DEFAULT_TIMEOUT_S, DEFAULT_VOICE, PITCH_RANGE, RATE_RANGE
+
     g = p.add_argument_group("speech (espeak-ng)")
     g.add_argument(
         "--voice",
@@ -143,6 +143,8 @@ def add_speech_args(p: argparse.ArgumentParser) -> None:
 
 def synthesize_for_cli(script: Script, args: argparse.Namespace) -> Synthesis:
     """Speak ``script`` with the options in ``args``, with progress and a summary on stderr."""
+    from .engine import DEFAULT_PITCH, DEFAULT_RATE, DEFAULT_TIMEOUT_S, DEFAULT_VOICE, synthesize
+
     quiet = bool(getattr(args, "quiet", False))
     voice = str(getattr(args, "voice", DEFAULT_VOICE))
     count = len(script.sentences)
@@ -185,6 +187,8 @@ def timeline_file_bytes(timeline: Timeline, source: str) -> bytes:
         InputError: the timeline is longer than 24 h, has more than 5,000,000 events in a list, or its
             JSON would be larger than 512 MiB (named after ``source``, the script).
     """
+    from ..timing.timeline import MAX_DURATION_MS, MAX_EVENTS, MAX_TIMELINE_BYTES, timeline_to_json
+
     if timeline.duration_ms > MAX_DURATION_MS:
         raise InputError(
             f"the timeline would last {duration_text(timeline.duration_ms)}, longer than the "

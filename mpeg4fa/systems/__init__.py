@@ -15,17 +15,22 @@ visual profile_and_level_indication, the timeline's ``m4ft`` magic).
 
 from __future__ import annotations
 
-from .access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave
-from .flexmux import (
-    FlexMuxEvent,
-    FlexMuxHeader,
-    FlexMuxStream,
-    FlexMuxWriter,
-    iter_flexmux,
-    read_flexmux,
-    write_flexmux,
-)
-from .mp4 import BoxInfo, IgnoredTrack, Mp4File, Mp4Track, TrackSpec, read_mp4, write_mp4
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_exports
+
+if TYPE_CHECKING:
+    from .access_unit import STREAM_KINDS, AccessUnit, StreamKind, interleave
+    from .flexmux import (
+        FlexMuxEvent,
+        FlexMuxHeader,
+        FlexMuxStream,
+        FlexMuxWriter,
+        iter_flexmux,
+        read_flexmux,
+        write_flexmux,
+    )
+    from .mp4 import BoxInfo, IgnoredTrack, Mp4File, Mp4Track, TrackSpec, read_mp4, write_mp4
 
 
 def container_kind(data: bytes) -> str | None:
@@ -59,3 +64,28 @@ __all__ = [
     "write_flexmux",
     "write_mp4",
 ]
+
+# name -> the module it is re-exported from, imported on first use
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "STREAM_KINDS": ".access_unit",
+        "AccessUnit": ".access_unit",
+        "StreamKind": ".access_unit",
+        "interleave": ".access_unit",
+        "FlexMuxEvent": ".flexmux",
+        "FlexMuxHeader": ".flexmux",
+        "FlexMuxStream": ".flexmux",
+        "FlexMuxWriter": ".flexmux",
+        "iter_flexmux": ".flexmux",
+        "read_flexmux": ".flexmux",
+        "write_flexmux": ".flexmux",
+        "BoxInfo": ".mp4",
+        "IgnoredTrack": ".mp4",
+        "Mp4File": ".mp4",
+        "Mp4Track": ".mp4",
+        "TrackSpec": ".mp4",
+        "read_mp4": ".mp4",
+        "write_mp4": ".mp4",
+    },
+)
