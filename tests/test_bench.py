@@ -26,3 +26,24 @@ def test_the_fap_core_section_replays_the_segments_the_encoder_codes(kind: str) 
     with core.using(kind):
         _coder(record, 1)
     assert sum(len(s) for _, s in record) >= encode_stream(table).symbols
+
+
+def test_the_fap_core_sections_timers_count_what_the_codec_does() -> None:
+    """The P runs' symbol count (the decoded P planes times their models) and the stage profile: each stage is
+    timed where the codec calls it (a stage renamed or bypassed shows as 0 s), and nothing is left patched."""
+    if not core.compiled_available():
+        pytest.skip("the compiled FAP core is not built")
+    from mpeg4fa.codecs.fba import decode
+    from tools.bench.fapcore import DECODE_STAGES, ENCODE_STAGES, _p_runs_alone, _stages
+
+    table = dense_table(2, seed=1)  # 50 frames, 66 FAPs: one I plane, 49 P planes
+    with core.using("compiled"):
+        result = encode_stream(table)
+        _, symbols = _p_runs_alone(result.data, 1)
+        assert symbols == (result.planes - result.intra_planes) * 66
+        for fn, stages in ((lambda: decode(result.data), DECODE_STAGES), (lambda: encode_stream(table), ENCODE_STAGES)):
+            before = [getattr(owner, name) for _, owner, name in stages]
+            total, parts = _stages(fn, stages, 1)
+            assert all(seconds > 0 for _, seconds in parts), parts
+            assert sum(s for label, s in parts if not label.startswith("  ")) <= total
+            assert [getattr(owner, name) for _, owner, name in stages] == before

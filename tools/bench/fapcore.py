@@ -161,7 +161,7 @@ def _p_runs_alone(data: bytes, runs: int) -> tuple[float, int]:
         t0 = time.process_time()
         out = real(*args)
         spent[-1] += time.process_time() - t0
-        symbols[0] += len(out[1]) // 40 * (len(args[4]) + len(args[5]) + len(args[6]))
+        symbols[0] += len(out[1]) * (len(args[4]) + len(args[5]) + len(args[6]))  # planes x models
         return out
 
     core.decode_p_run = timed
@@ -298,7 +298,7 @@ def run(report: Report, dense: FapTable, runs: int) -> dict[str, Any]:
         # The misses explained: the stages of each, and the floor (the coder alone, which needs no Python)
         floor = figures["compiled"]["coder_decode"].median / nsym
         report.line(
-            "  the floor: the C decoder loop alone (coder alone, decode), per symbol",
+            "  the floor: the C decoder alone (coder alone, decode: one call a segment), per symbol",
             f"{floor * 1e9:.0f} ns; 20 M sym/s needs 50 ns for all the work",
             "<= 50 ns",
             floor <= 50e-9,

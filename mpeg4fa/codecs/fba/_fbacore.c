@@ -1786,6 +1786,16 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
                           &expr_levels, &PyList_Type, &low_levels, &PyList_Type, &defs_arg, &PyList_Type, &skips_arg,
                           &max_frames))
         return NULL;
+    /* Private copies of the per-plane lists: an allocation below may run a finalizer that changes the caller's. */
+    PyObject *lists[5] = {PyList_GetSlice(vis_levels, 0, PY_SSIZE_T_MAX), PyList_GetSlice(expr_levels, 0, PY_SSIZE_T_MAX),
+                          PyList_GetSlice(low_levels, 0, PY_SSIZE_T_MAX), PyList_GetSlice(defs_arg, 0, PY_SSIZE_T_MAX),
+                          PyList_GetSlice(skips_arg, 0, PY_SSIZE_T_MAX)};
+    for (int i = 0; i < 5; i++)
+        if (lists[i] == NULL) {
+            for (int j = 0; j < 5; j++) Py_XDECREF(lists[j]);
+            return NULL;
+        }
+    vis_levels = lists[0], expr_levels = lists[1], low_levels = lists[2], defs_arg = lists[3], skips_arg = lists[4];
     PyObject *result = NULL;
     PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
     PyObject *out_values = NULL, *out_nbits = NULL, *out_segments = NULL;
@@ -1797,7 +1807,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     if (PyList_GET_SIZE(vis_levels) != nplanes || PyList_GET_SIZE(expr_levels) != nplanes ||
         PyList_GET_SIZE(defs_arg) != nplanes || PyList_GET_SIZE(skips_arg) != nplanes) {
         PyErr_SetString(UsageError_cls, "encode_p_run: the planes' lists differ in length");
-        return NULL;
+        goto done;
     }
     if (plane_models_open(&pm, vis_arg, expr_arg, low_arg) < 0) goto done;
     vis = pm.models[0], expr = pm.models[1], low = pm.models[2];
@@ -1891,6 +1901,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     }
     result = Py_BuildValue("nOOO", count, out_values, out_nbits, out_segments);
 done:
+    for (int i = 0; i < 5; i++) Py_DECREF(lists[i]);
     PyMem_Free(w.buf);
     PyMem_Free(mins);
     PyMem_Free(symbols);
@@ -1980,6 +1991,14 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
     if (PyList_GET_SIZE(starts) != count || base < 0 || base % 8 != 0 ||
         (segments != Py_None && (!PyList_Check(segments) || PyList_GET_SIZE(segments) != count)))
         Py_RETURN_NOTIMPLEMENTED;
+    /* Private copies (the tuples and lists in them referenced): an allocation below may run a finalizer. */
+    PyObject *own[3] = {PyList_GetSlice(payloads, 0, count), PyList_GetSlice(starts, 0, count),
+                        segments == Py_None ? Py_NewRef(Py_None) : PyList_GetSlice(segments, 0, count)};
+    if (own[0] == NULL || own[1] == NULL || own[2] == NULL) {
+        for (int i = 0; i < 3; i++) Py_XDECREF(own[i]);
+        return NULL;
+    }
+    payloads = own[0], starts = own[1], segments = own[2];
     PyObject *result = NULL, *boundaries = PyList_New(count), *spans = PyList_New(0);
     BitSink w = {NULL, 0, 0, 0, 0};
     unsigned char *bytes = NULL;
@@ -2075,6 +2094,7 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
         if (data != NULL) result = Py_BuildValue("NnOO", data, w.nbits, boundaries, spans);
     }
 done:
+    for (int i = 0; i < 3; i++) Py_DECREF(own[i]);
     PyMem_Free(bytes);
     PyMem_Free(w.buf);
     Py_XDECREF(boundaries);
