@@ -351,6 +351,49 @@ def test_planes_are_joined_as_the_python_loop_joins_them(
 
 
 @needs_compiled
+@_SETTINGS
+@given(table=fba_tables(max_frames=40), options=encoder_options)
+def test_the_planner_gives_the_same_records_on_both_cores(table: FapTable, options: Any) -> None:
+    """encoder.plan: the compiled planner's runs (kept as one buffer each inside the encoder) become the same
+    PlannedPlane records as the pure planner's."""
+    from mpeg4fa.codecs.fba.encoder import plan
+
+    pure, compiled = on_both(lambda: plan(table, options))
+    assert compiled == pure
+
+
+@needs_compiled
+def test_a_compiled_run_that_stops_early_is_finished_plane_by_plane(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A run whose payloads the compiled core codes only in part (it stops before a plane the Python path must
+    code) is finished plane by plane: the stream is the pure core's.  The stop is forced by giving the real
+    encode_p_run the first half of each compact run only."""
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    values = np.cumsum(rng.integers(-4, 5, (200, 76)), axis=0)
+    values[:, :10] = 0
+    table = FapTable(25, np.ones((200, 68), bool), np.clip(values, -1800, 1800))
+    with core.using("pure"):
+        pure = encode_stream(table)
+    with core.using("compiled"):
+        real = core.encode_p_run
+        assert real is not None
+        halves = []
+
+        def first_half(*args: Any) -> Any:
+            if isinstance(args[8], bytes) and len(args[12]) > 1:
+                n, nsym = len(args[12]) // 2, len(args[8]) // 8 // len(args[12])
+                args = (*args[:8], args[8][: 8 * n * nsym], None, None, args[11][: 24 * n], args[12][:n], args[13])
+                halves.append(n)
+            return real(*args)
+
+        monkeypatch.setattr(core, "encode_p_run", first_half)
+        compiled = encode_stream(table)
+    assert halves
+    assert compiled == pure
+
+
+@needs_compiled
 def test_the_encoder_runs_take_only_what_they_can_do() -> None:
     """The compiled planner, writer, joiner and bounds on arguments they do not take: NotImplemented (the
     Python loop runs), or they stop before the plane (the Python path codes it), or a UsageError."""
@@ -392,6 +435,22 @@ def test_the_encoder_runs_take_only_what_they_can_do() -> None:
         assert got[0] == done
     with pytest.raises(UsageError, match="differ"):
         c.encode_p_run([], [], [], [], low, [0], False, False, [[]], [], [[1]], [(0, 0, 0)], [0], 10)
+
+    # compact: the levels and 1-bit fields as int64 bytes
+    def q(*xs: int) -> bytes:
+        return np.array(xs, np.int64).tobytes()
+
+    for levels, defs, done in (
+        (q(1, 5), q(0, 0, 0, 0, 0, 0), 1),
+        (q(1, 1), q(0, 0, 0, 0, 1, 2), 1),
+        (q(1, 2), q(0, 0, 0, 1, 0, 1), 2),
+    ):
+        got = c.encode_p_run([], [], [], [], [c.Model(3)], [0], False, False, levels, None, None, defs, [0, 0], 10)
+        assert got[0] == done
+    with pytest.raises(UsageError, match="do not match"):
+        c.encode_p_run([], [], [], [], [c.Model(3)], [0], False, False, q(1), None, None, q(0, 0, 0), [0, 0], 10)
+    with pytest.raises(TypeError, match="bytes, None, None and bytes"):
+        c.encode_p_run([], [], [], [], [c.Model(3)], [0], False, False, q(1), [], None, q(0, 0, 0), [0], 10)
     # the joiner: a value wider than its bits, a negative one, a base off a byte, a start that is not a bool
     for payloads, starts, base in (
         ([(8, 3)], [False], 0),

@@ -183,7 +183,7 @@ DECODE_STAGES = (
     ("frame grid and table checks (C grid, FapTable)", fba_stream_decoder, "frames_from_planes"),
 )
 ENCODE_STAGES = (
-    ("planner, whole (closed loop)", fba_encoder, "plan"),
+    ("planner, whole (closed loop)", fba_encoder, "_plan"),
     ("  of it, the P-frame runs (C)", core, "plan_p_run"),
     ("range codes (level bounds: C)", fba_encoder, "_range_codes"),
     ("P-plane payloads (C)", core, "encode_p_run"),

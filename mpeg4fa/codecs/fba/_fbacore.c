@@ -1575,8 +1575,10 @@ bad_table:
  * p_tables; intra_due: the first frame at which the intra period asks for an I plane (frames past the table:
  * never).  Returns (k_stop, skipped, frames, skips, viseme, expression, faps, defs): `skipped` frames are
  * the plane before the run's, and per plane of the run its frame, skip count, levels (lists) and the 1-bit
- * fields (x[3], x[8], x[9]); or NotImplemented when the arguments are not what this takes (Python's loop
- * then runs).
+ * fields (x[3], x[8], x[9]); with `compact`, (k_stop, skipped, frames, skips, levels, defs, maxima, minima):
+ * the levels and 1-bit fields as int64 bytes (encode_p_run's compact input) and each low-level FAP's bounds
+ * over the run (None without planes), no list per plane; or NotImplemented when the arguments are not what
+ * this takes (Python's loop then runs).
  */
 
 /* A list of `count` lists of `width` values each, `stride` apart from `first` (levels[i * stride + first ..]). */
@@ -1606,10 +1608,10 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
     Py_buffer mask_row;
     Py_ssize_t k0, nvis, intra_due;
     long long limit;
-    int has_vis, has_expr, skip_frames;
-    if (!PyArg_ParseTuple(args, "OOny*O!OOLnOOpppn:plan_p_run", &values_arg, &mask_arg, &k0, &mask_row, &PyList_Type,
+    int has_vis, has_expr, skip_frames, compact = 0;
+    if (!PyArg_ParseTuple(args, "OOny*O!OOLnOOpppn|p:plan_p_run", &values_arg, &mask_arg, &k0, &mask_row, &PyList_Type,
                           &recon_arg, &qhigh_arg, &qlow_arg, &limit, &nvis, &ahigh_arg, &alow_arg, &has_vis,
-                          &has_expr, &skip_frames, &intra_due))
+                          &has_expr, &skip_frames, &intra_due, &compact))
         return NULL;
     PyObject *result = NULL;
     Py_buffer vbuf = {0}, mbuf = {0};
@@ -1700,17 +1702,39 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
     }
     {
         Py_ssize_t count = planes.len / 5;
-        PyObject *parts[6] = {PyList_New(count), PyList_New(count), NULL, NULL, NULL, PyList_New(count)};
-        parts[2] = int64_rows(levels.items, count, nsym, 0, nvis);
-        parts[3] = int64_rows(levels.items, count, nsym, nvis, nhigh - nvis);
-        parts[4] = int64_rows(levels.items, count, nsym, nhigh, nlow);
+        PyObject *parts[6] = {PyList_New(count), PyList_New(count), NULL, NULL, NULL, NULL};
+        if (compact) { /* the levels and 1-bit fields as int64 bytes, and each FAP's bounds over the run */
+            int64_t *defs = PyMem_New(int64_t, 3 * count + 1), top[NUM_FIELDS], bottom[NUM_FIELDS];
+            if (defs != NULL) {
+                for (Py_ssize_t i = 0; i < count; i++) memcpy(defs + 3 * i, planes.items + 5 * i + 2, 24);
+                parts[2] = PyBytes_FromStringAndSize((const char *)levels.items, 8 * count * nsym);
+                parts[3] = PyBytes_FromStringAndSize((const char *)defs, 24 * count);
+                PyMem_Free(defs);
+            } else {
+                PyErr_NoMemory();
+            }
+            for (Py_ssize_t j = 0; j < nlow; j++) {
+                for (Py_ssize_t i = 0; i < count; i++) {
+                    int64_t v = levels.items[i * nsym + nhigh + j];
+                    if (i == 0 || v > top[j]) top[j] = v;
+                    if (i == 0 || v < bottom[j]) bottom[j] = v;
+                }
+            }
+            parts[4] = count ? int64_list(top, nlow) : Py_NewRef(Py_None);
+            parts[5] = count ? int64_list(bottom, nlow) : Py_NewRef(Py_None);
+        } else {
+            parts[2] = int64_rows(levels.items, count, nsym, 0, nvis);
+            parts[3] = int64_rows(levels.items, count, nsym, nvis, nhigh - nvis);
+            parts[4] = int64_rows(levels.items, count, nsym, nhigh, nlow);
+            parts[5] = PyList_New(count);
+        }
         int ok = 1;
         for (int j = 0; j < 6; j++) ok &= parts[j] != NULL;
         for (Py_ssize_t i = 0; ok && i < count; i++) {
             const int64_t *p = planes.items + 5 * i;
             PyObject *frame = PyLong_FromLongLong(p[0]), *skip = PyLong_FromLongLong(p[1]);
-            PyObject *defs = Py_BuildValue("(LLL)", (long long)p[2], (long long)p[3], (long long)p[4]);
-            if (frame == NULL || skip == NULL || defs == NULL) {
+            PyObject *defs = compact ? NULL : Py_BuildValue("(LLL)", (long long)p[2], (long long)p[3], (long long)p[4]);
+            if (frame == NULL || skip == NULL || (!compact && defs == NULL)) {
                 Py_XDECREF(frame);
                 Py_XDECREF(skip);
                 Py_XDECREF(defs);
@@ -1719,7 +1743,7 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             }
             PyList_SET_ITEM(parts[0], i, frame);
             PyList_SET_ITEM(parts[1], i, skip);
-            PyList_SET_ITEM(parts[5], i, defs);
+            if (!compact) PyList_SET_ITEM(parts[5], i, defs);
         }
         /* the state after the run, every int made before the list changes */
         PyObject *state[NUM_FIELDS] = {NULL};
@@ -1781,15 +1805,30 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     PyObject *vis_levels, *expr_levels, *low_levels, *defs_arg, *skips_arg;
     int has_vis, has_expr;
     Py_ssize_t max_frames;
-    if (!PyArg_ParseTuple(args, "OOOOOOppO!O!O!O!O!n:encode_p_run", &vis_arg, &vis_min_arg, &expr_arg, &expr_min_arg,
-                          &low_arg, &low_min_arg, &has_vis, &has_expr, &PyList_Type, &vis_levels, &PyList_Type,
-                          &expr_levels, &PyList_Type, &low_levels, &PyList_Type, &defs_arg, &PyList_Type, &skips_arg,
-                          &max_frames))
+    if (!PyArg_ParseTuple(args, "OOOOOOppOOOOO!n:encode_p_run", &vis_arg, &vis_min_arg, &expr_arg, &expr_min_arg,
+                          &low_arg, &low_min_arg, &has_vis, &has_expr, &vis_levels, &expr_levels, &low_levels,
+                          &defs_arg, &PyList_Type, &skips_arg, &max_frames))
         return NULL;
-    /* Private copies of the per-plane lists: an allocation below may run a finalizer that changes the caller's. */
-    PyObject *lists[5] = {PyList_GetSlice(vis_levels, 0, PY_SSIZE_T_MAX), PyList_GetSlice(expr_levels, 0, PY_SSIZE_T_MAX),
-                          PyList_GetSlice(low_levels, 0, PY_SSIZE_T_MAX), PyList_GetSlice(defs_arg, 0, PY_SSIZE_T_MAX),
-                          PyList_GetSlice(skips_arg, 0, PY_SSIZE_T_MAX)};
+    /* The levels as lists per plane (viseme, expression, faps and defs lists), or compact: `vis_levels` one bytes
+     * object of int64 levels (viseme, expression, low-level per plane), `expr_levels` and `low_levels` None,
+     * `defs` bytes of 3 int64 per plane (the planner's plan_p_run gives them so).  Lists are copied: an
+     * allocation below may run a finalizer that changes the caller's; bytes cannot change. */
+    int compact = PyBytes_CheckExact(vis_levels);
+    if (compact ? (expr_levels != Py_None || low_levels != Py_None || !PyBytes_CheckExact(defs_arg))
+                : (!PyList_Check(vis_levels) || !PyList_Check(expr_levels) || !PyList_Check(low_levels) ||
+                   !PyList_Check(defs_arg))) {
+        PyErr_SetString(PyExc_TypeError, "encode_p_run: levels as four lists, or as bytes, None, None and bytes");
+        return NULL;
+    }
+    PyObject *lists[5];
+    if (compact) {
+        PyObject *given[5] = {vis_levels, expr_levels, low_levels, defs_arg, NULL};
+        for (int i = 0; i < 4; i++) lists[i] = Py_NewRef(given[i]);
+        lists[4] = PyList_GetSlice(skips_arg, 0, PY_SSIZE_T_MAX);
+    } else {
+        PyObject *given[5] = {vis_levels, expr_levels, low_levels, defs_arg, skips_arg};
+        for (int i = 0; i < 5; i++) lists[i] = PyList_GetSlice(given[i], 0, PY_SSIZE_T_MAX);
+    }
     for (int i = 0; i < 5; i++)
         if (lists[i] == NULL) {
             for (int j = 0; j < 5; j++) Py_XDECREF(lists[j]);
@@ -1803,9 +1842,9 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
     int64_t *mins = NULL, *symbols = NULL;
     BitSink w = {NULL, 0, 0, 0, 0};
-    Py_ssize_t nplanes = PyList_GET_SIZE(low_levels);
-    if (PyList_GET_SIZE(vis_levels) != nplanes || PyList_GET_SIZE(expr_levels) != nplanes ||
-        PyList_GET_SIZE(defs_arg) != nplanes || PyList_GET_SIZE(skips_arg) != nplanes) {
+    Py_ssize_t nplanes = PyList_GET_SIZE(skips_arg);
+    if (!compact && (PyList_GET_SIZE(vis_levels) != nplanes || PyList_GET_SIZE(expr_levels) != nplanes ||
+                     PyList_GET_SIZE(low_levels) != nplanes || PyList_GET_SIZE(defs_arg) != nplanes)) {
         PyErr_SetString(UsageError_cls, "encode_p_run: the planes' lists differ in length");
         goto done;
     }
@@ -1813,6 +1852,11 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     vis = pm.models[0], expr = pm.models[1], low = pm.models[2];
     nvis = pm.count[0], nexpr = pm.count[1], nlow = pm.count[2];
     Py_ssize_t nsym = nvis + nexpr + nlow;
+    if (compact && (PyBytes_GET_SIZE(vis_levels) != nplanes * nsym * 8 || PyBytes_GET_SIZE(defs_arg) != nplanes * 24 ||
+                    (!has_vis && nvis) || (!has_expr && nexpr))) {
+        PyErr_SetString(UsageError_cls, "encode_p_run: the levels' bytes do not match the planes and models");
+        goto done;
+    }
     mins = PyMem_New(int64_t, nsym + 1);
     symbols = PyMem_New(int64_t, nsym + 1);
     if (mins == NULL || symbols == NULL) {
@@ -1836,25 +1880,44 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         /* the plane's fields, all checked before its first symbol is coded */
         int64_t defs[3] = {0, 0, 0}, skip = 0;
         int loaded = 0, overflow;
-        PyObject *d = PyList_GET_ITEM(defs_arg, count), *skip_item = PyList_GET_ITEM(skips_arg, count);
-        if (!PyTuple_CheckExact(d) || PyTuple_GET_SIZE(d) != 3 || !PyLong_CheckExact(skip_item)) loaded = 1;
-        for (int i = 0; loaded == 0 && i < 3; i++) { /* 0 or 1 (False and True too, as in _p_payload) */
-            PyObject *item = PyTuple_GET_ITEM(d, i);
-            if (!PyLong_Check(item)) loaded = 1;
-            else if ((defs[i] = PyLong_AsLongLongAndOverflow(item, &overflow)) == -1 && PyErr_Occurred()) loaded = -1;
-            else if (overflow || (defs[i] != 0 && defs[i] != 1)) loaded = 1;
+        PyObject *skip_item = PyList_GET_ITEM(skips_arg, count);
+        if (!PyLong_CheckExact(skip_item)) loaded = 1;
+        if (compact) {
+            memcpy(defs, PyBytes_AS_STRING(defs_arg) + 24 * count, 24);
+            for (int i = 0; i < 3; i++)
+                if (defs[i] != 0 && defs[i] != 1) loaded = 1;
+        } else {
+            PyObject *d = PyList_GET_ITEM(defs_arg, count);
+            if (!PyTuple_CheckExact(d) || PyTuple_GET_SIZE(d) != 3) loaded = 1;
+            for (int i = 0; loaded == 0 && i < 3; i++) { /* 0 or 1 (False and True too, as in _p_payload) */
+                PyObject *item = PyTuple_GET_ITEM(d, i);
+                if (!PyLong_Check(item)) loaded = 1;
+                else if ((defs[i] = PyLong_AsLongLongAndOverflow(item, &overflow)) == -1 && PyErr_Occurred())
+                    loaded = -1;
+                else if (overflow || (defs[i] != 0 && defs[i] != 1)) loaded = 1;
+            }
         }
         if (loaded == 0) {
             if ((skip = PyLong_AsLongLongAndOverflow(skip_item, &overflow)) == -1 && PyErr_Occurred()) loaded = -1;
             else if (overflow || skip < 0 || skip > max_frames) loaded = 1;
         }
-        if (loaded == 0 && has_vis)
-            loaded = plane_symbols(PyList_GET_ITEM(vis_levels, count), vis, mins, nvis, symbols);
-        if (loaded == 0 && has_expr)
-            loaded = plane_symbols(PyList_GET_ITEM(expr_levels, count), expr, mins + nvis, nexpr, symbols + nvis);
-        if (loaded == 0)
-            loaded = plane_symbols(PyList_GET_ITEM(low_levels, count), low, mins + nvis + nexpr, nlow,
-                                   symbols + nvis + nexpr);
+        if (loaded == 0 && compact) { /* the row's levels as symbols, each within its model */
+            const char *row = PyBytes_AS_STRING(vis_levels) + 8 * nsym * count;
+            memcpy(symbols, row, 8 * (size_t)nsym);
+            for (Py_ssize_t i = 0; loaded == 0 && i < nsym; i++) {
+                const SegmentModel *m = i < nvis ? vis + i : i < nvis + nexpr ? expr + (i - nvis) : low + (i - nvis - nexpr);
+                if (symbols[i] <= -LEVEL_VALUE_LIMIT || symbols[i] >= LEVEL_VALUE_LIMIT) loaded = 1;
+                else if ((symbols[i] -= mins[i]) < 0 || symbols[i] >= m->size) loaded = 1;
+            }
+        } else {
+            if (loaded == 0 && has_vis)
+                loaded = plane_symbols(PyList_GET_ITEM(vis_levels, count), vis, mins, nvis, symbols);
+            if (loaded == 0 && has_expr)
+                loaded = plane_symbols(PyList_GET_ITEM(expr_levels, count), expr, mins + nvis, nexpr, symbols + nvis);
+            if (loaded == 0)
+                loaded = plane_symbols(PyList_GET_ITEM(low_levels, count), low, mins + nvis + nexpr, nlow,
+                                       symbols + nvis + nexpr);
+        }
         if (loaded < 0) goto done;
         if (loaded > 0) break; /* Python's path codes this plane */
         if (sink_open(&w) < 0) goto done;
@@ -2315,11 +2378,13 @@ static PyMethodDef fbacore_methods[] = {
      "(mask, values) | NotImplemented: planes.frames_from_planes"},
     {"plan_p_run", fbacore_plan_p_run, METH_VARARGS,
      "plan_p_run(values, mask, k0, mask_row, recon, qhigh, qlow, limit, nvis, ahigh, alow, has_viseme, "
-     "has_expression, skip_frames, intra_due) -> (k_stop, skipped, frames, skips, viseme, expression, faps, defs) "
-     "| NotImplemented: encoder.plan over a run of P frames"},
+     "has_expression, skip_frames, intra_due, compact=False) -> (k_stop, skipped, frames, skips, viseme, expression, "
+     "faps, defs), compact: (k_stop, skipped, frames, skips, levels, defs, maxima, minima) | NotImplemented: "
+     "encoder.plan over a run of P frames"},
     {"encode_p_run", fbacore_encode_p_run, METH_VARARGS,
      "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
-     "faps, defs, skips, max_frames) -> (count, values, nbits, segments): encoder._p_payload for a run of P planes"},
+     "faps, defs, skips, max_frames) -> (count, values, nbits, segments): encoder._p_payload for a run of P planes "
+     "(the levels as lists per plane, or compact: levels bytes, None, None, defs bytes)"},
     {"level_bounds", fbacore_level_bounds, METH_VARARGS,
      "level_bounds(rows, width) -> (maxima, minima) | NotImplemented: encoder._range_codes' per-FAP bounds"},
     {"join_planes", fbacore_join_planes, METH_VARARGS,

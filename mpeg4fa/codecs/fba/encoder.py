@@ -13,7 +13,7 @@ from array import array
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import repeat
-from operator import attrgetter, itemgetter
+from operator import itemgetter
 
 import numpy as np
 
@@ -69,6 +69,67 @@ class PlannedPlane:
     defs: tuple[int, int, int]
     faps: list[int]
     skip: int = 0
+
+
+@dataclass(slots=True)
+class _PRun:
+    """P planes that the compiled planner planned in one run (``plan_p_run``), their levels kept in one buffer
+    rather than a list per plane: what :func:`_encode_stream` codes (``encode_p_run`` reads the buffer) and
+    :meth:`planes` turns into the :class:`PlannedPlane` records :func:`plan` returns."""
+
+    layout: Layout
+    frames: list[int]
+    skips: list[int]
+    levels: bytes  # int64, per plane: its viseme, expression and low-level levels
+    defs: bytes  # int64, per plane: viseme_def, init_face, expression_def (x[3], x[8], x[9])
+    highs: list[int]  # each low-level FAP's largest and smallest level over the run
+    lows: list[int]
+
+    def planes(self) -> list[PlannedPlane]:
+        layout = self.layout
+        nvis, nexpr = len(layout.viseme_cols), len(layout.expression_cols)
+        nsym = nvis + nexpr + len(layout.low_cols)
+        levels = array("q", self.levels).tolist()
+        defs = array("q", self.defs).tolist()
+        out = []
+        for i, (frame, skip) in enumerate(zip(self.frames, self.skips)):
+            row = levels[i * nsym : (i + 1) * nsym]
+            d = defs[3 * i : 3 * i + 3]
+            out.append(
+                PlannedPlane(
+                    frame,
+                    False,
+                    layout,
+                    row[:nvis],
+                    row[nvis : nvis + nexpr],
+                    (d[0], d[1], d[2]),
+                    row[nvis + nexpr :],
+                    skip,
+                )
+            )
+        return out
+
+
+_Planned = list[PlannedPlane | _PRun]
+
+
+def _add_skip(planned: _Planned, count: int) -> None:
+    """``count`` more skipped frames after the last plane planned."""
+    last = planned[-1]
+    if isinstance(last, _PRun):
+        last.skips[-1] += count
+    else:
+        last.skip += count
+
+
+def _flatten(planned: _Planned) -> list[PlannedPlane]:
+    out: list[PlannedPlane] = []
+    for item in planned:
+        if isinstance(item, _PRun):
+            out += item.planes()
+        else:
+            out.append(item)
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,10 +193,16 @@ def plan(
             raise UsageError(f"the pattern has {pattern.num_frames} frames, the table {n}")
         planner = PatternPlanner(states)
         return planner.feed(table, 0, pattern.frame_types(), dict(zip(pattern.plane_frames, pattern.fap_quant)))
+    return _flatten(_plan(table, options, states))
+
+
+def _plan(table: FapTable, options: EncoderOptions, states: array[int] | None = None) -> _Planned:
+    """:func:`plan` without a pattern, the compiled planner's runs of P planes kept as :class:`_PRun`."""
+    n = table.num_frames
     values = table.values  # a row at a time: a whole long table as lists would cost more than it saves
     tmask = table.mask
     sigs = signatures(tmask)
-    planes: list[PlannedPlane] = []
+    planes: _Planned = []
     recon = [0] * 76
     layout: Layout | None = None
     sig = b""
@@ -168,11 +235,13 @@ def plan(
                 bool(layout.expression_cols),
                 options.skip_frames,
                 last_intra + options.intra_period if options.intra_period else n,
+                True,
             )
             if got is not NotImplemented:
-                k, skipped, frames, skips, vis, expr, faps, defs = got
-                planes[-1].skip += skipped
-                planes += map(PlannedPlane, frames, repeat(False), repeat(layout), vis, expr, defs, faps, skips)
+                k, skipped, frames, skips, levels, defs, highs, lows = got
+                _add_skip(planes, skipped)
+                if frames:
+                    planes.append(_PRun(layout, frames, skips, levels, defs, highs, lows))
                 if k >= n:
                     break
         x = values[k].tolist()
@@ -182,7 +251,7 @@ def plan(
             levels = p_levels(layout, x, recon, limit, hl_inter)
             if levels is not None:
                 if options.skip_frames and planes and _holds(layout, levels, x, recon):
-                    planes[-1].skip += 1
+                    _add_skip(planes, 1)
                     k += 1
                     continue
                 if not (options.intra_period and k - last_intra >= options.intra_period):
@@ -407,20 +476,31 @@ def _plane(
 
 
 # -- range codes --------------------------------------------------------------------------------------------
-def _range_codes(
-    planes: list[PlannedPlane], options: EncoderOptions
-) -> dict[int, dict[int, tuple[int, int, int, int]]]:
+def _range_codes(planned: _Planned, options: EncoderOptions) -> dict[int, dict[int, tuple[int, int, int, int]]]:
     """Range codes (i_max, i_min, p_max, p_min) per I plane index and FAP, from the levels they must hold."""
     out: dict[int, dict[int, tuple[int, int, int, int]]] = {}
-    start = 0
-    while start < len(planes):
-        stop = start + 1
-        while stop < len(planes) and not planes[stop].is_intra:
+    start = index = 0  # the I plane's item and its plane number
+    while start < len(planned):
+        head = planned[start]
+        assert isinstance(head, PlannedPlane) and head.is_intra  # the loop plans an I plane first, then its P planes
+        stop, count, rows, runs = start + 1, 1, [], []
+        while stop < len(planned):
+            item = planned[stop]
+            if isinstance(item, _PRun):
+                runs.append(item)
+                count += len(item.frames)
+            elif item.is_intra:
+                break
+            else:
+                rows.append(item.faps)
+                count += 1
             stop += 1
-        head = planes[start]
         fq = head.layout.fap_quant
         codes: dict[int, tuple[int, int, int, int]] = {}
-        highs, lows = _level_bounds([p.faps for p in planes[start + 1 : stop]], len(head.layout.low_faps))
+        # (0 for a run without P planes: only the positive part of each bound is needed below)
+        highs, lows = _level_bounds(rows, len(head.layout.low_faps))
+        for run in runs:
+            highs, lows = list(map(max, highs, run.highs)), list(map(min, lows, run.lows))
         for j, number in enumerate(head.layout.low_faps):
             qi = head.faps[j]
             needed = (max(qi, 0), max(-qi, 0), max(highs[j], 0), max(-lows[j], 0))
@@ -432,8 +512,8 @@ def _range_codes(
                     code = max(code, DEFAULT_RANGE_CODES[number][slot])
                 chosen.append(code)
             codes[number] = (chosen[0], chosen[1], chosen[2], chosen[3])
-        out[start] = codes
-        start = stop
+        out[index] = codes
+        start, index = stop, index + count
     return out
 
 
@@ -537,14 +617,24 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] 
 
 
 def _p_run_payloads(
-    run: list[PlannedPlane], st: CodingState, payloads: list[tuple[int, int]], segments: list[_Segments]
+    run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[tuple[int, int]], segments: list[_Segments]
 ) -> int:
-    """:func:`_p_payload` for the P planes ``run`` in one call of the compiled core (``encode_p_run``), appended
-    to ``payloads`` and ``segments``; returns how many it coded (from the first: it stops before a plane that
-    the Python path must code)."""
+    """:func:`_p_payload` for the P planes ``run`` (records, or a compiled run's buffer) in one call of the
+    compiled core (``encode_p_run``), appended to ``payloads`` and ``segments``; returns how many it coded
+    (from the first: it stops before a plane that the Python path must code)."""
     layout = st.layout
     vis, vis_min = st.viseme_p if layout.viseme_cols else ([], [])
     expr, expr_min = st.expression_p if layout.expression_cols else ([], [])
+    if isinstance(run, _PRun):
+        levels: tuple[object, ...] = (run.levels, None, None, run.defs, run.skips)
+    else:
+        levels = (
+            [p.viseme for p in run],
+            [p.expression for p in run],
+            [p.faps for p in run],
+            [p.defs for p in run],
+            [p.skip for p in run],
+        )
     count, values, nbits, segs = _core.encode_p_run(  # type: ignore[misc]
         vis,
         vis_min,
@@ -554,11 +644,7 @@ def _p_run_payloads(
         st.low_p_min,
         bool(layout.viseme_cols),
         bool(layout.expression_cols),
-        [p.viseme for p in run],
-        [p.expression for p in run],
-        [p.faps for p in run],
-        [p.defs for p in run],
-        [p.skip for p in run],
+        *levels,
         MAX_FRAMES,
     )
     payloads += zip(values, nbits)
@@ -585,24 +671,41 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     if table.num_frames == 0:
         raise InputError("an empty table cannot be coded: the frame rate travels in the I planes")
     fps_fields = fields_from_fps(table.fps)
-    planes = plan(table, options, pattern)
-    codes = _range_codes(planes, options)
+    planned: _Planned = _plan(table, options) if pattern is None else list(plan(table, options, pattern))
+    codes = _range_codes(planned, options)
     st = CodingState()
     payloads: list[tuple[int, int]] = []
     segments: list[_Segments] = []
-    index = 0
-    while index < len(planes):
-        pp = planes[index]
-        if FAST_P_PLANES and not pp.is_intra and _core.encode_p_run is not None and st.intra_seen:
-            # The P planes up to the next I plane in one call; it stops before a plane that _p_payload or the
-            # syntax path must code (which the code below then codes).
-            stop = index + 1
-            while stop < len(planes) and not planes[stop].is_intra:
-                stop += 1
-            index += _p_run_payloads(planes[index:stop], st, payloads, segments)
-            if index == stop:
+    i = index = 0  # the item of ``planned`` and the number of its first plane
+    fast_runs = FAST_P_PLANES and _core.encode_p_run is not None
+    while i < len(planned):
+        item = planned[i]
+        if isinstance(item, _PRun):
+            # The run in one call; it stops before a plane that _p_payload or the syntax path must code:
+            # the rest of the run then goes plane by plane, through the code below.
+            done = _p_run_payloads(item, st, payloads, segments) if fast_runs and st.intra_seen else 0
+            if done == len(item.frames):
+                i, index = i + 1, index + done
                 continue
-            pp = planes[index]
+            planned[i : i + 1] = item.planes()
+            i, index = i + done, index + done
+            item = planned[i]
+        pp = item
+        assert isinstance(pp, PlannedPlane)
+        if fast_runs and not pp.is_intra and st.intra_seen:
+            # The P planes up to the next I plane or run in one call, as above.
+            records, stop = [pp], i + 1
+            while stop < len(planned):
+                later = planned[stop]
+                if not isinstance(later, PlannedPlane) or later.is_intra:
+                    break
+                records.append(later)
+                stop += 1
+            done = _p_run_payloads(records, st, payloads, segments)
+            i, index = i + done, index + done
+            if i == stop:
+                continue
+            pp = records[done]
         time_code = time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
         fast = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
         if fast is None:
@@ -616,11 +719,26 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         else:
             payloads.append(fast[:2])
             segments.append(fast[2])
-        index += 1
-    # Column by column (map over the planes, not a Python loop: a stream has thousands of planes).
-    symbols = sum(sum(map(len, map(attrgetter(name), planes))) for name in ("faps", "viseme", "expression"))
-    intra_flags = tuple(map(attrgetter("is_intra"), planes))
-    starts = [options.plane_start_codes == "all"] * len(planes)
+        i, index = i + 1, index + 1
+    # Per plane, column by column (map over the planes, not a Python loop: a stream has thousands of planes).
+    frames: list[int] = []
+    intra_list: list[bool] = []
+    fap_quants: list[int] = []
+    symbols = 0
+    for item in planned:
+        if isinstance(item, _PRun):
+            count, layout = len(item.frames), item.layout
+            frames += item.frames
+            intra_list += repeat(False, count)
+            fap_quants += repeat(layout.fap_quant, count)
+            symbols += count * (len(layout.viseme_cols) + len(layout.expression_cols) + len(layout.low_cols))
+        else:
+            frames.append(item.frame)
+            intra_list.append(item.is_intra)
+            fap_quants.append(item.layout.fap_quant)
+            symbols += len(item.faps) + len(item.viseme) + len(item.expression)
+    intra_flags = tuple(intra_list)
+    starts = [options.plane_start_codes == "all"] * len(frames)
     if options.plane_start_codes == "intra":
         starts = list(intra_flags)
     boundaries: list[int] = []
@@ -629,13 +747,13 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     data = _assemble(payloads, starts, options, boundaries, segments, stops, spans)
     # Each layout once (planes share their I plane's layout object): checking every plane's mask was a
     # seventh of a long stream's encode.
-    distinct_masks = [layout.mask for layout in {id(p.layout): p.layout for p in planes}.values()]
+    distinct_masks = [layout.mask for layout in {id(p.layout): p.layout for p in planned}.values()]
     params = StreamParams(
         fps=table.fps,
         num_frames=table.num_frames,
-        plane_frames=tuple(map(attrgetter("frame"), planes)),
+        plane_frames=tuple(frames),
         intra=intra_flags,
-        fap_quant=tuple(map(attrgetter("layout.fap_quant"), planes)),
+        fap_quant=tuple(fap_quants),
         header=options.header,
         plane_start_codes=tuple(starts),
         time_codes=options.time_codes,
@@ -644,7 +762,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     )
     intra = sum(intra_flags)
     where = tuple(map(itemgetter(0, 1), spans))
-    return EncodeResult(data, params, len(planes), intra, symbols, tuple(boundaries), tuple(stops), where)
+    return EncodeResult(data, params, len(frames), intra, symbols, tuple(boundaries), tuple(stops), where)
 
 
 def encode(
