@@ -1045,6 +1045,17 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
+/* (a, b, c) as a tuple of ints: Py_BuildValue parses its format string at every call, once per segment. */
+static PyObject *int64_triple(int64_t a, int64_t b, int64_t c) {
+    PyObject *items[3] = {PyLong_FromLongLong(a), PyLong_FromLongLong(b), PyLong_FromLongLong(c)};
+    PyObject *tuple = items[0] && items[1] && items[2] ? PyTuple_New(3) : NULL;
+    for (int i = 0; i < 3; i++) {
+        if (tuple != NULL) PyTuple_SET_ITEM(tuple, i, items[i]);
+        else Py_XDECREF(items[i]);
+    }
+    return tuple;
+}
+
 static PyObject *int64_list(const int64_t *items, Py_ssize_t count) {
     PyObject *list = PyList_New(count);
     if (list == NULL) return NULL;
@@ -1733,7 +1744,7 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
         for (Py_ssize_t i = 0; ok && i < count; i++) {
             const int64_t *p = planes.items + 5 * i;
             PyObject *frame = PyLong_FromLongLong(p[0]), *skip = PyLong_FromLongLong(p[1]);
-            PyObject *defs = compact ? NULL : Py_BuildValue("(LLL)", (long long)p[2], (long long)p[3], (long long)p[4]);
+            PyObject *defs = compact ? NULL : int64_triple(p[2], p[3], p[4]);
             if (frame == NULL || skip == NULL || (!compact && defs == NULL)) {
                 Py_XDECREF(frame);
                 Py_XDECREF(skip);
@@ -1946,7 +1957,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             Py_ssize_t start = w.nbits;
             int64_t slack;
             ok = encode_core(&w, parts[part].models, parts[part].count, parts[part].symbols, &slack) == 0;
-            PyObject *seg = ok ? Py_BuildValue("(nnL)", start, w.nbits, (long long)slack) : NULL;
+            PyObject *seg = ok ? int64_triple(start, w.nbits, slack) : NULL;
             ok = seg != NULL && PyList_Append(segs, seg) == 0;
             Py_XDECREF(seg);
             if (ok && part == 0) ok = put_raw(&w, (int)defs[0]) == 0; /* viseme_def */
@@ -2090,14 +2101,21 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
             }
             for (Py_ssize_t j = 0; j < PyList_GET_SIZE(segs); j++) {
                 PyObject *seg = PyList_GET_ITEM(segs, j);
-                long long a, e, slack;
-                if (!PyTuple_Check(seg) || PyTuple_GET_SIZE(seg) != 3 || !PyArg_ParseTuple(seg, "LLL", &a, &e, &slack)) {
+                long long field[3];
+                int overflow = 0;
+                for (int k = 0; k < 3 && !overflow && PyTuple_Check(seg) && PyTuple_GET_SIZE(seg) == 3; k++) {
+                    PyObject *item = PyTuple_GET_ITEM(seg, k);
+                    if (!PyLong_CheckExact(item)) overflow = 1;
+                    else field[k] = PyLong_AsLongLongAndOverflow(item, &overflow);
+                }
+                if (!PyTuple_Check(seg) || PyTuple_GET_SIZE(seg) != 3 || overflow || PyErr_Occurred() ||
+                    field[0] < -((long long)1 << 50) || field[0] > ((long long)1 << 50) ||
+                    field[1] < -((long long)1 << 50) || field[1] > ((long long)1 << 50)) {
                     PyErr_Clear();
                     skip_rest = 1;
                     break;
                 }
-                PyObject *span = Py_BuildValue("(LLL)", (long long)(base + w.nbits) + a, (long long)(base + w.nbits) + e,
-                                               slack);
+                PyObject *span = int64_triple(base + w.nbits + field[0], base + w.nbits + field[1], field[2]);
                 if (span == NULL || PyList_Append(spans, span) < 0) {
                     Py_XDECREF(span);
                     goto done;

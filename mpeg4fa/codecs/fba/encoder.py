@@ -168,9 +168,13 @@ def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) 
     )
 
 
+def _packed_masks(mask: np.ndarray) -> np.ndarray:
+    """Each frame's 68 mask bits in 9 bytes."""
+    return np.packbits(mask, axis=1) if mask.size else np.zeros((mask.shape[0], 9), np.uint8)
+
+
 def signatures(mask: np.ndarray) -> list[bytes]:
-    packed = np.packbits(mask, axis=1) if mask.size else np.zeros((mask.shape[0], 9), np.uint8)
-    return [row.tobytes() for row in packed]
+    return [row.tobytes() for row in _packed_masks(mask)]
 
 
 def plan(
@@ -201,7 +205,9 @@ def _plan(table: FapTable, options: EncoderOptions, states: array[int] | None = 
     n = table.num_frames
     values = table.values  # a row at a time: a whole long table as lists would cost more than it saves
     tmask = table.mask
-    sigs = signatures(tmask)
+    # Each frame's mask as bytes, made for the frames the Python loop below decides (the compiled runs
+    # compare the masks themselves): a bytes object per frame was a tenth of a typical encode.
+    packed = _packed_masks(tmask)
     planes: _Planned = []
     recon = [0] * 76
     layout: Layout | None = None
@@ -245,7 +251,7 @@ def _plan(table: FapTable, options: EncoderOptions, states: array[int] | None = 
                 if k >= n:
                     break
         x = values[k].tolist()
-        mask_changed = layout is None or sigs[k] != sig
+        mask_changed = layout is None or packed[k].tobytes() != sig
         if not mask_changed:
             assert layout is not None
             levels = p_levels(layout, x, recon, limit, hl_inter)
@@ -259,7 +265,7 @@ def _plan(table: FapTable, options: EncoderOptions, states: array[int] | None = 
                     k += 1
                     continue
         layout = layout_for(tmask[k].tolist(), fq)
-        sig = sigs[k]
+        sig = packed[k].tobytes()
         last_intra = k
         planes.append(_plane(k, True, layout, _i_levels(layout, x, limit, k, table), x, recon, False, states))
         k += 1
