@@ -726,7 +726,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
             payloads.append(fast[:2])
             segments.append(fast[2])
         i, index = i + 1, index + 1
-    # Per plane, column by column (map over the planes, not a Python loop: a stream has thousands of planes).
+    # Per plane: a compiled run's planes at once (a stream has thousands of planes).
     frames: list[int] = []
     intra_list: list[bool] = []
     fap_quants: list[int] = []
