@@ -282,6 +282,22 @@ def test_long_tables_code_the_same_with_the_encoder_options(options: dict[str, A
 
 
 @needs_compiled
+@pytest.mark.parametrize("start_codes", ["none", "intra", "all"])
+def test_a_table_without_faps_codes_the_same(start_codes: str) -> None:
+    """Every frame's mask empty: runs of P planes with no symbol at all (no level to copy), on both cores."""
+    import numpy as np
+
+    from mpeg4fa.codecs.fba import EncoderOptions
+
+    table = FapTable(25, np.zeros((40, 68), bool), np.zeros((40, 76), np.int64))
+    for skip in (True, False):
+        opts = EncoderOptions(plane_start_codes=start_codes, skip_frames=skip)  # type: ignore[arg-type]
+        pure, compiled = on_both(lambda o=opts: encoded(encode_stream(table, o)))  # type: ignore[misc]
+        assert compiled == pure and pure[0] == "ok"
+        assert_same_decode(pure[1].data)
+
+
+@needs_compiled
 @pytest.mark.parametrize("fap_quant", [2, 7])
 def test_values_at_the_int32_edge_encode_alike(fap_quant: int) -> None:
     """Values near +-2**31 at a step above 1: a level may reconstruct past int32, which the compiled planner
@@ -597,13 +613,23 @@ def test_models_agree_through_halving() -> None:
 def test_usage_errors_are_the_same() -> None:
     assert core.COMPILED is not None
     compiled = core.COMPILED
-    for models_, symbols in (([3, 5], [1]), ([3], [3]), ([3], [-1]), ([4], [2**70])):
+    for models_, symbols in (([3, 5], [1]), ([3], [3]), ([3], [-1]), ([4], [2**70]), ([70000], [69999]), ([0], [0])):
         py = outcome(lambda m=models_, s=symbols: arith.encode_segment(m, s))
         c = outcome(lambda m=models_, s=symbols: compiled.encode_segment(m, s))
         assert c == py
         assert py[0] == "error"
+    # a uniform model the registers cannot code (an empty interval), decoding too
+    for kind_of in (arith.decode_segment, compiled.decode_segment):
+        with pytest.raises(UsageError, match=r"a uniform model has 1\.\.16384 symbols, got 20000"):
+            kind_of(bytes(8), 64, 0, [20000])
     with pytest.raises(ValueError, match="at least one symbol"):
         core.COMPILED.Model(0)
+    model = compiled.Model(4)
+    with pytest.raises(TypeError, match="initialised again"):
+        model.__init__(2)  # a coder in progress may hold it
+    assert model.n == 4
+    with pytest.raises(TypeError, match="never initialised"):
+        compiled.decode_segment(bytes(8), 64, 0, [compiled.Model.__new__(compiled.Model)])
     with pytest.raises(TypeError):
         core.COMPILED.encode_segment([models.FenwickModel(3)], [1])
 

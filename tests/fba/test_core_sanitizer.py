@@ -135,6 +135,20 @@ for _ in range(40):  # the encoder's compiled runs (planner, writer, joiner) on 
     with core.using("pure"):
         pure = encode_stream(table, opts)
     assert encode_stream(table, opts) == pure
+for start_codes in ("none", "intra", "all"):  # no FAP at all: P planes without a symbol
+    empty = FapTable(25, np.zeros((12, 68), bool), np.zeros((12, 76), np.int64))
+    opts = EncoderOptions(plane_start_codes=start_codes, skip_frames=False)
+    with core.using("pure"):
+        pure = encode_stream(empty, opts)
+    assert encode_stream(empty, opts) == pure
+for size in (16385, 70000, 2**31 - 1):  # uniform models the registers cannot code: refused
+    for call in (lambda: module.encode_segment([size], [size - 1]), lambda: module.decode_segment(bytes(8), 64, 0, [size])):
+        try:
+            call()
+        except Mpeg4faError:
+            pass
+        else:
+            raise AssertionError(f"a uniform model of {size} symbols was taken")
 for payloads, starts, base in (([(2**200, 201), (0, 0)], [True, False], 8), ([(8, 3)], [False], 0), ([(-1, 3)], [False], 0)):
     module.join_planes(payloads, starts, [[(0, 1, -1)], []] if len(payloads) == 2 else None, base)
 for low in ([[1], [5]], [[1], [2**70]], [[1], ["x"]]):

@@ -17,8 +17,8 @@
  *   frames_from_rows  planes.frames_from_planes: the per-plane states on the frame grid (unsent FAPs held
  *                   or dropped, [VF] interpolateLR).
  *
- * The decoder renormalises in two batches, as arith.py does; the encoder one bit at a time, as the
- * reference routines do (the same bits, tested).  Errors are raised with the exception classes core.py
+ * Both coders renormalise in two batches, as arith.py does (the same bits as the reference routines' one
+ * bit at a time, tested).  Errors are raised with the exception classes core.py
  * registers (_configure), with the same messages and bit offsets as arith.py; anything else unusual goes
  * back to the Python code.  All arithmetic is on integers: register values stay within 0..65535 and
  * length * count below 2**32 (counts <= 16383, length <= 65536), int64_t wherever a product could be
@@ -38,7 +38,7 @@
 #define MAX_FREQUENCY 16383
 #define ZERO_RUN_LIMIT 22
 #define LOOKAHEAD_BITS 14
-#define MAX_UNIFORM 0x7FFFFFFF /* an I-plane model is its size; larger is no model */
+#define MAX_UNIFORM Q1 /* an I-plane model is its size, at most Q1 (arith.MAX_UNIFORM): no empty interval */
 
 static PyObject *EndOfStream_cls; /* mpeg4fa.bits.EndOfStream */
 static PyObject *StuffingError_cls; /* arith.StuffingError */
@@ -176,6 +176,10 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     static char *kwlist[] = {"n", NULL};
     Py_ssize_t n;
     if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n)) return -1;
+    if (self->freq != NULL) { /* a coder in progress may hold it (segment_models keeps its size) */
+        PyErr_SetString(PyExc_TypeError, "a Model cannot be initialised again");
+        return -1;
+    }
     if (n < 1) {
         PyErr_Format(PyExc_ValueError, "a model needs at least one symbol, got %zd", n);
         return -1;
@@ -186,14 +190,15 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     }
     Py_ssize_t size = 1;
     while (size < n) size *= 2;
-    PyMem_Free(self->freq);
-    PyMem_Free(self->tree);
-    self->freq = PyMem_New(int32_t, n);
-    self->tree = PyMem_New(int32_t, size + 1);
-    if (self->freq == NULL || self->tree == NULL) {
+    int32_t *freq = PyMem_New(int32_t, n), *tree = PyMem_New(int32_t, size + 1);
+    if (freq == NULL || tree == NULL) { /* nothing kept: the model stays uninitialised */
+        PyMem_Free(freq);
+        PyMem_Free(tree);
         PyErr_NoMemory();
         return -1;
     }
+    self->freq = freq;
+    self->tree = tree;
     self->n = n;
     self->size = size;
     self->total = (int32_t)n;
@@ -391,6 +396,10 @@ static Py_ssize_t segment_models(PyObject *fast, SegmentModel **out) {
             }
             models[i].adaptive = NULL;
             models[i].size = size;
+        } else if (Py_IS_TYPE(item, &ModelType) && ((ModelObject *)item)->freq == NULL) {
+            PyErr_SetString(PyExc_TypeError, "a segment's Model was never initialised");
+            release_models(models, i);
+            return -1;
         } else if (Py_IS_TYPE(item, &ModelType)) {
             Py_INCREF(item);
             models[i].adaptive = (ModelObject *)item;
@@ -883,7 +892,7 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
         /* A symbol's __index__ may run Python code: the list is read afresh for each symbol. */
         if (k >= PySequence_Fast_GET_SIZE(fast_symbols)) {
             PyErr_SetString(PyExc_RuntimeError, "the symbols changed during encode_segment");
-            goto done;
+            break;
         }
         PyObject *item = PySequence_Fast_GET_ITEM(fast_symbols, k);
         Py_INCREF(item);
@@ -891,18 +900,18 @@ static PyObject *fbacore_encode_segment(PyObject *Py_UNUSED(module), PyObject *a
         long long s = PyLong_AsLongLongAndOverflow(item, &overflow);
         if (s == -1 && PyErr_Occurred()) {
             Py_DECREF(item);
-            goto done;
+            break;
         }
         if (fast_offsets != NULL && !overflow) {
             if (k >= PySequence_Fast_GET_SIZE(fast_offsets)) {
                 PyErr_SetString(PyExc_RuntimeError, "the offsets changed during encode_segment");
                 Py_DECREF(item);
-                goto done;
+                break;
             }
             long long o = PyLong_AsLongLongAndOverflow(PySequence_Fast_GET_ITEM(fast_offsets, k), &overflow);
             if (o == -1 && PyErr_Occurred()) {
                 Py_DECREF(item);
-                goto done;
+                break;
             }
             /* both operands are well inside int64 for any coded level; beyond 2^62 the subtraction is refused */
             if (!overflow && (s > (1LL << 62) || s < -(1LL << 62) || o > (1LL << 62) || o < -(1LL << 62)))
@@ -1015,7 +1024,7 @@ static int reserve_int64(Int64s *v, Py_ssize_t extra) {
 /* `count` values at once (one check for a plane's record or state). */
 static inline int push_int64s(Int64s *v, const int64_t *x, Py_ssize_t count) {
     if (reserve_int64(v, count) < 0) return -1;
-    memcpy(v->items + v->len, x, (size_t)count * sizeof(int64_t));
+    if (count) memcpy(v->items + v->len, x, (size_t)count * sizeof(int64_t)); /* items is NULL until then */
     v->len += count;
     return 0;
 }
@@ -1086,18 +1095,24 @@ static int run_records(const Int64s *planes, PyTypeObject *info_cls, Py_ssize_t 
         PyObject *frames_covered = PyLong_FromLongLong(p[3] + 1);
         if (frames_covered == NULL) goto fail;
         PyList_SET_ITEM(counts, i, frames_covered);
-        PyObject *info = info_cls->tp_alloc(info_cls, 9); /* items NULL until set: the GC skips them */
-        if (info == NULL) goto fail;
-        PyList_SET_ITEM(infos, i, info);
+        PyObject *fields = PyTuple_New(9);
+        if (fields == NULL) goto fail;
         PyObject *items[9] = {PyLong_FromSsize_t(first_index + i), Py_NewRef(frame), PyLong_FromLongLong(p[1]),
                               PyLong_FromLongLong(p[2]), Py_NewRef(Py_False), Py_NewRef(fap_quant),
                               PyLong_FromLongLong(p[3]), Py_NewRef(p[4] ? Py_True : Py_False), Py_NewRef(Py_None)};
         int ok = 1;
         for (int j = 0; j < 9; j++) {
             if (items[j] == NULL) ok = 0;
-            PyTuple_SET_ITEM(info, j, items[j]);
+            PyTuple_SET_ITEM(fields, j, items[j]);
         }
-        if (!ok) goto fail;
+        /* tuple's own constructor for the subclass (what NamedTuple._make calls): whatever a tuple keeps
+         * besides its items (a cached hash, in newer CPythons) is set as for any tuple */
+        PyObject *args = ok ? PyTuple_Pack(1, fields) : NULL;
+        Py_DECREF(fields);
+        PyObject *info = args ? PyTuple_Type.tp_new(info_cls, args, NULL) : NULL;
+        Py_XDECREF(args);
+        if (info == NULL) goto fail;
+        PyList_SET_ITEM(infos, i, info);
     }
     *infos_out = infos;
     *frames_out = frames;
@@ -1331,8 +1346,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
 finished:
     for (Py_ssize_t i = 0; i < NUM_FIELDS && planes.len; i++) { /* the state after the last plane decoded */
         PyObject *v = PyLong_FromLongLong(recon[i]);
-        if (v == NULL) goto done;
-        PyList_SetItem(recon_arg, i, v);
+        if (v == NULL || PyList_SetItem(recon_arg, i, v) < 0) goto done; /* a finalizer may have shrunk it */
     }
     {
         PyObject *infos, *frames, *counts;
@@ -1565,7 +1579,11 @@ static PyObject *fbacore_apply_p_levels(PyObject *Py_UNUSED(module), PyObject *a
         }
         items[i] = v;
     }
-    for (Py_ssize_t i = 0; i < n; i++) PyList_SetItem(recon_arg, cols[i], items[i]);
+    int set = 1; /* the list was read above: no Python code has run since (PyLong_FromLongLong runs none) */
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (set) set = PyList_SetItem(recon_arg, cols[i], items[i]) == 0;
+        else Py_DECREF(items[i]);
+    if (!set) return NULL;
     Py_RETURN_TRUE;
 bad_table:
     PyErr_SetString(UsageError_cls, "apply_p_levels: bad table");
@@ -1760,8 +1778,15 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
         PyObject *state[NUM_FIELDS] = {NULL};
         for (Py_ssize_t i = 0; ok && i < NUM_FIELDS; i++) ok = (state[i] = PyLong_FromLongLong(recon[i])) != NULL;
         if (ok) {
-            for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) PyList_SetItem(recon_arg, i, state[i]);
-            result = Py_BuildValue("nnNNNNNN", k, skipped, parts[0], parts[1], parts[2], parts[3], parts[4], parts[5]);
+            int set = 1; /* a finalizer run by an allocation may have shrunk the list */
+            for (Py_ssize_t i = 0; i < NUM_FIELDS; i++)
+                if (set) set = PyList_SetItem(recon_arg, i, state[i]) == 0;
+                else Py_DECREF(state[i]);
+            if (set)
+                result = Py_BuildValue("nnNNNNNN", k, skipped, parts[0], parts[1], parts[2], parts[3], parts[4],
+                                       parts[5]);
+            else
+                for (int j = 0; j < 6; j++) Py_XDECREF(parts[j]);
         } else {
             for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) Py_XDECREF(state[i]);
             for (int j = 0; j < 6; j++) Py_XDECREF(parts[j]);
@@ -2062,7 +2087,7 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
                           &base))
         return NULL;
     Py_ssize_t count = PyList_GET_SIZE(payloads);
-    if (PyList_GET_SIZE(starts) != count || base < 0 || base % 8 != 0 ||
+    if (PyList_GET_SIZE(starts) != count || base < 0 || base > ((Py_ssize_t)1 << 50) || base % 8 != 0 ||
         (segments != Py_None && (!PyList_Check(segments) || PyList_GET_SIZE(segments) != count)))
         Py_RETURN_NOTIMPLEMENTED;
     /* Private copies (the tuples and lists in them referenced): an allocation below may run a finalizer. */
@@ -2211,7 +2236,8 @@ static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args)
         int overflow1, overflow2;
         long long start = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 0), &overflow1);
         long long end = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 1), &overflow2);
-        if (overflow1 || overflow2 || PyErr_Occurred()) {
+        if (overflow1 || overflow2 || PyErr_Occurred() || start < -(1LL << 62) || start > (1LL << 62) ||
+            end < -(1LL << 62) || end > (1LL << 62)) {
             PyErr_Clear();
             Py_CLEAR(out);
             goto not_implemented;

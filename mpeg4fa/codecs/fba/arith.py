@@ -170,7 +170,18 @@ class ArithDecoder:
         self.zerorun = 0 if self.bit else self.zerorun + 1
 
 
+MAX_UNIFORM = Q1
+"""The most symbols a uniform (I-plane) model may have: its total must not exceed the shortest interval the
+registers can hold (Q1 + 1), or a symbol's interval could be empty (an I range has at most 3,721 symbols)."""
+
+
+def _uniform_error(model: int) -> UsageError:
+    return UsageError(f"a uniform model has 1..{MAX_UNIFORM} symbols, got {model!r}")
+
+
 def _check_symbol(model: Model, symbol: int) -> None:
+    if isinstance(model, int) and not 1 <= model <= MAX_UNIFORM:
+        raise _uniform_error(model)
     n = model if isinstance(model, int) else model.n
     if not 0 <= symbol < n:
         raise UsageError(f"symbol {symbol} outside its model's 0..{n - 1}")
@@ -222,7 +233,7 @@ def encode_segment(
     for model, symbol in zip(models, symbols):
         length = high - low + 1
         if model.__class__ is int:
-            if not 0 <= symbol < model:
+            if not 0 <= symbol < model <= MAX_UNIFORM:
                 _check_symbol(model, symbol)
             total = model
             c_high = model - symbol
@@ -386,6 +397,8 @@ def decode_segment(
             offsets.append(pos + shifts + bisect_left(stuffed, shifts + 1))
         length = high - low + 1
         if model.__class__ is int:
+            if not 0 < model <= MAX_UNIFORM:
+                raise _uniform_error(model)
             cum = ((code - low + 1) * model - 1) // length
             symbol = model - 1 - cum
             c_high = model - symbol
