@@ -59,7 +59,7 @@ _LAYOUTS: dict[tuple[tuple[bool, ...], int], Layout] = {}
 
 def layout_for(mask: Sequence[bool], fap_quant: int) -> Layout:
     """The layout of a run of planes with this mask (68 FAPs) and fap_quant (cached: one per I plane)."""
-    key = (tuple(bool(m) for m in mask[:NUM_FAPS]), fap_quant)
+    key = (tuple(map(bool, mask[:NUM_FAPS])), fap_quant)
     layout = _LAYOUTS.get(key)
     if layout is None:
         layout = _make_layout(mask, fap_quant)
