@@ -96,11 +96,13 @@ def test_the_core_in_use_is_named_and_switchable() -> None:
         assert core.decode_segment is arith.decode_segment
         assert core.new_model is models.FenwickModel
         assert core.CORE_NAME.startswith("pure Python")
+        assert all(getattr(core, name) is None for name in core._COMPILED_ONLY)
     assert core.current() == before
     if core.compiled_available():
         with core.using("compiled"):
             assert core.CORE_NAME == "compiled (C)"
-            assert core.decode_p_run is not None
+            for name in core._COMPILED_ONLY:  # each declared above, each the extension's function
+                assert name in core.__annotations__ and getattr(core, name) is getattr(core.COMPILED, name)
     else:
         with pytest.raises(UsageError, match="not built"):
             core.select("compiled")

@@ -1602,29 +1602,12 @@ bad_table:
  * run's mask (68 bytes 0/1); qhigh (column, step, min, max) and qlow (column, step, step >> 1): _PLevels'
  * tables; ahigh (column, multiplier, 0, has bounds, min, max) and alow (column, multiplier, 0): the layout's
  * p_tables; intra_due: the first frame at which the intra period asks for an I plane (frames past the table:
- * never).  Returns (k_stop, skipped, frames, skips, viseme, expression, faps, defs): `skipped` frames are
- * the plane before the run's, and per plane of the run its frame, skip count, levels (lists) and the 1-bit
- * fields (x[3], x[8], x[9]); with `compact`, (k_stop, skipped, frames, skips, levels, defs, maxima, minima):
- * the levels and 1-bit fields as int64 bytes (encode_p_run's compact input) and each low-level FAP's bounds
- * over the run (None without planes), no list per plane; or NotImplemented when the arguments are not what
- * this takes (Python's loop then runs).
+ * never).  Returns (k_stop, skipped, frames, skips, levels, defs, maxima, minima): `skipped` frames are the
+ * plane before the run's; per plane of the run its frame and skip count; the planes' levels (viseme,
+ * expression, low-level) and 1-bit fields (x[3], x[8], x[9]) as int64 bytes, encode_p_run's compact input,
+ * no list per plane; each low-level FAP's bounds over the run (None without planes).  NotImplemented when
+ * the arguments are not what this takes (Python's loop then runs).
  */
-
-/* A list of `count` lists of `width` values each, `stride` apart from `first` (levels[i * stride + first ..]). */
-static PyObject *int64_rows(const int64_t *items, Py_ssize_t count, Py_ssize_t stride, Py_ssize_t first,
-                            Py_ssize_t width) {
-    PyObject *rows = PyList_New(count);
-    if (rows == NULL) return NULL;
-    for (Py_ssize_t i = 0; i < count; i++) {
-        PyObject *row = int64_list(items + i * stride + first, width);
-        if (row == NULL) {
-            Py_DECREF(rows);
-            return NULL;
-        }
-        PyList_SET_ITEM(rows, i, row);
-    }
-    return rows;
-}
 
 /* A table of ints from a list, `per` values an entry; -1 with an exception set, 1 if not all ints. */
 static int load_table(PyObject *list, int64_t *out, Py_ssize_t entries, Py_ssize_t per) {
@@ -1637,15 +1620,15 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
     Py_buffer mask_row;
     Py_ssize_t k0, nvis, intra_due;
     long long limit;
-    int has_vis, has_expr, skip_frames, compact = 0;
-    if (!PyArg_ParseTuple(args, "OOny*O!OOLnOOpppn|p:plan_p_run", &values_arg, &mask_arg, &k0, &mask_row, &PyList_Type,
+    int has_vis, has_expr, skip_frames;
+    if (!PyArg_ParseTuple(args, "OOny*O!OOLnOOpppn:plan_p_run", &values_arg, &mask_arg, &k0, &mask_row, &PyList_Type,
                           &recon_arg, &qhigh_arg, &qlow_arg, &limit, &nvis, &ahigh_arg, &alow_arg, &has_vis,
-                          &has_expr, &skip_frames, &intra_due, &compact))
+                          &has_expr, &skip_frames, &intra_due))
         return NULL;
     PyObject *result = NULL;
     Py_buffer vbuf = {0}, mbuf = {0};
     int have_v = 0, have_m = 0;
-    Int64s planes = {NULL, 0, 0}, levels = {NULL, 0, 0}; /* planes: (frame, skip, x[3], x[8], x[9]) each */
+    Int64s planes = {NULL, 0, 0}, levels = {NULL, 0, 0}, defs = {NULL, 0, 0}; /* planes: (frame, skip) each */
     if (PyObject_GetBuffer(values_arg, &vbuf, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto not_implemented;
     have_v = 1;
     if (PyObject_GetBuffer(mask_arg, &mbuf, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto not_implemented;
@@ -1701,7 +1684,7 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
         if (!fits) break; /* a level past its P range: an I plane */
         if (skip_frames && zero && (!has_vis || x[3] == recon[3]) &&
             (!has_expr || (x[8] == recon[8] && x[9] == recon[9]))) { /* _holds: the frame repeats the last */
-            if (planes.len) planes.items[planes.len - 4]++;
+            if (planes.len) planes.items[planes.len - 1]++;
             else skipped++;
             continue;
         }
@@ -1726,53 +1709,40 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             recon[9] = x[9];
         }
         for (Py_ssize_t i = 0; i < nlow; i++) recon[al[3 * i]] = next[nhigh + i];
-        int64_t record[5] = {k, 0, x[3], x[8], x[9]};
-        if (push_int64s(&planes, record, 5) < 0 || push_int64s(&levels, q, nsym) < 0) goto done;
+        int64_t record[2] = {k, 0}, fields[3] = {x[3], x[8], x[9]};
+        if (push_int64s(&planes, record, 2) < 0 || push_int64s(&defs, fields, 3) < 0 ||
+            push_int64s(&levels, q, nsym) < 0)
+            goto done;
     }
     {
-        Py_ssize_t count = planes.len / 5;
-        PyObject *parts[6] = {PyList_New(count), PyList_New(count), NULL, NULL, NULL, NULL};
-        if (compact) { /* the levels and 1-bit fields as int64 bytes, and each FAP's bounds over the run */
-            int64_t *defs = PyMem_New(int64_t, 3 * count + 1), top[NUM_FIELDS], bottom[NUM_FIELDS];
-            if (defs != NULL) {
-                for (Py_ssize_t i = 0; i < count; i++) memcpy(defs + 3 * i, planes.items + 5 * i + 2, 24);
-                parts[2] = PyBytes_FromStringAndSize((const char *)levels.items, 8 * count * nsym);
-                parts[3] = PyBytes_FromStringAndSize((const char *)defs, 24 * count);
-                PyMem_Free(defs);
-            } else {
-                PyErr_NoMemory();
+        Py_ssize_t count = planes.len / 2;
+        int64_t top[NUM_FIELDS], bottom[NUM_FIELDS]; /* each low-level FAP's bounds over the run */
+        for (Py_ssize_t j = 0; j < nlow; j++) {
+            for (Py_ssize_t i = 0; i < count; i++) {
+                int64_t v = levels.items[i * nsym + nhigh + j];
+                if (i == 0 || v > top[j]) top[j] = v;
+                if (i == 0 || v < bottom[j]) bottom[j] = v;
             }
-            for (Py_ssize_t j = 0; j < nlow; j++) {
-                for (Py_ssize_t i = 0; i < count; i++) {
-                    int64_t v = levels.items[i * nsym + nhigh + j];
-                    if (i == 0 || v > top[j]) top[j] = v;
-                    if (i == 0 || v < bottom[j]) bottom[j] = v;
-                }
-            }
-            parts[4] = count ? int64_list(top, nlow) : Py_NewRef(Py_None);
-            parts[5] = count ? int64_list(bottom, nlow) : Py_NewRef(Py_None);
-        } else {
-            parts[2] = int64_rows(levels.items, count, nsym, 0, nvis);
-            parts[3] = int64_rows(levels.items, count, nsym, nvis, nhigh - nvis);
-            parts[4] = int64_rows(levels.items, count, nsym, nhigh, nlow);
-            parts[5] = PyList_New(count);
         }
+        PyObject *parts[6] = {PyList_New(count),
+                              PyList_New(count),
+                              PyBytes_FromStringAndSize((const char *)levels.items, 8 * levels.len),
+                              PyBytes_FromStringAndSize((const char *)defs.items, 8 * defs.len),
+                              count ? int64_list(top, nlow) : Py_NewRef(Py_None),
+                              count ? int64_list(bottom, nlow) : Py_NewRef(Py_None)};
         int ok = 1;
         for (int j = 0; j < 6; j++) ok &= parts[j] != NULL;
         for (Py_ssize_t i = 0; ok && i < count; i++) {
-            const int64_t *p = planes.items + 5 * i;
-            PyObject *frame = PyLong_FromLongLong(p[0]), *skip = PyLong_FromLongLong(p[1]);
-            PyObject *defs = compact ? NULL : int64_triple(p[2], p[3], p[4]);
-            if (frame == NULL || skip == NULL || (!compact && defs == NULL)) {
+            PyObject *frame = PyLong_FromLongLong(planes.items[2 * i]);
+            PyObject *skip = PyLong_FromLongLong(planes.items[2 * i + 1]);
+            if (frame == NULL || skip == NULL) {
                 Py_XDECREF(frame);
                 Py_XDECREF(skip);
-                Py_XDECREF(defs);
                 ok = 0;
                 break;
             }
             PyList_SET_ITEM(parts[0], i, frame);
             PyList_SET_ITEM(parts[1], i, skip);
-            if (!compact) PyList_SET_ITEM(parts[5], i, defs);
         }
         /* the state after the run, every int made before the list changes */
         PyObject *state[NUM_FIELDS] = {NULL};
@@ -1799,6 +1769,7 @@ not_implemented:
 done:
     PyMem_Free(planes.items);
     PyMem_Free(levels.items);
+    PyMem_Free(defs.items);
     if (have_v) PyBuffer_Release(&vbuf);
     if (have_m) PyBuffer_Release(&mbuf);
     PyBuffer_Release(&mask_row);
@@ -2422,9 +2393,8 @@ static PyMethodDef fbacore_methods[] = {
      "(mask, values) | NotImplemented: planes.frames_from_planes"},
     {"plan_p_run", fbacore_plan_p_run, METH_VARARGS,
      "plan_p_run(values, mask, k0, mask_row, recon, qhigh, qlow, limit, nvis, ahigh, alow, has_viseme, "
-     "has_expression, skip_frames, intra_due, compact=False) -> (k_stop, skipped, frames, skips, viseme, expression, "
-     "faps, defs), compact: (k_stop, skipped, frames, skips, levels, defs, maxima, minima) | NotImplemented: "
-     "encoder.plan over a run of P frames"},
+     "has_expression, skip_frames, intra_due) -> (k_stop, skipped, frames, skips, levels, defs, maxima, minima) "
+     "| NotImplemented: encoder.plan over a run of P frames"},
     {"encode_p_run", fbacore_encode_p_run, METH_VARARGS,
      "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
      "faps, defs, skips, max_frames) -> (count, values, nbits, segments): encoder._p_payload for a run of P planes "

@@ -117,6 +117,19 @@ zero_tails: Callable[[bytes, list[Any], int], Any] | None = None
 """The segments that end in a run of zeros (encoder._legacy_safe's screen); None on the pure core."""
 _kind: CoreKind = "pure"
 
+_COMPILED_ONLY = (
+    "decode_p_run",
+    "p_levels",
+    "apply_p_levels",
+    "frames_from_rows",
+    "plan_p_run",
+    "encode_p_run",
+    "level_bounds",
+    "join_planes",
+    "zero_tails",
+)
+"""The whole-run functions above: the compiled core's of the same name, or None (their callers' Python path)."""
+
 
 def compiled_available() -> bool:
     return COMPILED is not None
@@ -128,37 +141,22 @@ def select(kind: CoreKind) -> None:
     Raises:
         UsageError: the compiled core was asked for but is not built.
     """
-    global decode_segment, encode_segment, new_model, decode_p_run, p_levels, apply_p_levels, frames_from_rows
-    global plan_p_run, encode_p_run, level_bounds, join_planes, zero_tails, CORE_NAME, _kind
+    global decode_segment, encode_segment, new_model, CORE_NAME, _kind
     if kind == "compiled":
         if COMPILED is None:
             raise UsageError("the compiled FAP core is not built (no C compiler when mpeg4fa was installed?)")
         decode_segment = COMPILED.decode_segment
         encode_segment = COMPILED.encode_segment
         new_model = COMPILED.Model
-        decode_p_run = COMPILED.decode_p_run
-        p_levels = COMPILED.p_levels
-        apply_p_levels = COMPILED.apply_p_levels
-        frames_from_rows = COMPILED.frames_from_rows
-        plan_p_run = COMPILED.plan_p_run
-        encode_p_run = COMPILED.encode_p_run
-        level_bounds = COMPILED.level_bounds
-        join_planes = COMPILED.join_planes
-        zero_tails = COMPILED.zero_tails
+        for name in _COMPILED_ONLY:
+            globals()[name] = getattr(COMPILED, name)
         CORE_NAME = "compiled (C)"
     else:
         decode_segment = _pure_decode_segment  # type: ignore[assignment]
         encode_segment = _pure_encode_segment  # type: ignore[assignment]
         new_model = FenwickModel
-        decode_p_run = None
-        p_levels = None
-        apply_p_levels = None
-        frames_from_rows = None
-        plan_p_run = None
-        encode_p_run = None
-        level_bounds = None
-        join_planes = None
-        zero_tails = None
+        for name in _COMPILED_ONLY:
+            globals()[name] = None
         if COMPILED is None:
             CORE_NAME = "pure Python (compiled core not built)"
         elif os.environ.get("MPEG4FA_PURE") == "1":

@@ -85,10 +85,15 @@ class _PRun:
     highs: list[int]  # each low-level FAP's largest and smallest level over the run
     lows: list[int]
 
+    @property
+    def symbols_per_plane(self) -> int:
+        layout = self.layout
+        return len(layout.viseme_cols) + len(layout.expression_cols) + len(layout.low_cols)
+
     def planes(self) -> list[PlannedPlane]:
         layout = self.layout
         nvis, nexpr = len(layout.viseme_cols), len(layout.expression_cols)
-        nsym = nvis + nexpr + len(layout.low_cols)
+        nsym = self.symbols_per_plane
         levels = array("q", self.levels).tolist()
         defs = array("q", self.defs).tolist()
         out = []
@@ -241,7 +246,6 @@ def _plan(table: FapTable, options: EncoderOptions, states: array[int] | None = 
                 bool(layout.expression_cols),
                 options.skip_frames,
                 last_intra + options.intra_period if options.intra_period else n,
-                True,
             )
             if got is not NotImplemented:
                 k, skipped, frames, skips, levels, defs, highs, lows = got
@@ -737,7 +741,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
             frames += item.frames
             intra_list += repeat(False, count)
             fap_quants += repeat(layout.fap_quant, count)
-            symbols += count * (len(layout.viseme_cols) + len(layout.expression_cols) + len(layout.low_cols))
+            symbols += count * item.symbols_per_plane
         else:
             frames.append(item.frame)
             intra_list.append(item.is_intra)
