@@ -612,6 +612,15 @@ def test_models_agree_through_halving() -> None:
 
 
 @needs_compiled
+def test_the_coder_divides_exactly_without_dividing() -> None:
+    """The C coder divides by a model's total and by the register length through tables of reciprocals
+    (Lemire, Kaser and Kurz 2019): every divisor it can meet, at the dividends where a reciprocal one off
+    would first give a wrong quotient (each of the two tables planted one off at one divisor fails this)."""
+    assert core.COMPILED is not None
+    assert core.COMPILED.division_misses() == []
+
+
+@needs_compiled
 def test_usage_errors_are_the_same() -> None:
     assert core.COMPILED is not None
     compiled = core.COMPILED

@@ -44,19 +44,46 @@ static PyObject *EndOfStream_cls; /* mpeg4fa.bits.EndOfStream */
 static PyObject *StuffingError_cls; /* arith.StuffingError */
 static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
 
+/* Division by a model's total without a divide instruction: floor(n / d) = (n * RECIPROCAL[d]) >> 64 with
+ * RECIPROCAL[d] = ceil(2**64 / d), exact for every n, d < 2**32 (Lemire, Kaser and Kurz 2019, "Faster remainder
+ * by direct computation", Theorem 1 with F = 64, N = 32).  The coder's totals are 1..Q1 (adaptive models stop
+ * at MAX_FREQUENCY, uniform ones at MAX_UNIFORM) and its products length * count below 2**31; d = 1 has no
+ * 64-bit reciprocal and divides nothing.  The load is off the coder's chain of dependent steps (the total is
+ * known before the interval is), where a divide instruction stood twice a symbol. */
+static uint64_t RECIPROCAL[Q1 + 1];
+
 /* a * b / c, truncating, for the coder's operands (a, b >= 0, c >= 1; a <= 65536, the register length or
- * offset): in 32 bits whenever b <= 65535 so that the product fits, as it always does for adaptive models
- * (totals <= MAX_FREQUENCY); 32-bit division costs a fraction of 64-bit division on the x86 measured. */
+ * offset): by RECIPROCAL when c <= Q1 and the product fits in 32 bits, as it always does for the coder's
+ * models; 32-bit division otherwise where the product fits, 64-bit division beyond. */
 static inline int64_t muldiv(int64_t a, int64_t b, int64_t c) {
-    if (a >= 0 && a <= 65536 && b >= 0 && b <= 65535 && c <= 0xFFFFFFFF)
-        return (int64_t)((uint32_t)a * (uint32_t)b / (uint32_t)c);
+    if (a >= 0 && a <= 65536 && b >= 0 && b <= 65535 && c <= 0xFFFFFFFF) {
+        uint32_t n = (uint32_t)a * (uint32_t)b;
+        if (c >= 2 && c <= Q1) return (int64_t)(((unsigned __int128)n * RECIPROCAL[c]) >> 64);
+        return (int64_t)(n / (uint32_t)c);
+    }
     return a * b / c;
+}
+
+/* The decoder's other division, by the register length, which after the first symbol always exceeds Q1 (the
+ * renormalisation leaves more than a quarter): floor(n / d) = (n * RECIPROCAL_LENGTH[d]) >> 46 with
+ * RECIPROCAL_LENGTH[d] = ceil(2**46 / d), exact for n < 2**30 and d <= 2**16 (the same theorem with N = 30,
+ * L = 16), and below 2**32 for d > Q1, so that the product fits in 64 bits. */
+#define LENGTH_SHIFT 46
+static uint32_t RECIPROCAL_LENGTH[TOP + 2];
+
+static void reciprocals_init(void) {
+    for (uint64_t d = 2; d <= Q1; d++) RECIPROCAL[d] = UINT64_MAX / d + 1;
+    for (uint64_t d = Q1 + 1; d <= TOP + 1; d++)
+        RECIPROCAL_LENGTH[d] = (uint32_t)(((UINT64_C(1) << LENGTH_SHIFT) + d - 1) / d);
 }
 
 /* (offset * total - 1) / length: the decoder's cumulative count (offset = code - low + 1 >= 1). */
 static inline int64_t cum_count(int64_t offset, int64_t total, int64_t length) {
-    if (offset >= 1 && offset <= 65536 && total <= 65535)
-        return (int64_t)(((uint32_t)offset * (uint32_t)total - 1) / (uint32_t)length);
+    if (offset >= 1 && offset <= 65536 && total <= Q1) {
+        uint64_t n = (uint64_t)offset * (uint64_t)total - 1; /* < 2**30 */
+        if (length > Q1 && length <= TOP + 1) return (int64_t)((n * RECIPROCAL_LENGTH[length]) >> LENGTH_SHIFT);
+        return (int64_t)((uint32_t)n / (uint32_t)length);
+    }
     return (offset * total - 1) / length;
 }
 
@@ -517,7 +544,7 @@ static Py_ssize_t broken_invariant(void) {
 /* Decode one segment; fills symbols[count]; returns the end, or -1 with an exception set. */
 static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0; }
 
-/* `count` (1..31) data bits.  When no run of 22 zeros can complete among them and they all lie within
+/* `count` (0..31) data bits.  When no run of 22 zeros can complete among them and they all lie within
  * nbits, they are taken at once (from a 64-bit load when 8 bytes are there); otherwise one at a time. */
 static inline uint32_t read_data_bits(BitSource *r, int count) {
     if (r->zerorun + count <= ZERO_RUN_LIMIT && r->p + count <= r->nbits) {
@@ -534,7 +561,7 @@ static inline uint32_t read_data_bits(BitSource *r, int count) {
         } else {
             for (int i = 0; i < 8; i++) word = (word << 8) | (first + i < r->nbytes ? r->data[first + i] : 0);
         }
-        uint32_t bits = (uint32_t)((word << skip) >> (64 - count));
+        uint32_t bits = (uint32_t)(((word << skip) >> 1) >> (63 - count)); /* no shift by 64 for count 0 */
         r->p += count;
         r->nread += count;
         r->zerorun = bits ? __builtin_ctz(bits) : r->zerorun + count;
@@ -590,22 +617,19 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
         }
         high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
         low = (uint32_t)((int64_t)low + muldiv(length, c_low, total));
-        int k1 = 16 - bit_length(low ^ high), k3 = 0;
-        if (k1) {
-            low = (low << k1) & TOP;
-            high = ((high << k1) & TOP) | ((1u << k1) - 1);
-        }
-        if (low >= Q1 && high < Q3) { /* now low < Q2 <= high: the straddle case applies at least once */
-            int ones = 15 - bit_length(~low & 0x7FFF), zeros = 15 - bit_length(high & 0x7FFF);
-            k3 = ones < zeros ? ones : zeros;
-            low = (low & Q2) | ((low << k3) & 0x7FFF);
-            high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1u << k3) - 1);
-        }
-        if (k1 + k3) {
-            uint32_t bits = read_data_bits(r, k1 + k3);
-            if (k1) code = ((code << k1) & TOP) | (bits >> k3);
-            if (k3) code = (code & Q2) | ((code << k3) & 0x7FFF) | (bits & ((1u << k3) - 1));
-        }
+        /* Without branches (whether a doubling applies is the data's, which a branch would mispredict): a
+         * shift by 0 leaves each register as it is. */
+        int k1 = 16 - bit_length(low ^ high);
+        low = (low << k1) & TOP;
+        high = ((high << k1) & TOP) | ((1u << k1) - 1);
+        /* now low < Q2 <= high: the straddle case applies at least once when low >= Q1 and high < Q3 */
+        int ones = 15 - bit_length(~low & 0x7FFF), zeros = 15 - bit_length(high & 0x7FFF);
+        int k3 = (low >= Q1) & (high < Q3) ? (ones < zeros ? ones : zeros) : 0;
+        low = (low & Q2) | ((low << k3) & 0x7FFF);
+        high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1u << k3) - 1);
+        uint32_t bits = read_data_bits(r, k1 + k3); /* bits < 2**(k1 + k3) */
+        code = ((code << k1) & TOP) | (bits >> k3);
+        code = (code & Q2) | ((code << k3) & 0x7FFF) | (bits & ((1u << k3) - 1));
         symbols[k] = symbol;
     }
     /* The encoder wrote shifts + 2 data bits; the decoder read shifts + 16. */
@@ -2376,9 +2400,47 @@ static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) 
     Py_RETURN_NONE;
 }
 
+/* ---- division_misses: the reciprocal tables checked (tests/fba/test_core.py) ----------------------------
+ * A reciprocal that is one too small first fails at the largest multiple of d, one too large just below a
+ * multiple; so every d is tried at n = q*d - 1, q*d and q*d + d - 1 for the smallest and largest q the coder
+ * can give and a spread between.  Returns the (d, n) pairs where the table's quotient is not n / d. */
+static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *Py_UNUSED(ignored)) {
+    PyObject *misses = PyList_New(0);
+    if (misses == NULL) return NULL;
+    for (int pass = 0; pass < 2; pass++) {
+        uint64_t d_first = pass ? Q1 + 1 : 2, d_last = pass ? TOP + 1 : Q1;
+        uint64_t n_limit = pass ? (UINT64_C(65536) * Q1) : (UINT64_C(65536) * 65535 + 1); /* n below these */
+        for (uint64_t d = d_first; d <= d_last; d++) {
+            uint64_t q_max = (n_limit - 1) / d;
+            for (uint64_t i = 0; i <= 64; i++) {
+                uint64_t q = i < 32 ? i + 1 : (i < 63 ? q_max / 32 * (i - 31) : q_max - (i - 63));
+                uint64_t candidates[3] = {q * d - 1, q * d, q * d + d - 1};
+                for (int c = 0; c < 3; c++) {
+                    uint64_t n = candidates[c];
+                    if (n >= n_limit) continue;
+                    uint64_t got = pass ? (n * RECIPROCAL_LENGTH[d]) >> LENGTH_SHIFT
+                                        : (uint64_t)(((unsigned __int128)n * RECIPROCAL[d]) >> 64);
+                    if (got != n / d) {
+                        PyObject *pair = Py_BuildValue("(KK)", (unsigned long long)d, (unsigned long long)n);
+                        if (pair == NULL || PyList_Append(misses, pair) < 0) {
+                            Py_XDECREF(pair);
+                            Py_DECREF(misses);
+                            return NULL;
+                        }
+                        Py_DECREF(pair);
+                    }
+                }
+            }
+        }
+    }
+    return misses;
+}
+
 static PyMethodDef fbacore_methods[] = {
     {"_configure", fbacore_configure, METH_VARARGS,
      "_configure(EndOfStream, StuffingError, UsageError): the classes the core raises (core.py calls it)"},
+    {"division_misses", fbacore_division_misses, METH_NOARGS,
+     "division_misses() -> [(d, n)]: where the coder's reciprocal tables do not give n / d (a test's check)"},
     {"decode_segment", fbacore_decode_segment, METH_VARARGS,
      "decode_segment(data, nbits, pos, models, offsets=None) -> (symbols, end): arith.decode_segment"},
     {"encode_segment", fbacore_encode_segment, METH_VARARGS,
@@ -2420,6 +2482,7 @@ static struct PyModuleDef fbacore_module = {
 
 PyMODINIT_FUNC PyInit__fbacore(void) {
     if (PyType_Ready(&ModelType) < 0) return NULL;
+    reciprocals_init();
     PyObject *module = PyModule_Create(&fbacore_module);
     if (module == NULL) return NULL;
     /* Until core.py registers mpeg4fa's classes, errors are plain ValueErrors. */
