@@ -274,6 +274,24 @@ class FapTable:
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
+    def _unchecked(
+        cls, fps: Fraction | int | str, mask: np.ndarray, values: np.ndarray, unclamped_fap12: bool
+    ) -> FapTable:
+        """A table of arrays that already hold every invariant ``__init__`` checks (shapes, bool and int32,
+        absent fields 0, the high-level ranges), taken as they are and made read-only: the compiled decoder's
+        frame grid (``planes.frames_from_planes``), whose tables tests/fba/test_core.py compares with those of
+        the reference path, which this constructor does check.  Its checks and copies were an eighth of a
+        typical decode."""
+        table = object.__new__(cls)
+        mask.flags.writeable = False
+        values.flags.writeable = False
+        table._fps = parse_fps(fps)
+        table._mask = mask
+        table._values = values
+        table._unclamped_fap12 = unclamped_fap12
+        return table
+
+    @classmethod
     def empty(cls, fps: Fraction | int | str, num_frames: int = 0) -> FapTable:
         """A table of ``num_frames`` frames with no FAP present."""
         return cls(fps, np.zeros((num_frames, NUM_FAPS), bool), np.zeros((num_frames, NUM_FIELDS), np.int32))

@@ -1,7 +1,8 @@
 """The codec's fast paths against the plain reference implementations they replace.
 
 P planes are quantised, written and read without the generic syntax machinery (encoder.FAST_P_PLANES,
-stream_decoder.FAST_P_PLANES), an I plane's range lists are read in one go (syntax.FAST_RANGE_LISTS), and
+stream_decoder.FAST_P_PLANES), an I plane's header and data up to its segments are read by the compiled core
+(stream_decoder.FAST_I_PLANES), its range lists are read in one go (syntax.FAST_RANGE_LISTS), and
 the adaptive models skip their Fenwick tree while a symbol repeats.  Every
 output must equal the reference's bit for bit, errors included (message, bit offset, syntax path).
 """
@@ -19,7 +20,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.bits import BitWriter
+from mpeg4fa.bits.syntax_io import SyntaxElement
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode_stream, reconstruct
+from mpeg4fa.codecs.fba import core as fba_core
 from mpeg4fa.codecs.fba import encoder as fba_encoder
 from mpeg4fa.codecs.fba import stream_decoder as fba_decoder
 from mpeg4fa.codecs.fba import syntax as fba_syntax
@@ -35,15 +38,24 @@ from tests.hypothesis_profiles import examples, exhaustive
 
 from .fba_strategies import encoder_options, fba_tables
 
+_FAST_SWITCHES = (
+    (fba_encoder, "FAST_P_PLANES"),
+    (fba_decoder, "FAST_P_PLANES"),
+    (fba_decoder, "FAST_I_PLANES"),
+    (fba_syntax, "FAST_RANGE_LISTS"),
+)
+
 
 @contextmanager
 def reference_paths() -> Iterator[None]:
-    saved = fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES, fba_syntax.FAST_RANGE_LISTS
-    fba_encoder.FAST_P_PLANES = fba_decoder.FAST_P_PLANES = fba_syntax.FAST_RANGE_LISTS = False
+    saved = [getattr(owner, name) for owner, name in _FAST_SWITCHES]
+    for owner, name in _FAST_SWITCHES:
+        setattr(owner, name, False)
     try:
         yield
     finally:
-        fba_encoder.FAST_P_PLANES, fba_decoder.FAST_P_PLANES, fba_syntax.FAST_RANGE_LISTS = saved
+        for (owner, name), value in zip(_FAST_SWITCHES, saved):
+            setattr(owner, name, value)
 
 
 def outcome(fn: Callable[[], Any]) -> Any:
@@ -141,6 +153,55 @@ def test_every_truncation_and_bit_flip_of_one_stream() -> None:
             bad[bit >> 3] ^= 0x80 >> (bit & 7)
             fast, ref = both(lambda bad=bad: decoded(bytes(bad)))
             assert fast == ref
+
+
+def test_every_bit_of_the_first_i_planes_flipped(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The compiled reader of an I plane's header and data up to its segments (``_fbacore.i_plane_head``) takes
+    only what it reads as the reference does and leaves the rest to it: every bit of the first 1,200 of a
+    stream with an I plane every 2nd frame, time codes, partial masks (fap_mask_type 1 and 2) and a plane start
+    code before each I plane, flipped in turn, and every cut there, decode as on the reference path (value,
+    or error with its message, bit and path)."""
+    data = encode_stream(
+        _vtts_like_table(5, n=8), EncoderOptions(plane_start_codes="intra", time_codes=True, intra_period=2)
+    ).data
+    taken = []
+    real = fba_core.i_plane_head
+    if real is not None:  # the compiled core: the fast path must be the one tried
+        monkeypatch.setattr(fba_core, "i_plane_head", lambda *a: taken.append(real(*a)) or taken[-1])
+    fast, ref = both(lambda: decoded(data))
+    assert fast == ref and not isinstance(fast[0], str)
+    assert real is None or sum(t is not None for t in taken) == 4  # the stream's four I planes
+    for bit in range(min(len(data) * 8, 1200)):
+        bad = bytearray(data)
+        bad[bit >> 3] ^= 0x80 >> (bit & 7)
+        fast, ref = both(lambda bad=bad: decoded(bytes(bad)))
+        assert fast == ref, bit
+    for cut in range(min(len(data), 150) + 1):
+        fast, ref = both(lambda cut=cut: decoded(data[:cut], resync=True))
+        assert fast == ref, cut
+    # Each fixed-length element of the I planes' headers and data set to 0 and to all ones (a reserved time
+    # code, a BAP or empty fba_object_mask, DCT coding, a marker bit 0, a huge skip: values one flip cannot
+    # make), and the frame rate's fields all 0 at once (0 fps).
+    trace: list[SyntaxElement] = []
+    decode(data, trace=trace)
+    head = [e for e in trace if e.nbits and "decode_ifap" not in e.path and "decode_pfap" not in e.path]
+    assert {"time_code_hours", "coding_type", "fap_mask_type", "marker_bit"} <= {e.name for e in head}
+    cases = [[(e, value)] for e in head for value in (0, (1 << e.nbits) - 1)]
+    cases += [[(e, 0) for e in head if "decode_frame_rate" in e.path and e.bit < 300]]
+    for case in cases:
+        bad = data
+        for e, value in case:
+            bad = _with_bits(bad, e.bit, e.nbits, value)
+        fast, ref = both(lambda bad=bad: decoded(bad, resync=True))
+        assert fast == ref, case
+
+
+def _with_bits(data: bytes, bit: int, nbits: int, value: int) -> bytes:
+    """``data`` with the ``nbits`` bits from ``bit`` replaced by ``value``."""
+    whole = int.from_bytes(data, "big")
+    shift = len(data) * 8 - bit - nbits
+    whole = (whole & ~(((1 << nbits) - 1) << shift)) | (value << shift)
+    return whole.to_bytes(len(data), "big")
 
 
 @settings(max_examples=examples(60), deadline=None)

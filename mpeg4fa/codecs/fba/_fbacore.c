@@ -202,7 +202,11 @@ static inline void model_count(ModelObject *m, Py_ssize_t s) {
 static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     static char *kwlist[] = {"n", NULL};
     Py_ssize_t n;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n)) return -1;
+    if (kwds == NULL && PyTuple_GET_SIZE(args) == 1 && PyLong_CheckExact(PyTuple_GET_ITEM(args, 0))) {
+        n = PyLong_AsSsize_t(PyTuple_GET_ITEM(args, 0)); /* Model(n), as begin_intra makes 73 an I plane */
+        if (n == -1 && PyErr_Occurred()) return -1;
+    } else if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n))
+        return -1;
     if (self->freq != NULL) { /* a coder in progress may hold it (segment_models keeps its size) */
         PyErr_SetString(PyExc_TypeError, "a Model cannot be initialised again");
         return -1;
@@ -217,29 +221,31 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     }
     Py_ssize_t size = 1;
     while (size < n) size *= 2;
-    int32_t *freq = PyMem_New(int32_t, n), *tree = PyMem_New(int32_t, size + 1);
-    if (freq == NULL || tree == NULL) { /* nothing kept: the model stays uninitialised */
-        PyMem_Free(freq);
-        PyMem_Free(tree);
+    int32_t *freq = PyMem_New(int32_t, n + size + 1); /* the counts, then the tree: one block */
+    if (freq == NULL) { /* nothing kept: the model stays uninitialised */
         PyErr_NoMemory();
         return -1;
     }
     self->freq = freq;
-    self->tree = tree;
+    self->tree = freq + n;
     self->n = n;
     self->size = size;
     self->total = (int32_t)n;
     self->hit = -1;
     self->hit_below = 0;
     self->pend = 0;
-    for (Py_ssize_t i = 0; i < n; i++) self->freq[i] = 1;
-    model_build_tree(self);
+    for (Py_ssize_t i = 0; i < n; i++) freq[i] = 1;
+    /* model_build_tree for counts all 1: tree[i] counts the symbols of i - (i & -i) .. i - 1 below n */
+    self->tree[0] = 0;
+    for (Py_ssize_t i = 1; i <= size; i++) {
+        Py_ssize_t first = i - (i & -i), last = i < n ? i : n;
+        self->tree[i] = (int32_t)(last > first ? last - first : 0);
+    }
     return 0;
 }
 
 static void model_dealloc(ModelObject *self) {
-    PyMem_Free(self->freq);
-    PyMem_Free(self->tree);
+    PyMem_Free(self->freq); /* the tree too */
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -1397,6 +1403,126 @@ done:
     return result;
 }
 
+/* ---- i_plane_head: an I plane up to its segments (fast_planes.FastPPlanes._fast_i_plane) -----------------
+ * 14496-2 s6.2.10 fba_object_plane_header and fba_object_plane_data up to decode_new_minmax, read as
+ * syntax.py reads them, for the common plane only: anything the reference path must read, because it raises
+ * there or is rare, gives None and nothing is read (a missing bit, bad stuffing, is_intra 0, a BAP or reserved
+ * fba_object_mask, a frame rate of 0 fps, a reserved time code, a marker bit 0, a skip count past the frames
+ * the stream may still code, DCT coding). */
+#define NUM_GROUPS 10
+#define NUM_FAPS 68
+/* constants.GROUP_BOUNDS (the 0-based index where each FAP group starts, then 68), given by _configure */
+static int GROUP_BOUNDS[NUM_GROUPS + 1];
+
+typedef struct {
+    const unsigned char *data;
+    Py_ssize_t nbits, pos;
+    int short_; /* a read past nbits was refused */
+} HeadReader;
+
+static inline int head_u(HeadReader *h, int count) {
+    if (h->short_ || h->pos + count > h->nbits) {
+        h->short_ = 1;
+        return 0;
+    }
+    int value = (int)peek_bits(h->data, h->pos, count);
+    h->pos += count;
+    return value;
+}
+
+/* decode_new_minmax's marker bits: before the first FAP of groups 2..10 and every 4th FAP after it. */
+static int marker_before(int index) {
+    for (int g = 1; g < NUM_GROUPS; g++)
+        if (index >= GROUP_BOUNDS[g] && index < GROUP_BOUNDS[g + 1]) return (index - GROUP_BOUNDS[g]) % 4 == 0;
+    return 0;
+}
+
+static PyObject *fbacore_i_plane_head(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer buffer;
+    Py_ssize_t nbits, pos, skip_limit;
+    int start_code_seen;
+    if (!PyArg_ParseTuple(args, "y*nnpn:i_plane_head", &buffer, &nbits, &pos, &start_code_seen, &skip_limit))
+        return NULL;
+    PyObject *result = NULL;
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || GROUP_BOUNDS[NUM_GROUPS] != NUM_FAPS) {
+        PyErr_SetString(UsageError_cls, "i_plane_head: bad position, or the groups not configured");
+        goto done;
+    }
+    HeadReader h = {(const unsigned char *)buffer.buf, nbits, pos, 0};
+    if (start_code_seen) { /* next_start_code(): '0' then '1's to the byte boundary; the caller saw the code */
+        int count = 8 - (int)(h.pos & 7);
+        if (head_u(&h, count) != (1 << (count - 1)) - 1) goto refuse;
+        h.pos += 32;
+        if (h.pos > nbits) goto refuse;
+    }
+    /* fba_object_plane_header */
+    if (head_u(&h, 1) != 1) goto refuse; /* is_intra */
+    int fba_object_mask = head_u(&h, 2);
+    if (fba_object_mask != 1) goto refuse; /* FAP_PARAMSET_MASK alone: BAP and 0 are the reference's errors */
+    int is_frame_rate = head_u(&h, 1), frame_rate = 0, seconds = 0, frequency_offset = 0;
+    if (is_frame_rate) {
+        frame_rate = head_u(&h, 8);
+        seconds = head_u(&h, 4);
+        frequency_offset = head_u(&h, 1);
+        if (frame_rate == 0 && seconds == 0) goto refuse;
+    }
+    int is_time_code = head_u(&h, 1), hours = 0, minutes = 0, tc_seconds = 0;
+    if (is_time_code) {
+        hours = head_u(&h, 5);
+        minutes = head_u(&h, 6);
+        if (head_u(&h, 1) != 1) goto refuse; /* marker_bit */
+        tc_seconds = head_u(&h, 6);
+        if (hours > 23 || minutes > 59 || tc_seconds > 59) goto refuse;
+    }
+    int skip_frames = head_u(&h, 1);
+    Py_ssize_t skip = 0;
+    if (skip_frames) { /* decode_skip_frames: 4-bit chunks while a chunk is 15 */
+        for (;;) {
+            int chunk = head_u(&h, 4);
+            if (h.short_) goto refuse;
+            skip += chunk;
+            if (chunk != 15) break;
+            if (skip > skip_limit) goto refuse;
+        }
+    }
+    /* fba_object_plane_data, is_intra */
+    int fap_quant = head_u(&h, 5);
+    char mask_types[NUM_GROUPS], mask[NUM_FAPS];
+    for (int g = 0; g < NUM_GROUPS; g++) {
+        if (head_u(&h, 1) != 1) goto refuse; /* marker_bit */
+        int kind = mask_types[g] = (char)head_u(&h, 2);
+        for (int i = GROUP_BOUNDS[g]; i < GROUP_BOUNDS[g + 1]; i++)
+            mask[i] = (char)(kind == 1 || kind == 2 ? head_u(&h, 1) : kind == 3);
+    }
+    int suggested_gender = head_u(&h, 1);
+    if (head_u(&h, 1) != 0) goto refuse; /* coding_type 1 (DCT): the reference's UnsupportedError */
+    int new_flags[4];
+    for (int k = 0; k < 4; k++) new_flags[k] = head_u(&h, 1);
+    char codes[4 * NUM_FAPS];
+    memset(codes, 0, sizeof codes);
+    for (int k = 0; k < 4; k++) { /* decode_new_minmax: is_i_new_max, is_i_new_min, is_p_new_max, is_p_new_min */
+        if (!new_flags[k]) continue;
+        for (int i = 2; i < NUM_FAPS; i++) { /* FAPs 3..68 */
+            if (marker_before(i) && head_u(&h, 1) != 1) goto refuse;
+            if (mask[i]) codes[k * NUM_FAPS + i] = (char)head_u(&h, 5);
+        }
+    }
+    if (h.short_) goto refuse;
+    result = Py_BuildValue("(nNiNiiiNiiiNniy#y#iiNNNNy#)", h.pos, PyBool_FromLong(start_code_seen), fba_object_mask,
+                           PyBool_FromLong(is_frame_rate), frame_rate, seconds, frequency_offset,
+                           PyBool_FromLong(is_time_code), hours, minutes, tc_seconds, PyBool_FromLong(skip_frames),
+                           skip, fap_quant, mask_types, (Py_ssize_t)NUM_GROUPS, mask, (Py_ssize_t)NUM_FAPS,
+                           suggested_gender, 0, PyBool_FromLong(new_flags[0]), PyBool_FromLong(new_flags[1]),
+                           PyBool_FromLong(new_flags[2]), PyBool_FromLong(new_flags[3]), codes,
+                           (Py_ssize_t)sizeof codes);
+    goto done;
+refuse:
+    result = Py_NewRef(Py_None);
+done:
+    PyBuffer_Release(&buffer);
+    return result;
+}
+
 /* ---- p_levels: the encoder's P-plane quantiser (encoder._PLevels) ----------------------------------------
  *
  * (fba.md s5 [VE] quant) The level of each coded field of a P plane: the quantised difference between the
@@ -2392,8 +2518,17 @@ done:
 /* ---- module ------------------------------------------------------------------------------------------- */
 
 static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) {
-    PyObject *eos, *stuffing, *usage;
-    if (!PyArg_ParseTuple(args, "OOO:_configure", &eos, &stuffing, &usage)) return NULL;
+    PyObject *eos, *stuffing, *usage, *bounds;
+    if (!PyArg_ParseTuple(args, "OOOO:_configure", &eos, &stuffing, &usage, &bounds)) return NULL;
+    int64_t got[NUM_GROUPS + 1];
+    if (load_int64s(bounds, got, NUM_GROUPS + 1, "group bounds") < 0) return NULL;
+    for (int g = 0; g <= NUM_GROUPS; g++) {
+        if (got[g] < 0 || got[g] > NUM_FAPS || (g && got[g] < got[g - 1]) || (g == NUM_GROUPS && got[g] != NUM_FAPS)) {
+            PyErr_SetString(PyExc_ValueError, "_configure: the group bounds must ascend from 0 to 68");
+            return NULL;
+        }
+        GROUP_BOUNDS[g] = (int)got[g];
+    }
     Py_XSETREF(EndOfStream_cls, Py_NewRef(eos));
     Py_XSETREF(StuffingError_cls, Py_NewRef(stuffing));
     Py_XSETREF(UsageError_cls, Py_NewRef(usage));
@@ -2438,7 +2573,8 @@ static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *
 
 static PyMethodDef fbacore_methods[] = {
     {"_configure", fbacore_configure, METH_VARARGS,
-     "_configure(EndOfStream, StuffingError, UsageError): the classes the core raises (core.py calls it)"},
+     "_configure(EndOfStream, StuffingError, UsageError, GROUP_BOUNDS): the classes the core raises and the FAP "
+     "groups (core.py calls it)"},
     {"division_misses", fbacore_division_misses, METH_NOARGS,
      "division_misses() -> [(d, n)]: where the coder's reciprocal tables do not give n / d (a test's check)"},
     {"decode_segment", fbacore_decode_segment, METH_VARARGS,
@@ -2469,6 +2605,9 @@ static PyMethodDef fbacore_methods[] = {
     {"zero_tails", fbacore_zero_tails, METH_VARARGS,
      "zero_tails(data, spans, count) -> indices | NotImplemented: the segments ending in count zeros "
      "(encoder._legacy_safe)"},
+    {"i_plane_head", fbacore_i_plane_head, METH_VARARGS,
+     "i_plane_head(data, nbits, pos, start_code_seen, skip_limit) -> fields | None: an I plane's header and data "
+     "up to its segments (fast_planes._fast_i_plane)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "

@@ -25,6 +25,7 @@ from ...errors import UsageError
 from .arith import StuffingError
 from .arith import decode_segment as _pure_decode_segment
 from .arith import encode_segment as _pure_encode_segment
+from .constants import GROUP_BOUNDS
 from .models import FenwickModel
 
 __all__ = [
@@ -81,7 +82,7 @@ def _load() -> ModuleType | None:
         import mpeg4fa.codecs.fba._fbacore as compiled  # type: ignore[import-not-found]  # setup.py builds it
     except ImportError:
         return None
-    compiled._configure(EndOfStream, StuffingError, UsageError)
+    compiled._configure(EndOfStream, StuffingError, UsageError, GROUP_BOUNDS)
     module: ModuleType = compiled
     return module
 
@@ -115,10 +116,13 @@ join_planes: Callable[..., Any] | None = None
 """The planes of a stream one after another (encoder._write_planes); None on the pure core."""
 zero_tails: Callable[[bytes, list[Any], int], Any] | None = None
 """The segments that end in a run of zeros (encoder._legacy_safe's screen); None on the pure core."""
+i_plane_head: Callable[[bytes, int, int, bool, int], tuple[Any, ...] | None] | None = None
+"""An I plane's header and data up to its segments (stream_decoder._fast_i_plane); None on the pure core."""
 _kind: CoreKind = "pure"
 
 _COMPILED_ONLY = (
     "decode_p_run",
+    "i_plane_head",
     "p_levels",
     "apply_p_levels",
     "frames_from_rows",

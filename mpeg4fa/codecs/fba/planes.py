@@ -117,11 +117,11 @@ def frames_from_planes(
         )
         if out is not NotImplemented:
             mask, values = out
-            return FapTable(
+            return FapTable._unchecked(
                 fps,
                 np.frombuffer(mask, dtype=bool).reshape(-1, NUM_FAPS),
                 np.frombuffer(values, dtype=np.int32).reshape(-1, NUM_FIELDS),
-                unclamped_fap12=not clamp_fap12,
+                not clamp_fap12,
             )
     # The reference (and the pure core's path): the same steps as whole-array operations.
     vals = np.frombuffer(rows.values, dtype=np.int64).reshape(-1, NUM_FIELDS).copy()

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
+import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
+
 from ...bits import BitReader
 from ...bits.syntax_io import ElementSink, ElementWindow
 from ...errors import MAX_REPORTED_ERRORS, InputError, UnsupportedError
@@ -25,6 +27,7 @@ from .constants import (
     FACE_ANIMATION_PROFILES,
     FBA_OBJECT_PLANE_START_CODE,
     FBA_OBJECT_START_CODE,
+    LOW_LEVEL_FAPS,
     VISUAL_OBJECT_SEQUENCE_END_CODE,
     VISUAL_OBJECT_SEQUENCE_START_CODE,
     VISUAL_OBJECT_START_CODE,
@@ -38,6 +41,7 @@ from .syntax import (
     FbaPlane,
     StreamHeader,
     SyntaxReader,
+    decode_ifap,
     fba_object_plane,
     next_start_code,
     visual_object,
@@ -45,7 +49,7 @@ from .syntax import (
 )
 from .temporal import fps_from_fields, time_code_seconds
 
-__all__ = ["FAST_P_PLANES", "DecodeResult", "StreamDecoder"]
+__all__ = ["FAST_I_PLANES", "FAST_P_PLANES", "DecodeResult", "StreamDecoder"]
 
 _KNOWN_CODES = {
     VISUAL_OBJECT_SEQUENCE_END_CODE: "visual_object_sequence_end_code",
@@ -74,6 +78,9 @@ class DecodeResult:
 FAST_P_PLANES = True
 """Decode P planes through :meth:`~.fast_planes.FastPPlanes._fast_p_plane` (False: the generic syntax path,
 the reference)."""
+FAST_I_PLANES = True
+"""Read an I plane's header and data up to its segments at once on the compiled core
+(:meth:`StreamDecoder._fast_i_plane`; False: the generic syntax path, the reference)."""
 
 
 class _Warnings(list[str]):
@@ -228,9 +235,11 @@ class StreamDecoder(FastPPlanes):
 
     def next_plane(self, start_code_seen: bool) -> None:
         """Decode the plane at the current position (the caller has looked for its start code)."""
-        if not (FAST_P_PLANES and self._fast_p_plane(start_code_seen)):
+        if FAST_P_PLANES and self._fast_p_plane(start_code_seen):
+            return
+        left = max(self.max_frames - self.next_frame - 1, 0)  # the plane's own frame, then its skips
+        if not (FAST_I_PLANES and self._fast_i_plane(start_code_seen, left)):
             index = self.infos_dropped + len(self.infos)
-            left = max(self.max_frames - self.next_frame - 1, 0)  # the plane's own frame, then its skips
             self._plane(FbaPlane(index=index, start_code_seen=start_code_seen, skip_limit=left))
 
     def _plane(self, plane: FbaPlane) -> None:
@@ -243,26 +252,91 @@ class StreamDecoder(FastPPlanes):
                 if e.path[-1:] == ("number_of_frames_to_skip",):  # past plane.skip_limit: say where it comes from
                     e.hint = frame_limit_hint(self.max_frames, self.input_bytes)
                 raise
-            try:
-                apply_levels(
-                    self.st.layout,
-                    plane.is_intra,
-                    plane.viseme,
-                    plane.expression,
-                    (plane.viseme_def, plane.init_face, plane.expression_def),
-                    plane.faps,
-                    self.recon,
-                )
-            except ReconstructionError as e:
-                raise InputError(
-                    f"{e} (frame {self.next_frame})",
-                    source=self.bits.source,
-                    bit=plane.bit,
-                    path=[*io.path, f"fba_object_plane[{plane.index}]"],
-                ) from None
+            self._apply(plane)
         finally:
             del io.path[depth:]
         self._accept(plane)
+
+    def _fast_i_plane(self, start_code_seen: bool, skip_limit: int) -> bool:
+        """An I plane whose header and data up to the segments the compiled core reads at once
+        (``_fbacore.i_plane_head``); False (nothing read) where it does not: the pure core, a trace, or anything
+        the reference path must read (an error there, DCT coding).  The rest is the reference's: begin_intra,
+        decode_ifap (its errors with the reference's paths), the levels applied, the plane recorded."""
+        head, bits, io, st = _core.i_plane_head, self.bits, self.io, self.st
+        if head is None or io.trace is not None or io.segments is not None:
+            return False
+        start = bits.tell()
+        got = head(bits.data, bits.nbits, start, start_code_seen, skip_limit)
+        if got is None:
+            return False
+        index = self.infos_dropped + len(self.infos)
+        plane = FbaPlane(index=index, skip_limit=skip_limit, bit=start, start_code_seen=start_code_seen)
+        (
+            end,
+            plane.has_start_code,
+            plane.fba_object_mask,
+            plane.is_frame_rate,
+            plane.frame_rate,
+            plane.seconds,
+            plane.frequency_offset,
+            plane.is_time_code,
+            plane.time_code_hours,
+            plane.time_code_minutes,
+            plane.time_code_seconds,
+            plane.skip_frames,
+            plane.number_of_frames_to_skip,
+            plane.fap_quant,
+            mask_types,
+            mask,
+            plane.suggested_gender,
+            plane.coding_type,
+            plane.is_i_new_max,
+            plane.is_i_new_min,
+            plane.is_p_new_max,
+            plane.is_p_new_min,
+            codes,
+        ) = got
+        plane.fap_mask_type = list(mask_types)
+        plane.fap_mask = fap_mask = list(map(bool, mask))
+        masked = [n for n in LOW_LEVEL_FAPS if fap_mask[n - 1]]
+        for slot, (flag, table, _) in enumerate(plane.new_ranges()):
+            if flag:
+                base = slot * NUM_FAPS - 1
+                table.update({n: codes[base + n] for n in masked})
+        bits.seek(end)
+        depth = len(io.path)
+        io.path += [f"fba_object_plane[{index}]", "fba_object_plane_data"]
+        try:
+            st.begin_intra(plane)
+            decode_ifap(io, st, plane)
+            plane.end = bits.tell()
+            del io.path[depth:]
+            self._apply(plane)
+        finally:
+            del io.path[depth:]
+        self._accept(plane)
+        return True
+
+    def _apply(self, plane: FbaPlane) -> None:
+        """The plane's levels applied to the state (layout.apply_levels); a value out of its range is an
+        InputError at the plane."""
+        try:
+            apply_levels(
+                self.st.layout,
+                plane.is_intra,
+                plane.viseme,
+                plane.expression,
+                (plane.viseme_def, plane.init_face, plane.expression_def),
+                plane.faps,
+                self.recon,
+            )
+        except ReconstructionError as e:
+            raise InputError(
+                f"{e} (frame {self.next_frame})",
+                source=self.bits.source,
+                bit=plane.bit,
+                path=[*self.io.path, f"fba_object_plane[{plane.index}]"],
+            ) from None
 
     def _accept(self, plane: FbaPlane) -> None:
         time_code = None

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
 
@@ -348,8 +349,13 @@ class CodingState:
     def __init__(self) -> None:
         self.intra_seen = False
         self.layout: Layout = layout_for([False] * NUM_FAPS, 0)
-        self.codes: dict[int, list[int]] = {n: list(DEFAULT_RANGE_CODES[n]) for n in LOW_LEVEL_FAPS}
-        self.low_names: list[str] = []
+        # The range codes in force, one list per new_ranges() slot (i_max, i_min, p_max, p_min) indexed by FAP
+        # number (0..2 unused): an I plane looks up four per low-level FAP.
+        self.codes: list[list[int]] = [
+            [DEFAULT_RANGE_CODES[n][slot] if n in DEFAULT_RANGE_CODES else 0 for n in range(NUM_FAPS + 1)]
+            for slot in range(4)
+        ]
+        self.low_names: Sequence[str] = ()
         self.low_i_sizes: list[int] = []
         self.low_i_min: list[int] = []
         self.low_i_max: list[int] = []
@@ -380,23 +386,20 @@ class CodingState:
         self.intra_seen = True
         fq = plane.fap_quant
         self.layout = layout_for(plane.fap_mask, fq)
-        for slot, (flag, codes, _) in enumerate(plane.new_ranges()):
+        for column, (flag, codes, _) in zip(self.codes, plane.new_ranges()):
             if flag:
                 for number, code in codes.items():
-                    self.codes[number][slot] = code
+                    column[number] = code
         faps = self.layout.low_faps
-        self.low_names = [FIELD_NAMES_BY_FAP[n] for n in faps]
+        self.low_names = _low_names(faps)
         bound = range_bounds(fq)  # range_from_code(code, fq) for each 5-bit code
-        i_max, i_min, p_max, p_min = [], [], [], []
-        for n in faps:
-            c = self.codes[n]
-            i_max.append(bound[c[0]])
-            i_min.append(-bound[c[1]])
-            p_max.append(bound[c[2]])
-            p_min.append(-bound[c[3]])
-        self.low_i_max, self.low_i_min, self.low_p_max, self.low_p_min = i_max, i_min, p_max, p_min
+        i_max_codes, i_min_codes, p_max_codes, p_min_codes = self.codes
+        self.low_i_max = i_max = [bound[i_max_codes[n]] for n in faps]
+        self.low_i_min = i_min = [-bound[i_min_codes[n]] for n in faps]
+        self.low_p_max = p_max = [bound[p_max_codes[n]] for n in faps]
+        self.low_p_min = p_min = [-bound[p_min_codes[n]] for n in faps]
         self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
-        self.low_p_models = [_core.new_model(hi - lo + 1) for lo, hi in zip(p_min, p_max)]
+        self.low_p_models = list(map(_core.new_model, [hi - lo + 1 for lo, hi in zip(p_min, p_max)]))
         intra, inter = high_level_ranges(fq)
         self.hl_i_min = [lo for lo, _ in intra]
         self.hl_i_max = [hi for _, hi in intra]
@@ -409,6 +412,12 @@ class CodingState:
         self.viseme_p = (list(self.hl_p_models[:3]), self.hl_p_min[:3])
         self.expression_i = (list(self.hl_i_sizes[3:]), self.hl_i_min[3:])
         self.expression_p = (list(self.hl_p_models[3:]), self.hl_p_min[3:])
+
+
+@lru_cache(maxsize=1024)  # bounded: a damaged stream can change its mask at every I plane
+def _low_names(faps: tuple[int, ...]) -> tuple[str, ...]:
+    """The element names of a low-level segment (a stream has a few masks)."""
+    return tuple(FIELD_NAMES_BY_FAP[n] for n in faps)
 
 
 def fba_object_plane(io: SyntaxIO, st: CodingState, plane: FbaPlane) -> None:
