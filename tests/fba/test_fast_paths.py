@@ -40,6 +40,7 @@ from .fba_strategies import encoder_options, fba_tables
 
 _FAST_SWITCHES = (
     (fba_encoder, "FAST_P_PLANES"),
+    (fba_encoder, "FAST_I_PLANES"),
     (fba_decoder, "FAST_P_PLANES"),
     (fba_decoder, "FAST_I_PLANES"),
     (fba_syntax, "FAST_RANGE_LISTS"),

@@ -46,6 +46,7 @@ from .syntax import (
     SyntaxWriter,
     fba_object_plane,
     next_start_code,
+    range_list_bits,
     visual_object,
     visual_object_sequence_start,
 )
@@ -55,6 +56,8 @@ __all__ = ["EncodeResult", "PatternPlanner", "PlannedPlane", "encode", "encode_s
 
 FAST_P_PLANES = True
 """Quantise and write P planes through the fast paths (False: the generic syntax path, the reference)."""
+FAST_I_PLANES = True
+"""Write I planes through :func:`_i_payload` (False: the generic syntax writer, the reference)."""
 
 
 @dataclass(slots=True)
@@ -626,6 +629,95 @@ def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] 
     return (acc << nbits) | value, count + nbits, segments
 
 
+def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] | None:
+    """The bits of I plane ``plane`` as :func:`fba_object_plane` writes them (its start code is the assembler's),
+    without the syntax machinery, and where its segments are; the same changes to ``plane`` and ``st``.
+
+    None, with nothing changed, where the reference path must write it because it raises there: a field that
+    does not fit its bits, a BAP or empty fba_object_mask, 0 fps, a reserved time code, a skip count past the
+    plane's limit, DCT coding, a 1-bit field that is not 0 or 1.  The segments raise what the reference raises.
+    """
+    p = plane
+    if p.fba_object_mask != FAP_PARAMSET_MASK or p.coding_type or any(d not in (0, 1) for d in _defs(p)):
+        return None
+    # (value, bits) of fba_object_plane_header, then of fba_object_plane_data up to its segments
+    fields = [(1, 1), (FAP_PARAMSET_MASK, 2), (int(p.is_frame_rate), 1)]
+    if p.is_frame_rate:
+        if p.frame_rate == 0 and p.seconds == 0:
+            return None
+        fields += [(p.frame_rate, 8), (p.seconds, 4), (p.frequency_offset, 1)]
+    fields.append((int(p.is_time_code), 1))
+    if p.is_time_code:
+        if p.time_code_hours > 23 or p.time_code_minutes > 59 or p.time_code_seconds > 59:
+            return None
+        fields += [(p.time_code_hours, 5), (p.time_code_minutes, 6), (1, 1), (p.time_code_seconds, 6)]
+    fields.append((int(p.skip_frames), 1))
+    skip = p.number_of_frames_to_skip if p.skip_frames else 0
+    total = 0
+    while p.skip_frames:  # decode_skip_frames' chunks
+        chunk = min(skip - total, 15)
+        fields.append((chunk, 4))
+        total += chunk
+        if chunk != 15:
+            break
+        if total > p.skip_limit:
+            return None
+    fields.append((p.fap_quant, 5))
+    mask = list(p.fap_mask)
+    for g, kind in enumerate(p.fap_mask_type):
+        fields += [(1, 1), (kind, 2)]
+        first, stop = GROUP_BOUNDS[g], GROUP_BOUNDS[g + 1]
+        if kind in (1, 2):
+            mask[first:stop] = group = [bool(m) for m in mask[first:stop]]
+            fields += [(int(m), 1) for m in group]
+        elif any(bool(m) != (kind == 3) for m in mask[first:stop]):
+            return None  # the reference writer would overwrite the group (the encoder's types follow its masks)
+    fields += [(p.suggested_gender, 1), (0, 1)]
+    fields += [(int(flag), 1) for flag, _, _ in p.new_ranges()]
+    ranges = [(flag, codes) for flag, codes, _ in p.new_ranges() if flag]
+    if ranges:
+        width, markers, shifts = range_list_bits(tuple(mask))
+        for _, codes in ranges:
+            packed = markers
+            for shift, number in shifts:
+                code = codes.get(number, 0)
+                if code.__class__ is not int or not 0 <= code <= 31:
+                    return None
+                packed |= code << shift
+            fields.append((packed, width))
+    acc = count = 0
+    for value, nbits in fields:
+        if value < 0 or value >> nbits:
+            return None
+        acc, count = (acc << nbits) | value, count + nbits
+    # What the reference's writer leaves in the plane, then begin_intra and decode_ifap
+    p.number_of_frames_to_skip = skip
+    p.fap_mask[:] = mask
+    for _, codes in ranges:
+        for _, number in range_list_bits(tuple(mask))[2]:
+            codes[number] = codes.get(number, 0)
+    st.begin_intra(p)
+    slack: list[int] = []
+    segments: _Segments = []
+    if mask[0]:
+        models, mins = st.viseme_i
+        value, nbits = _core.encode_segment(models, p.viseme, slack, mins)
+        segments.append((count, count + nbits, slack[-1]))
+        acc, count = (((acc << nbits) | value) << 1) | p.viseme_def, count + nbits + 1
+    if mask[1]:
+        models, mins = st.expression_i
+        value, nbits = _core.encode_segment(models, p.expression, slack, mins)
+        segments.append((count, count + nbits, slack[-1]))
+        acc, count = (((acc << nbits) | value) << 2) | (p.init_face << 1) | p.expression_def, count + nbits + 2
+    value, nbits = _core.encode_segment(st.low_i_sizes, p.faps, slack, st.low_i_min)
+    segments.append((count, count + nbits, slack[-1]))
+    return (acc << nbits) | value, count + nbits, segments
+
+
+def _defs(plane: FbaPlane) -> tuple[int, int, int]:
+    return plane.viseme_def, plane.init_face, plane.expression_def
+
+
 def _p_run_payloads(
     run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[tuple[int, int]], segments: list[_Segments]
 ) -> int:
@@ -720,6 +812,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         fast = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
         if fast is None:
             plane = _syntax_plane(index, pp, fps_fields, time_code, codes.get(index), options)
+            fast = _i_payload(plane, st) if FAST_I_PLANES and pp.is_intra else None
+        if fast is None:
             writer = BitWriter()
             io = SyntaxWriter(writer)
             io.segments = []

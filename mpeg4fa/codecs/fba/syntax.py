@@ -69,6 +69,7 @@ __all__ = [
     "fba_object_plane_header",
     "next_start_code",
     "nextbits_bytealigned",
+    "range_list_bits",
     "user_data",
     "visual_object",
     "visual_object_sequence_start",
@@ -602,7 +603,9 @@ FAST_RANGE_LISTS = True
 """False: every range list is read element by element (the reference; tests/fba/test_fast_paths.py)."""
 
 
-def _range_list_bits(mask: tuple[bool, ...]) -> _RangeListBits:
+def range_list_bits(mask: tuple[bool, ...]) -> _RangeListBits:
+    """(14496-2 §6.2.10 decode_new_minmax(); fba.md s5 [VD]) One range list for this mask as a single field:
+    its width, its marker bits as a mask, (shift, FAP number) per 5-bit code (cached)."""
     layout = _RANGE_LIST_BITS.get(mask)
     if layout is None:
         items = []  # (FAP number, or 0 for a marker bit), in stream order
@@ -632,7 +635,7 @@ def _range_list_at_once(io: SyntaxIO, fap_mask: list[bool], codes: dict[int, int
     element.  An I plane's range lists were most of its time (up to 66 codes and 20 marker bits each)."""
     if not FAST_RANGE_LISTS or io.trace is not None:
         return False
-    width, markers, fields = _range_list_bits(tuple(fap_mask))
+    width, markers, fields = range_list_bits(tuple(fap_mask))
     if isinstance(io, SyntaxWriter):  # the loop writes codes.get(number, 0) and stores what it wrote
         packed = markers
         for shift, number in fields:
