@@ -46,7 +46,7 @@ def test_help_lists_every_command_in_order(capsys: pytest.CaptureFixture[str]) -
         (["render", "--help"], ["render"]),
         ([], list(commands.COMMANDS)),
         (["--help"], list(commands.COMMANDS)),
-        (["--version"], list(commands.COMMANDS)),
+        (["--version"], []),  # it exits while parsed
         (["-h", "decode"], list(commands.COMMANDS)),
         (["decod", "x.mp4"], list(commands.COMMANDS)),  # no command's name: argparse tells the choices
     ],

@@ -101,3 +101,22 @@ def test_decoding_a_fap_stream_loads_neither_the_converter_nor_speech_nor_contai
     assert run.returncode == 0, run.stderr
     assert run.stdout == "[]\n"
     assert out.read_text().startswith("2.1")  # a .fap was written
+
+
+_MODULES_OF_VERSION = """
+import runpy, sys
+sys.argv = ["mpeg4fa", "--version"]
+try:
+    runpy.run_module("mpeg4fa", run_name="__main__", alter_sys=True)
+except SystemExit as e:
+    assert e.code == 0, e.code
+print(sorted(m for m in sys.modules if m.startswith("mpeg4fa.cli.cmd_")))
+"""
+
+
+def test_version_imports_no_command() -> None:
+    """``mpeg4fa --version`` exits while its line is parsed: it imports no command's module (it imported them
+    all, and took longer than a decode; ``make bench`` times start-up with it)."""
+    out = _python(_MODULES_OF_VERSION)
+    assert out.splitlines()[-1] == "[]"
+    assert out.startswith("mpeg4fa ")

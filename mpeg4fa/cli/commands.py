@@ -102,11 +102,13 @@ def names_for(argv: Sequence[str] | None) -> tuple[str, ...]:
     """The commands whose parsers the command line ``argv`` needs (``None``: all of them).
 
     Only the command's own when ``argv`` starts with a command's name (argparse takes a subcommand by its
-    exact name only); all of them otherwise: no command, an option first (``--help``, ``--version``), or a
-    name that is no command's.
+    exact name only); none for ``--version`` first; all of them otherwise: no command, another option first
+    (``--help``), or a name that is no command's.
     """
     if argv and argv[0] in COMMANDS:
         return (argv[0],)
+    if argv and argv[0] == "--version":  # it exits while being parsed: no command's modules are needed
+        return ()
     return COMMANDS
 
 
