@@ -3,6 +3,8 @@ never another exception or a hang; --resync continues at the next I plane and re
 
 from __future__ import annotations
 
+import random
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -169,6 +171,28 @@ def test_start_code_emulation_is_prevented() -> None:
         table = FapTable(25, mask, values)
         data = encode(table, EncoderOptions(fap_quant=0, plane_start_codes="none", skip_frames=False))
         assert decode(data, unsent="drop").table == table
+
+
+def test_the_first_emulating_plane_is_found_from_the_prefixes() -> None:
+    """encoder._first_emulation looks only near the start-code prefixes in the data: it finds the plane the
+    plain check of every plane finds (the first without a start code whose decoder check, at the byte after
+    its first bit, reads 0x000001), on random data dense in prefixes."""
+    from mpeg4fa.codecs.fba.encoder import _first_emulation
+
+    rng = random.Random(11)
+    for _ in range(300):
+        data = bytes(rng.choice((0, 0, 1, 0xB0, rng.randrange(256))) for _ in range(rng.randrange(1, 80)))
+        positions = sorted(rng.sample(range(len(data) * 8), rng.randrange(min(len(data) * 8, 40) + 1)))
+        starts = [rng.random() < 0.3 for _ in positions]
+        plain = next(
+            (
+                i
+                for i, pos in enumerate(positions)
+                if not starts[i] and data[(pos >> 3) + 1 : (pos >> 3) + 4] == b"\0\0\1"
+            ),
+            None,
+        )
+        assert _first_emulation(data, positions, starts) == plain
 
 
 # -- reserved and impossible values ------------------------------------------------------------------------

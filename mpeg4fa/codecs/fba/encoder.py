@@ -10,6 +10,7 @@ give the same bytes.
 from __future__ import annotations
 
 from array import array
+from bisect import bisect_left
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import repeat
@@ -935,7 +936,7 @@ def _assemble(
         left: list[LegacyStop] = []
         if spans:
             data, left = _legacy_safe(data, spans)
-            plane_at = {pos: i for i, pos in enumerate(boundaries)}
+            plane_at = {pos: i for i, pos in enumerate(boundaries)} if left else {}  # rarely any stops
             optional = [
                 plane_at[s.end]
                 for s in left
@@ -997,11 +998,14 @@ def _first_emulation(data: bytes, boundaries: list[int], starts: list[bool]) -> 
     while at >= 0:
         prefixes.add(at)
         at = data.find(prefix, at + 1)
-    if prefixes:
-        for i, pos in enumerate(boundaries):
-            if not starts[i] and (pos >> 3) + 1 in prefixes:  # the byte the decoder's check reads from
-                return i
-    return None
+    # The planes whose check reads from byte p start in byte p - 1: bits 8 (p - 1) .. 8 p - 1 (boundaries ascend).
+    found = [
+        i
+        for p in prefixes
+        for i in range(bisect_left(boundaries, 8 * (p - 1)), bisect_left(boundaries, 8 * p))
+        if not starts[i]
+    ]
+    return min(found, default=None)
 
 
 def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]]:
