@@ -621,6 +621,22 @@ def test_the_coder_divides_exactly_without_dividing() -> None:
 
 
 @needs_compiled
+def test_the_core_refuses_bad_fap_groups_and_keeps_its_own() -> None:
+    """_configure takes the FAP groups (constants.GROUP_BOUNDS) only if they ascend from 0 to 68, all or none."""
+    from mpeg4fa.bits import EndOfStream
+    from mpeg4fa.codecs.fba.constants import GROUP_BOUNDS
+
+    assert core.COMPILED is not None
+    stream = encode_stream(FapTable(25, [[True] * 68] * 3, [[0] * 76] * 3)).data
+    before = decode(stream)
+    for bad in ((5, 5, 18, 30, 38, 42, 47, 50, 60, 64, 68), (0, 2, 18, 30, 38, 42, 47, 50, 60, 64, 67), (0,) * 11):
+        with pytest.raises(ValueError, match="ascend from 0 to 68"):
+            core.COMPILED._configure(EndOfStream, arith.StuffingError, UsageError, bad)
+    assert decode(stream).table == before.table
+    core.COMPILED._configure(EndOfStream, arith.StuffingError, UsageError, GROUP_BOUNDS)
+
+
+@needs_compiled
 def test_usage_errors_are_the_same() -> None:
     assert core.COMPILED is not None
     compiled = core.COMPILED

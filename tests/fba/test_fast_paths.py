@@ -9,6 +9,7 @@ output must equal the reference's bit for bit, errors included (message, bit off
 
 from __future__ import annotations
 
+import copy
 import random
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -203,6 +204,47 @@ def _with_bits(data: bytes, bit: int, nbits: int, value: int) -> bytes:
     shift = len(data) * 8 - bit - nbits
     whole = (whole & ~(((1 << nbits) - 1) << shift)) | (value << shift)
     return whole.to_bytes(len(data), "big")
+
+
+def test_an_i_plane_the_writer_must_handle_is_left_to_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """encoder._i_payload returns None, changing neither the plane nor the coding state, for planes the writer
+    raises on or treats otherwise: too few mask types, a mask entry that is not 0 or 1, a level more than its
+    segment's models, a reserved time code, a BAP mask; for the plane as the encoder made it, it writes."""
+    seen: list[tuple[Any, Any]] = []
+    real = fba_encoder._i_payload
+
+    def spy(plane: Any, st: Any) -> Any:
+        seen.append((copy.deepcopy(plane), copy.deepcopy(st)))
+        return real(plane, st)
+
+    monkeypatch.setattr(fba_encoder, "_i_payload", spy)
+    encode_stream(_vtts_like_table(3, n=4), EncoderOptions(time_codes=True))
+    plane, st = seen[0]
+    assert real(copy.deepcopy(plane), copy.deepcopy(st)) is not None
+    changes: list[Callable[[Any], None]] = [
+        lambda p: p.fap_mask_type.pop(),
+        lambda p: p.fap_mask.__setitem__(18, 2),
+        lambda p: p.faps.append(0),
+        lambda p: p.viseme.append(0),
+        lambda p: setattr(p, "time_code_hours", 24),
+        lambda p: setattr(p, "fba_object_mask", 3),
+        lambda p: setattr(p, "viseme_def", 2),
+    ]
+    for change in changes:
+        bad, state = copy.deepcopy(plane), copy.deepcopy(st)
+        change(bad)
+        before = copy.deepcopy(bad)
+        assert real(bad, state) is None
+        assert bad == before and state.codes == st.codes and state.layout == st.layout
+
+
+def test_range_codes_for_no_low_level_fap_are_refused() -> None:
+    """begin_intra keeps the range codes in lists indexed by FAP number: a code for a number outside 3..68 (a
+    hand-made plane) is a UsageError, not a silent write to another FAP's code."""
+    plane = fba_syntax.FbaPlane()
+    plane.i_new_max = {-1: 31}
+    with pytest.raises(UsageError, match="FAPs 3..68"):
+        fba_syntax.CodingState().begin_intra(plane)
 
 
 @settings(max_examples=examples(60), deadline=None)

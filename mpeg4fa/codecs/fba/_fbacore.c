@@ -52,13 +52,30 @@ static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
  * known before the interval is), where a divide instruction stood twice a symbol. */
 static uint64_t RECIPROCAL[Q1 + 1];
 
+/* The high 64 bits of a * b in 32-bit halves: where the compiler has no 128-bit integers (32-bit targets);
+ * division_misses checks it against them where it has. */
+static inline uint64_t mul_high_halves(uint64_t a, uint64_t b) {
+    uint64_t a_lo = (uint32_t)a, a_hi = a >> 32, b_lo = (uint32_t)b, b_hi = b >> 32;
+    uint64_t p0 = a_lo * b_lo, p1 = a_lo * b_hi, p2 = a_hi * b_lo, p3 = a_hi * b_hi;
+    uint64_t mid = (p0 >> 32) + (uint32_t)p1 + (uint32_t)p2;
+    return p3 + (p1 >> 32) + (p2 >> 32) + (mid >> 32);
+}
+
+static inline uint64_t mul_high(uint64_t a, uint64_t b) {
+#ifdef __SIZEOF_INT128__
+    return (uint64_t)(((unsigned __int128)a * b) >> 64);
+#else
+    return mul_high_halves(a, b);
+#endif
+}
+
 /* a * b / c, truncating, for the coder's operands (a, b >= 0, c >= 1; a <= 65536, the register length or
  * offset): by RECIPROCAL when c <= Q1 and the product fits in 32 bits, as it always does for the coder's
  * models; 32-bit division otherwise where the product fits, 64-bit division beyond. */
 static inline int64_t muldiv(int64_t a, int64_t b, int64_t c) {
     if (a >= 0 && a <= 65536 && b >= 0 && b <= 65535 && c <= 0xFFFFFFFF) {
         uint32_t n = (uint32_t)a * (uint32_t)b;
-        if (c >= 2 && c <= Q1) return (int64_t)(((unsigned __int128)n * RECIPROCAL[c]) >> 64);
+        if (c >= 2 && c <= Q1) return (int64_t)mul_high(n, RECIPROCAL[c]);
         return (int64_t)(n / (uint32_t)c);
     }
     return a * b / c;
@@ -1403,7 +1420,7 @@ done:
     return result;
 }
 
-/* ---- i_plane_head: an I plane up to its segments (fast_planes.FastPPlanes._fast_i_plane) -----------------
+/* ---- i_plane_head: an I plane up to its segments (stream_decoder.StreamDecoder._fast_i_plane) -------------
  * 14496-2 s6.2.10 fba_object_plane_header and fba_object_plane_data up to decode_new_minmax, read as
  * syntax.py reads them, for the common plane only: anything the reference path must read, because it raises
  * there or is rare, gives None and nothing is read (a missing bit, bad stuffing, is_intra 0, a BAP or reserved
@@ -2522,13 +2539,14 @@ static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) 
     if (!PyArg_ParseTuple(args, "OOOO:_configure", &eos, &stuffing, &usage, &bounds)) return NULL;
     int64_t got[NUM_GROUPS + 1];
     if (load_int64s(bounds, got, NUM_GROUPS + 1, "group bounds") < 0) return NULL;
-    for (int g = 0; g <= NUM_GROUPS; g++) {
-        if (got[g] < 0 || got[g] > NUM_FAPS || (g && got[g] < got[g - 1]) || (g == NUM_GROUPS && got[g] != NUM_FAPS)) {
+    for (int g = 0; g <= NUM_GROUPS; g++) { /* all checked before any is taken */
+        if (got[g] < 0 || got[g] > NUM_FAPS || (g && got[g] < got[g - 1]) || (g == 0 && got[g] != 0) ||
+            (g == NUM_GROUPS && got[g] != NUM_FAPS)) {
             PyErr_SetString(PyExc_ValueError, "_configure: the group bounds must ascend from 0 to 68");
             return NULL;
         }
-        GROUP_BOUNDS[g] = (int)got[g];
     }
+    for (int g = 0; g <= NUM_GROUPS; g++) GROUP_BOUNDS[g] = (int)got[g];
     Py_XSETREF(EndOfStream_cls, Py_NewRef(eos));
     Py_XSETREF(StuffingError_cls, Py_NewRef(stuffing));
     Py_XSETREF(UsageError_cls, Py_NewRef(usage));
@@ -2553,9 +2571,9 @@ static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *
                 for (int c = 0; c < 3; c++) {
                     uint64_t n = candidates[c];
                     if (n >= n_limit) continue;
-                    uint64_t got = pass ? (n * RECIPROCAL_LENGTH[d]) >> LENGTH_SHIFT
-                                        : (uint64_t)(((unsigned __int128)n * RECIPROCAL[d]) >> 64);
-                    if (got != n / d) {
+                    uint64_t got = pass ? (n * RECIPROCAL_LENGTH[d]) >> LENGTH_SHIFT : mul_high(n, RECIPROCAL[d]);
+                    uint64_t halves = pass ? got : mul_high_halves(n, RECIPROCAL[d]);
+                    if (got != n / d || halves != n / d) {
                         PyObject *pair = Py_BuildValue("(KK)", (unsigned long long)d, (unsigned long long)n);
                         if (pair == NULL || PyList_Append(misses, pair) < 0) {
                             Py_XDECREF(pair);
@@ -2607,7 +2625,7 @@ static PyMethodDef fbacore_methods[] = {
      "(encoder._legacy_safe)"},
     {"i_plane_head", fbacore_i_plane_head, METH_VARARGS,
      "i_plane_head(data, nbits, pos, start_code_seen, skip_limit) -> fields | None: an I plane's header and data "
-     "up to its segments (fast_planes._fast_i_plane)"},
+     "up to its segments (stream_decoder.StreamDecoder._fast_i_plane)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
      "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "

@@ -641,6 +641,8 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
     p = plane
     if p.fba_object_mask != FAP_PARAMSET_MASK or p.coding_type or any(d not in (0, 1) for d in _defs(p)):
         return None
+    if len(p.fap_mask_type) != NUM_GROUPS or len(p.fap_mask) != NUM_FAPS or any(m not in (0, 1) for m in p.fap_mask):
+        return None
     # (value, bits) of fba_object_plane_header, then of fba_object_plane_data up to its segments
     fields = [(1, 1), (FAP_PARAMSET_MASK, 2), (int(p.is_frame_rate), 1)]
     if p.is_frame_rate:
@@ -665,7 +667,8 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
             return None
     fields.append((p.fap_quant, 5))
     mask = list(p.fap_mask)
-    for g, kind in enumerate(p.fap_mask_type):
+    for g in range(NUM_GROUPS):
+        kind = p.fap_mask_type[g]
         fields += [(1, 1), (kind, 2)]
         first, stop = GROUP_BOUNDS[g], GROUP_BOUNDS[g + 1]
         if kind in (1, 2):
@@ -691,6 +694,9 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
         if value < 0 or value >> nbits:
             return None
         acc, count = (acc << nbits) | value, count + nbits
+    # One level per model in each segment (the writer's zip would drop extra ones silently)
+    if len(p.faps) != sum(mask[2:]) or (mask[0] and len(p.viseme) != 3) or (mask[1] and len(p.expression) != 4):
+        return None
     # What the reference's writer leaves in the plane, then begin_intra and decode_ifap
     p.number_of_frames_to_skip = skip
     p.fap_mask[:] = mask
@@ -712,6 +718,7 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
         acc, count = (((acc << nbits) | value) << 2) | (p.init_face << 1) | p.expression_def, count + nbits + 2
     value, nbits = _core.encode_segment(st.low_i_sizes, p.faps, slack, st.low_i_min)
     segments.append((count, count + nbits, slack[-1]))
+    p.end = count + nbits  # as fba_object_plane sets it, the plane written from bit 0
     return (acc << nbits) | value, count + nbits, segments
 
 

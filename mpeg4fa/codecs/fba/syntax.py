@@ -387,8 +387,10 @@ class CodingState:
         self.intra_seen = True
         fq = plane.fap_quant
         self.layout = layout_for(plane.fap_mask, fq)
-        for column, (flag, codes, _) in zip(self.codes, plane.new_ranges()):
-            if flag:
+        for column, (flag, codes, name) in zip(self.codes, plane.new_ranges()):
+            if flag and codes:
+                if min(codes) < LOW_LEVEL_FAPS[0] or max(codes) > NUM_FAPS:
+                    raise UsageError(f"{name}: range codes are for FAPs 3..{NUM_FAPS}, got {sorted(codes)}")
                 for number, code in codes.items():
                     column[number] = code
         faps = self.layout.low_faps
