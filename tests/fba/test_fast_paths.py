@@ -238,6 +238,34 @@ def test_an_i_plane_the_writer_must_handle_is_left_to_it(monkeypatch: pytest.Mon
         assert bad == before and state.codes == st.codes and state.layout == st.layout
 
 
+def test_range_lists_missing_codes_are_written_as_the_element_loop_writes_them() -> None:
+    """A hand-made I plane whose range lists lack some masked FAPs: the one-go writer (syntax.pack_range_list,
+    store_range_list) writes the same bits as the element-by-element loop and leaves the same codes (0 for the
+    missing ones) in the plane; the encoder itself always gives every code."""
+
+    def written(fast: bool) -> tuple[int, int, dict[int, int], dict[int, int]]:
+        plane = fba_syntax.FbaPlane(fap_quant=2, is_frame_rate=True, frame_rate=25)
+        plane.fap_mask = [n % 3 == 0 for n in range(68)]
+        plane.fap_mask_type = [1] * 10
+        plane.faps = [0] * sum(plane.fap_mask[2:])
+        plane.viseme = [0, 0, 0]
+        plane.i_new_max = {n: 7 for n in range(3, 69, 2) if plane.fap_mask[n - 1]}
+        plane.p_new_min = {4: 9}
+        writer = BitWriter()
+        saved = fba_syntax.FAST_RANGE_LISTS
+        fba_syntax.FAST_RANGE_LISTS = fast
+        try:
+            fba_syntax.fba_object_plane(fba_syntax.SyntaxWriter(writer), fba_syntax.CodingState(), plane)
+        finally:
+            fba_syntax.FAST_RANGE_LISTS = saved
+        value, nbits = writer.bits_from(0)
+        return value, nbits, plane.i_new_max, plane.p_new_min
+
+    fast, ref = written(True), written(False)
+    assert fast == ref
+    assert 0 in fast[2].values() and fast[3][4] == 9 and len(fast[3]) > 1
+
+
 def test_range_codes_for_no_low_level_fap_are_refused() -> None:
     """begin_intra keeps the range codes in lists indexed by FAP number: a code for a number outside 3..68 (a
     hand-made plane) is a UsageError, not a silent write to another FAP's code."""

@@ -47,7 +47,8 @@ from .syntax import (
     SyntaxWriter,
     fba_object_plane,
     next_start_code,
-    range_list_bits,
+    pack_range_list,
+    store_range_list,
     visual_object,
     visual_object_sequence_start,
 )
@@ -639,7 +640,8 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
     plane's limit, DCT coding, a 1-bit field that is not 0 or 1.  The segments raise what the reference raises.
     """
     p = plane
-    if p.fba_object_mask != FAP_PARAMSET_MASK or p.coding_type or any(d not in (0, 1) for d in _defs(p)):
+    defs = (p.viseme_def, p.init_face, p.expression_def)
+    if p.fba_object_mask != FAP_PARAMSET_MASK or p.coding_type or any(d not in (0, 1) for d in defs):
         return None
     if len(p.fap_mask_type) != NUM_GROUPS or len(p.fap_mask) != NUM_FAPS or any(m not in (0, 1) for m in p.fap_mask):
         return None
@@ -678,17 +680,12 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
             return None  # the reference writer would overwrite the group (the encoder's types follow its masks)
     fields += [(p.suggested_gender, 1), (0, 1)]
     fields += [(int(flag), 1) for flag, _, _ in p.new_ranges()]
-    ranges = [(flag, codes) for flag, codes, _ in p.new_ranges() if flag]
-    if ranges:
-        width, markers, shifts = range_list_bits(tuple(mask))
-        for _, codes in ranges:
-            packed = markers
-            for shift, number in shifts:
-                code = codes.get(number, 0)
-                if code.__class__ is not int or not 0 <= code <= 31:
-                    return None
-                packed |= code << shift
-            fields.append((packed, width))
+    ranges = [codes for flag, codes, _ in p.new_ranges() if flag]
+    for codes in ranges:
+        packed = pack_range_list(tuple(mask), codes)
+        if packed is None:
+            return None
+        fields.append(packed)
     acc = count = 0
     for value, nbits in fields:
         if value < 0 or value >> nbits:
@@ -700,9 +697,8 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
     # What the reference's writer leaves in the plane, then begin_intra and decode_ifap
     p.number_of_frames_to_skip = skip
     p.fap_mask[:] = mask
-    for _, codes in ranges:
-        for _, number in range_list_bits(tuple(mask))[2]:
-            codes[number] = codes.get(number, 0)
+    for codes in ranges:
+        store_range_list(tuple(mask), codes)
     st.begin_intra(p)
     slack: list[int] = []
     segments: _Segments = []
@@ -720,10 +716,6 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
     segments.append((count, count + nbits, slack[-1]))
     p.end = count + nbits  # as fba_object_plane sets it, the plane written from bit 0
     return (acc << nbits) | value, count + nbits, segments
-
-
-def _defs(plane: FbaPlane) -> tuple[int, int, int]:
-    return plane.viseme_def, plane.init_face, plane.expression_def
 
 
 def _p_run_payloads(

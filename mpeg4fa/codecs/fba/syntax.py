@@ -69,7 +69,9 @@ __all__ = [
     "fba_object_plane_header",
     "next_start_code",
     "nextbits_bytealigned",
+    "pack_range_list",
     "range_list_bits",
+    "store_range_list",
     "user_data",
     "visual_object",
     "visual_object_sequence_start",
@@ -630,6 +632,26 @@ def range_list_bits(mask: tuple[bool, ...]) -> _RangeListBits:
     return layout
 
 
+def pack_range_list(mask: tuple[bool, ...], codes: dict[int, int]) -> tuple[int, int] | None:
+    """(14496-2 §6.2.10 decode_new_minmax(); fba.md s5 [VE]) One range list as the writer writes it, as a
+    single field (value, width), the unsent codes written as 0; None if a code is not 0..31 (the element loop
+    raises there).  ``codes`` is not changed: :func:`store_range_list` does what the writer leaves in it."""
+    width, packed, fields = range_list_bits(mask)
+    for shift, number in fields:
+        code = codes.get(number, 0)
+        if code.__class__ is not int or not 0 <= code <= 31:
+            return None
+        packed |= code << shift
+    return packed, width
+
+
+def store_range_list(mask: tuple[bool, ...], codes: dict[int, int]) -> None:
+    """(14496-2 §6.2.10 decode_new_minmax(); fba.md s5 [VE]) The codes the writer leaves in a range list: each
+    masked FAP's, 0 where none was given."""
+    for _, number in range_list_bits(mask)[2]:
+        codes.setdefault(number, 0)
+
+
 def _range_list_at_once(io: SyntaxIO, fap_mask: list[bool], codes: dict[int, int]) -> bool:
     """One list of :func:`decode_new_minmax` read or written in one go without a trace: True if it was, False
     (nothing read or written) when the element-by-element loop must run: tracing, too few bits or a marker
@@ -637,18 +659,15 @@ def _range_list_at_once(io: SyntaxIO, fap_mask: list[bool], codes: dict[int, int
     element.  An I plane's range lists were most of its time (up to 66 codes and 20 marker bits each)."""
     if not FAST_RANGE_LISTS or io.trace is not None:
         return False
-    width, markers, fields = range_list_bits(tuple(fap_mask))
+    mask = tuple(fap_mask)
     if isinstance(io, SyntaxWriter):  # the loop writes codes.get(number, 0) and stores what it wrote
-        packed = markers
-        for shift, number in fields:
-            code = codes.get(number, 0)
-            if code.__class__ is not int or not 0 <= code <= 31:
-                return False
-            packed |= code << shift
-        for _, number in fields:
-            codes[number] = codes.get(number, 0)
-        io.bits.write_u(packed, width)
+        packed = pack_range_list(mask, codes)
+        if packed is None:
+            return False
+        store_range_list(mask, codes)
+        io.bits.write_u(*packed)
         return True
+    width, markers, fields = range_list_bits(mask)
     if not isinstance(io, SyntaxReader):
         return False
     value = io.bits.peek_u(width)
