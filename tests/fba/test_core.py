@@ -612,6 +612,42 @@ def test_models_agree_through_halving() -> None:
 
 
 @needs_compiled
+@settings(max_examples=150, deadline=None)
+@given(
+    n=st.sampled_from((1, 2, 3, 9, 10, 17, 121, 601, 3721, MAX_FREQUENCY)) | st.integers(1, 800),
+    steps=st.lists(st.integers(-12, 12) | st.integers(-20_000, 20_000), min_size=1, max_size=400),
+    edges=st.lists(st.sampled_from(("low", "high", "any")), min_size=400, max_size=400),
+    warm=st.integers(0, 40_000),
+)
+def test_models_agree_walking_from_the_last_symbol(n: int, steps: list[int], edges: list[str], warm: int) -> None:
+    """The compiled Model walks from the last symbol to a near one (up to its walk limit, 8) and takes its
+    block sums beyond: symbols a few steps up and down, across the limit, against both ends and far away,
+    after counts skewed by `warm` updates (halvings among them), with updates of other symbols between; decoded at the low and high end of each
+    symbol's interval, where a walk stopping one early or late would show."""
+    py, c = _model_pair(n)
+    rng = random.Random(warm)
+    for _ in range(warm % 20_000):
+        s = min(int(rng.expovariate(0.5)), n - 1)
+        py.update(s)
+        c.update(s)
+    s = n // 2
+    for k, (step, edge) in enumerate(zip(steps, edges)):
+        s = min(max(s + step, 0), n - 1)
+        if k % 7 == 3:  # a count changed away from the walk, below or above the last symbol
+            other = rng.randrange(n)
+            py.update(other)
+            c.update(other)
+        if k % 2:
+            assert c.code(s) == py.code(s)
+        else:
+            low, high = py.bounds(s)  # cumul[s + 1] <= cum < cumul[s]
+            cum = {"low": low, "high": high - 1, "any": rng.randrange(low, high)}[edge]
+            assert c.decode(cum) == py.decode(cum) and py.cumul_list()[s + 1] <= cum
+    assert c.cumul_list() == py.cumul_list()
+    assert (c.total, c.freq) == (py.total, py.freq)
+
+
+@needs_compiled
 def test_the_coder_divides_exactly_without_dividing() -> None:
     """The C coder divides by a model's total and by the register length through tables of reciprocals
     (Lemire, Kaser and Kurz 2019): every divisor it can meet, at the dividends where a reciprocal one off

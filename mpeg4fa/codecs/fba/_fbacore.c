@@ -104,116 +104,126 @@ static inline int64_t cum_count(int64_t offset, int64_t total, int64_t length) {
     return (offset * total - 1) / length;
 }
 
-/* ---- Model: models.FenwickModel ---------------------------------------------------------------------- */
+static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0; }
+
+/* ---- Model: the counts of models.FenwickModel, kept for a walk from the last symbol ---------------------- */
+
+/* FAP levels move little from plane to plane, so the symbol a P-plane model codes is mostly the last one or
+ * its neighbour (the 66-FAP corpus: 79 % within 2 of the last, 91 % within 4).  A Model therefore keeps
+ * sum(freq[:hit]) of the last symbol looked up, exact at all times, and reaches the next by walking the
+ * counts from there: repeats cost nothing, a neighbour one step, and counting a symbol is three increments.
+ * A symbol more than WALK_LIMIT away is found through block sums (a block holds 2**shift counts, about the
+ * square root of n), so no symbol costs more than about 2 sqrt(n) steps (n <= MAX_FREQUENCY). */
+#define WALK_LIMIT 8
 
 typedef struct {
     PyObject_HEAD
     Py_ssize_t n;  /* symbols */
     int32_t total; /* == cumul[0] */
-    Py_ssize_t size; /* the tree's size: the smallest power of two >= n (symbols n.. count 0) */
-    int32_t *freq; /* n counts */
-    int32_t *tree; /* 1-based Fenwick tree over freq padded with zeros to size:
-                    * tree[i] = sum of freq[i - (i & -i) .. i - 1] */
-    /* FenwickModel's repeat cache: the last symbol coded (-1: none), prefix(hit), and the increments of hit
-     * not yet added to the tree (freq and total are always exact; tree is once pend is flushed). */
-    Py_ssize_t hit;
-    int32_t hit_below;
-    int32_t pend;
+    int shift;     /* a block holds 2**shift symbols */
+    Py_ssize_t blocks;
+    int32_t *freq;  /* n counts */
+    int32_t *block; /* block[b] = sum(freq[b << shift .. (b + 1) << shift)) */
+    Py_ssize_t hit; /* the last symbol looked up (0 at first) ... */
+    int32_t hit_below; /* ... and sum(freq[:hit]), kept exact by every change of the counts */
 } ModelObject;
 
 static PyTypeObject ModelType;
 
-static void model_build_tree(ModelObject *m) {
-    Py_ssize_t n = m->n, size = m->size;
-    m->tree[0] = 0;
-    for (Py_ssize_t i = 1; i <= size; i++) m->tree[i] = i <= n ? m->freq[i - 1] : 0;
-    for (Py_ssize_t i = 1; i <= size; i++) {
-        Py_ssize_t j = i + (i & -i);
-        if (j <= size) m->tree[j] += m->tree[i];
-    }
+static void model_build_blocks(ModelObject *m) {
+    for (Py_ssize_t b = 0; b < m->blocks; b++) m->block[b] = 0;
+    for (Py_ssize_t i = 0; i < m->n; i++) m->block[i >> m->shift] += m->freq[i];
 }
 
-/* sum(freq[:count]) */
+/* sum(freq[:count]), through the blocks */
 static int32_t model_prefix(const ModelObject *m, Py_ssize_t count) {
     int32_t total = 0;
-    for (Py_ssize_t i = count; i > 0; i &= i - 1) total += m->tree[i];
+    Py_ssize_t b = count >> m->shift;
+    for (Py_ssize_t j = 0; j < b; j++) total += m->block[j];
+    for (Py_ssize_t i = b << m->shift; i < count; i++) total += m->freq[i];
     return total;
 }
 
-/* The symbol s with prefix(s) < t <= prefix(s + 1), for 1 <= t <= total; *below = prefix(s).  The tree is
- * padded to a power of two, so every step of the descent is in it and none needs a branch: the data decide
- * each step, which a branch would mispredict half the time.  tree[size] = total >= t is never taken: the
- * descent starts below it, and it never ends past n - 1 (the padding counts 0). */
+/* The symbol s with prefix(s) < t <= prefix(s + 1), for 1 <= t <= total; *below = prefix(s).  The blocks sum
+ * to total >= t and the counts of the block found to at least what is left, so neither scan passes the end. */
 static Py_ssize_t model_search(const ModelObject *m, int32_t t, int32_t *below) {
-    Py_ssize_t pos = 0;
     int32_t sum = 0;
-    for (Py_ssize_t step = m->size >> 1; step > 0; step >>= 1) {
-        int32_t v = m->tree[pos + step];
-        int take = sum + v < t;
-        pos += take ? step : 0;
-        sum += take ? v : 0;
-    }
+    Py_ssize_t b = 0;
+    while (sum + m->block[b] < t) sum += m->block[b++];
+    Py_ssize_t s = b << m->shift;
+    while (sum + m->freq[s] < t) sum += m->freq[s++];
     *below = sum;
-    return pos;
+    return s;
 }
 
-static void model_flush_pending(ModelObject *m) {
-    if (m->pend) {
-        for (Py_ssize_t i = m->hit + 1; i <= m->size; i += i & -i) m->tree[i] += m->pend;
-        m->pend = 0;
+/* [VE] update's halving, when the total has reached MAX_FREQUENCY: every count to (count + 1) // 2. */
+static void model_halve(ModelObject *m) {
+    int32_t total = 0;
+    for (Py_ssize_t i = 0; i < m->n; i++) {
+        m->freq[i] = (m->freq[i] + 1) >> 1;
+        total += m->freq[i];
     }
+    m->total = total;
+    model_build_blocks(m);
+    m->hit_below = model_prefix(m, m->hit);
 }
 
 /* [VE] update: halve every count when the total has reached MAX_FREQUENCY, then count the symbol. */
 static void model_update(ModelObject *m, Py_ssize_t symbol) {
-    model_flush_pending(m);
-    m->hit = -1;
-    if (m->total == MAX_FREQUENCY) {
-        int32_t total = 0;
-        for (Py_ssize_t i = 0; i < m->n; i++) {
-            m->freq[i] = (m->freq[i] + 1) >> 1;
-            total += m->freq[i];
-        }
-        m->total = total;
-        model_build_tree(m);
-    }
+    if (m->total == MAX_FREQUENCY) model_halve(m);
     m->freq[symbol] += 1;
+    m->block[symbol >> m->shift] += 1;
     m->total += 1;
-    for (Py_ssize_t i = symbol + 1; i <= m->size; i += i & -i) m->tree[i] += 1;
+    if (symbol < m->hit) m->hit_below += 1;
 }
 
-/* The coders' steps, with the repeat cache (FAP levels often repeat from plane to plane): coding the last
- * symbol again needs neither a prefix sum nor a descent, and its tree increments wait in pend. */
+/* The coders' steps.  prefix(s), walking from the last symbol when s is near it; s becomes hit. */
 static inline int32_t model_below(ModelObject *m, Py_ssize_t s) {
-    if (s == m->hit) return m->hit_below;
-    model_flush_pending(m);
+    Py_ssize_t h = m->hit;
+    int32_t below = m->hit_below;
+    if (s >= h && s - h <= WALK_LIMIT) {
+        for (Py_ssize_t i = h; i < s; i++) below += m->freq[i];
+    } else if (s < h && h - s <= WALK_LIMIT) {
+        for (Py_ssize_t i = s; i < h; i++) below -= m->freq[i];
+    } else {
+        below = model_prefix(m, s);
+    }
     m->hit = s;
-    m->hit_below = model_prefix(m, s);
-    return m->hit_below;
+    m->hit_below = below;
+    return below;
 }
 
+/* model_search, walking from the last symbol first (at most WALK_LIMIT steps); the symbol becomes hit.  The
+ * walk up stops at the latest at n - 1 (prefix(n) = total >= t), the walk down at 0 (prefix(0) = 0 < t). */
 static inline Py_ssize_t model_find_cached(ModelObject *m, int32_t t, int32_t *below) {
     Py_ssize_t s = m->hit;
-    if (s >= 0 && m->hit_below < t && t <= m->hit_below + m->freq[s]) {
-        *below = m->hit_below;
-        return s;
+    int32_t sum = m->hit_below;
+    if (t > sum) {
+        for (int step = 0; step <= WALK_LIMIT; step++) {
+            if (t <= sum + m->freq[s]) goto found;
+            sum += m->freq[s++];
+        }
+    } else {
+        for (int step = 0; step < WALK_LIMIT; step++) {
+            sum -= m->freq[--s];
+            if (sum < t) goto found;
+        }
     }
-    model_flush_pending(m);
-    s = model_search(m, t, below);
+    s = model_search(m, t, &sum);
+found:
     m->hit = s;
-    m->hit_below = *below;
+    m->hit_below = sum;
+    *below = sum;
     return s;
 }
 
-/* Count symbol s, which is m->hit (model_below or model_find_cached came first). */
+/* Count symbol s, which is m->hit (model_below or model_find_cached came first): its own count does not
+ * change the sum below it. */
 static inline void model_count(ModelObject *m, Py_ssize_t s) {
-    if (m->total == MAX_FREQUENCY) {
-        model_update(m, s); /* halving rebuilds the tree; the cache starts again */
-        return;
-    }
+    if (m->total == MAX_FREQUENCY) model_halve(m);
     m->freq[s] += 1;
+    m->block[s >> m->shift] += 1;
     m->total += 1;
-    m->pend += 1;
 }
 
 static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
@@ -236,33 +246,29 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
         PyErr_Format(PyExc_ValueError, "a model has at most %d symbols, got %zd", MAX_FREQUENCY, n);
         return -1;
     }
-    Py_ssize_t size = 1;
-    while (size < n) size *= 2;
-    int32_t *freq = PyMem_New(int32_t, n + size + 1); /* the counts, then the tree: one block */
+    int shift = (bit_length((uint32_t)(n - 1)) + 1) / 2; /* blocks of about sqrt(n) counts */
+    Py_ssize_t blocks = ((n - 1) >> shift) + 1;
+    int32_t *freq = PyMem_New(int32_t, n + blocks); /* the counts, then the block sums: one allocation */
     if (freq == NULL) { /* nothing kept: the model stays uninitialised */
         PyErr_NoMemory();
         return -1;
     }
     self->freq = freq;
-    self->tree = freq + n;
+    self->block = freq + n;
     self->n = n;
-    self->size = size;
     self->total = (int32_t)n;
-    self->hit = -1;
+    self->shift = shift;
+    self->blocks = blocks;
+    self->hit = 0;
     self->hit_below = 0;
-    self->pend = 0;
     for (Py_ssize_t i = 0; i < n; i++) freq[i] = 1;
-    /* model_build_tree for counts all 1: tree[i] counts the symbols of i - (i & -i) .. i - 1 below n */
-    self->tree[0] = 0;
-    for (Py_ssize_t i = 1; i <= size; i++) {
-        Py_ssize_t first = i - (i & -i), last = i < n ? i : n;
-        self->tree[i] = (int32_t)(last > first ? last - first : 0);
-    }
+    for (Py_ssize_t b = 0; b < blocks; b++) /* counts all 1: a block sums the symbols it holds */
+        self->block[b] = (int32_t)((b + 1) << shift <= n ? (Py_ssize_t)1 << shift : n - (b << shift));
     return 0;
 }
 
 static void model_dealloc(ModelObject *self) {
-    PyMem_Free(self->freq); /* the tree too */
+    PyMem_Free(self->freq); /* the block sums too */
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -291,7 +297,6 @@ static int model_cum_arg(ModelObject *self, PyObject *arg, int32_t *t) {
 static PyObject *model_bounds(ModelObject *self, PyObject *arg) {
     Py_ssize_t s;
     if (model_symbol_arg(self, arg, &s) < 0) return NULL;
-    model_flush_pending(self);
     int32_t high = self->total - model_prefix(self, s);
     return Py_BuildValue("ii", (int)(high - self->freq[s]), (int)high);
 }
@@ -299,7 +304,6 @@ static PyObject *model_bounds(ModelObject *self, PyObject *arg) {
 static PyObject *model_find_bounds(ModelObject *self, PyObject *arg) {
     int32_t t, below;
     if (model_cum_arg(self, arg, &t) < 0) return NULL;
-    model_flush_pending(self);
     Py_ssize_t s = model_search(self, t, &below);
     int32_t high = self->total - below;
     return Py_BuildValue("nii", s, (int)(high - self->freq[s]), (int)high);
@@ -308,20 +312,26 @@ static PyObject *model_find_bounds(ModelObject *self, PyObject *arg) {
 static PyObject *model_find(ModelObject *self, PyObject *arg) {
     int32_t t, below;
     if (model_cum_arg(self, arg, &t) < 0) return NULL;
-    model_flush_pending(self);
     return PyLong_FromSsize_t(model_search(self, t, &below));
 }
 
+/* code and decode take the coders' own steps (model_below, model_find_cached, model_count), so that tests can
+ * drive them symbol by symbol against models.FenwickModel. */
 static PyObject *model_code(ModelObject *self, PyObject *arg) {
-    PyObject *bounds = model_bounds(self, arg);
-    if (bounds != NULL) model_update(self, PyLong_AsSsize_t(arg));
-    return bounds;
+    Py_ssize_t s;
+    if (model_symbol_arg(self, arg, &s) < 0) return NULL;
+    int32_t high = self->total - model_below(self, s), low = high - self->freq[s];
+    model_count(self, s);
+    return Py_BuildValue("ii", (int)low, (int)high);
 }
 
 static PyObject *model_decode(ModelObject *self, PyObject *arg) {
-    PyObject *found = model_find_bounds(self, arg);
-    if (found != NULL) model_update(self, PyLong_AsSsize_t(PyTuple_GET_ITEM(found, 0)));
-    return found;
+    int32_t t, below;
+    if (model_cum_arg(self, arg, &t) < 0) return NULL;
+    Py_ssize_t s = model_find_cached(self, t, &below);
+    int32_t high = self->total - below, low = high - self->freq[s];
+    model_count(self, s);
+    return Py_BuildValue("nii", s, (int)low, (int)high);
 }
 
 static PyObject *model_update_method(ModelObject *self, PyObject *arg) {
@@ -331,9 +341,8 @@ static PyObject *model_update_method(ModelObject *self, PyObject *arg) {
     Py_RETURN_NONE;
 }
 
-static PyObject *model_flush(ModelObject *self, PyObject *Py_UNUSED(ignored)) {
-    model_flush_pending(self);
-    Py_RETURN_NONE;
+static PyObject *model_flush(ModelObject *Py_UNUSED(self), PyObject *Py_UNUSED(ignored)) {
+    Py_RETURN_NONE; /* nothing waits: the counts, block sums and hit_below are always exact */
 }
 
 static PyObject *model_cumul_list(ModelObject *self, PyObject *Py_UNUSED(ignored)) {
@@ -385,7 +394,7 @@ static PyMethodDef model_methods[] = {
     {"code", (PyCFunction)model_code, METH_O, "The encoder's step: bounds(symbol), then update(symbol)"},
     {"decode", (PyCFunction)model_decode, METH_O, "The decoder's step: find_bounds(cum), then update"},
     {"update", (PyCFunction)model_update_method, METH_O, "[VE] update after a coded symbol"},
-    {"flush", (PyCFunction)model_flush, METH_NOARGS, "Apply the repeat cache's pending increments to the tree"},
+    {"flush", (PyCFunction)model_flush, METH_NOARGS, "Nothing to do (models.FenwickModel's flush): the counts are always exact"},
     {"cumul_list", (PyCFunction)model_cumul_list, METH_NOARGS, "The spec's cumul table"},
     {NULL, NULL, 0, NULL},
 };
@@ -402,7 +411,7 @@ static PyTypeObject ModelType = {
     .tp_basicsize = sizeof(ModelObject),
     .tp_dealloc = (destructor)model_dealloc,
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "The adaptive counts of one symbol (models.FenwickModel's counts, kept in C).",
+    .tp_doc = "The adaptive counts of one symbol (models.FenwickModel's counts, kept in C with block sums).",
     .tp_methods = model_methods,
     .tp_getset = model_getset,
     .tp_init = (initproc)model_init,
@@ -563,9 +572,6 @@ static Py_ssize_t broken_invariant(void) {
     PyErr_SetString(PyExc_SystemError, "_fbacore: the arithmetic decoder's registers left their invariant");
     return -1;
 }
-
-/* Decode one segment; fills symbols[count]; returns the end, or -1 with an exception set. */
-static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0; }
 
 /* `count` (0..31) data bits.  When no run of 22 zeros can complete among them and they all lie within
  * nbits, they are taken at once (from a 64-bit load when 8 bytes are there); otherwise one at a time. */
