@@ -10,7 +10,14 @@ from mpeg4fa.bits import BitReader, BitWriter
 from mpeg4fa.codecs.fba import EncoderOptions, decode, encode
 from mpeg4fa.codecs.fba.arith import encode_segment
 from mpeg4fa.codecs.fba.constants import DEFAULT_RANGE_CODES, MARKER_BEFORE
-from mpeg4fa.codecs.fba.quant import code_for_range, high_level_ranges, max_level, quant, range_from_code
+from mpeg4fa.codecs.fba.quant import (
+    code_for_range,
+    codes_for_ranges,
+    high_level_ranges,
+    max_level,
+    quant,
+    range_from_code,
+)
 from mpeg4fa.codecs.fba.syntax import (
     CodingState,
     FbaPlane,
@@ -172,6 +179,10 @@ def test_ranges() -> None:
             code = code_for_range(level, fq)
             assert code is not None and range_from_code(code, fq) >= level
             assert code == 0 or range_from_code(code - 1, fq) < level
+        levels = list(range(max_level(fq) + 1))  # the encoder's form for an I plane's four slots: the same codes
+        assert codes_for_ranges(levels, fq) == [code_for_range(level, fq) for level in levels]
+        with pytest.raises(ValueError, match="no range code"):
+            codes_for_ranges([0, max_level(fq) + 1], fq)
     assert DEFAULT_RANGE_CODES[63] == (12, 12, 3, 3)  # raise_nose: 680 rounds up to 720
     assert high_level_ranges(2)[0][2] == (0, 32) and high_level_ranges(0)[1][2] == (-63, 63)
     assert len(MARKER_BEFORE) == 18

@@ -47,7 +47,8 @@ static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
 /* Division by a model's total without a divide instruction: floor(n / d) = (n * RECIPROCAL[d]) >> 64 with
  * RECIPROCAL[d] = ceil(2**64 / d), exact for every n, d < 2**32 (Lemire, Kaser and Kurz 2019, "Faster remainder
  * by direct computation", Theorem 1 with F = 64, N = 32).  The coder's totals are 1..Q1 (adaptive models stop
- * at MAX_FREQUENCY, uniform ones at MAX_UNIFORM) and its products length * count below 2**31; d = 1 has no
+ * at MAX_FREQUENCY, uniform ones at MAX_UNIFORM) and its products length * count below 2**31; the P-plane
+ * quantiser's steps are QP x fap_quant (quant_level).  d = 1 has no
  * 64-bit reciprocal and divides nothing.  The load is off the coder's chain of dependent steps (the total is
  * known before the interval is), where a divide instruction stood twice a symbol. */
 static uint64_t RECIPROCAL[Q1 + 1];
@@ -1574,6 +1575,8 @@ static inline int64_t quant_level(int64_t d, int64_t step, int64_t half) {
     int64_t a = d < 0 ? -d : d;
     int64_t q;
     if (a <= half) q = 0;
+    else if (a + half <= 0xFFFFFFFF && step >= 2 && step <= Q1) /* exact below 2**32 (division_misses) */
+        q = (int64_t)mul_high((uint64_t)(a + half), RECIPROCAL[step]);
     else if (a + half <= 0xFFFFFFFF && step <= 0xFFFFFFFF) q = (uint32_t)(a + half) / (uint32_t)step; /* cheaper */
     else q = (a + half) / step;
     return d < 0 ? -q : q;
@@ -2568,7 +2571,8 @@ static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *
     if (misses == NULL) return NULL;
     for (int pass = 0; pass < 2; pass++) {
         uint64_t d_first = pass ? Q1 + 1 : 2, d_last = pass ? TOP + 1 : Q1;
-        uint64_t n_limit = pass ? (UINT64_C(65536) * Q1) : (UINT64_C(65536) * 65535 + 1); /* n below these */
+        /* n below these: every 32-bit dividend (the coder's products, quant_level's), and length x count */
+        uint64_t n_limit = pass ? (UINT64_C(65536) * Q1) : (UINT64_C(1) << 32);
         for (uint64_t d = d_first; d <= d_last; d++) {
             uint64_t q_max = (n_limit - 1) / d;
             for (uint64_t i = 0; i <= 64; i++) {

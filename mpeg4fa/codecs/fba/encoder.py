@@ -39,7 +39,7 @@ from .constants import (
 from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, layout_for
 from .legacy import MIN_ZEROS, LegacyStop, legacy_stop, peek_bits
 from .params import EncoderOptions, StreamParams
-from .quant import code_for_range, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
+from .quant import codes_for_ranges, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
 from .syntax import (
     CodingState,
     FbaPlane,
@@ -511,22 +511,22 @@ def _range_codes(planned: _Planned, options: EncoderOptions) -> dict[int, dict[i
                 count += 1
             stop += 1
         fq = head.layout.fap_quant
-        codes: dict[int, tuple[int, int, int, int]] = {}
         # (0 for a run without P planes: only the positive part of each bound is needed below)
         highs, lows = _level_bounds(rows, len(head.layout.low_faps))
         for run in runs:
             highs, lows = list(map(max, highs, run.highs)), list(map(min, lows, run.lows))
-        for j, number in enumerate(head.layout.low_faps):
-            qi = head.faps[j]
-            needed = (max(qi, 0), max(-qi, 0), max(highs[j], 0), max(-lows[j], 0))
-            chosen = []
-            for slot, level in enumerate(needed):
-                code = code_for_range(level, fq)
-                assert code is not None  # the loop keeps every level within max_level(fq)
-                if options.ranges == "default":
-                    code = max(code, DEFAULT_RANGE_CODES[number][slot])
-                chosen.append(code)
-            codes[number] = (chosen[0], chosen[1], chosen[2], chosen[3])
+        needed = (  # per slot (i_max, i_min, p_max, p_min), the magnitude each FAP's bound must reach
+            [max(q, 0) for q in head.faps],
+            [max(-q, 0) for q in head.faps],
+            [max(h, 0) for h in highs],
+            [max(-lo, 0) for lo in lows],
+        )
+        # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
+        chosen = list(zip(*(codes_for_ranges(levels, fq) for levels in needed)))
+        numbers = head.layout.low_faps
+        if options.ranges == "default":
+            chosen = [tuple(map(max, c, DEFAULT_RANGE_CODES[number])) for c, number in zip(chosen, numbers)]
+        codes = {number: (c[0], c[1], c[2], c[3]) for number, c in zip(numbers, chosen)}
         out[index] = codes
         start, index = stop, index + count
     return out

@@ -15,6 +15,7 @@ from .constants import MAX_RANGE_CODE, QP, RANGE_DELTA
 
 __all__ = [
     "code_for_range",
+    "codes_for_ranges",
     "dequant",
     "fap_step",
     "field_step",
@@ -71,6 +72,17 @@ def code_for_range(level: int, fap_quant: int) -> int | None:
     """The smallest 5-bit range code whose bound is at least ``level`` (>= 0), or None if none is."""
     code = -(-level * _divisor(fap_quant) // RANGE_DELTA)
     return code if code <= MAX_RANGE_CODE else None
+
+
+def codes_for_ranges(levels: list[int], fap_quant: int) -> list[int]:
+    """:func:`code_for_range` of each of ``levels`` (each >= 0) at once (an I plane needs four per FAP).
+
+    Raises :class:`ValueError` for a level that no code reaches (past :func:`max_level`)."""
+    divisor = _divisor(fap_quant)
+    codes = [-(-level * divisor // RANGE_DELTA) for level in levels]
+    if codes and max(codes) > MAX_RANGE_CODE:
+        raise ValueError(f"a level of {max(levels)} has no range code at fap_quant {fap_quant}")
+    return codes
 
 
 def max_level(fap_quant: int) -> int:
