@@ -673,6 +673,35 @@ def test_the_core_refuses_bad_fap_groups_and_keeps_its_own() -> None:
 
 
 @needs_compiled
+def test_the_cores_records_are_left_out_of_the_cycle_collector() -> None:
+    """The compiled core's per-plane and per-segment records (tuples of ints, bools, None) are untracked by the
+    cycle collector, which scanned them all at every pass (a quarter of a typical VTTS encode); a record
+    holding anything that could be part of a cycle stays tracked."""
+    import gc
+
+    from mpeg4fa.codecs.fba import EncoderOptions
+
+    assert core.COMPILED is not None
+    table = FapTable(25, [[True] * 68] * 40, [[0] * 10 + [(k * 7 + j) % 9 for j in range(66)] for k in range(40)])
+    result = encode_stream(table, EncoderOptions(intra_period=15))
+    assert len(result.segments) > 40 and not any(map(gc.is_tracked, result.segments))
+    decoded = decode(result.data)
+    p_planes = [p for p in decoded.planes if not p.is_intra]
+    assert len(p_planes) > 30 and not any(map(gc.is_tracked, p_planes))
+    count, payloads, segments = core.COMPILED.encode_p_run(
+        [], [], [], [], [core.COMPILED.Model(3)], [0], False, False, [[], []], [[], []], [[1], [2]],
+        [(0, 0, 0), (0, 0, 0)], [0, 0], 10,
+    )  # fmt: skip
+    assert count == 2 and not any(map(gc.is_tracked, [*payloads, *segments, *segments[0]]))
+    holder = ([],)  # a tuple that can be in a cycle (tracked), inside a record
+    pairs = core.COMPILED.segment_pairs([(1, 2, 3), ([], 4, 5), (None, (6, 7), 0), (True, holder, 0)])
+    assert pairs == ((1, 2), ([], 4), (None, (6, 7)), (True, holder))
+    assert [gc.is_tracked(p) for p in pairs] == [False, True, False, True]
+    assert core.COMPILED.segment_pairs([(1, 2)]) is NotImplemented
+    assert core.COMPILED.segment_pairs(((1, 2, 3),)) is NotImplemented
+
+
+@needs_compiled
 def test_usage_errors_are_the_same() -> None:
     assert core.COMPILED is not None
     compiled = core.COMPILED

@@ -1108,7 +1108,24 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
-/* (a, b, c) as a tuple of ints: Py_BuildValue parses its format string at every call, once per segment. */
+/* The records the core makes by the thousand (a segment's (start, end, slack), a plane's PlaneInfo) are tuples
+ * of ints, bools, None and such tuples: they cannot be part of a reference cycle, so the cycle collector is
+ * told not to track them, as CPython does itself for such a tuple once a collection has looked at it.  Left
+ * tracked, they made the collector's passes a quarter of a typical VTTS encode and decode: what it scans is
+ * every tracked object, and a stream's records live until its result is dropped.  Only a tuple of no
+ * __dict__ whose items are all atomic is untracked. */
+static void untrack_record(PyObject *tuple) {
+    if (!PyTuple_Check(tuple) || Py_TYPE(tuple)->tp_dictoffset != 0 || !PyObject_GC_IsTracked(tuple)) return;
+    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
+        PyObject *item = PyTuple_GET_ITEM(tuple, i);
+        if (!(PyLong_CheckExact(item) || PyBool_Check(item) || item == Py_None ||
+              (PyTuple_CheckExact(item) && !PyObject_GC_IsTracked(item))))
+            return;
+    }
+    PyObject_GC_UnTrack(tuple);
+}
+
+/* (a, b, c) as an untracked tuple of ints: Py_BuildValue parses its format string at every call. */
 static PyObject *int64_triple(int64_t a, int64_t b, int64_t c) {
     PyObject *items[3] = {PyLong_FromLongLong(a), PyLong_FromLongLong(b), PyLong_FromLongLong(c)};
     PyObject *tuple = items[0] && items[1] && items[2] ? PyTuple_New(3) : NULL;
@@ -1116,6 +1133,7 @@ static PyObject *int64_triple(int64_t a, int64_t b, int64_t c) {
         if (tuple != NULL) PyTuple_SET_ITEM(tuple, i, items[i]);
         else Py_XDECREF(items[i]);
     }
+    if (tuple != NULL) untrack_record(tuple);
     return tuple;
 }
 
@@ -1166,6 +1184,7 @@ static int run_records(const Int64s *planes, PyTypeObject *info_cls, Py_ssize_t 
         PyObject *info = args ? PyTuple_Type.tp_new(info_cls, args, NULL) : NULL;
         Py_XDECREF(args);
         if (info == NULL) goto fail;
+        untrack_record(info);
         PyList_SET_ITEM(infos, i, info);
     }
     *infos_out = infos;
@@ -1961,8 +1980,9 @@ done:
  * vis_min, expr_min, low_min).  It stops before a plane _p_payload would not take or whose segments would
  * raise (a 1-bit field not 0 or 1, a skip past max_frames, levels that are not ints of the models' counts
  * and ranges): Python's path codes that plane, with its errors.  Every plane is checked before its first
- * symbol is coded.  Returns (count, values, nbits, segments): per plane coded, its bits as an int (MSB
- * first), their count, and its segments as (start, end, flush slack) from the plane's first bit.
+ * symbol is coded.  Returns (count, payloads, segments): per plane coded, (value, nbits), its bits as an int
+ * (MSB first) and their count, and its segments, a tuple of (start, end, flush slack) from the plane's first
+ * bit (all untracked tuples).
  */
 
 static int put_field(BitSink *w, uint64_t value, int count) {
@@ -2020,7 +2040,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     vis_levels = lists[0], expr_levels = lists[1], low_levels = lists[2], defs_arg = lists[3], skips_arg = lists[4];
     PyObject *result = NULL;
     PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
-    PyObject *out_values = NULL, *out_nbits = NULL, *out_segments = NULL;
+    PyObject *out_payloads = NULL, *out_segments = NULL;
     SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
     int64_t *mins = NULL, *symbols = NULL;
@@ -2055,8 +2075,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             PyErr_SetString(UsageError_cls, "encode_p_run: a range minimum past 2**40");
             goto done;
         }
-    if ((out_values = PyList_New(0)) == NULL || (out_nbits = PyList_New(0)) == NULL ||
-        (out_segments = PyList_New(0)) == NULL)
+    if ((out_payloads = PyList_New(0)) == NULL || (out_segments = PyList_New(0)) == NULL)
         goto done;
     Py_ssize_t count = 0;
     for (; count < nplanes; count++) {
@@ -2135,24 +2154,32 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             if (ok && part == 0) ok = put_raw(&w, (int)defs[0]) == 0; /* viseme_def */
             if (ok && part == 1) ok = put_raw(&w, (int)defs[1]) == 0 && put_raw(&w, (int)defs[2]) == 0;
         }
+        /* the payload (value, nbits) and the segments as untracked tuples (untrack_record) */
         PyObject *value = ok ? sink_value(&w) : NULL, *nbits = value ? PyLong_FromSsize_t(w.nbits) : NULL;
-        ok = nbits != NULL && PyList_Append(out_values, value) == 0 && PyList_Append(out_nbits, nbits) == 0 &&
-             PyList_Append(out_segments, segs) == 0;
+        PyObject *payload = nbits ? PyTuple_Pack(2, value, nbits) : NULL;
+        PyObject *plane_segs = payload ? PyList_AsTuple(segs) : NULL;
+        if (plane_segs != NULL) {
+            untrack_record(payload);
+            untrack_record(plane_segs);
+        }
+        ok = plane_segs != NULL && PyList_Append(out_payloads, payload) == 0 &&
+             PyList_Append(out_segments, plane_segs) == 0;
         Py_XDECREF(value);
         Py_XDECREF(nbits);
+        Py_XDECREF(payload);
+        Py_XDECREF(plane_segs);
         Py_DECREF(segs);
         PyMem_Free(w.buf);
         w.buf = NULL;
         if (!ok) goto done;
     }
-    result = Py_BuildValue("nOOO", count, out_values, out_nbits, out_segments);
+    result = Py_BuildValue("nOO", count, out_payloads, out_segments);
 done:
     for (int i = 0; i < 5; i++) Py_DECREF(lists[i]);
     PyMem_Free(w.buf);
     PyMem_Free(mins);
     PyMem_Free(symbols);
-    Py_XDECREF(out_values);
-    Py_XDECREF(out_nbits);
+    Py_XDECREF(out_payloads);
     Py_XDECREF(out_segments);
     plane_models_close(&pm);
     return result;
@@ -2266,13 +2293,13 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
             break;
         }
         if (segments != Py_None) {
-            PyObject *segs = PyList_GET_ITEM(segments, i);
-            if (!PyList_Check(segs)) {
+            PyObject *segs = PyList_GET_ITEM(segments, i); /* a list, or encode_p_run's tuple */
+            if (!PyList_Check(segs) && !PyTuple_Check(segs)) {
                 skip_rest = 1;
                 break;
             }
-            for (Py_ssize_t j = 0; j < PyList_GET_SIZE(segs); j++) {
-                PyObject *seg = PyList_GET_ITEM(segs, j);
+            for (Py_ssize_t j = 0; j < PySequence_Fast_GET_SIZE(segs); j++) {
+                PyObject *seg = PySequence_Fast_GET_ITEM(segs, j);
                 long long field[3];
                 int overflow = 0;
                 for (int k = 0; k < 3 && !overflow && PyTuple_Check(seg) && PyTuple_GET_SIZE(seg) == 3; k++) {
@@ -2566,6 +2593,31 @@ static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) 
  * A reciprocal that is one too small first fails at the largest multiple of d, one too large just below a
  * multiple; so every d is tried at n = q*d - 1, q*d and q*d + d - 1 for the smallest and largest q the coder
  * can give and a spread between.  Returns the (d, n) pairs where the table's quotient is not n / d. */
+/* segment_pairs(spans): the (start, end) of each (start, end, slack) as untracked tuples (encoder._encode_stream's
+ * EncodeResult.segments, kept with the result: a tracked pair each made the collector's passes); NotImplemented
+ * for anything but a list of 3-tuples, and Python's map runs. */
+static PyObject *fbacore_segment_pairs(PyObject *Py_UNUSED(module), PyObject *spans) {
+    if (!PyList_Check(spans)) Py_RETURN_NOTIMPLEMENTED;
+    Py_ssize_t count = PyList_GET_SIZE(spans);
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *span = PyList_GET_ITEM(spans, i);
+        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3) Py_RETURN_NOTIMPLEMENTED;
+    }
+    PyObject *pairs = PyTuple_New(count);
+    if (pairs == NULL) return NULL;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *span = PyList_GET_ITEM(spans, i);
+        PyObject *pair = PyTuple_Pack(2, PyTuple_GET_ITEM(span, 0), PyTuple_GET_ITEM(span, 1));
+        if (pair == NULL) {
+            Py_DECREF(pairs);
+            return NULL;
+        }
+        untrack_record(pair);
+        PyTuple_SET_ITEM(pairs, i, pair);
+    }
+    return pairs;
+}
+
 static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *Py_UNUSED(ignored)) {
     PyObject *misses = PyList_New(0);
     if (misses == NULL) return NULL;
@@ -2603,6 +2655,8 @@ static PyMethodDef fbacore_methods[] = {
     {"_configure", fbacore_configure, METH_VARARGS,
      "_configure(EndOfStream, StuffingError, UsageError, GROUP_BOUNDS): the classes the core raises and the FAP "
      "groups (core.py calls it)"},
+    {"segment_pairs", fbacore_segment_pairs, METH_O,
+     "segment_pairs(spans) -> ((start, end), ...): of each (start, end, slack), as untracked tuples"},
     {"division_misses", fbacore_division_misses, METH_NOARGS,
      "division_misses() -> [(d, n)]: where the coder's reciprocal tables do not give n / d (a test's check)"},
     {"decode_segment", fbacore_decode_segment, METH_VARARGS,
@@ -2623,7 +2677,7 @@ static PyMethodDef fbacore_methods[] = {
      "| NotImplemented: encoder.plan over a run of P frames"},
     {"encode_p_run", fbacore_encode_p_run, METH_VARARGS,
      "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
-     "faps, defs, skips, max_frames) -> (count, values, nbits, segments): encoder._p_payload for a run of P planes "
+     "faps, defs, skips, max_frames) -> (count, payloads, segments): encoder._p_payload for a run of P planes "
      "(the levels as lists per plane, or compact: levels bytes, None, None, defs bytes)"},
     {"level_bounds", fbacore_level_bounds, METH_VARARGS,
      "level_bounds(rows, width) -> (maxima, minima) | NotImplemented: encoder._range_codes' per-FAP bounds"},

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from array import array
 from bisect import bisect_left
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import repeat
@@ -590,6 +591,7 @@ def _syntax_plane(
 
 
 _Segments = list[tuple[int, int, int]]  # (start, end, flush_slack) of each segment, from the payload's start
+_PlaneSegments = Sequence[tuple[int, int, int]]  # a plane's: a list, or a tuple from the compiled core
 
 
 def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] | None:
@@ -719,7 +721,7 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
 
 
 def _p_run_payloads(
-    run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[tuple[int, int]], segments: list[_Segments]
+    run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[tuple[int, int]], segments: list[_PlaneSegments]
 ) -> int:
     """:func:`_p_payload` for the P planes ``run`` (records, or a compiled run's buffer) in one call of the
     compiled core (``encode_p_run``), appended to ``payloads`` and ``segments``; returns how many it coded
@@ -737,7 +739,7 @@ def _p_run_payloads(
             [p.defs for p in run],
             [p.skip for p in run],
         )
-    count, values, nbits, segs = _core.encode_p_run(  # type: ignore[misc]
+    count, planes, segs = _core.encode_p_run(  # type: ignore[misc]
         vis,
         vis_min,
         expr,
@@ -749,7 +751,7 @@ def _p_run_payloads(
         *levels,
         MAX_FRAMES,
     )
-    payloads += zip(values, nbits)
+    payloads += planes
     segments += segs
     return count
 
@@ -777,7 +779,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     codes = _range_codes(planned, options)
     st = CodingState()
     payloads: list[tuple[int, int]] = []
-    segments: list[_Segments] = []
+    segments: list[_PlaneSegments] = []
     i = index = 0  # the item of ``planned`` and the number of its first plane
     fast_runs = FAST_P_PLANES and _core.encode_p_run is not None
     while i < len(planned):
@@ -865,7 +867,10 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         partial_mask_type=options.partial_mask_type if any(_has_partial_group(m) for m in distinct_masks) else 1,
     )
     intra = sum(intra_flags)
-    where = tuple(map(itemgetter(0, 1), spans))
+    # Kept with the result: on the compiled core as tuples the cycle collector does not track (spec_notes)
+    where = _core.segment_pairs(spans) if _core.segment_pairs is not None else NotImplemented
+    if where is NotImplemented:
+        where = tuple(map(itemgetter(0, 1), spans))
     return EncodeResult(data, params, len(frames), intra, symbols, tuple(boundaries), tuple(stops), where)
 
 
@@ -895,7 +900,7 @@ def _assemble(
     starts: list[bool],
     options: EncoderOptions,
     plane_bits: list[int] | None = None,
-    segments: list[_Segments] | None = None,
+    segments: list[_PlaneSegments] | None = None,
     stops: list[LegacyStop] | None = None,
     spans_out: _Segments | None = None,
 ) -> bytes:
@@ -959,7 +964,7 @@ def _assemble(
 
 
 def _write_planes(
-    out: BitWriter, payloads: list[tuple[int, int]], starts: list[bool], segments: list[_Segments] | None
+    out: BitWriter, payloads: list[tuple[int, int]], starts: list[bool], segments: list[_PlaneSegments] | None
 ) -> tuple[list[int], _Segments]:
     """The planes after what ``out`` holds, each after its start code if ``starts`` says so; returns where each
     plane starts and where each segment is (empty without ``segments``).  On the compiled core one call joins
