@@ -47,3 +47,25 @@ def test_the_fap_core_sections_timers_count_what_the_codec_does() -> None:
             assert all(seconds > 0 for _, seconds in parts), parts
             assert sum(s for label, s in parts if not label.startswith("  ")) <= total
             assert [getattr(owner, name) for _, owner, name in stages] == before
+
+
+@pytest.mark.parametrize("kind", ["pure", "compiled"])
+def test_the_coder_account_sees_every_segment_the_encoder_writes(kind: str) -> None:
+    """The compression section's account wraps the segment coder wherever the encoder calls it (the I-plane
+    writer passes levels with their minima; it took three arguments and broke `make bench`): every segment
+    counted, its bits those in the stream; on the compiled core too, whose P runs bypass the segment coder."""
+    if kind == "compiled" and not core.compiled_available():
+        pytest.skip("the compiled FAP core is not built")
+    from tools.bench.coder import CoderAccount, account_arithmetic_coding
+    from tools.bench.coder import account as coder_account
+
+    table = dense_table(2, seed=1)  # 50 frames, 66 FAPs: I and P planes
+    account = CoderAccount()
+    with core.using("pure"), account_arithmetic_coding(account):
+        result = encode_stream(table)
+    assert account.segments == len(result.segments) == table.num_frames
+    assert account.bits == sum(end - start for start, end in result.segments)
+    assert account.symbols == result.symbols
+    with core.using(kind):  # the section's own call, whatever core is selected, counts every symbol
+        accounts = coder_account([table], table)
+    assert accounts["66 FAPs"][0].symbols == accounts["typical VTTS"][0].symbols == result.symbols

@@ -58,8 +58,15 @@ def account_arithmetic_coding(account: CoderAccount) -> Iterator[None]:
     real = fba_core.encode_segment  # the core in use; the codec calls it through core's attribute
     replicas: dict[int, tuple[object, FenwickModel]] = {}  # keeps the models alive: ids stay unique
 
-    def counted(models: Sequence[Any], symbols: Sequence[int], slack: list[int] | None = None) -> tuple[int, int]:
-        value, nbits = real(models, symbols, slack)
+    def counted(
+        models: Sequence[Any],
+        symbols: Sequence[int],
+        slack: list[int] | None = None,
+        offsets: Sequence[int] | None = None,
+    ) -> tuple[int, int]:
+        value, nbits = real(models, symbols, slack, offsets)
+        if offsets is not None:  # levels and their minima (the I-plane writer's call): the coded symbols
+            symbols = [s - o for s, o in zip(symbols, offsets)]
         low, high, doublings, pending, ideal = 0, TOP, 0, 0, 0.0
         stuffing = zeros = 0  # the replay's own count of stuffed '1's, from the bits it emits
 
@@ -130,13 +137,21 @@ Accounts = dict[str, tuple[CoderAccount, int, int]]  # name -> (account, stream 
 
 
 def account(tables: list[FapTable], dense: FapTable) -> Accounts:
-    """The coder's account of the converter's tables and of the 66-FAP table, fap_quant 1."""
+    """The coder's account of the converter's tables and of the 66-FAP table, fap_quant 1.
+
+    On the pure core: the compiled one codes whole runs of P planes in one call, past the segment coder the
+    account wraps (both write the same bits, tests/fba/test_core.py).  Every symbol of the streams must have
+    been counted."""
     accounts: Accounts = {}
     for name, tabs in (("typical VTTS", tables), ("66 FAPs", [dense])):
         account = CoderAccount()
-        with account_arithmetic_coding(account):
-            stream_bits = sum(len(encode_stream(t, EncoderOptions(fap_quant=1)).data) * 8 for t in tabs)
-        accounts[name] = account, stream_bits, sum(t.num_frames for t in tabs)
+        with fba_core.using("pure"), account_arithmetic_coding(account):
+            results = [encode_stream(t, EncoderOptions(fap_quant=1)) for t in tabs]
+        if account.symbols != sum(r.symbols for r in results):
+            raise AssertionError(
+                f"{name}: the account saw {account.symbols} symbols of {sum(r.symbols for r in results)}"
+            )
+        accounts[name] = account, sum(len(r.data) * 8 for r in results), sum(t.num_frames for t in tabs)
     return accounts
 
 
