@@ -473,6 +473,9 @@ def test_the_encoder_runs_take_only_what_they_can_do() -> None:
     for payloads, starts, base in (
         ([(8, 3)], [False], 0),
         ([(-1, 3)], [False], 0),
+        ([(2**64, 64)], [False], 0),  # one word's worth of bits, a value one wider
+        ([(2**64 - 1, 63)], [False], 0),
+        ([(-(2**63), 64)], [False], 0),
         ([(1, 3)], [False], 4),
         ([(1, 3)], [1], 0),
         ([(1, 3)], [False, True], 0),

@@ -2333,6 +2333,19 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
             skip_rest = 1;
             break;
         }
+        if (nbits <= 64) { /* most planes of a typical VTTS stream: the value in one machine word */
+            unsigned long long v = PyLong_AsUnsignedLongLong(value);
+            if (v == (unsigned long long)-1 && PyErr_Occurred()) {
+                PyErr_Clear(); /* negative or too wide: the bytes below say which */
+            } else if (nbits < 64 && (v >> nbits) != 0) {
+                skip_rest = 1;
+                break;
+            } else {
+                if (nbits > 32 && put_raw_bits(&w, (uint32_t)(v >> 32), (int)(nbits - 32)) < 0) goto done;
+                if (put_raw_bits(&w, (uint32_t)v, nbits > 32 ? 32 : (int)nbits) < 0) goto done;
+                continue;
+            }
+        }
         Py_ssize_t nbytes = (nbits + 7) >> 3;
         if (nbytes + 1 > bytes_cap) {
             PyMem_Free(bytes);
