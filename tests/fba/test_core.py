@@ -704,6 +704,31 @@ def test_the_cores_records_are_left_out_of_the_cycle_collector() -> None:
     assert core.COMPILED.segment_pairs(((1, 2, 3),)) is NotImplemented
 
 
+_FINALIZER_EMPTIES_THE_SPANS = """
+from mpeg4fa.codecs.fba import _fbacore
+spans = [(10**20 + i, 10**20 + i + 1, 0) for i in range(20000)]
+keep = [(i, i) for i in range(5000)]  # the 2-tuple free list emptied: the pairs are allocated, and collect
+class Bomb:
+    def __del__(self):
+        spans.clear()
+bomb = Bomb()
+bomb.self = bomb
+del bomb  # cyclic garbage whose finalizer runs inside segment_pairs' allocations (CPython <= 3.11)
+print(len(_fbacore.segment_pairs(spans)))
+"""
+
+
+@needs_compiled
+def test_segment_pairs_survives_a_finalizer_that_changes_its_list() -> None:
+    """segment_pairs works on a private copy of the spans: a finalizer run by the cycle collector during its
+    allocations cleared the list under it and crashed the interpreter (review, session 11)."""
+    run = subprocess.run(
+        [sys.executable, "-c", _FINALIZER_EMPTIES_THE_SPANS], check=False, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip() == "20000"
+
+
 @needs_compiled
 def test_usage_errors_are_the_same() -> None:
     assert core.COMPILED is not None

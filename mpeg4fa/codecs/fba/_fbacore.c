@@ -5,8 +5,8 @@
  * core.py chooses between the two (MPEG4FA_PURE=1 forces the Python one) and tests/fba/test_core.py checks
  * them against each other bit for bit (spec_notes.md, "Compiled FAP core").
  *
- *   Model           models.FenwickModel: the adaptive counts of one P-plane symbol ([VE] update,
- *                   [VD] init_arith), with a Fenwick tree over them and the same repeat cache.
+ *   Model           models.FenwickModel's counts: the adaptive counts of one P-plane symbol ([VE] update,
+ *                   [VD] init_arith), with block sums and the sum below the last symbol, for a walk.
  *   decode_segment  arith.decode_segment: [VD] decoder_reset, decode_a_symbol, bit_out_psc_layer, and the
  *                   true end of the segment ([VB] adjust_bits without its stuffing blind spot).
  *   encode_segment  arith.encode_segment: [VE] AR_Encode, bit_opp_bits, bit_in_psc_layer, encoder_flush.
@@ -47,7 +47,9 @@ static PyObject *UsageError_cls; /* mpeg4fa.errors.UsageError */
 /* Division by a model's total without a divide instruction: floor(n / d) = (n * RECIPROCAL[d]) >> 64 with
  * RECIPROCAL[d] = ceil(2**64 / d), exact for every n, d < 2**32 (Lemire, Kaser and Kurz 2019, "Faster remainder
  * by direct computation", Theorem 1 with F = 64, N = 32).  The coder's totals are 1..Q1 (adaptive models stop
- * at MAX_FREQUENCY, uniform ones at MAX_UNIFORM) and its products length * count below 2**31; the P-plane
+ * at MAX_FREQUENCY, uniform ones at MAX_UNIFORM; a model of exactly MAX_FREQUENCY symbols, which no stream's
+ * range gives, still counts 16383 after its halving and grows past it, as [VE] update's equality test does:
+ * muldiv and cum_count then divide plainly) and its products length * count below 2**31; the P-plane
  * quantiser's steps are QP x fap_quant (quant_level).  d = 1 has no
  * 64-bit reciprocal and divides nothing.  The load is off the coder's chain of dependent steps (the total is
  * known before the interval is), where a divide instruction stood twice a symbol. */
@@ -634,7 +636,7 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             symbol = (Py_ssize_t)(total - 1 - cum);
             c_high = total - symbol;
             c_low = c_high - 1;
-        } else { /* decode_a_symbol's search, as one descent of the tree; then [VE] update */
+        } else { /* decode_a_symbol's search, as a walk from the last symbol; then [VE] update */
             total = m->total;
             int64_t cum = cum_count((int64_t)code - low + 1, total, length);
             if (cum < 0 || cum >= total) return broken_invariant();
@@ -1109,11 +1111,13 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
 }
 
 /* The records the core makes by the thousand (a segment's (start, end, slack), a plane's PlaneInfo) are tuples
- * of ints, bools, None and such tuples: they cannot be part of a reference cycle, so the cycle collector is
- * told not to track them, as CPython does itself for such a tuple once a collection has looked at it.  Left
- * tracked, they made the collector's passes a quarter of a typical VTTS encode and decode: what it scans is
- * every tracked object, and a stream's records live until its result is dropped.  Only a tuple of no
- * __dict__ whose items are all atomic is untracked. */
+ * of ints, bools, None and such tuples: no reference cycle can run through their items, so the cycle
+ * collector is told not to track them, as CPython does itself for an exact tuple of such items once a
+ * collection has looked at it.  Left tracked, they made the collector's passes a quarter of a typical VTTS
+ * encode and decode: what it scans is every tracked object, and a stream's records live until its result is
+ * dropped.  Only a tuple of no __dict__ whose items are all atomic is untracked.  A tuple subclass's record
+ * (PlaneInfo) also refers to its class, so a cycle would need the class to refer to a record; planes.py's
+ * NamedTuple does not (and the worst such a cycle could do is stay uncollected, not be freed early). */
 static void untrack_record(PyObject *tuple) {
     if (!PyTuple_Check(tuple) || Py_TYPE(tuple)->tp_dictoffset != 0 || !PyObject_GC_IsTracked(tuple)) return;
     for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
@@ -2602,35 +2606,42 @@ static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) 
     Py_RETURN_NONE;
 }
 
-/* ---- division_misses: the reciprocal tables checked (tests/fba/test_core.py) ----------------------------
- * A reciprocal that is one too small first fails at the largest multiple of d, one too large just below a
- * multiple; so every d is tried at n = q*d - 1, q*d and q*d + d - 1 for the smallest and largest q the coder
- * can give and a spread between.  Returns the (d, n) pairs where the table's quotient is not n / d. */
 /* segment_pairs(spans): the (start, end) of each (start, end, slack) as untracked tuples (encoder._encode_stream's
  * EncodeResult.segments, kept with the result: a tracked pair each made the collector's passes); NotImplemented
  * for anything but a list of 3-tuples, and Python's map runs. */
 static PyObject *fbacore_segment_pairs(PyObject *Py_UNUSED(module), PyObject *spans) {
     if (!PyList_Check(spans)) Py_RETURN_NOTIMPLEMENTED;
-    Py_ssize_t count = PyList_GET_SIZE(spans);
+    /* A private copy (the spans in it referenced): an allocation below may run a finalizer that changes the
+     * list or frees a span (review, session 11: a crash on 3.10-3.11, where the collector runs there). */
+    PyObject *own = PyList_GetSlice(spans, 0, PyList_GET_SIZE(spans));
+    if (own == NULL) return NULL;
+    Py_ssize_t count = PyList_GET_SIZE(own);
     for (Py_ssize_t i = 0; i < count; i++) {
-        PyObject *span = PyList_GET_ITEM(spans, i);
-        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3) Py_RETURN_NOTIMPLEMENTED;
+        PyObject *span = PyList_GET_ITEM(own, i);
+        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3) {
+            Py_DECREF(own);
+            Py_RETURN_NOTIMPLEMENTED;
+        }
     }
     PyObject *pairs = PyTuple_New(count);
-    if (pairs == NULL) return NULL;
-    for (Py_ssize_t i = 0; i < count; i++) {
-        PyObject *span = PyList_GET_ITEM(spans, i);
+    for (Py_ssize_t i = 0; pairs != NULL && i < count; i++) {
+        PyObject *span = PyList_GET_ITEM(own, i);
         PyObject *pair = PyTuple_Pack(2, PyTuple_GET_ITEM(span, 0), PyTuple_GET_ITEM(span, 1));
         if (pair == NULL) {
-            Py_DECREF(pairs);
-            return NULL;
+            Py_CLEAR(pairs);
+            break;
         }
         untrack_record(pair);
         PyTuple_SET_ITEM(pairs, i, pair);
     }
+    Py_DECREF(own);
     return pairs;
 }
 
+/* ---- division_misses: the reciprocal tables checked (tests/fba/test_core.py) ----------------------------
+ * A reciprocal that is one too small first fails at the largest multiple of d, one too large just below a
+ * multiple; so every d is tried at n = q*d - 1, q*d and q*d + d - 1 for the smallest and largest q the coder
+ * can give and a spread between.  Returns the (d, n) pairs where the table's quotient is not n / d. */
 static PyObject *fbacore_division_misses(PyObject *Py_UNUSED(module), PyObject *Py_UNUSED(ignored)) {
     PyObject *misses = PyList_New(0);
     if (misses == NULL) return NULL;
