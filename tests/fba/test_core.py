@@ -645,7 +645,8 @@ def test_models_agree_walking_from_the_last_symbol(n: int, steps: list[int], edg
         else:
             low, high = py.bounds(s)  # cumul[s + 1] <= cum < cumul[s]
             cum = {"low": low, "high": high - 1, "any": rng.randrange(low, high)}[edge]
-            assert c.decode(cum) == py.decode(cum) and py.cumul_list()[s + 1] <= cum
+            got = c.decode(cum)
+            assert got == py.decode(cum) and got[0] == s  # the count lies in s's interval: s decodes
     assert c.cumul_list() == py.cumul_list()
     assert (c.total, c.freq) == (py.total, py.freq)
 

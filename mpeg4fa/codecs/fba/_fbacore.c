@@ -171,8 +171,9 @@ static void model_halve(ModelObject *m) {
     m->hit_below = model_prefix(m, m->hit);
 }
 
-/* [VE] update: halve every count when the total has reached MAX_FREQUENCY, then count the symbol. */
-static void model_update(ModelObject *m, Py_ssize_t symbol) {
+/* [VE] update: halve every count when the total has reached MAX_FREQUENCY, then count the symbol.  The
+ * coders count the symbol just looked up (hit), whose own count does not change the sum below it. */
+static inline void model_update(ModelObject *m, Py_ssize_t symbol) {
     if (m->total == MAX_FREQUENCY) model_halve(m);
     m->freq[symbol] += 1;
     m->block[symbol >> m->shift] += 1;
@@ -218,15 +219,6 @@ found:
     m->hit_below = sum;
     *below = sum;
     return s;
-}
-
-/* Count symbol s, which is m->hit (model_below or model_find_cached came first): its own count does not
- * change the sum below it. */
-static inline void model_count(ModelObject *m, Py_ssize_t s) {
-    if (m->total == MAX_FREQUENCY) model_halve(m);
-    m->freq[s] += 1;
-    m->block[s >> m->shift] += 1;
-    m->total += 1;
 }
 
 static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
@@ -318,13 +310,13 @@ static PyObject *model_find(ModelObject *self, PyObject *arg) {
     return PyLong_FromSsize_t(model_search(self, t, &below));
 }
 
-/* code and decode take the coders' own steps (model_below, model_find_cached, model_count), so that tests can
+/* code and decode take the coders' own steps (model_below, model_find_cached, model_update), so that tests can
  * drive them symbol by symbol against models.FenwickModel. */
 static PyObject *model_code(ModelObject *self, PyObject *arg) {
     Py_ssize_t s;
     if (model_symbol_arg(self, arg, &s) < 0) return NULL;
     int32_t high = self->total - model_below(self, s), low = high - self->freq[s];
-    model_count(self, s);
+    model_update(self, s);
     return Py_BuildValue("ii", (int)low, (int)high);
 }
 
@@ -333,7 +325,7 @@ static PyObject *model_decode(ModelObject *self, PyObject *arg) {
     if (model_cum_arg(self, arg, &t) < 0) return NULL;
     Py_ssize_t s = model_find_cached(self, t, &below);
     int32_t high = self->total - below, low = high - self->freq[s];
-    model_count(self, s);
+    model_update(self, s);
     return Py_BuildValue("nii", s, (int)low, (int)high);
 }
 
@@ -645,7 +637,7 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             symbol = model_find_cached(m, t, &below);
             c_high = total - below;
             c_low = c_high - m->freq[symbol];
-            model_count(m, symbol);
+            model_update(m, symbol);
         }
         high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
         low = (uint32_t)((int64_t)low + muldiv(length, c_low, total));
@@ -861,7 +853,7 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
             total = m->total;
             c_high = total - model_below(m, (Py_ssize_t)s);
             c_low = c_high - m->freq[s];
-            model_count(m, (Py_ssize_t)s);
+            model_update(m, (Py_ssize_t)s);
         }
         uint32_t hi = (uint32_t)(low - 1 + muldiv(length, c_high, total));
         uint32_t lo = (uint32_t)(low + muldiv(length, c_low, total));
