@@ -335,37 +335,120 @@ def test_a_bad_symbol_leaves_the_models_as_the_python_coder_does() -> None:
     assert states[0][0] != models.FenwickModel(4).cumul_list()  # the first symbol was counted
 
 
+def _packed(planes: list[tuple[tuple[int, int], list[tuple[int, int, int]]]]) -> Any:
+    """The planes as one encoder.PackedPlanes, as encode_p_run packs them (segments from the run's start)."""
+    from array import array
+
+    from mpeg4fa.codecs.fba.encoder import PackedPlanes
+
+    whole = total = 0
+    ends, segs = array("q"), array("q")
+    for (value, nbits), plane_segs in planes:
+        for a, b, slack in plane_segs:
+            segs.extend((total + a, total + b, slack))
+        whole, total = (whole << nbits) | value, total + nbits
+        ends.append(total)
+    pad = -total % 8
+    return PackedPlanes((whole << pad).to_bytes((total + pad) // 8, "big"), ends.tobytes(), segs.tobytes())
+
+
+_PLANE = st.tuples(
+    st.integers(0, 300).flatmap(lambda n: st.tuples(st.integers(0, 2**n - 1), st.just(n))),
+    st.booleans(),
+    st.lists(st.tuples(st.integers(0, 300), st.integers(0, 300), st.integers(-1, 2**14)), max_size=3),
+)
+
+
 @needs_compiled
 @settings(max_examples=200, deadline=None)
 @given(
-    planes=st.lists(
-        st.tuples(
-            st.integers(0, 300).flatmap(lambda n: st.tuples(st.integers(0, 2**n - 1), st.just(n))),
-            st.booleans(),
-            st.lists(st.tuples(st.integers(0, 300), st.integers(0, 300), st.integers(-1, 2**14)), max_size=3),
+    groups=st.lists(
+        st.one_of(
+            _PLANE.map(lambda p: [p]),
+            # a compiled run: planes of the same number of segments, each within its plane
+            st.integers(0, 3).flatmap(
+                lambda k: st.lists(
+                    st.tuples(
+                        st.integers(0, 90).flatmap(lambda n: st.tuples(st.integers(0, 2**n - 1), st.just(n))),
+                        st.booleans(),
+                        st.lists(st.tuples(st.integers(0, 90), st.integers(0, 90)), min_size=k, max_size=k),
+                    ).map(lambda p: (p[0], p[1], [(min(a, b, p[0][1]), min(max(a, b), p[0][1]), 5) for a, b in p[2]])),
+                    max_size=12,
+                ).map(lambda run: ("packed", run))
+            ),
         ),
-        max_size=20,
+        max_size=12,
     ),
     header_bytes=st.integers(0, 5),
 )
-def test_planes_are_joined_as_the_python_loop_joins_them(
-    planes: list[tuple[tuple[int, int], bool, list[tuple[int, int, int]]]], header_bytes: int
-) -> None:
-    """join_planes against encoder._write_planes' loop: the same bits, plane starts and segment spans."""
+def test_planes_are_joined_as_the_python_loop_joins_them(groups: list[Any], header_bytes: int) -> None:
+    """join_planes against encoder._write_planes' loop: the same bits, plane starts and segment spans, for
+    planes given one by one and in compiled runs (PackedPlanes), which the loop unpacks: the same as the
+    same planes given one by one."""
     from mpeg4fa.bits import BitWriter
     from mpeg4fa.codecs.fba.encoder import _write_planes
 
-    payloads = [p for p, _, _ in planes]
-    starts = [s for _, s, _ in planes]
-    segments = [list(segs) for _, _, segs in planes]
+    payloads: list[Any] = []
+    segments: list[Any] = []
+    starts: list[bool] = []
+    plain: list[Any] = []
+    for group in groups:
+        packed = isinstance(group, tuple)
+        planes = group[1] if packed else group
+        starts += [start for _, start, _ in planes]
+        plain += [(payload, list(segs)) for payload, _, segs in planes]
+        if packed:
+            payloads.append(_packed([(payload, segs) for payload, _, segs in planes]))
+            segments.append(None)
+        else:
+            payloads += [payload for payload, _, _ in planes]
+            segments += [list(segs) for _, _, segs in planes]
     results = []
-    for kind in ("pure", "compiled"):
-        with core.using(kind):
+    for kind, given_payloads, given_segments in (
+        ("pure", [p for p, _ in plain], [segs for _, segs in plain]),
+        ("pure", payloads, segments),
+        ("compiled", payloads, segments),
+        ("compiled", [p for p, _ in plain], [segs for _, segs in plain]),
+    ):
+        with core.using(kind):  # type: ignore[arg-type]
             out = BitWriter()
             out.write_u(0xA5 * header_bytes, 8 * header_bytes)
-            placed = _write_planes(out, payloads, list(starts), segments)
+            placed = _write_planes(out, given_payloads, list(starts), given_segments)
             results.append((out.getvalue(), out.tell(), placed))
-    assert results[1] == results[0]
+    assert results[1] == results[0] and results[2] == results[0] and results[3] == results[0]
+
+
+@needs_compiled
+def test_a_packed_run_whose_parts_disagree_is_left_to_the_python_loop() -> None:
+    """join_planes takes a PackedPlanes only when its ends ascend within its bits and its segments lie in
+    their planes, the same number a plane; else NotImplemented (and the loop unpacks it, or raises)."""
+    from array import array
+
+    from mpeg4fa.codecs.fba.encoder import PackedPlanes
+
+    assert core.COMPILED is not None
+    join = core.COMPILED.join_planes
+    good = _packed([((5, 3), [(0, 3, 1)]), ((1, 2), [(0, 1, -1)])])
+    joined = join([good], [False, True], [None], 0)
+    assert joined[1] == 3 + 5 + 32 + 2 and joined[2] == [0, 3]
+    assert array("q", joined[3]).tolist() == [0, 3, 1, 40, 41, -1]
+
+    def q(*xs: int) -> bytes:
+        return array("q", xs).tobytes()
+
+    for bad, starts in (
+        (PackedPlanes(good.bits, q(3, 2), good.segments), [False, False]),  # ends descend
+        (PackedPlanes(good.bits, q(3, 9), good.segments), [False, False]),  # past the bits
+        (PackedPlanes(good.bits, good.ends, q(0, 3, 1)), [False, False]),  # a segment for one plane of two
+        (PackedPlanes(good.bits, good.ends, q(0, 4, 1, 3, 4, 0)), [False, False]),  # a segment across planes
+        (PackedPlanes(good.bits, good.ends[:7], good.segments), [False]),  # not whole int64s
+        (good, [False]),  # more planes than starts
+        (good, [False, False, False]),  # fewer
+        (good, [False, None]),  # a start that is not a bool
+    ):
+        assert join([bad], starts, [None], 0) is NotImplemented, bad
+    assert join([good], [False, False], [[(0, 1, 0)]], 0) is NotImplemented  # segments given twice
+    assert join([(1, 1)], [False], [None], 0) is NotImplemented  # a plane's segments missing
 
 
 @needs_compiled
@@ -678,56 +761,29 @@ def test_the_core_refuses_bad_fap_groups_and_keeps_its_own() -> None:
 
 @needs_compiled
 def test_the_cores_records_are_left_out_of_the_cycle_collector() -> None:
-    """The compiled core's per-plane and per-segment records (tuples of ints, bools, None) are untracked by the
-    cycle collector, which scanned them all at every pass (a quarter of a typical VTTS encode); a record
-    holding anything that could be part of a cycle stays tracked."""
+    """The encoder keeps no Python object a segment or a compiled P plane (their bits and offsets are int64
+    bytes), and the decoder's per-plane records (tuples of ints, bools, None) are untracked by the cycle
+    collector, which scanned them all at every pass (a quarter of a typical VTTS encode)."""
     import gc
+    from array import array
 
     from mpeg4fa.codecs.fba import EncoderOptions
 
     assert core.COMPILED is not None
     table = FapTable(25, [[True] * 68] * 40, [[0] * 10 + [(k * 7 + j) % 9 for j in range(66)] for k in range(40)])
     result = encode_stream(table, EncoderOptions(intra_period=15))
-    assert len(result.segments) > 40 and not any(map(gc.is_tracked, result.segments))
+    held = [type(r) for r in gc.get_referents(result.segments) if not isinstance(r, type)]  # its class aside
+    assert len(result.segments) == 120 and held == [array]
     decoded = decode(result.data)
     p_planes = [p for p in decoded.planes if not p.is_intra]
     assert len(p_planes) > 30 and not any(map(gc.is_tracked, p_planes))
-    count, payloads, segments = core.COMPILED.encode_p_run(
+    count, bits, ends, segments = core.COMPILED.encode_p_run(
         [], [], [], [], [core.COMPILED.Model(3)], [0], False, False, [[], []], [[], []], [[1], [2]],
         [(0, 0, 0), (0, 0, 0)], [0, 0], 10,
     )  # fmt: skip
-    assert count == 2 and not any(map(gc.is_tracked, [*payloads, *segments, *segments[0]]))
-    holder = ([],)  # a tuple that can be in a cycle (tracked), inside a record
-    pairs = core.COMPILED.segment_pairs([(1, 2, 3), ([], 4, 5), (None, (6, 7), 0), (True, holder, 0)])
-    assert pairs == ((1, 2), ([], 4), (None, (6, 7)), (True, holder))
-    assert [gc.is_tracked(p) for p in pairs] == [False, True, False, True]
-    assert core.COMPILED.segment_pairs([(1, 2)]) is NotImplemented
-    assert core.COMPILED.segment_pairs(((1, 2, 3),)) is NotImplemented
-
-
-_FINALIZER_EMPTIES_THE_SPANS = """
-from mpeg4fa.codecs.fba import _fbacore
-spans = [(10**20 + i, 10**20 + i + 1, 0) for i in range(20000)]
-keep = [(i, i) for i in range(5000)]  # the 2-tuple free list emptied: the pairs are allocated, and collect
-class Bomb:
-    def __del__(self):
-        spans.clear()
-bomb = Bomb()
-bomb.self = bomb
-del bomb  # cyclic garbage whose finalizer runs inside segment_pairs' allocations (CPython <= 3.11)
-print(len(_fbacore.segment_pairs(spans)))
-"""
-
-
-@needs_compiled
-def test_segment_pairs_survives_a_finalizer_that_changes_its_list() -> None:
-    """segment_pairs works on a private copy of the spans: a finalizer run by the cycle collector during its
-    allocations cleared the list under it and crashed the interpreter (review, session 11)."""
-    run = subprocess.run(
-        [sys.executable, "-c", _FINALIZER_EMPTIES_THE_SPANS], check=False, capture_output=True, text=True
-    )
-    assert run.returncode == 0, run.stderr[-2000:]
-    assert run.stdout.strip() == "20000"
+    assert count == 2 and {type(bits), type(ends), type(segments)} == {bytes}
+    # two planes of 4 header bits and one segment each
+    assert array("q", ends)[0] > 4 and len(array("q", segments)) == 6 and array("q", segments)[0] == 4
 
 
 @needs_compiled

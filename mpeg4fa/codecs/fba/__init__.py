@@ -2,13 +2,13 @@
 
 Syntax, quantisation and the adaptive arithmetic coder are reconstructed from public implementations
 derived from the MPEG-4 reference software (shared/reference/fba.md); where that reconstruction is
-unverified against the standard, /tmp/helperC_spec_notes.md ("FAP elementary stream (FBA)") says so.
+unverified against the standard, spec_notes.md ("FAP elementary stream (FBA)") says so.
 Only the predictive coding mode exists here: DCT coding (coding_type 1) and body animation planes are
 rejected as unsupported.
 """
 
 from .decoder import DecodeResult, PlaneInfo, decode, decode_table, reconstruct
-from .encoder import EncodeResult, encode, encode_stream
+from .encoder import EncodeResult, SegmentSpans, encode, encode_stream
 from .inspect import Inspection, inspect
 from .params import EncoderOptions, LostRange, StreamParams
 from .syntax import SyntaxElement
@@ -20,6 +20,7 @@ __all__ = [
     "Inspection",
     "LostRange",
     "PlaneInfo",
+    "SegmentSpans",
     "StreamParams",
     "SyntaxElement",
     "decode",

@@ -1077,6 +1077,11 @@ static inline int push_int64s(Int64s *v, const int64_t *x, Py_ssize_t count) {
     return 0;
 }
 
+/* The values as bytes, native int64s (what array('q') reads). */
+static PyObject *int64_bytes(const Int64s *v) {
+    return PyBytes_FromStringAndSize(v->len ? (const char *)v->items : "", v->len * (Py_ssize_t)sizeof(int64_t));
+}
+
 static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char *what) {
     PyObject *fast = PySequence_Fast(seq, what);
     if (fast == NULL) return -1;
@@ -1102,8 +1107,8 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
-/* The records the core makes by the thousand (a segment's (start, end, slack), a plane's PlaneInfo) are tuples
- * of ints, bools, None and such tuples: no reference cycle can run through their items, so the cycle
+/* The records the core makes by the thousand (the decoder's PlaneInfo a plane; the encoder's segments are int64
+ * bytes since session 12) are tuples of ints, bools, None and such tuples: no reference cycle can run through their items, so the cycle
  * collector is told not to track them, as CPython does itself for an exact tuple of such items once a
  * collection has looked at it.  Left tracked, they made the collector's passes a quarter of a typical VTTS
  * encode and decode: what it scans is every tracked object, and a stream's records live until its result is
@@ -1119,18 +1124,6 @@ static void untrack_record(PyObject *tuple) {
             return;
     }
     PyObject_GC_UnTrack(tuple);
-}
-
-/* (a, b, c) as an untracked tuple of ints: Py_BuildValue parses its format string at every call. */
-static PyObject *int64_triple(int64_t a, int64_t b, int64_t c) {
-    PyObject *items[3] = {PyLong_FromLongLong(a), PyLong_FromLongLong(b), PyLong_FromLongLong(c)};
-    PyObject *tuple = items[0] && items[1] && items[2] ? PyTuple_New(3) : NULL;
-    for (int i = 0; i < 3; i++) {
-        if (tuple != NULL) PyTuple_SET_ITEM(tuple, i, items[i]);
-        else Py_XDECREF(items[i]);
-    }
-    if (tuple != NULL) untrack_record(tuple);
-    return tuple;
 }
 
 static PyObject *int64_list(const int64_t *items, Py_ssize_t count) {
@@ -1976,9 +1969,12 @@ done:
  * vis_min, expr_min, low_min).  It stops before a plane _p_payload would not take or whose segments would
  * raise (a 1-bit field not 0 or 1, a skip past max_frames, levels that are not ints of the models' counts
  * and ranges): Python's path codes that plane, with its errors.  Every plane is checked before its first
- * symbol is coded.  Returns (count, payloads, segments): per plane coded, (value, nbits), its bits as an int
- * (MSB first) and their count, and its segments, a tuple of (start, end, flush slack) from the plane's first
- * bit (all untracked tuples).
+ * symbol is coded.  Returns (count, bits, ends, segments): the planes coded, their bits one after another
+ * (MSB first, zero-padded to a byte), where each plane ends in them (int64 bytes, a value a plane) and each
+ * segment's (start, end, flush slack) in them (int64 bytes, three values a segment, the plane's segments in
+ * order): encoder.PackedPlanes, which join_planes reads.  No Python object a plane: a typical VTTS stream
+ * has a plane a frame, and making, collecting and freeing their payloads and segment tuples cost more than
+ * coding them (session 12).
  */
 
 static int put_field(BitSink *w, uint64_t value, int count) {
@@ -2036,7 +2032,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     vis_levels = lists[0], expr_levels = lists[1], low_levels = lists[2], defs_arg = lists[3], skips_arg = lists[4];
     PyObject *result = NULL;
     PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
-    PyObject *out_payloads = NULL, *out_segments = NULL;
+    Int64s ends = {NULL, 0, 0}, segs = {NULL, 0, 0};
     SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
     int64_t *mins = NULL, *symbols = NULL;
@@ -2071,8 +2067,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             PyErr_SetString(UsageError_cls, "encode_p_run: a range minimum past 2**40");
             goto done;
         }
-    if ((out_payloads = PyList_New(0)) == NULL || (out_segments = PyList_New(0)) == NULL)
-        goto done;
+    if (sink_open(&w) < 0) goto done;
     Py_ssize_t count = 0;
     for (; count < nplanes; count++) {
         /* the plane's fields, all checked before its first symbol is coded */
@@ -2118,7 +2113,6 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         }
         if (loaded < 0) goto done;
         if (loaded > 0) break; /* Python's path codes this plane */
-        if (sink_open(&w) < 0) goto done;
         /* fba_object_plane_header: is_intra 0, fba_object_mask 01, skip_frames, the skip in 4-bit chunks */
         if (put_field(&w, 2 | (skip > 0), 4) < 0) goto done;
         for (int64_t left = skip; skip > 0;) { /* chunks of 15 go on; the last is below 15 (maybe 0) */
@@ -2127,56 +2121,41 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             left -= chunk;
             if (chunk != 15) break;
         }
-        PyObject *segs = PyList_New(0);
-        if (segs == NULL) goto done;
         struct {
             int on;
             const SegmentModel *models;
             Py_ssize_t count;
             const int64_t *symbols;
-            int nfields;
-        } parts[3] = {{has_vis, vis, nvis, symbols, 1},
-                      {has_expr, expr, nexpr, symbols + nvis, 2},
-                      {1, low, nlow, symbols + nvis + nexpr, 0}};
-        int ok = 1;
-        for (int part = 0; ok && part < 3; part++) {
+        } parts[3] = {{has_vis, vis, nvis, symbols},
+                      {has_expr, expr, nexpr, symbols + nvis},
+                      {1, low, nlow, symbols + nvis + nexpr}};
+        for (int part = 0; part < 3; part++) {
             if (!parts[part].on) continue;
-            Py_ssize_t start = w.nbits;
-            int64_t slack;
-            ok = encode_core(&w, parts[part].models, parts[part].count, parts[part].symbols, &slack) == 0;
-            PyObject *seg = ok ? int64_triple(start, w.nbits, slack) : NULL;
-            ok = seg != NULL && PyList_Append(segs, seg) == 0;
-            Py_XDECREF(seg);
-            if (ok && part == 0) ok = put_raw(&w, (int)defs[0]) == 0; /* viseme_def */
-            if (ok && part == 1) ok = put_raw(&w, (int)defs[1]) == 0 && put_raw(&w, (int)defs[2]) == 0;
+            int64_t seg[3] = {w.nbits, 0, 0};
+            if (encode_core(&w, parts[part].models, parts[part].count, parts[part].symbols, &seg[2]) < 0) goto done;
+            seg[1] = w.nbits;
+            if (push_int64s(&segs, seg, 3) < 0) goto done;
+            if (part == 0 && put_raw(&w, (int)defs[0]) < 0) goto done; /* viseme_def */
+            if (part == 1 && (put_raw(&w, (int)defs[1]) < 0 || put_raw(&w, (int)defs[2]) < 0)) goto done;
         }
-        /* the payload (value, nbits) and the segments as untracked tuples (untrack_record) */
-        PyObject *value = ok ? sink_value(&w) : NULL, *nbits = value ? PyLong_FromSsize_t(w.nbits) : NULL;
-        PyObject *payload = nbits ? PyTuple_Pack(2, value, nbits) : NULL;
-        PyObject *plane_segs = payload ? PyList_AsTuple(segs) : NULL;
-        if (plane_segs != NULL) {
-            untrack_record(payload);
-            untrack_record(plane_segs);
-        }
-        ok = plane_segs != NULL && PyList_Append(out_payloads, payload) == 0 &&
-             PyList_Append(out_segments, plane_segs) == 0;
-        Py_XDECREF(value);
-        Py_XDECREF(nbits);
-        Py_XDECREF(payload);
-        Py_XDECREF(plane_segs);
-        Py_DECREF(segs);
-        PyMem_Free(w.buf);
-        w.buf = NULL;
-        if (!ok) goto done;
+        int64_t end = w.nbits;
+        if (push_int64s(&ends, &end, 1) < 0) goto done;
     }
-    result = Py_BuildValue("nOO", count, out_payloads, out_segments);
+    {
+        PyObject *bits = PyBytes_FromStringAndSize((const char *)w.buf, (w.nbits + 7) >> 3);
+        PyObject *ends_out = bits ? int64_bytes(&ends) : NULL, *segs_out = ends_out ? int64_bytes(&segs) : NULL;
+        if (segs_out != NULL) result = Py_BuildValue("nOOO", count, bits, ends_out, segs_out);
+        Py_XDECREF(bits);
+        Py_XDECREF(ends_out);
+        Py_XDECREF(segs_out);
+    }
 done:
     for (int i = 0; i < 5; i++) Py_DECREF(lists[i]);
     PyMem_Free(w.buf);
     PyMem_Free(mins);
     PyMem_Free(symbols);
-    Py_XDECREF(out_payloads);
-    Py_XDECREF(out_segments);
+    PyMem_Free(ends.items);
+    PyMem_Free(segs.items);
     plane_models_close(&pm);
     return result;
 }
@@ -2219,12 +2198,15 @@ static PyObject *fbacore_level_bounds(PyObject *Py_UNUSED(module), PyObject *arg
 
 /* ---- join_planes: the planes one after another (encoder._assemble's loop) ----------------------------------
  *
- * payloads: per plane (value, nbits), its bits MSB first; starts: whether it is preceded by next_start_code()
- * stuffing (a '0', then '1's to the byte boundary) and fba_object_plane_start_code; segments: per plane its
- * segments (start, end, flush slack) from the payload's first bit, or None.  base: where the first plane
- * goes, a multiple of 8.  Returns (data, nbits, boundaries, spans): the bits (zero-padded to a byte), their
- * count, where each plane starts and where each segment is (from base's origin); NotImplemented when an
- * argument is not what this takes (a value that does not fit its bits, a non-int): Python's loop runs.
+ * payloads: per plane (value, nbits), its bits MSB first, or for a run of planes an encoder.PackedPlanes
+ * (encode_p_run's bits, ends and segments); starts: per plane (a run counts its planes) whether it is
+ * preceded by next_start_code() stuffing (a '0', then '1's to the byte boundary) and
+ * fba_object_plane_start_code; segments: per payload its segments (start, end, flush slack) from the
+ * payload's first bit (None for a PackedPlanes, which holds its own), or None for no spans.  base: where the
+ * first plane goes, a multiple of 8.  Returns (data, nbits, boundaries, spans): the bits (zero-padded to a
+ * byte), their count, where each plane starts (a list) and where each segment is (int64 bytes, three values
+ * a segment), from base's origin; NotImplemented when an argument is not what this takes (a value that does
+ * not fit its bits, a non-int, a PackedPlanes whose parts disagree): Python's loop runs.
  */
 
 /* Unsigned `value` as `nbytes` big-endian bytes; 1 if it is negative or needs more, -1 on an error. */
@@ -2250,86 +2232,177 @@ static int long_to_be_bytes(PyObject *value, unsigned char *out, Py_ssize_t nbyt
 #endif
 }
 
+/* Bits [from, to) of src (`nbytes` long; no byte past it is read) appended, 32 at a time. */
+static int put_copied_bits(BitSink *w, const unsigned char *src, Py_ssize_t nbytes, Py_ssize_t from, Py_ssize_t to) {
+    while (from < to) {
+        int take = to - from < 32 ? (int)(to - from) : 32;
+        Py_ssize_t byte = from >> 3;
+        uint64_t word = 0;
+        if (byte + 8 <= nbytes) word = load_be64(src + byte);
+        else
+            for (int i = 0; i < 8; i++) word = (word << 8) | (byte + i < nbytes ? src[byte + i] : 0);
+        if (put_raw_bits(w, (uint32_t)((word << (from & 7)) >> (64 - take)), take) < 0) return -1;
+        from += take;
+    }
+    return 0;
+}
+
+/* A segment's (start, end, slack) read from a Python triple into field[3]; 0 if it is not three ints of 50
+ * bits (start and end). */
+static int segment_fields(PyObject *seg, long long *field) {
+    if (!PyTuple_Check(seg) || PyTuple_GET_SIZE(seg) != 3) return 0;
+    for (int k = 0; k < 3; k++) {
+        int overflow = 0;
+        PyObject *item = PyTuple_GET_ITEM(seg, k);
+        if (!PyLong_CheckExact(item)) return 0;
+        field[k] = PyLong_AsLongLongAndOverflow(item, &overflow);
+        if (overflow || (field[k] == -1 && PyErr_Occurred())) {
+            PyErr_Clear();
+            return 0;
+        }
+    }
+    return field[0] >= -((long long)1 << 50) && field[0] <= ((long long)1 << 50) &&
+           field[1] >= -((long long)1 << 50) && field[1] <= ((long long)1 << 50);
+}
+
+/* An encoder.PackedPlanes' three bytes attributes, new references; 0 (no error set) if it has no such parts
+ * or they disagree: ends a multiple of 8 bytes and ascending within bits, segments the same number a plane,
+ * each within its plane. */
+static int packed_parts(PyObject *item, PyObject **bits, PyObject **ends, PyObject **segs) {
+    *bits = PyObject_GetAttrString(item, "bits");
+    *ends = *bits ? PyObject_GetAttrString(item, "ends") : NULL;
+    *segs = *ends ? PyObject_GetAttrString(item, "segments") : NULL;
+    if (*segs == NULL) {
+        if (!PyErr_ExceptionMatches(PyExc_AttributeError)) return -1;
+        PyErr_Clear();
+    } else if (PyBytes_CheckExact(*bits) && PyBytes_CheckExact(*ends) && PyBytes_CheckExact(*segs) &&
+               PyBytes_GET_SIZE(*ends) % 8 == 0 && PyBytes_GET_SIZE(*segs) % 24 == 0) {
+        Py_ssize_t count = PyBytes_GET_SIZE(*ends) / 8, nsegs = PyBytes_GET_SIZE(*segs) / 24;
+        Py_ssize_t per = count ? nsegs / count : 0, limit = 8 * PyBytes_GET_SIZE(*bits);
+        const int64_t *e = (const int64_t *)PyBytes_AS_STRING(*ends), *g = (const int64_t *)PyBytes_AS_STRING(*segs);
+        int ok = count ? per * count == nsegs : nsegs == 0;
+        for (Py_ssize_t i = 0; ok && i < count; i++) {
+            int64_t from = i ? e[i - 1] : 0;
+            ok = from <= e[i] && e[i] <= limit;
+            for (Py_ssize_t j = 0; ok && j < per; j++) {
+                const int64_t *seg = g + 3 * (i * per + j);
+                ok = from <= seg[0] && seg[0] <= seg[1] && seg[1] <= e[i];
+            }
+        }
+        if (ok) return 1;
+    }
+    Py_XDECREF(*bits);
+    Py_XDECREF(*ends);
+    Py_XDECREF(*segs);
+    *bits = *ends = *segs = NULL;
+    return 0;
+}
+
 static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args) {
     PyObject *payloads, *starts, *segments;
     Py_ssize_t base;
     if (!PyArg_ParseTuple(args, "O!O!On:join_planes", &PyList_Type, &payloads, &PyList_Type, &starts, &segments,
                           &base))
         return NULL;
-    Py_ssize_t count = PyList_GET_SIZE(payloads);
-    if (PyList_GET_SIZE(starts) != count || base < 0 || base > ((Py_ssize_t)1 << 50) || base % 8 != 0 ||
+    Py_ssize_t count = PyList_GET_SIZE(payloads), nplanes = PyList_GET_SIZE(starts);
+    if (base < 0 || base > ((Py_ssize_t)1 << 50) || base % 8 != 0 ||
         (segments != Py_None && (!PyList_Check(segments) || PyList_GET_SIZE(segments) != count)))
         Py_RETURN_NOTIMPLEMENTED;
     /* Private copies (the tuples and lists in them referenced): an allocation below may run a finalizer. */
-    PyObject *own[3] = {PyList_GetSlice(payloads, 0, count), PyList_GetSlice(starts, 0, count),
+    PyObject *own[3] = {PyList_GetSlice(payloads, 0, count), PyList_GetSlice(starts, 0, nplanes),
                         segments == Py_None ? Py_NewRef(Py_None) : PyList_GetSlice(segments, 0, count)};
     if (own[0] == NULL || own[1] == NULL || own[2] == NULL) {
         for (int i = 0; i < 3; i++) Py_XDECREF(own[i]);
         return NULL;
     }
     payloads = own[0], starts = own[1], segments = own[2];
-    PyObject *result = NULL, *boundaries = PyList_New(count), *spans = PyList_New(0);
+    PyObject *result = NULL, *boundaries = PyList_New(0), *bits = NULL, *ends = NULL, *segs = NULL;
     BitSink w = {NULL, 0, 0, 0, 0};
+    Int64s spans = {NULL, 0, 0};
     unsigned char *bytes = NULL;
-    Py_ssize_t bytes_cap = 0;
+    Py_ssize_t bytes_cap = 0, plane = 0; /* plane: the index in starts of the next plane */
     int skip_rest = 0; /* NotImplemented */
-    if (boundaries == NULL || spans == NULL || sink_open(&w) < 0) goto done;
+    if (boundaries == NULL || sink_open(&w) < 0) goto done;
     for (Py_ssize_t i = 0; i < count && !skip_rest; i++) {
-        PyObject *payload = PyList_GET_ITEM(payloads, i), *start = PyList_GET_ITEM(starts, i);
-        PyObject *b = PyLong_FromSsize_t(base + w.nbits);
-        if (b == NULL) goto done;
-        PyList_SET_ITEM(boundaries, i, b);
-        if (start == Py_True) {
-            int stuffing = 8 - (int)(w.nbits & 7);
-            if (put_raw_bits(&w, (1u << (stuffing - 1)) - 1, stuffing) < 0 ||
-                put_raw_bits(&w, PLANE_START_CODE, 32) < 0)
-                goto done;
-        } else if (start != Py_False) {
-            skip_rest = 1;
-            break;
-        }
-        if (segments != Py_None) {
-            PyObject *segs = PyList_GET_ITEM(segments, i); /* a list, or encode_p_run's tuple */
-            if (!PyList_Check(segs) && !PyTuple_Check(segs)) {
+        PyObject *payload = PyList_GET_ITEM(payloads, i);
+        int packed = !PyTuple_Check(payload);
+        Py_ssize_t planes = 1;
+        if (packed) {
+            int got = packed_parts(payload, &bits, &ends, &segs);
+            if (got < 0) goto done;
+            if (got == 0 || (segments != Py_None && PyList_GET_ITEM(segments, i) != Py_None)) {
                 skip_rest = 1;
                 break;
             }
-            for (Py_ssize_t j = 0; j < PySequence_Fast_GET_SIZE(segs); j++) {
-                PyObject *seg = PySequence_Fast_GET_ITEM(segs, j);
-                long long field[3];
-                int overflow = 0;
-                for (int k = 0; k < 3 && !overflow && PyTuple_Check(seg) && PyTuple_GET_SIZE(seg) == 3; k++) {
-                    PyObject *item = PyTuple_GET_ITEM(seg, k);
-                    if (!PyLong_CheckExact(item)) overflow = 1;
-                    else field[k] = PyLong_AsLongLongAndOverflow(item, &overflow);
+            planes = PyBytes_GET_SIZE(ends) / 8;
+        }
+        if (planes > nplanes - plane) {
+            skip_rest = 1;
+            break;
+        }
+        const int64_t *e = packed ? (const int64_t *)PyBytes_AS_STRING(ends) : NULL;
+        const int64_t *g = packed ? (const int64_t *)PyBytes_AS_STRING(segs) : NULL;
+        Py_ssize_t per = packed && planes ? PyBytes_GET_SIZE(segs) / 24 / planes : 0;
+        for (Py_ssize_t j = 0; j < planes; j++, plane++) {
+            PyObject *start = PyList_GET_ITEM(starts, plane);
+            PyObject *b = PyLong_FromSsize_t(base + w.nbits);
+            if (b == NULL || PyList_Append(boundaries, b) < 0) {
+                Py_XDECREF(b);
+                goto done;
+            }
+            Py_DECREF(b);
+            if (start == Py_True) {
+                int stuffing = 8 - (int)(w.nbits & 7);
+                if (put_raw_bits(&w, (1u << (stuffing - 1)) - 1, stuffing) < 0 ||
+                    put_raw_bits(&w, PLANE_START_CODE, 32) < 0)
+                    goto done;
+            } else if (start != Py_False) {
+                skip_rest = 1;
+                break;
+            }
+            if (packed) { /* the plane's bits and segments, moved to where it now starts */
+                int64_t from = j ? e[j - 1] : 0, shift = base + w.nbits - from;
+                for (Py_ssize_t k = 0; segments != Py_None && k < per; k++) {
+                    const int64_t *seg = g + 3 * (j * per + k);
+                    int64_t span[3] = {seg[0] + shift, seg[1] + shift, seg[2]};
+                    if (push_int64s(&spans, span, 3) < 0) goto done;
                 }
-                if (!PyTuple_Check(seg) || PyTuple_GET_SIZE(seg) != 3 || overflow || PyErr_Occurred() ||
-                    field[0] < -((long long)1 << 50) || field[0] > ((long long)1 << 50) ||
-                    field[1] < -((long long)1 << 50) || field[1] > ((long long)1 << 50)) {
-                    PyErr_Clear();
+                if (put_copied_bits(&w, (const unsigned char *)PyBytes_AS_STRING(bits), PyBytes_GET_SIZE(bits), from,
+                                    e[j]) < 0)
+                    goto done;
+            }
+        }
+        Py_CLEAR(bits);
+        Py_CLEAR(ends);
+        Py_CLEAR(segs);
+        if (packed || skip_rest) continue;
+        if (segments != Py_None) {
+            PyObject *plane_segs = PyList_GET_ITEM(segments, i); /* a list or a tuple of triples */
+            if (!PyList_Check(plane_segs) && !PyTuple_Check(plane_segs)) {
+                skip_rest = 1;
+                break;
+            }
+            for (Py_ssize_t k = 0; k < PySequence_Fast_GET_SIZE(plane_segs); k++) {
+                long long field[3];
+                if (!segment_fields(PySequence_Fast_GET_ITEM(plane_segs, k), field)) {
                     skip_rest = 1;
                     break;
                 }
-                PyObject *span = int64_triple(base + w.nbits + field[0], base + w.nbits + field[1], field[2]);
-                if (span == NULL || PyList_Append(spans, span) < 0) {
-                    Py_XDECREF(span);
-                    goto done;
-                }
-                Py_DECREF(span);
+                int64_t span[3] = {base + w.nbits + field[0], base + w.nbits + field[1], field[2]};
+                if (push_int64s(&spans, span, 3) < 0) goto done;
             }
             if (skip_rest) break;
         }
         Py_ssize_t nbits;
         PyObject *value;
-        if (!PyTuple_Check(payload) || PyTuple_GET_SIZE(payload) != 2 ||
-            !PyLong_CheckExact(value = PyTuple_GET_ITEM(payload, 0)) ||
+        if (PyTuple_GET_SIZE(payload) != 2 || !PyLong_CheckExact(value = PyTuple_GET_ITEM(payload, 0)) ||
             !PyLong_CheckExact(PyTuple_GET_ITEM(payload, 1)) ||
             (nbits = PyLong_AsSsize_t(PyTuple_GET_ITEM(payload, 1))) < 0 || nbits > ((Py_ssize_t)1 << 40)) {
             PyErr_Clear();
             skip_rest = 1;
             break;
         }
-        if (nbits <= 64) { /* most planes of a typical VTTS stream: the value in one machine word */
+        if (nbits <= 64) { /* most planes a Python path codes: the value in one machine word */
             unsigned long long v = PyLong_AsUnsignedLongLong(value);
             if (v == (unsigned long long)-1 && PyErr_Occurred()) {
                 PyErr_Clear(); /* negative or too wide: the bytes below say which */
@@ -2359,72 +2432,63 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
             skip_rest = 1;
             break;
         }
-        /* shift left by pad (the value is right-aligned in its bytes) and append, 24 bits at a time */
-        bytes[0] = 0;
-        Py_ssize_t left = nbits, at = 0; /* at: bits of the left-aligned value appended so far */
-        while (left > 0) {
-            int take = left < 24 ? (int)left : 24;
-            /* bits at..at+take of the left-aligned value = bits pad+at.. of bytes+1 */
-            Py_ssize_t bit = pad + at, byte = 1 + (bit >> 3);
-            uint32_t window = 0;
-            for (int k = 0; k < 4; k++) window = (window << 8) | (byte + k < nbytes + 1 ? bytes[byte + k] : 0);
-            uint32_t chunk = (window << (bit & 7)) >> (32 - take);
-            if (put_raw_bits(&w, chunk, take) < 0) goto done;
-            left -= take;
-            at += take;
-        }
+        /* the value is right-aligned in its bytes: its bits are pad.. of bytes + 1 */
+        if (put_copied_bits(&w, bytes + 1, nbytes, pad, pad + nbits) < 0) goto done;
     }
-    if (skip_rest) {
+    if (skip_rest || plane != nplanes) {
         result = Py_NewRef(Py_NotImplemented);
         goto done;
     }
     {
         PyObject *data = PyBytes_FromStringAndSize((const char *)w.buf, (w.nbits + 7) >> 3);
-        if (data != NULL) result = Py_BuildValue("NnOO", data, w.nbits, boundaries, spans);
+        PyObject *spans_out = data ? int64_bytes(&spans) : NULL;
+        if (spans_out != NULL) result = Py_BuildValue("OnOO", data, w.nbits, boundaries, spans_out);
+        Py_XDECREF(data);
+        Py_XDECREF(spans_out);
     }
 done:
     for (int i = 0; i < 3; i++) Py_DECREF(own[i]);
+    Py_XDECREF(bits);
+    Py_XDECREF(ends);
+    Py_XDECREF(segs);
     PyMem_Free(bytes);
     PyMem_Free(w.buf);
+    PyMem_Free(spans.items);
     Py_XDECREF(boundaries);
-    Py_XDECREF(spans);
     return result;
 }
 
 /* ---- zero_tails: the segments that end in a run of zeros (encoder._legacy_safe's screen) -------------------
  *
- * The indices of the spans (start, end, slack) of `data` whose last `count` bits, all within the segment and
- * the data, are 0: the only ones legacy.legacy_stop can report (it needs at least MIN_ZEROS zeros at the
- * end).  NotImplemented for anything else (a span that is not three ints, `count` outside 1..64).
+ * The indices of the spans (join_planes' int64 triples (start, end, slack)) of `data` whose last `count` bits,
+ * all within the segment and the data, are 0: the only ones legacy.legacy_stop can report (it needs at least
+ * MIN_ZEROS zeros at the end).  NotImplemented for anything else (spans not whole triples, `count` outside
+ * 1..64, a bit offset past 2**62).
  */
 
 static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args) {
-    Py_buffer data;
-    PyObject *spans;
+    Py_buffer data, spans;
     int count;
-    if (!PyArg_ParseTuple(args, "y*O!i:zero_tails", &data, &PyList_Type, &spans, &count)) return NULL;
+    if (!PyArg_ParseTuple(args, "y*y*i:zero_tails", &data, &spans, &count)) return NULL;
     PyObject *out = NULL;
-    if (count < 1 || count > 64) goto not_implemented;
+    int64_t *span = NULL;
+    if (count < 1 || count > 64 || spans.len % 24 != 0) goto not_implemented;
+    /* y*: a C-contiguous buffer (bytes, array('q')), read as int64s: copied, since it may lie at any address */
+    Py_ssize_t nspans = spans.len / 24;
+    span = PyMem_New(int64_t, 3 * nspans + 1);
+    if (span == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (nspans) memcpy(span, spans.buf, (size_t)spans.len);
+    for (Py_ssize_t i = 0; i < 3 * nspans; i++)
+        if (i % 3 != 2 && (span[i] < -(INT64_C(1) << 62) || span[i] > (INT64_C(1) << 62))) goto not_implemented;
     out = PyList_New(0);
     if (out == NULL) goto done;
     const unsigned char *bytes = data.buf;
     int64_t nbits = (int64_t)data.len * 8;
-    for (Py_ssize_t i = 0; i < PyList_GET_SIZE(spans); i++) {
-        PyObject *span = PyList_GET_ITEM(spans, i);
-        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3 || !PyLong_CheckExact(PyTuple_GET_ITEM(span, 0)) ||
-            !PyLong_CheckExact(PyTuple_GET_ITEM(span, 1))) {
-            Py_CLEAR(out);
-            goto not_implemented;
-        }
-        int overflow1, overflow2;
-        long long start = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 0), &overflow1);
-        long long end = PyLong_AsLongLongAndOverflow(PyTuple_GET_ITEM(span, 1), &overflow2);
-        if (overflow1 || overflow2 || PyErr_Occurred() || start < -(1LL << 62) || start > (1LL << 62) ||
-            end < -(1LL << 62) || end > (1LL << 62)) {
-            PyErr_Clear();
-            Py_CLEAR(out);
-            goto not_implemented;
-        }
+    for (Py_ssize_t i = 0; i < nspans; i++) {
+        int64_t start = span[3 * i], end = span[3 * i + 1];
         if (end - start < count) continue;
         int zero = 1; /* bits outside the data read as 0, as legacy.peek_bits reads them */
         for (int64_t bit = end - count; zero && bit < end; bit++)
@@ -2442,7 +2506,9 @@ static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args)
 not_implemented:
     out = Py_NewRef(Py_NotImplemented);
 done:
+    PyMem_Free(span);
     PyBuffer_Release(&data);
+    PyBuffer_Release(&spans);
     return out;
 }
 
@@ -2598,38 +2664,6 @@ static PyObject *fbacore_configure(PyObject *Py_UNUSED(module), PyObject *args) 
     Py_RETURN_NONE;
 }
 
-/* segment_pairs(spans): the (start, end) of each (start, end, slack) as untracked tuples (encoder._encode_stream's
- * EncodeResult.segments, kept with the result: a tracked pair each made the collector's passes); NotImplemented
- * for anything but a list of 3-tuples, and Python's map runs. */
-static PyObject *fbacore_segment_pairs(PyObject *Py_UNUSED(module), PyObject *spans) {
-    if (!PyList_Check(spans)) Py_RETURN_NOTIMPLEMENTED;
-    /* A private copy (the spans in it referenced): an allocation below may run a finalizer that changes the
-     * list or frees a span (review, session 11: a crash on 3.10-3.11, where the collector runs there). */
-    PyObject *own = PyList_GetSlice(spans, 0, PyList_GET_SIZE(spans));
-    if (own == NULL) return NULL;
-    Py_ssize_t count = PyList_GET_SIZE(own);
-    for (Py_ssize_t i = 0; i < count; i++) {
-        PyObject *span = PyList_GET_ITEM(own, i);
-        if (!PyTuple_Check(span) || PyTuple_GET_SIZE(span) != 3) {
-            Py_DECREF(own);
-            Py_RETURN_NOTIMPLEMENTED;
-        }
-    }
-    PyObject *pairs = PyTuple_New(count);
-    for (Py_ssize_t i = 0; pairs != NULL && i < count; i++) {
-        PyObject *span = PyList_GET_ITEM(own, i);
-        PyObject *pair = PyTuple_Pack(2, PyTuple_GET_ITEM(span, 0), PyTuple_GET_ITEM(span, 1));
-        if (pair == NULL) {
-            Py_CLEAR(pairs);
-            break;
-        }
-        untrack_record(pair);
-        PyTuple_SET_ITEM(pairs, i, pair);
-    }
-    Py_DECREF(own);
-    return pairs;
-}
-
 /* ---- division_misses: the reciprocal tables checked (tests/fba/test_core.py) ----------------------------
  * A reciprocal that is one too small first fails at the largest multiple of d, one too large just below a
  * multiple; so every d is tried at n = q*d - 1, q*d and q*d + d - 1 for the smallest and largest q the coder
@@ -2671,8 +2705,6 @@ static PyMethodDef fbacore_methods[] = {
     {"_configure", fbacore_configure, METH_VARARGS,
      "_configure(EndOfStream, StuffingError, UsageError, GROUP_BOUNDS): the classes the core raises and the FAP "
      "groups (core.py calls it)"},
-    {"segment_pairs", fbacore_segment_pairs, METH_O,
-     "segment_pairs(spans) -> ((start, end), ...): of each (start, end, slack), as untracked tuples"},
     {"division_misses", fbacore_division_misses, METH_NOARGS,
      "division_misses() -> [(d, n)]: where the coder's reciprocal tables do not give n / d (a test's check)"},
     {"decode_segment", fbacore_decode_segment, METH_VARARGS,
@@ -2693,7 +2725,7 @@ static PyMethodDef fbacore_methods[] = {
      "| NotImplemented: encoder.plan over a run of P frames"},
     {"encode_p_run", fbacore_encode_p_run, METH_VARARGS,
      "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
-     "faps, defs, skips, max_frames) -> (count, payloads, segments): encoder._p_payload for a run of P planes "
+     "faps, defs, skips, max_frames) -> (count, bits, ends, segments): encoder._p_payload for a run of P planes "
      "(the levels as lists per plane, or compact: levels bytes, None, None, defs bytes)"},
     {"level_bounds", fbacore_level_bounds, METH_VARARGS,
      "level_bounds(rows, width) -> (maxima, minima) | NotImplemented: encoder._range_codes' per-FAP bounds"},

@@ -108,19 +108,16 @@ frames_from_rows: Callable[..., Any] | None = None
 """The per-plane states on the frame grid (planes.frames_from_planes); None on the pure core."""
 plan_p_run: Callable[..., Any] | None = None
 """The encoder's closed loop over a run of P frames (encoder.plan); None on the pure core."""
-encode_p_run: Callable[..., tuple[int, list[tuple[int, int]], list[Any]]] | None = None
-"""The payloads of a run of P planes (encoder._p_run_payloads); None on the pure core."""
+encode_p_run: Callable[..., tuple[int, bytes, bytes, bytes]] | None = None
+"""The payloads of a run of P planes, packed (encoder._p_run_payloads); None on the pure core."""
 level_bounds: Callable[[list[list[int]], int], Any] | None = None
 """Each FAP's largest and smallest level over a run (encoder._level_bounds); None on the pure core."""
 join_planes: Callable[..., Any] | None = None
 """The planes of a stream one after another (encoder._write_planes); None on the pure core."""
-zero_tails: Callable[[bytes, list[Any], int], Any] | None = None
+zero_tails: Callable[[bytes, Any, int], Any] | None = None
 """The segments that end in a run of zeros (encoder._legacy_safe's screen); None on the pure core."""
 i_plane_head: Callable[[bytes, int, int, bool, int], tuple[Any, ...] | None] | None = None
 """An I plane's header and data up to its segments (stream_decoder._fast_i_plane); None on the pure core."""
-segment_pairs: Callable[[list[tuple[int, int, int]]], Any] | None = None
-"""The (start, end) of each segment, as tuples the cycle collector does not track (encoder._encode_stream);
-None on the pure core."""
 _kind: CoreKind = "pure"
 
 _COMPILED_ONLY = (
@@ -134,7 +131,6 @@ _COMPILED_ONLY = (
     "level_bounds",
     "join_planes",
     "zero_tails",
-    "segment_pairs",
 )
 """The whole-run functions above: the compiled core's of the same name, or None (their callers' Python path)."""
 

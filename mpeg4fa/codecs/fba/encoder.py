@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from array import array
 from bisect import bisect_left
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import repeat
-from operator import itemgetter
+from typing import TypeAlias, overload
 
 import numpy as np
 
@@ -55,7 +55,16 @@ from .syntax import (
 )
 from .temporal import TimeCode, fields_from_fps, time_code_for
 
-__all__ = ["EncodeResult", "PatternPlanner", "PlannedPlane", "encode", "encode_stream", "plan", "signatures"]
+__all__ = [
+    "EncodeResult",
+    "PatternPlanner",
+    "PlannedPlane",
+    "SegmentSpans",
+    "encode",
+    "encode_stream",
+    "plan",
+    "signatures",
+]
 
 FAST_P_PLANES = True
 """Quantise and write P planes through the fast paths (False: the generic syntax path, the reference)."""
@@ -143,6 +152,59 @@ def _flatten(planned: _Planned) -> list[PlannedPlane]:
     return out
 
 
+class SegmentSpans(Sequence[tuple[int, int]]):
+    """Where a stream's arithmetic-coded segments are: their (start, end) bit offsets in the stream, in order.
+
+    Kept as one int64 array of (start, end, flush slack) rather than a tuple a segment: a typical VTTS stream
+    has three segments a frame, and making, scanning (the cycle collector) and freeing a tuple each cost
+    more than coding them.  A sequence of pairs; equal to any sequence of the same pairs.
+    """
+
+    __slots__ = ("_flat",)
+
+    def __init__(self, flat: array[int] | None = None) -> None:
+        if flat is not None and (flat.typecode != "q" or len(flat) % 3):
+            raise UsageError("SegmentSpans takes an int64 array of (start, end, flush slack) triples")
+        self._flat = array("q") if flat is None else flat
+
+    def __len__(self) -> int:
+        return len(self._flat) // 3
+
+    @overload
+    def __getitem__(self, index: int) -> tuple[int, int]: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> tuple[tuple[int, int], ...]: ...
+
+    def __getitem__(self, index: int | slice) -> tuple[int, int] | tuple[tuple[int, int], ...]:
+        if isinstance(index, slice):
+            return tuple(self)[index]
+        k = range(len(self))[index]  # negative indices, and the IndexError
+        return self._flat[3 * k], self._flat[3 * k + 1]
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        flat = iter(self._flat)
+        return ((start, end) for start, end, _ in zip(flat, flat, flat))
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SegmentSpans):
+            return self._flat[0::3] == other._flat[0::3] and self._flat[1::3] == other._flat[1::3]
+        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(tuple(self))
+
+    def __repr__(self) -> str:
+        return f"SegmentSpans({list(self)!r})"
+
+    def with_slack(self) -> list[tuple[int, int, int]]:
+        """Each segment's (start, end, flush slack): :func:`.arith.flush_slack` of its flush."""
+        flat = iter(self._flat)
+        return list(zip(flat, flat, flat))
+
+
 @dataclass(frozen=True, slots=True)
 class EncodeResult:
     data: bytes
@@ -152,7 +214,35 @@ class EncodeResult:
     symbols: int  # arithmetic-coded symbols
     plane_bits: tuple[int, ...] = ()  # where each plane starts in ``data`` (bit offset, stuffing included)
     legacy_stops: tuple[LegacyStop, ...] = ()  # where a reference-derived decoder still stops (see _assemble)
-    segments: tuple[tuple[int, int], ...] = ()  # every arithmetic-coded segment in ``data``, (start, end) bits
+    segments: SegmentSpans = field(default_factory=SegmentSpans)  # every arithmetic-coded segment in ``data``
+
+
+@dataclass(frozen=True, slots=True)
+class PackedPlanes:
+    """P planes the compiled core coded in one call (``encode_p_run``): their bits one after another, where
+    each plane ends in them and where their segments are, as int64 bytes rather than Python objects a plane.
+    ``join_planes`` reads them; :meth:`planes` gives the Python loop its per-plane form."""
+
+    bits: bytes
+    ends: bytes  # int64, a value a plane
+    segments: bytes  # int64 (start, end, flush slack) in ``bits``, the same number of segments a plane
+
+    def __len__(self) -> int:
+        return len(self.ends) // 8
+
+    def planes(self) -> list[tuple[tuple[int, int], _Segments]]:
+        """Per plane: (value, nbits) and its segments from its first bit, as :func:`_p_payload` gives them."""
+        ends, segs = array("q", self.ends), array("q", self.segments)
+        per = len(segs) // 3 // len(ends) if ends else 0
+        out = []
+        start = 0
+        for i, end in enumerate(ends):
+            chunk = int.from_bytes(self.bits[start >> 3 : (end + 7) >> 3], "big") >> (-end % 8)
+            first = 3 * per * i
+            plane_segs = [(segs[k] - start, segs[k + 1] - start, segs[k + 2]) for k in range(first, first + 3 * per, 3)]
+            out.append(((chunk & ((1 << (end - start)) - 1), end - start), plane_segs))
+            start = end
+        return out
 
 
 def _frame_error(k: int, col: int, value: int, fap_quant: int, table: FapTable) -> InputError:
@@ -591,7 +681,8 @@ def _syntax_plane(
 
 
 _Segments = list[tuple[int, int, int]]  # (start, end, flush_slack) of each segment, from the payload's start
-_PlaneSegments = Sequence[tuple[int, int, int]]  # a plane's: a list, or a tuple from the compiled core
+_Payload = tuple[int, int] | PackedPlanes  # a plane's (value, nbits), or a compiled run's planes
+_Spans: TypeAlias = "array[int]"  # int64 (start, end, flush slack) of each segment, three values a segment
 
 
 def _p_payload(pp: PlannedPlane, st: CodingState) -> tuple[int, int, _Segments] | None:
@@ -721,11 +812,12 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
 
 
 def _p_run_payloads(
-    run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[tuple[int, int]], segments: list[_PlaneSegments]
+    run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[_Payload], segments: list[_Segments | None]
 ) -> int:
     """:func:`_p_payload` for the P planes ``run`` (records, or a compiled run's buffer) in one call of the
-    compiled core (``encode_p_run``), appended to ``payloads`` and ``segments``; returns how many it coded
-    (from the first: it stops before a plane that the Python path must code)."""
+    compiled core (``encode_p_run``), appended to ``payloads`` as one :class:`PackedPlanes` (its segments
+    inside: None in ``segments``); returns how many it coded (from the first: it stops before a plane that
+    the Python path must code)."""
     layout = st.layout
     vis, vis_min = st.viseme_p if layout.viseme_cols else ([], [])
     expr, expr_min = st.expression_p if layout.expression_cols else ([], [])
@@ -739,7 +831,7 @@ def _p_run_payloads(
             [p.defs for p in run],
             [p.skip for p in run],
         )
-    count, planes, segs = _core.encode_p_run(  # type: ignore[misc]
+    count, bits, ends, segs = _core.encode_p_run(  # type: ignore[misc]
         vis,
         vis_min,
         expr,
@@ -751,8 +843,9 @@ def _p_run_payloads(
         *levels,
         MAX_FRAMES,
     )
-    payloads += planes
-    segments += segs
+    if count:
+        payloads.append(PackedPlanes(bits, ends, segs))
+        segments.append(None)
     return count
 
 
@@ -778,8 +871,8 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
     planned: _Planned = _plan(table, options) if pattern is None else list(plan(table, options, pattern))
     codes = _range_codes(planned, options)
     st = CodingState()
-    payloads: list[tuple[int, int]] = []
-    segments: list[_PlaneSegments] = []
+    payloads: list[_Payload] = []
+    segments: list[_Segments | None] = []
     i = index = 0  # the item of ``planned`` and the number of its first plane
     fast_runs = FAST_P_PLANES and _core.encode_p_run is not None
     while i < len(planned):
@@ -849,7 +942,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         starts = list(intra_flags)
     boundaries: list[int] = []
     stops: list[LegacyStop] = []
-    spans: _Segments = []
+    spans: _Spans = array("q")
     data = _assemble(payloads, starts, options, boundaries, segments, stops, spans)
     # Each layout once (planes share their I plane's layout object): checking every plane's mask was a
     # seventh of a long stream's encode.
@@ -867,11 +960,7 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
         partial_mask_type=options.partial_mask_type if any(_has_partial_group(m) for m in distinct_masks) else 1,
     )
     intra = sum(intra_flags)
-    # Kept with the result: on the compiled core as tuples the cycle collector does not track (spec_notes)
-    where = _core.segment_pairs(spans) if _core.segment_pairs is not None else NotImplemented
-    if where is NotImplemented:
-        where = tuple(map(itemgetter(0, 1), spans))
-    return EncodeResult(data, params, len(frames), intra, symbols, tuple(boundaries), tuple(stops), where)
+    return EncodeResult(data, params, len(frames), intra, symbols, tuple(boundaries), tuple(stops), SegmentSpans(spans))
 
 
 def encode(
@@ -896,16 +985,17 @@ def encode(
 
 
 def _assemble(
-    payloads: list[tuple[int, int]],
+    payloads: list[_Payload],
     starts: list[bool],
     options: EncoderOptions,
     plane_bits: list[int] | None = None,
-    segments: list[_PlaneSegments] | None = None,
+    segments: list[_Segments | None] | None = None,
     stops: list[LegacyStop] | None = None,
-    spans_out: _Segments | None = None,
+    spans_out: _Spans | None = None,
 ) -> bytes:
-    """Headers, planes with the chosen start codes, end code (``plane_bits`` receives where each plane starts,
-    ``spans_out`` where each segment is in the result).
+    """Headers, planes with the chosen start codes, end code (``starts``: one a plane, a :class:`PackedPlanes`
+    counting its planes; ``plane_bits`` receives where each plane starts, ``spans_out`` where each segment is
+    in the result).
 
     A plane without a start code whose first bits would read as a start-code prefix at the decoder's
     byte-aligned check gets a start code after all (the syntax allows one before any plane).
@@ -938,7 +1028,7 @@ def _assemble(
             forced.add(emulated)
             continue
         left: list[LegacyStop] = []
-        if spans:
+        if len(spans):
             data, left = _legacy_safe(data, spans)
             plane_at = {pos: i for i, pos in enumerate(boundaries)} if left else {}  # rarely any stops
             optional = [
@@ -964,8 +1054,8 @@ def _assemble(
 
 
 def _write_planes(
-    out: BitWriter, payloads: list[tuple[int, int]], starts: list[bool], segments: list[_PlaneSegments] | None
-) -> tuple[list[int], _Segments]:
+    out: BitWriter, payloads: list[_Payload], starts: list[bool], segments: list[_Segments | None] | None
+) -> tuple[list[int], _Spans]:
     """The planes after what ``out`` holds, each after its start code if ``starts`` says so; returns where each
     plane starts and where each segment is (empty without ``segments``).  On the compiled core one call joins
     them (``join_planes``), where the planes start at a byte boundary, as they do after fba_object_start_code."""
@@ -976,18 +1066,26 @@ def _write_planes(
         if got is not NotImplemented:
             data, nbits, joined_boundaries, joined_spans = got
             out.write_u(int.from_bytes(data, "big") >> (-nbits % 8), nbits)
-            return joined_boundaries, joined_spans
+            return joined_boundaries, array("q", joined_spans)
     boundaries = []
-    spans: _Segments = []
-    for index, (payload, start) in enumerate(zip(payloads, starts)):
-        boundaries.append(out.tell())
-        if start:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code
-            count = 8 - (out.tell() & 7)
-            out.write_u((((1 << (count - 1)) - 1) << 32) | FBA_OBJECT_PLANE_START_CODE, count + 32)
-        if segments is not None:
-            at = out.tell()
-            spans.extend((at + a, at + b, slack) for a, b, slack in segments[index])
-        out.write_u(*payload)
+    spans: _Spans = array("q")
+    plane = 0
+    for index, item in enumerate(payloads):
+        if isinstance(item, PackedPlanes):
+            planes = item.planes()
+        else:
+            planes = [(item, [] if segments is None else segments[index] or [])]
+        for payload, plane_segments in planes:
+            boundaries.append(out.tell())
+            if starts[plane]:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code
+                count = 8 - (out.tell() & 7)
+                out.write_u((((1 << (count - 1)) - 1) << 32) | FBA_OBJECT_PLANE_START_CODE, count + 32)
+            plane += 1
+            if segments is not None:
+                at = out.tell()
+                for a, b, slack in plane_segments:
+                    spans.extend((at + a, at + b, slack))
+            out.write_u(*payload)
     return boundaries, spans
 
 
@@ -1012,7 +1110,7 @@ def _first_emulation(data: bytes, boundaries: list[int], starts: list[bool]) -> 
     return min(found, default=None)
 
 
-def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]]:
+def _legacy_safe(data: bytes, spans: _Spans) -> tuple[bytes, list[LegacyStop]]:
     """``data`` with the other legal flush at every segment end where a reference-derived decoder would
     stop, and the stops no flush avoids.
 
@@ -1029,9 +1127,9 @@ def _legacy_safe(data: bytes, spans: _Segments) -> tuple[bytes, list[LegacyStop]
     # Only a segment ending in MIN_ZEROS zeros can be reported, and a segment's own bits never change here
     # (a flush changed is a later segment's): the compiled core screens them all at once.
     candidates = None if screen is None else screen(data, spans, MIN_ZEROS)
-    if candidates is not None and candidates is not NotImplemented:
-        spans = [spans[i] for i in candidates]
-    for start, end, slack in reversed(spans):
+    if candidates is None or candidates is NotImplemented:
+        candidates = range(len(spans) // 3)
+    for start, end, slack in reversed([(spans[3 * i], spans[3 * i + 1], spans[3 * i + 2]) for i in candidates]):
         if slack < 0:  # the flush "0 1...1" ends in a '1'
             continue
         buf = data if out is None else out
