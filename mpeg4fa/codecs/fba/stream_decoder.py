@@ -347,7 +347,7 @@ class StreamDecoder(FastPPlanes):
                 rate = fps_from_fields(plane.frame_rate, plane.seconds, plane.frequency_offset)
                 if self.fps is None:
                     self.fps = rate
-                elif rate != self.fps:
+                elif rate is not self.fps and rate != self.fps:  # a rate sent again: the cached object
                     raise UnsupportedError(
                         f"the frame rate changes from {self.fps} to {rate} fps at plane {plane.index}: "
                         f"a decoded table has one frame rate",

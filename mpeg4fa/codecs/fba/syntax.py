@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() rebinds its functions
 
@@ -405,18 +405,29 @@ class CodingState:
         self.low_p_min = p_min = [-bound[p_min_codes[n]] for n in faps]
         self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
         self.low_p_models = list(map(_core.new_model, [hi - lo + 1 for lo, hi in zip(p_min, p_max)]))
-        intra, inter = high_level_ranges(fq)
-        self.hl_i_min = [lo for lo, _ in intra]
-        self.hl_i_max = [hi for _, hi in intra]
-        self.hl_i_sizes = [hi - lo + 1 for lo, hi in intra]
-        self.hl_p_min = [lo for lo, _ in inter]
-        self.hl_p_max = [hi for _, hi in inter]
-        self.hl_p_models = [_core.new_model(hi - lo + 1) for lo, hi in inter]
+        hl_i_min, hl_i_max, hl_i_sizes, hl_p_min, hl_p_max, hl_p_sizes = _high_level_lists(fq)
+        self.hl_i_min, self.hl_i_max, self.hl_i_sizes = list(hl_i_min), list(hl_i_max), list(hl_i_sizes)
+        self.hl_p_min, self.hl_p_max = list(hl_p_min), list(hl_p_max)
+        self.hl_p_models = list(map(_core.new_model, hl_p_sizes))
         # The per-segment slices, made once per I plane rather than once per plane.
-        self.viseme_i = (list(self.hl_i_sizes[:3]), self.hl_i_min[:3])
-        self.viseme_p = (list(self.hl_p_models[:3]), self.hl_p_min[:3])
-        self.expression_i = (list(self.hl_i_sizes[3:]), self.hl_i_min[3:])
-        self.expression_p = (list(self.hl_p_models[3:]), self.hl_p_min[3:])
+        self.viseme_i = (list(hl_i_sizes[:3]), list(hl_i_min[:3]))
+        self.viseme_p = (list(self.hl_p_models[:3]), list(hl_p_min[:3]))
+        self.expression_i = (list(hl_i_sizes[3:]), list(hl_i_min[3:]))
+        self.expression_p = (list(self.hl_p_models[3:]), list(hl_p_min[3:]))
+
+
+@cache  # 32 fap_quant values: made once each, not at every I plane
+def _high_level_lists(fap_quant: int) -> tuple[tuple[int, ...], ...]:
+    """The 7 high-level symbols' I-plane minima, maxima and model sizes, then P-plane ones (high_level_ranges)."""
+    intra, inter = high_level_ranges(fap_quant)
+    return (
+        tuple(lo for lo, _ in intra),
+        tuple(hi for _, hi in intra),
+        tuple(hi - lo + 1 for lo, hi in intra),
+        tuple(lo for lo, _ in inter),
+        tuple(hi for _, hi in inter),
+        tuple(hi - lo + 1 for lo, hi in inter),
+    )
 
 
 @lru_cache(maxsize=1024)  # bounded: a damaged stream can change its mask at every I plane

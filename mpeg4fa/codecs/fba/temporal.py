@@ -7,6 +7,7 @@ fractions (the reference decoder's ``(1000 / 1001)`` is integer division and yie
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import lru_cache
 
 from ...errors import InputError
 
@@ -18,6 +19,7 @@ TimeCode = tuple[int, int, int]
 """(time_code_hours, time_code_minutes, time_code_seconds)."""
 
 
+@lru_cache(maxsize=256)  # every I plane sends its rate: the same Fraction, made once
 def fps_from_fields(frame_rate: int, seconds: int, frequency_offset: int) -> Fraction:
     """The exact rate that ``frame_rate``/``seconds``/``frequency_offset`` encode (may be 0)."""
     rate = frame_rate + Fraction(seconds, 16)
