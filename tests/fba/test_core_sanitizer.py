@@ -151,10 +151,19 @@ for size in (16385, 70000, 2**31 - 1):  # uniform models the registers cannot co
             raise AssertionError(f"a uniform model of {size} symbols was taken")
 for payloads, starts, base in (([(2**200, 201), (0, 0)], [True, False], 8), ([(8, 3)], [False], 0), ([(-1, 3)], [False], 0)):
     module.join_planes(payloads, starts, [[(0, 1, -1)], []] if len(payloads) == 2 else None, base)
+from array import array
+from mpeg4fa.codecs.fba.encoder import PackedPlanes
+q = lambda *xs: array("q", xs).tobytes()
+for ends, segs, starts in ((q(3, 17), q(0, 3, 0, 3, 17, 1), [True, False]), (q(3, 2), q(), [False, False]),
+                           (q(3, 2**62), q(), [False, False]), (q(-5, 3), q(), [False, False]),
+                           (q(3, 9), q(0, 3, 0, -9, 2**62, 0), [False, False]), (q(3), q(0, 3, 0)[:23], [False])):
+    joined = module.join_planes([PackedPlanes(b"\xa5\x5a\xff", ends, segs)], starts, [None], 0)
+    assert (joined is NotImplemented) == (ends != q(3, 17)), (ends, segs)  # only the first run's parts agree
+for spans in (q(0, 24, 0, 20, 2**62, 1), q(-(2**63), 2**63 - 1, 0), q(1, 2)[:15], bytes(24)):
+    module.zero_tails(b"\x00\x01", spans, 14)
 for low in ([[1], [5]], [[1], [2**70]], [[1], ["x"]]):
     module.encode_p_run([], [], [], [], [module.Model(3)], [0], False, False, [[], []], [[], []], low,
                         [(0, 0, 0), (0, 0, 0)], [0, 0], 10)
-from array import array
 from fractions import Fraction
 from mpeg4fa.codecs.fba.planes import _C_TABLES, Rows, frames_from_planes
 for _ in range(100):  # the frame grid of random rows on both cores (the decodes above cover real ones)
