@@ -1043,10 +1043,17 @@ done:
 /* Where an error happens, as fast_planes._fast_error's (structure, element); 0 is the low-level segment. */
 enum { AT_FAP_SEGMENT, AT_VISEME_SEGMENT, AT_VISEME_DEF, AT_EXPRESSION_SEGMENT, AT_INIT_FACE, AT_EXPRESSION_DEF };
 
-static uint64_t peek_bits(const unsigned char *data, Py_ssize_t pos, int count) {
-    uint64_t value = 0; /* the caller has checked that pos + count <= nbits */
-    for (int i = 0; i < count; i++, pos++) value = (value << 1) | ((data[pos >> 3] >> (7 - (pos & 7))) & 1);
-    return value;
+/* `count` (0..57) bits at pos, MSB first; the caller has checked that pos + count <= nbits, and the buffer
+ * holds at least (nbits + 7) / 8 bytes.  One 64-bit load where 8 bytes are there (a plane's start-code
+ * check reads 32 bits: bit by bit it was 2 % of a typical VTTS decode). */
+static uint64_t peek_bits(const unsigned char *data, Py_ssize_t nbits, Py_ssize_t pos, int count) {
+    if (count == 0) return 0;
+    Py_ssize_t first = pos >> 3, nbytes = (nbits + 7) >> 3;
+    uint64_t word = 0;
+    if (first + 8 <= nbytes) word = load_be64(data + first);
+    else
+        for (int i = 0; i < 8; i++) word = (word << 8) | (first + i < nbytes ? data[first + i] : 0);
+    return (word << (pos & 7)) >> (64 - count);
 }
 
 typedef struct {
@@ -1273,7 +1280,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         if (plane > 0) { /* _planes: nextbits_bytealigned() and the end-of-stream cases */
             int stuffing = 8 - (int)(pos & 7);
             if (nbits - pos < 64) goto finished;
-            uint64_t code = peek_bits(data, pos + stuffing, 32);
+            uint64_t code = peek_bits(data, nbits, pos + stuffing, 32);
             seen = 0;
             if ((code >> 8) == 1) {
                 if (code != PLANE_START_CODE) goto finished;
@@ -1283,20 +1290,20 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         /* fba_object_plane_header() of a P plane, as _fast_p_plane parses it */
         if (seen) {
             int count = 8 - (int)(pos & 7);
-            if (pos + count + 36 > nbits || peek_bits(data, pos, count) != (((uint64_t)1 << (count - 1)) - 1))
+            if (pos + count + 36 > nbits || peek_bits(data, nbits, pos, count) != (((uint64_t)1 << (count - 1)) - 1))
                 goto finished;
             pos += count + 32;
         } else if (pos + 4 > nbits) {
             goto finished;
         }
-        uint64_t head = peek_bits(data, pos, 4); /* is_intra, fba_object_mask, skip_frames */
+        uint64_t head = peek_bits(data, nbits, pos, 4); /* is_intra, fba_object_mask, skip_frames */
         if ((head & 14) != 2) goto rewind;
         pos += 4;
         Py_ssize_t skip = 0;
         if (head & 1) {
             for (;;) {
                 if (pos + 4 > nbits) goto rewind;
-                uint64_t chunk = peek_bits(data, pos, 4);
+                uint64_t chunk = peek_bits(data, nbits, pos, 4);
                 pos += 4;
                 skip += (Py_ssize_t)chunk;
                 if (chunk != 15) break;
@@ -1316,7 +1323,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             where = AT_VISEME_DEF;
             at = pos;
             if (pos >= nbits) goto end_of_plane;
-            defs[0] = (int64_t)peek_bits(data, pos, 1);
+            defs[0] = (int64_t)peek_bits(data, nbits, pos, 1);
             pos += 1;
         }
         if (nexpr) {
@@ -1334,7 +1341,7 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
                 }
                 goto end_of_plane;
             }
-            uint64_t pair = peek_bits(data, pos, 2);
+            uint64_t pair = peek_bits(data, nbits, pos, 2);
             defs[1] = (int64_t)(pair >> 1);
             defs[2] = (int64_t)(pair & 1);
             pos += 2;
@@ -1457,7 +1464,7 @@ static inline int head_u(HeadReader *h, int count) {
         h->short_ = 1;
         return 0;
     }
-    int value = (int)peek_bits(h->data, h->pos, count);
+    int value = (int)peek_bits(h->data, h->nbits, h->pos, count);
     h->pos += count;
     return value;
 }
