@@ -79,7 +79,7 @@ try:
 except SystemExit as e:
     assert e.code == 0, e.code
 heavy = ("mpeg4fa.converter", "mpeg4fa.speech.engine", "mpeg4fa.script.parser", "mpeg4fa.interop.importers",
-         "mpeg4fa.systems.mp4", "mpeg4fa.systems.flexmux", "mpeg4fa.vtts", "construct")
+         "mpeg4fa.systems.mp4", "mpeg4fa.systems.flexmux", "mpeg4fa.vtts", "construct", "bitstring")
 print(sorted(m for m in sys.modules if m in heavy))
 """
 
@@ -87,7 +87,8 @@ print(sorted(m for m in sys.modules if m in heavy))
 def test_decoding_a_fap_stream_loads_neither_the_converter_nor_speech_nor_containers(tmp_path: Path) -> None:
     """``mpeg4fa decode x.fba``: the script parser, converter, speech engine, importers and container modules
     are imported by the commands and options that use them (their package names are resolved on first use,
-    mpeg4fa/_lazy.py); they were a third of this command's start-up."""
+    mpeg4fa/_lazy.py); they were a third of this command's start-up.  bitstring is imported by the reference
+    bit readers and writers only (30 ms)."""
     stream = next((ROOT / "conformance" / "vectors").glob("*.fba"))
     out = tmp_path / "out.fap"
     run = subprocess.run(

@@ -8,9 +8,10 @@ hand the position back with :meth:`BitReader.seek`.  :class:`BitstringReader` is
 
 from __future__ import annotations
 
-import bitstring
-
 from ..errors import InputError
+
+# bitstring is imported where the reference reader uses it: the fast readers never need it, and its import
+# was 30 ms of the command line's start-up (python -X importtime).
 
 __all__ = ["BitReader", "BitstringReader", "EndOfStream"]
 
@@ -110,6 +111,8 @@ class BitstringReader:
     __slots__ = ("_stream", "source")
 
     def __init__(self, data: bytes, source: str = "<bytes>") -> None:
+        import bitstring
+
         self._stream = bitstring.ConstBitStream(bytes(data))
         self.source = source
 
@@ -125,6 +128,8 @@ class BitstringReader:
         return int(self._stream.pos)
 
     def seek(self, pos: int) -> None:
+        import bitstring
+
         try:
             self._stream.pos = pos
         except (bitstring.Error, ValueError):
@@ -149,6 +154,8 @@ class BitstringReader:
         _check_width(nbits)
         if nbits == 0:
             return 0
+        import bitstring
+
         try:
             return int(self._stream.read(f"uint:{nbits}"))
         except bitstring.ReadError:
@@ -167,6 +174,8 @@ class BitstringReader:
         first = self.tell() if start is None else start
         if first > self.nbits:
             return None
+        import bitstring
+
         pos = self._stream.pos
         found = self._stream.find(bitstring.Bits(prefix), start=first, bytealigned=True)
         self._stream.pos = pos  # bitstring's find moves the position; this interface does not

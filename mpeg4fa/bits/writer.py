@@ -8,9 +8,9 @@ is the same interface on ``bitstring.BitStream`` (the tests' reference).
 
 from __future__ import annotations
 
-import bitstring
-
 from ..errors import UsageError
+
+# bitstring is imported where the reference writer uses it (as in reader.py: start-up).
 
 __all__ = ["BitWriter", "BitstringWriter"]
 
@@ -96,6 +96,8 @@ class BitstringWriter:
     __slots__ = ("_stream",)
 
     def __init__(self) -> None:
+        import bitstring
+
         self._stream = bitstring.BitStream()
 
     def tell(self) -> int:
@@ -107,6 +109,8 @@ class BitstringWriter:
     def write_u(self, value: int, nbits: int) -> None:
         _check_value(value, nbits)
         if nbits:
+            import bitstring
+
             self._stream.append(bitstring.Bits(uint=value, length=nbits))
 
     def write_flag(self, flag: bool | int) -> None:
