@@ -218,3 +218,28 @@ def test_deterministic_bytes() -> None:
 
 
 GOLDEN = "de8d322209ac2808"
+
+
+def test_segment_spans_are_the_sequence_of_pairs_they_replaced() -> None:
+    """EncodeResult.segments (SegmentSpans, one int64 array of (start, end, flush slack)) reads, compares and
+    hashes as the tuple of (start, end) pairs it was before session 12; the slack is not part of it."""
+    from array import array
+
+    from mpeg4fa.codecs.fba import SegmentSpans
+
+    spans = SegmentSpans(array("q", [3, 10, -1, 12, 30, 7, 31, 40, 0]))
+    pairs = ((3, 10), (12, 30), (31, 40))
+    assert len(spans) == 3 and tuple(spans) == pairs and list(spans) == list(pairs)
+    assert spans[0] == (3, 10) and spans[-1] == (31, 40) and spans[1:] == pairs[1:] and spans[::-1] == pairs[::-1]
+    with pytest.raises(IndexError):
+        spans[3]
+    with pytest.raises(IndexError):
+        spans[-4]
+    assert spans == pairs and pairs == spans and spans == list(pairs) and hash(spans) == hash(pairs)
+    assert spans == SegmentSpans(array("q", [3, 10, 5, 12, 30, 0, 31, 40, 9]))  # another slack: the same spans
+    assert spans != SegmentSpans(array("q", [3, 10, -1, 12, 31, 7, 31, 40, 0]))
+    assert spans != pairs[:2] and spans != ((3, 10), (12, 30), (31, 41)) and spans != "abc"
+    assert SegmentSpans() == () and len(SegmentSpans()) == 0
+    for bad in ([3, 10, -1], array("i", [3, 10, -1]), array("q", [3, 10])):
+        with pytest.raises(UsageError, match="triples"):
+            SegmentSpans(bad)  # type: ignore[arg-type]

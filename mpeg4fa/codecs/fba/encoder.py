@@ -163,7 +163,7 @@ class SegmentSpans(Sequence[tuple[int, int]]):
     __slots__ = ("_flat",)
 
     def __init__(self, flat: array[int] | None = None) -> None:
-        if flat is not None and (flat.typecode != "q" or len(flat) % 3):
+        if flat is not None and (not isinstance(flat, array) or flat.typecode != "q" or len(flat) % 3):
             raise UsageError("SegmentSpans takes an int64 array of (start, end, flush slack) triples")
         self._flat = array("q") if flat is None else flat
 
@@ -198,11 +198,6 @@ class SegmentSpans(Sequence[tuple[int, int]]):
 
     def __repr__(self) -> str:
         return f"SegmentSpans({list(self)!r})"
-
-    def with_slack(self) -> list[tuple[int, int, int]]:
-        """Each segment's (start, end, flush slack): :func:`.arith.flush_slack` of its flush."""
-        flat = iter(self._flat)
-        return list(zip(flat, flat, flat))
 
 
 @dataclass(frozen=True, slots=True)
