@@ -1,7 +1,7 @@
 """Constants of the FBA (face animation) elementary stream, ISO/IEC 14496-2 face object.
 
 Every value is cited to shared/reference/fba.md (section and source key); the standard's own text was not
-available, so all of them are UNVERIFIED against ISO/IEC 14496-2 (see /tmp/helperC_spec_notes.md).
+available, so all of them are UNVERIFIED against ISO/IEC 14496-2 (spec_notes.md, "FAP elementary stream (FBA)").
 """
 
 from __future__ import annotations
