@@ -415,16 +415,22 @@ def test_planes_are_joined_as_the_python_loop_joins_them(groups: list[Any], head
             out.write_u(0xA5 * header_bytes, 8 * header_bytes)
             placed = _write_planes(out, given_payloads, list(starts), given_segments)
             results.append((out.getvalue(), out.tell(), placed))
+        if kind == "compiled":  # the join took them (else the Python loop above was compared with itself)
+            assert core.COMPILED is not None
+            joined = core.COMPILED.join_planes(given_payloads, list(starts), given_segments, 8 * header_bytes)
+            assert joined is not NotImplemented
     assert results[1] == results[0] and results[2] == results[0] and results[3] == results[0]
 
 
 @needs_compiled
-def test_a_packed_run_whose_parts_disagree_is_left_to_the_python_loop() -> None:
+def test_a_packed_run_whose_parts_disagree_is_refused_by_both_joins() -> None:
     """join_planes takes a PackedPlanes only when its ends ascend within its bits and its segments lie in
-    their planes, the same number a plane; else NotImplemented (and the loop unpacks it, or raises)."""
+    their planes, the same number a plane; else NotImplemented, and the Python loop's unpacking raises a
+    UsageError rather than write other bits."""
     from array import array
 
-    from mpeg4fa.codecs.fba.encoder import PackedPlanes
+    from mpeg4fa.bits import BitWriter
+    from mpeg4fa.codecs.fba.encoder import PackedPlanes, _write_planes
 
     assert core.COMPILED is not None
     join = core.COMPILED.join_planes
@@ -447,6 +453,9 @@ def test_a_packed_run_whose_parts_disagree_is_left_to_the_python_loop() -> None:
         (good, [False, None]),  # a start that is not a bool
     ):
         assert join([bad], starts, [None], 0) is NotImplemented, bad
+        if bad is not good:
+            with pytest.raises(UsageError, match="PackedPlanes"):
+                _write_planes(BitWriter(), [bad], starts, [None])
     assert join([good], [False, False], [[(0, 1, 0)]], 0) is NotImplemented  # segments given twice
     assert join([(1, 1)], [False], [None], 0) is NotImplemented  # a plane's segments missing
 

@@ -159,7 +159,7 @@ for ends, segs, starts in ((q(3, 17), q(0, 3, 0, 3, 17, 1), [True, False]), (q(3
                            (q(3, 9), q(0, 3, 0, -9, 2**62, 0), [False, False]), (q(3), q(0, 3, 0)[:23], [False])):
     joined = module.join_planes([PackedPlanes(b"\xa5\x5a\xff", ends, segs)], starts, [None], 0)
     assert (joined is NotImplemented) == (ends != q(3, 17)), (ends, segs)  # only the first run's parts agree
-for spans in (q(0, 24, 0, 20, 2**62, 1), q(-(2**63), 2**63 - 1, 0), q(1, 2)[:15], bytes(24)):
+for spans in (q(0, 24, 0, 20, 2**62, 1), q(-(2**62), 2**62, 0), q(-(2**63), 2**63 - 1, 0), q(1, 2)[:15], bytes(24)):
     module.zero_tails(b"\x00\x01", spans, 14)
 for low in ([[1], [5]], [[1], [2**70]], [[1], ["x"]]):
     module.encode_p_run([], [], [], [], [module.Model(3)], [0], False, False, [[], []], [[], []], low,

@@ -222,7 +222,8 @@ GOLDEN = "de8d322209ac2808"
 
 def test_segment_spans_are_the_sequence_of_pairs_they_replaced() -> None:
     """EncodeResult.segments (SegmentSpans, one int64 array of (start, end, flush slack)) reads, compares and
-    hashes as the tuple of (start, end) pairs it was before session 12; the slack is not part of it."""
+    hashes as the tuple of (start, end) pairs it was before session 12 (equal to tuples, not to lists); the
+    slack is not part of it."""
     from array import array
 
     from mpeg4fa.codecs.fba import SegmentSpans
@@ -235,7 +236,12 @@ def test_segment_spans_are_the_sequence_of_pairs_they_replaced() -> None:
         spans[3]
     with pytest.raises(IndexError):
         spans[-4]
-    assert spans == pairs and pairs == spans and spans == list(pairs) and hash(spans) == hash(pairs)
+    assert spans == pairs and pairs == spans and hash(spans) == hash(pairs)
+    assert spans != list(pairs) and list(pairs) != spans  # as the tuple was: equal to tuples only
+    source = array("q", [1, 2, 0])
+    kept = SegmentSpans(source)
+    source[0] = 5  # the caller's array changed afterwards: the spans keep their own copy
+    assert kept == ((1, 2),) and hash(kept) == hash(((1, 2),))
     assert spans == SegmentSpans(array("q", [3, 10, 5, 12, 30, 0, 31, 40, 9]))  # another slack: the same spans
     assert spans != SegmentSpans(array("q", [3, 10, -1, 12, 31, 7, 31, 40, 0]))
     assert spans != pairs[:2] and spans != ((3, 10), (12, 30), (31, 41)) and spans != "abc"

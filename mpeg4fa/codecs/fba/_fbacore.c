@@ -2272,6 +2272,13 @@ static int segment_fields(PyObject *seg, long long *field) {
            field[1] >= -((long long)1 << 50) && field[1] <= ((long long)1 << 50);
 }
 
+/* Value `index` of int64 bytes, loaded with memcpy: no assumption on the bytes' alignment. */
+static inline int64_t int64_at(PyObject *bytes, Py_ssize_t index) {
+    int64_t value;
+    memcpy(&value, PyBytes_AS_STRING(bytes) + 8 * index, 8);
+    return value;
+}
+
 /* An encoder.PackedPlanes' three bytes attributes, new references; 0 (no error set) if it has no such parts
  * or they disagree: ends a multiple of 8 bytes and ascending within bits, segments the same number a plane,
  * each within its plane. */
@@ -2286,14 +2293,14 @@ static int packed_parts(PyObject *item, PyObject **bits, PyObject **ends, PyObje
                PyBytes_GET_SIZE(*ends) % 8 == 0 && PyBytes_GET_SIZE(*segs) % 24 == 0) {
         Py_ssize_t count = PyBytes_GET_SIZE(*ends) / 8, nsegs = PyBytes_GET_SIZE(*segs) / 24;
         Py_ssize_t per = count ? nsegs / count : 0, limit = 8 * PyBytes_GET_SIZE(*bits);
-        const int64_t *e = (const int64_t *)PyBytes_AS_STRING(*ends), *g = (const int64_t *)PyBytes_AS_STRING(*segs);
         int ok = count ? per * count == nsegs : nsegs == 0;
         for (Py_ssize_t i = 0; ok && i < count; i++) {
-            int64_t from = i ? e[i - 1] : 0;
-            ok = from <= e[i] && e[i] <= limit;
+            int64_t from = i ? int64_at(*ends, i - 1) : 0, to = int64_at(*ends, i);
+            ok = from <= to && to <= limit;
             for (Py_ssize_t j = 0; ok && j < per; j++) {
-                const int64_t *seg = g + 3 * (i * per + j);
-                ok = from <= seg[0] && seg[0] <= seg[1] && seg[1] <= e[i];
+                Py_ssize_t k = 3 * (i * per + j);
+                int64_t start = int64_at(*segs, k), end = int64_at(*segs, k + 1);
+                ok = from <= start && start <= end && end <= to;
             }
         }
         if (ok) return 1;
@@ -2347,8 +2354,6 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
             skip_rest = 1;
             break;
         }
-        const int64_t *e = packed ? (const int64_t *)PyBytes_AS_STRING(ends) : NULL;
-        const int64_t *g = packed ? (const int64_t *)PyBytes_AS_STRING(segs) : NULL;
         Py_ssize_t per = packed && planes ? PyBytes_GET_SIZE(segs) / 24 / planes : 0;
         for (Py_ssize_t j = 0; j < planes; j++, plane++) {
             PyObject *start = PyList_GET_ITEM(starts, plane);
@@ -2368,14 +2373,14 @@ static PyObject *fbacore_join_planes(PyObject *Py_UNUSED(module), PyObject *args
                 break;
             }
             if (packed) { /* the plane's bits and segments, moved to where it now starts */
-                int64_t from = j ? e[j - 1] : 0, shift = base + w.nbits - from;
+                int64_t from = j ? int64_at(ends, j - 1) : 0, shift = base + w.nbits - from;
                 for (Py_ssize_t k = 0; segments != Py_None && k < per; k++) {
-                    const int64_t *seg = g + 3 * (j * per + k);
-                    int64_t span[3] = {seg[0] + shift, seg[1] + shift, seg[2]};
+                    Py_ssize_t at = 3 * (j * per + k);
+                    int64_t span[3] = {int64_at(segs, at) + shift, int64_at(segs, at + 1) + shift, int64_at(segs, at + 2)};
                     if (push_int64s(&spans, span, 3) < 0) goto done;
                 }
                 if (put_copied_bits(&w, (const unsigned char *)PyBytes_AS_STRING(bits), PyBytes_GET_SIZE(bits), from,
-                                    e[j]) < 0)
+                                    int64_at(ends, j)) < 0)
                     goto done;
             }
         }
@@ -2496,7 +2501,7 @@ static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args)
     int64_t nbits = (int64_t)data.len * 8;
     for (Py_ssize_t i = 0; i < nspans; i++) {
         int64_t start = span[3 * i], end = span[3 * i + 1];
-        if (end - start < count) continue;
+        if (start > end - count) continue; /* end - start < count, without overflow (both within 2**62) */
         int zero = 1; /* bits outside the data read as 0, as legacy.peek_bits reads them */
         for (int64_t bit = end - count; zero && bit < end; bit++)
             zero = bit < 0 || bit >= nbits || !((bytes[bit >> 3] >> (7 - (bit & 7))) & 1);

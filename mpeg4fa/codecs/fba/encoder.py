@@ -157,7 +157,8 @@ class SegmentSpans(Sequence[tuple[int, int]]):
 
     Kept as one int64 array of (start, end, flush slack) rather than a tuple a segment: a typical VTTS stream
     has three segments a frame, and making, scanning (the cycle collector) and freeing a tuple each cost
-    more than coding them.  A sequence of pairs; equal to any sequence of the same pairs.
+    more than coding them.  A sequence of pairs that compares and hashes as the tuple of them it replaced
+    (equal to that tuple and to other SegmentSpans of the same pairs, whatever their slack).
     """
 
     __slots__ = ("_flat",)
@@ -165,7 +166,7 @@ class SegmentSpans(Sequence[tuple[int, int]]):
     def __init__(self, flat: array[int] | None = None) -> None:
         if flat is not None and (not isinstance(flat, array) or flat.typecode != "q" or len(flat) % 3):
             raise UsageError("SegmentSpans takes an int64 array of (start, end, flush slack) triples")
-        self._flat = array("q") if flat is None else flat
+        self._flat = array("q") if flat is None else array("q", flat)  # its own copy: an EncodeResult is frozen
 
     def __len__(self) -> int:
         return len(self._flat) // 3
@@ -189,8 +190,8 @@ class SegmentSpans(Sequence[tuple[int, int]]):
     def __eq__(self, other: object) -> bool:
         if isinstance(other, SegmentSpans):
             return self._flat[0::3] == other._flat[0::3] and self._flat[1::3] == other._flat[1::3]
-        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
-            return tuple(self) == tuple(other)
+        if isinstance(other, tuple):
+            return tuple(self) == other
         return NotImplemented
 
     def __hash__(self) -> int:
@@ -226,15 +227,27 @@ class PackedPlanes:
         return len(self.ends) // 8
 
     def planes(self) -> list[tuple[tuple[int, int], _Segments]]:
-        """Per plane: (value, nbits) and its segments from its first bit, as :func:`_p_payload` gives them."""
+        """Per plane: (value, nbits) and its segments from its first bit, as :func:`_p_payload` gives them.
+
+        Raises:
+            UsageError: the parts disagree (join_planes' checks: ends ascending within the bits, the same
+                number of segments a plane, each inside its plane); checked here, not at construction, so
+                that the encoder's runs cost no Python step a plane.
+        """
+        if len(self.ends) % 8 or len(self.segments) % 24:
+            raise UsageError("PackedPlanes: ends and segments must be whole int64s and triples")
         ends, segs = array("q", self.ends), array("q", self.segments)
-        per = len(segs) // 3 // len(ends) if ends else 0
+        per, extra = divmod(len(segs) // 3, len(ends)) if ends else (0, len(segs) // 3)
+        if extra:
+            raise UsageError("PackedPlanes: the segments are not the same number a plane")
         out = []
         start = 0
         for i, end in enumerate(ends):
-            chunk = int.from_bytes(self.bits[start >> 3 : (end + 7) >> 3], "big") >> (-end % 8)
             first = 3 * per * i
             plane_segs = [(segs[k] - start, segs[k + 1] - start, segs[k + 2]) for k in range(first, first + 3 * per, 3)]
+            if not start <= end <= 8 * len(self.bits) or not all(0 <= a <= b <= end - start for a, b, _ in plane_segs):
+                raise UsageError(f"PackedPlanes: plane {i}'s end or segments do not fit its bits")
+            chunk = int.from_bytes(self.bits[start >> 3 : (end + 7) >> 3], "big") >> (-end % 8)
             out.append(((chunk & ((1 << (end - start)) - 1), end - start), plane_segs))
             start = end
         return out

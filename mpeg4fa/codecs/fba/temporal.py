@@ -19,7 +19,7 @@ TimeCode = tuple[int, int, int]
 """(time_code_hours, time_code_minutes, time_code_seconds)."""
 
 
-@lru_cache(maxsize=256)  # every I plane sends its rate: the same Fraction, made once
+@lru_cache(maxsize=256, typed=True)  # every I plane sends its rate: the same Fraction, made once
 def fps_from_fields(frame_rate: int, seconds: int, frequency_offset: int) -> Fraction:
     """The exact rate that ``frame_rate``/``seconds``/``frequency_offset`` encode (may be 0)."""
     rate = frame_rate + Fraction(seconds, 16)
