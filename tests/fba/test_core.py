@@ -458,6 +458,8 @@ def test_a_packed_run_whose_parts_disagree_is_refused_by_both_joins() -> None:
                 _write_planes(BitWriter(), [bad], starts, [None])
     assert join([good], [False, False], [[(0, 1, 0)]], 0) is NotImplemented  # segments given twice
     assert join([(1, 1)], [False], [None], 0) is NotImplemented  # a plane's segments missing
+    with pytest.raises(UsageError, match="without its segments"):
+        _write_planes(BitWriter(), [(1, 1)], [False], [None])
 
 
 @needs_compiled

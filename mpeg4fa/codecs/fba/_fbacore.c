@@ -1084,6 +1084,17 @@ static inline int push_int64s(Int64s *v, const int64_t *x, Py_ssize_t count) {
     return 0;
 }
 
+/* Value `index` of native int64s at `data`, loaded with memcpy: a buffer or bytes object may lie at any
+ * address. */
+static inline int64_t load_int64(const void *data, Py_ssize_t index) {
+    int64_t value;
+    memcpy(&value, (const char *)data + 8 * index, 8);
+    return value;
+}
+
+/* Value `index` of int64 bytes. */
+static inline int64_t int64_at(PyObject *bytes, Py_ssize_t index) { return load_int64(PyBytes_AS_STRING(bytes), index); }
+
 /* The values as bytes, native int64s (what array('q') reads). */
 static PyObject *int64_bytes(const Int64s *v) {
     return PyBytes_FromStringAndSize(v->len ? (const char *)v->items : "", v->len * (Py_ssize_t)sizeof(int64_t));
@@ -1114,9 +1125,9 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
-/* The records the core makes by the thousand (the decoder's PlaneInfo a plane; the encoder's segments are int64
- * bytes since session 12) are tuples of ints, bools, None and such tuples: no reference cycle can run through their items, so the cycle
- * collector is told not to track them, as CPython does itself for an exact tuple of such items once a
+/* The records the core makes by the thousand (the decoder's PlaneInfo a plane; the encoder's segments are
+ * int64 bytes since session 12) are tuples of ints, bools, None and such tuples: no reference cycle can run
+ * through their items, so the cycle collector is told not to track them, as CPython does itself for an exact tuple of such items once a
  * collection has looked at it.  Left tracked, they made the collector's passes a quarter of a typical VTTS
  * encode and decode: what it scans is every tracked object, and a stream's records live until its result is
  * dropped.  Only a tuple of no __dict__ whose items are all atomic is untracked.  A tuple subclass's record
@@ -2272,13 +2283,6 @@ static int segment_fields(PyObject *seg, long long *field) {
            field[1] >= -((long long)1 << 50) && field[1] <= ((long long)1 << 50);
 }
 
-/* Value `index` of int64 bytes, loaded with memcpy: no assumption on the bytes' alignment. */
-static inline int64_t int64_at(PyObject *bytes, Py_ssize_t index) {
-    int64_t value;
-    memcpy(&value, PyBytes_AS_STRING(bytes) + 8 * index, 8);
-    return value;
-}
-
 /* An encoder.PackedPlanes' three bytes attributes, new references; 0 (no error set) if it has no such parts
  * or they disagree: ends a multiple of 8 bytes and ascending within bits, segments the same number a plane,
  * each within its plane. */
@@ -2483,24 +2487,19 @@ static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args)
     int count;
     if (!PyArg_ParseTuple(args, "y*y*i:zero_tails", &data, &spans, &count)) return NULL;
     PyObject *out = NULL;
-    int64_t *span = NULL;
     if (count < 1 || count > 64 || spans.len % 24 != 0) goto not_implemented;
-    /* y*: a C-contiguous buffer (bytes, array('q')), read as int64s: copied, since it may lie at any address */
+    /* y*: a C-contiguous buffer (bytes, array('q')), its int64s read by load_int64 */
     Py_ssize_t nspans = spans.len / 24;
-    span = PyMem_New(int64_t, 3 * nspans + 1);
-    if (span == NULL) {
-        PyErr_NoMemory();
-        goto done;
+    for (Py_ssize_t i = 0; i < 3 * nspans; i++) {
+        int64_t v = load_int64(spans.buf, i);
+        if (i % 3 != 2 && (v < -(INT64_C(1) << 62) || v > (INT64_C(1) << 62))) goto not_implemented;
     }
-    if (nspans) memcpy(span, spans.buf, (size_t)spans.len);
-    for (Py_ssize_t i = 0; i < 3 * nspans; i++)
-        if (i % 3 != 2 && (span[i] < -(INT64_C(1) << 62) || span[i] > (INT64_C(1) << 62))) goto not_implemented;
     out = PyList_New(0);
     if (out == NULL) goto done;
     const unsigned char *bytes = data.buf;
     int64_t nbits = (int64_t)data.len * 8;
     for (Py_ssize_t i = 0; i < nspans; i++) {
-        int64_t start = span[3 * i], end = span[3 * i + 1];
+        int64_t start = load_int64(spans.buf, 3 * i), end = load_int64(spans.buf, 3 * i + 1);
         if (start > end - count) continue; /* end - start < count, without overflow (both within 2**62) */
         int zero = 1; /* bits outside the data read as 0, as legacy.peek_bits reads them */
         for (int64_t bit = end - count; zero && bit < end; bit++)
@@ -2518,7 +2517,6 @@ static PyObject *fbacore_zero_tails(PyObject *Py_UNUSED(module), PyObject *args)
 not_implemented:
     out = Py_NewRef(Py_NotImplemented);
 done:
-    PyMem_Free(span);
     PyBuffer_Release(&data);
     PyBuffer_Release(&spans);
     return out;

@@ -1081,8 +1081,13 @@ def _write_planes(
     for index, item in enumerate(payloads):
         if isinstance(item, PackedPlanes):
             planes = item.planes()
+        elif segments is None:
+            planes = [(item, [])]
         else:
-            planes = [(item, [] if segments is None else segments[index] or [])]
+            plane_segs = segments[index]
+            if plane_segs is None:  # only a PackedPlanes holds its own
+                raise UsageError(f"payload {index}: a plane without its segments")
+            planes = [(item, plane_segs)]
         for payload, plane_segments in planes:
             boundaries.append(out.tell())
             if starts[plane]:  # next_start_code() stuffing (a 0, then 1s to the byte boundary) and the start code

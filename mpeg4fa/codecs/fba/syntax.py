@@ -365,12 +365,6 @@ class CodingState:
         self.low_p_min: list[int] = []
         self.low_p_max: list[int] = []
         self.low_p_models: list[_core.AdaptiveModel] = []
-        self.hl_i_sizes: list[int] = []
-        self.hl_i_min: list[int] = []
-        self.hl_i_max: list[int] = []
-        self.hl_p_min: list[int] = []
-        self.hl_p_max: list[int] = []
-        self.hl_p_models: list[_core.AdaptiveModel] = []
         self.viseme_i: tuple[list[Model], list[int]] = ([], [])
         self.viseme_p: tuple[list[Model], list[int]] = ([], [])
         self.expression_i: tuple[list[Model], list[int]] = ([], [])
@@ -405,27 +399,23 @@ class CodingState:
         self.low_p_min = p_min = [-bound[p_min_codes[n]] for n in faps]
         self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
         self.low_p_models = list(map(_core.new_model, [hi - lo + 1 for lo, hi in zip(p_min, p_max)]))
-        hl_i_min, hl_i_max, hl_i_sizes, hl_p_min, hl_p_max, hl_p_sizes = _high_level_lists(fq)
-        self.hl_i_min, self.hl_i_max, self.hl_i_sizes = list(hl_i_min), list(hl_i_max), list(hl_i_sizes)
-        self.hl_p_min, self.hl_p_max = list(hl_p_min), list(hl_p_max)
-        self.hl_p_models = list(map(_core.new_model, hl_p_sizes))
-        # The per-segment slices, made once per I plane rather than once per plane.
+        # The 7 high-level symbols' models and minima, split per segment once per I plane.
+        hl_i_min, hl_i_sizes, hl_p_min, hl_p_sizes = _high_level_lists(fq)
+        models: list[Model] = list(map(_core.new_model, hl_p_sizes))
         self.viseme_i = (list(hl_i_sizes[:3]), list(hl_i_min[:3]))
-        self.viseme_p = (list(self.hl_p_models[:3]), list(hl_p_min[:3]))
+        self.viseme_p = (models[:3], list(hl_p_min[:3]))
         self.expression_i = (list(hl_i_sizes[3:]), list(hl_i_min[3:]))
-        self.expression_p = (list(self.hl_p_models[3:]), list(hl_p_min[3:]))
+        self.expression_p = (models[3:], list(hl_p_min[3:]))
 
 
 @cache  # 32 fap_quant values: made once each, not at every I plane
 def _high_level_lists(fap_quant: int) -> tuple[tuple[int, ...], ...]:
-    """The 7 high-level symbols' I-plane minima, maxima and model sizes, then P-plane ones (high_level_ranges)."""
+    """The 7 high-level symbols' I-plane minima and model sizes, then P-plane ones (high_level_ranges)."""
     intra, inter = high_level_ranges(fap_quant)
     return (
         tuple(lo for lo, _ in intra),
-        tuple(hi for _, hi in intra),
         tuple(hi - lo + 1 for lo, hi in intra),
         tuple(lo for lo, _ in inter),
-        tuple(hi for _, hi in inter),
         tuple(hi - lo + 1 for lo, hi in inter),
     )
 
