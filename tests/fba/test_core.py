@@ -773,8 +773,8 @@ def test_the_core_refuses_bad_fap_groups_and_keeps_its_own() -> None:
 @needs_compiled
 def test_the_cores_records_are_left_out_of_the_cycle_collector() -> None:
     """The encoder keeps no Python object a segment or a compiled P plane (their bits and offsets are int64
-    bytes), and the decoder's per-plane records (tuples of ints, bools, None) are untracked by the cycle
-    collector, which scanned them all at every pass (a quarter of a typical VTTS encode)."""
+    bytes), nor the decoder one a plane (its records are an int64 array and the time codes): the cycle
+    collector scanned such objects all at every pass (a quarter of a typical VTTS encode)."""
     import gc
     from array import array
 
@@ -786,8 +786,8 @@ def test_the_cores_records_are_left_out_of_the_cycle_collector() -> None:
     held = [type(r) for r in gc.get_referents(result.segments) if not isinstance(r, type)]  # its class aside
     assert len(result.segments) == 120 and held == [array]
     decoded = decode(result.data)
-    p_planes = [p for p in decoded.planes if not p.is_intra]
-    assert len(p_planes) > 30 and not any(map(gc.is_tracked, p_planes))
+    held = [type(r) for r in gc.get_referents(decoded.planes) if not isinstance(r, type)]
+    assert len(decoded.planes) == 40 and sorted(held, key=str) == [array, dict]
     count, bits, ends, segments = core.COMPILED.encode_p_run(
         [], [], [], [], [core.COMPILED.Model(3)], [0], False, False, [[], []], [[], []], [[1], [2]],
         [(0, 0, 0), (0, 0, 0)], [0, 0], 10,

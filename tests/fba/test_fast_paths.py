@@ -307,8 +307,52 @@ def test_incremental_decoder_keeps_no_plane_history() -> None:
     dec = IncrementalDecoder(config)
     frames = sum(dec.push(payload, k).num_frames for k, (payload, *_rest) in enumerate(units))
     assert frames == table.num_frames
-    assert dec._dec.infos == [] and dec._dec.infos_dropped == len(units)
+    assert len(dec._dec.infos) == 0 and dec._dec.infos_dropped == len(units)
     assert len(dec._dec.rows.frames) == 1 and len(dec._dec.rows.values) == NUM_FIELDS
+
+
+def test_plane_records_are_the_sequence_of_plane_infos_they_replaced() -> None:
+    """DecodeResult.planes (PlaneRecords: one int64 array and the time codes) reads, compares and hashes as
+    the tuple of PlaneInfo it was before session 13, whether the compiled P runs packed its records or the
+    reference path appended them one by one."""
+    import pickle
+
+    from mpeg4fa.codecs.fba import PlaneInfo, PlaneRecords
+
+    a = PlaneInfo(0, 0, 40, 900, True, 1, 0, True, (0, 0, 1))
+    b = PlaneInfo(1, 1, 900, 1000, False, 1, 2, False, None)
+    records = PlaneRecords([a, b])
+    assert len(records) == 2 and tuple(records) == (a, b) and records[0] == a and records[-1] == b
+    assert records[::-1] == (b, a) and records[5:] == ()
+    for index in (2, -3):
+        with pytest.raises(IndexError):
+            records[index]
+    assert type(records[0].is_intra) is bool and type(records[1].has_start_code) is bool
+    assert records.column("frame") == (0, 1) and records.column("is_intra") == (True, False)
+    assert records.column("time_code") == ((0, 0, 1), None) and records.has_time_codes()
+    assert records == (a, b) and (a, b) == records and hash(records) == hash((a, b))
+    assert records != [a, b] and records != (a,) and records != (a, b._replace(skip=3))
+    copied = records.copy()
+    records.replace_last(b._replace(frame=7, time_code=(0, 0, 2)))
+    assert records[1].frame == 7 and records[1].time_code == (0, 0, 2) and copied == (a, b)
+    assert pickle.loads(pickle.dumps(records)) == records
+    records.clear()
+    assert len(records) == 0 and records == () and not records.has_time_codes()
+    with pytest.raises(UsageError, match="8 int64s"):
+        records.extend_packed(bytes(63))
+    with pytest.raises(UsageError, match="no plane record"):
+        records.replace_last(a)
+    table = _vtts_like_table(3, n=60)
+    data = encode_stream(table, EncoderOptions(intra_period=25, time_codes=True)).data
+    compiled = decode(data).planes
+    with fba_core.using("pure"):
+        pure = decode(data).planes
+    with reference_paths():
+        reference = decode(data).planes
+    assert len(compiled) == 60 and sum(p.is_intra for p in compiled) == 3 and compiled.has_time_codes()
+    assert [p.time_code is not None for p in compiled] == [p.is_intra for p in compiled]
+    assert compiled == pure == reference and tuple(compiled) == tuple(reference)
+    assert [p.frame for p in compiled] == list(range(60)) and compiled[-1].end == compiled.column("end")[-1]
 
 
 def test_apply_p_levels_matches_apply_levels() -> None:

@@ -161,7 +161,7 @@ def _p_runs_alone(data: bytes, runs: int) -> tuple[float, int]:
         t0 = time.process_time()
         out = real(*args)
         spent[-1] += time.process_time() - t0
-        symbols[0] += len(out[1]) * (len(args[4]) + len(args[5]) + len(args[6]))  # planes x models
+        symbols[0] += len(out[2]) * (len(args[4]) + len(args[5]) + len(args[6]))  # planes (frames) x models
         return out
 
     core.decode_p_run = timed

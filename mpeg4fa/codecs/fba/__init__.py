@@ -7,7 +7,7 @@ Only the predictive coding mode exists here: DCT coding (coding_type 1) and body
 rejected as unsupported.
 """
 
-from .decoder import DecodeResult, PlaneInfo, decode, decode_table, reconstruct
+from .decoder import DecodeResult, PlaneInfo, PlaneRecords, decode, decode_table, reconstruct
 from .encoder import EncodeResult, SegmentSpans, encode, encode_stream
 from .inspect import Inspection, inspect
 from .params import EncoderOptions, LostRange, StreamParams
@@ -20,6 +20,7 @@ __all__ = [
     "Inspection",
     "LostRange",
     "PlaneInfo",
+    "PlaneRecords",
     "SegmentSpans",
     "StreamParams",
     "SyntaxElement",

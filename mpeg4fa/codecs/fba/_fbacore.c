@@ -1125,25 +1125,6 @@ static int load_int64s(PyObject *seq, int64_t *out, Py_ssize_t count, const char
     return 0;
 }
 
-/* The records the core makes by the thousand (the decoder's PlaneInfo a plane; the encoder's segments are
- * int64 bytes since session 12) are tuples of ints, bools, None and such tuples: no reference cycle can run
- * through their items, so the cycle collector is told not to track them, as CPython does itself for an exact tuple of such items once a
- * collection has looked at it.  Left tracked, they made the collector's passes a quarter of a typical VTTS
- * encode and decode: what it scans is every tracked object, and a stream's records live until its result is
- * dropped.  Only a tuple of no __dict__ whose items are all atomic is untracked.  A tuple subclass's record
- * (PlaneInfo) also refers to its class, so a cycle would need the class to refer to a record; planes.py's
- * NamedTuple does not (and the worst such a cycle could do is stay uncollected, not be freed early). */
-static void untrack_record(PyObject *tuple) {
-    if (!PyTuple_Check(tuple) || Py_TYPE(tuple)->tp_dictoffset != 0 || !PyObject_GC_IsTracked(tuple)) return;
-    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
-        PyObject *item = PyTuple_GET_ITEM(tuple, i);
-        if (!(PyLong_CheckExact(item) || PyBool_Check(item) || item == Py_None ||
-              (PyTuple_CheckExact(item) && !PyObject_GC_IsTracked(item))))
-            return;
-    }
-    PyObject_GC_UnTrack(tuple);
-}
-
 static PyObject *int64_list(const int64_t *items, Py_ssize_t count) {
     PyObject *list = PyList_New(count);
     if (list == NULL) return NULL;
@@ -1158,14 +1139,18 @@ static PyObject *int64_list(const int64_t *items, Py_ssize_t count) {
     return list;
 }
 
-/* The planes of a run as planes.PlaneInfo records (info_cls: a tuple subclass of 9 fields without a __dict__,
- * as a NamedTuple is; made here, since one Python call per plane cost as much as decoding its symbols),
- * and the Rows' frames and counts.  `planes` holds (frame, start, end, skip, start code seen) per plane. */
-static int run_records(const Int64s *planes, PyTypeObject *info_cls, Py_ssize_t first_index, PyObject *fap_quant,
-                       PyObject **infos_out, PyObject **frames_out, PyObject **counts_out) {
+/* A run's planes as planes.PlaneRecords keeps them, RECORD_FIELDS int64s a plane (plane number, frame, bit,
+ * end, is_intra, fap_quant, skip, has_start_code: a PlaneInfo without its time code, which a P plane has
+ * not), and the Rows' frames and counts.  `planes` holds (frame, start, end, skip, start code seen) per
+ * plane.  Records as tuples, one a plane, cost as much as decoding the plane's symbols. */
+#define RECORD_FIELDS 8
+static int run_records(const Int64s *planes, Py_ssize_t first_index, Py_ssize_t fap_quant, PyObject **records_out,
+                       PyObject **frames_out, PyObject **counts_out) {
     Py_ssize_t count = planes->len / 5;
-    PyObject *infos = PyList_New(count), *frames = PyList_New(count), *counts = PyList_New(count);
-    if (infos == NULL || frames == NULL || counts == NULL) goto fail;
+    PyObject *records = PyBytes_FromStringAndSize(NULL, count * RECORD_FIELDS * (Py_ssize_t)sizeof(int64_t));
+    PyObject *frames = PyList_New(count), *counts = PyList_New(count);
+    if (records == NULL || frames == NULL || counts == NULL) goto fail;
+    char *at = PyBytes_AS_STRING(records);
     for (Py_ssize_t i = 0; i < count; i++) {
         const int64_t *p = planes->items + 5 * i;
         PyObject *frame = PyLong_FromLongLong(p[0]);
@@ -1174,32 +1159,15 @@ static int run_records(const Int64s *planes, PyTypeObject *info_cls, Py_ssize_t 
         PyObject *frames_covered = PyLong_FromLongLong(p[3] + 1);
         if (frames_covered == NULL) goto fail;
         PyList_SET_ITEM(counts, i, frames_covered);
-        PyObject *fields = PyTuple_New(9);
-        if (fields == NULL) goto fail;
-        PyObject *items[9] = {PyLong_FromSsize_t(first_index + i), Py_NewRef(frame), PyLong_FromLongLong(p[1]),
-                              PyLong_FromLongLong(p[2]), Py_NewRef(Py_False), Py_NewRef(fap_quant),
-                              PyLong_FromLongLong(p[3]), Py_NewRef(p[4] ? Py_True : Py_False), Py_NewRef(Py_None)};
-        int ok = 1;
-        for (int j = 0; j < 9; j++) {
-            if (items[j] == NULL) ok = 0;
-            PyTuple_SET_ITEM(fields, j, items[j]);
-        }
-        /* tuple's own constructor for the subclass (what NamedTuple._make calls): whatever a tuple keeps
-         * besides its items (a cached hash, in newer CPythons) is set as for any tuple */
-        PyObject *args = ok ? PyTuple_Pack(1, fields) : NULL;
-        Py_DECREF(fields);
-        PyObject *info = args ? PyTuple_Type.tp_new(info_cls, args, NULL) : NULL;
-        Py_XDECREF(args);
-        if (info == NULL) goto fail;
-        untrack_record(info);
-        PyList_SET_ITEM(infos, i, info);
+        int64_t record[RECORD_FIELDS] = {first_index + i, p[0], p[1], p[2], 0, fap_quant, p[3], p[4]};
+        memcpy(at + i * (Py_ssize_t)sizeof record, record, sizeof record);
     }
-    *infos_out = infos;
+    *records_out = records;
     *frames_out = frames;
     *counts_out = counts;
     return 0;
 fail:
-    Py_XDECREF(infos);
+    Py_XDECREF(records);
     Py_XDECREF(frames);
     Py_XDECREF(counts);
     return -1;
@@ -1207,12 +1175,12 @@ fail:
 
 static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
     Py_buffer buffer;
-    Py_ssize_t nbits, pos, next_frame, max_frames, first_index;
+    Py_ssize_t nbits, pos, next_frame, max_frames, first_index, fap_quant;
     int start_code_seen;
-    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg, *info_arg, *fap_quant;
-    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnnOnO!:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
+    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg;
+    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnnnn:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
                           &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames,
-                          &info_arg, &first_index, &PyLong_Type, &fap_quant))
+                          &first_index, &fap_quant))
         return NULL;
     PyObject *result = NULL, *pending = Py_None;
     PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
@@ -1223,26 +1191,9 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
     Py_INCREF(pending);
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
-        PyList_GET_SIZE(recon_arg) != NUM_FIELDS || first_index < 0) {
+        PyList_GET_SIZE(recon_arg) != NUM_FIELDS || first_index < 0 || fap_quant < 0) {
         PyErr_SetString(UsageError_cls, "decode_p_run: bad position or state");
         goto done;
-    }
-    /* PlaneInfo: its records are made as tuples of its 9 fields (run_records) */
-    if (!PyType_Check(info_arg) || !PyType_IsSubtype((PyTypeObject *)info_arg, &PyTuple_Type) ||
-        ((PyTypeObject *)info_arg)->tp_basicsize != PyTuple_Type.tp_basicsize ||
-        ((PyTypeObject *)info_arg)->tp_itemsize != PyTuple_Type.tp_itemsize) {
-        PyErr_SetString(PyExc_TypeError, "decode_p_run: info_cls must be a NamedTuple class");
-        goto done;
-    }
-    {
-        PyObject *fields = PyObject_GetAttrString(info_arg, "_fields");
-        Py_ssize_t nfields = fields != NULL && PyTuple_Check(fields) ? PyTuple_GET_SIZE(fields) : -1;
-        Py_XDECREF(fields);
-        if (nfields != 9) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_TypeError, "decode_p_run: info_cls must be a NamedTuple of 9 fields");
-            goto done;
-        }
     }
     if (plane_models_open(&pm, vis_arg, expr_arg, low_arg) < 0) goto done;
     vis = pm.models[0], expr = pm.models[1], low = pm.models[2];
@@ -1429,14 +1380,13 @@ finished:
         if (v == NULL || PyList_SetItem(recon_arg, i, v) < 0) goto done; /* a finalizer may have shrunk it */
     }
     {
-        PyObject *infos, *frames, *counts;
-        if (run_records(&planes, (PyTypeObject *)info_arg, first_index, fap_quant, &infos, &frames, &counts) < 0)
-            goto done;
+        PyObject *records, *frames, *counts;
+        if (run_records(&planes, first_index, fap_quant, &records, &frames, &counts) < 0) goto done;
         PyObject *value_bytes = PyBytes_FromStringAndSize((const char *)values.items, values.len * 8);
         if (value_bytes != NULL)
-            result = Py_BuildValue("nNNNNOn", pos, infos, frames, counts, value_bytes, pending, next_frame);
+            result = Py_BuildValue("nNNNNOn", pos, records, frames, counts, value_bytes, pending, next_frame);
         else {
-            Py_DECREF(infos);
+            Py_DECREF(records);
             Py_DECREF(frames);
             Py_DECREF(counts);
         }
@@ -2750,7 +2700,7 @@ static PyMethodDef fbacore_methods[] = {
      "up to its segments (stream_decoder.StreamDecoder._fast_i_plane)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
-     "max_frames, info_cls, first_index, fap_quant) -> (pos, infos, frames, counts, values, pending, next_frame): "
+     "max_frames, first_index, fap_quant) -> (pos, records, frames, counts, values, pending, next_frame): "
      "a run of P planes (fast_planes._compiled_p_run)"},
     {NULL, NULL, 0, NULL},
 };

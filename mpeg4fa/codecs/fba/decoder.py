@@ -35,7 +35,7 @@ from .constants import (
     VISUAL_OBJECT_START_CODE,
 )
 from .params import StreamParams
-from .planes import PlaneInfo, Rows, Unsent, frames_from_planes, next_row
+from .planes import PlaneInfo, PlaneRecords, Rows, Unsent, frames_from_planes, next_row
 from .stream_decoder import DecodeResult, StreamDecoder
 from .syntax import SyntaxReader, visual_object, visual_object_sequence_start
 
@@ -43,6 +43,7 @@ __all__ = [
     "DecodeResult",
     "IncrementalDecoder",
     "PlaneInfo",
+    "PlaneRecords",
     "Unsent",
     "decode",
     "decode_table",

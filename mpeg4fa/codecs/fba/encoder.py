@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from array import array
 from bisect import bisect_left
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import repeat
@@ -39,6 +39,7 @@ from .constants import (
 )
 from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, layout_for
 from .legacy import MIN_ZEROS, LegacyStop, legacy_stop, peek_bits
+from .packed import PackedSequence
 from .params import EncoderOptions, StreamParams
 from .quant import codes_for_ranges, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
 from .syntax import (
@@ -152,7 +153,7 @@ def _flatten(planned: _Planned) -> list[PlannedPlane]:
     return out
 
 
-class SegmentSpans(Sequence[tuple[int, int]]):
+class SegmentSpans(PackedSequence[tuple[int, int]]):
     """Where a stream's arithmetic-coded segments are: their (start, end) bit offsets in the stream, in order.
 
     Kept as one int64 array of (start, end, flush slack) rather than a tuple a segment: a typical VTTS stream
@@ -187,18 +188,9 @@ class SegmentSpans(Sequence[tuple[int, int]]):
         flat = iter(self._flat)
         return ((start, end) for start, end, _ in zip(flat, flat, flat))
 
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, SegmentSpans):
-            return self._flat[0::3] == other._flat[0::3] and self._flat[1::3] == other._flat[1::3]
-        if isinstance(other, tuple):
-            return tuple(self) == other
-        return NotImplemented
-
-    def __hash__(self) -> int:
-        return hash(tuple(self))
-
-    def __repr__(self) -> str:
-        return f"SegmentSpans({list(self)!r})"
+    def _same(self, other: PackedSequence[tuple[int, int]]) -> bool:
+        assert isinstance(other, SegmentSpans)
+        return self._flat[0::3] == other._flat[0::3] and self._flat[1::3] == other._flat[1::3]
 
 
 @dataclass(frozen=True, slots=True)

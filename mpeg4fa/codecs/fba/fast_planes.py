@@ -16,7 +16,7 @@ from ...bits import BitReader
 from ...errors import InputError
 from .constants import FAP_PARAMSET_MASK
 from .layout import INT32, ReconstructionError, apply_levels
-from .planes import PlaneInfo, Rows, too_many_frames
+from .planes import PlaneInfo, PlaneRecords, Rows, too_many_frames
 from .syntax import CodingState, SyntaxReader
 
 __all__ = ["FastPPlanes"]
@@ -51,7 +51,7 @@ class FastPPlanes:
     st: CodingState
     recon: list[int]
     rows: Rows
-    infos: list[PlaneInfo]
+    infos: PlaneRecords
     infos_dropped: int
     next_frame: int
     max_frames: int
@@ -220,7 +220,7 @@ class FastPPlanes:
         vis_models = st.viseme_p[0] if layout.viseme_cols else []
         expr_models = st.expression_p[0] if layout.expression_cols else []
         rows, infos = self.rows, self.infos
-        pos, run_infos, frames, counts, values, pending, self.next_frame = run_p(
+        pos, records, frames, counts, values, pending, self.next_frame = run_p(
             bits.data,
             bits.nbits,
             bits.tell(),
@@ -233,13 +233,12 @@ class FastPPlanes:
             self.recon,
             self.next_frame,
             self.max_frames,
-            PlaneInfo,
             self.infos_dropped + len(infos),
             layout.fap_quant,
         )
-        count = len(run_infos)
+        count = len(frames)
         if count:
-            infos += run_infos
+            infos.extend_packed(records)
             rows.frames += frames
             rows.counts += counts
             rows.masks += repeat(layout.mask, count)

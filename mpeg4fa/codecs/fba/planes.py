@@ -13,9 +13,10 @@ left/right partner ([VF] interpolateLR).
 from __future__ import annotations
 
 from array import array
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, overload
 
 import numpy as np
 
@@ -24,8 +25,9 @@ import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() reb
 from ...errors import InputError, UsageError
 from ...face.tables import LR_PAIRS, NUM_FAPS
 from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_slice, frame_limit_hint
+from .packed import PackedSequence
 
-__all__ = ["PlaneInfo", "Rows", "Unsent", "frames_from_planes", "too_many_frames"]
+__all__ = ["PlaneInfo", "PlaneRecords", "Rows", "Unsent", "frames_from_planes", "too_many_frames"]
 
 Unsent = Literal["hold", "drop"]
 _FIELD_FAP = np.array([1] * 4 + [2] * 6 + list(range(3, NUM_FAPS + 1)))
@@ -50,6 +52,93 @@ class PlaneInfo(NamedTuple):
     skip: int
     has_start_code: bool
     time_code: tuple[int, int, int] | None
+
+
+_RECORD = 8  # int64s a plane in PlaneRecords: the PlaneInfo fields but its time code (_fbacore.c RECORD_FIELDS)
+
+
+class PlaneRecords(PackedSequence[PlaneInfo]):
+    """The decoded planes' records, in order: a sequence of :class:`PlaneInfo` made when one is asked for.
+
+    Kept as one int64 array, :data:`_RECORD` values a plane, and the time codes by position, rather than a
+    record a plane: the compiled core decodes a P plane in about as long as it took to make, scan (the cycle
+    collector) and free its tuple.  Equal to another PlaneRecords, or to the tuple of PlaneInfo it replaced,
+    of the same records (and hashing as that tuple).  The decoder fills it (``append``, ``extend_packed``,
+    ``replace_last``, ``clear``); a :class:`~.stream_decoder.DecodeResult` holds a copy of its own.
+    """
+
+    __slots__ = ("_flat", "_time_codes")
+
+    def __init__(self, infos: Iterable[PlaneInfo] = ()) -> None:
+        self._flat: array[int] = array("q")
+        self._time_codes: dict[int, tuple[int, int, int]] = {}  # position -> (hours, minutes, seconds)
+        for info in infos:
+            self.append(info)
+
+    def __len__(self) -> int:
+        return len(self._flat) // _RECORD
+
+    def _at(self, k: int) -> PlaneInfo:
+        f = self._flat[_RECORD * k : _RECORD * (k + 1)]
+        return PlaneInfo(f[0], f[1], f[2], f[3], bool(f[4]), f[5], f[6], bool(f[7]), self._time_codes.get(k))
+
+    @overload
+    def __getitem__(self, index: int) -> PlaneInfo: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> tuple[PlaneInfo, ...]: ...
+
+    def __getitem__(self, index: int | slice) -> PlaneInfo | tuple[PlaneInfo, ...]:
+        if isinstance(index, slice):
+            return tuple(map(self._at, range(len(self))[index]))
+        return self._at(range(len(self))[index])  # negative indices, and the IndexError
+
+    def __iter__(self) -> Iterator[PlaneInfo]:
+        return map(self._at, range(len(self)))
+
+    def column(self, name: str) -> tuple[Any, ...]:
+        """One field of every record (a PlaneInfo field name), at once."""
+        if name == "time_code":
+            return tuple(map(self._time_codes.get, range(len(self))))
+        values = self._flat[PlaneInfo._fields.index(name) :: _RECORD]
+        return tuple(map(bool, values)) if name in ("is_intra", "has_start_code") else tuple(values)
+
+    def has_time_codes(self) -> bool:
+        return bool(self._time_codes)
+
+    def append(self, info: PlaneInfo) -> None:
+        if info.time_code is not None:
+            self._time_codes[len(self)] = info.time_code
+        p = info
+        self._flat.extend((p.plane, p.frame, p.bit, p.end, p.is_intra, p.fap_quant, p.skip, p.has_start_code))
+
+    def extend_packed(self, records: bytes) -> None:
+        """Records as the compiled core packs them (int64s, :data:`_RECORD` a plane; no time codes)."""
+        if len(records) % (8 * _RECORD):
+            raise UsageError("packed plane records are 8 int64s a plane")
+        self._flat.frombytes(records)
+
+    def replace_last(self, info: PlaneInfo) -> None:
+        last = len(self) - 1
+        if last < 0:
+            raise UsageError("no plane record to replace")
+        del self._flat[_RECORD * last :]
+        self._time_codes.pop(last, None)
+        self.append(info)
+
+    def clear(self) -> None:
+        del self._flat[:]
+        self._time_codes.clear()
+
+    def copy(self) -> PlaneRecords:
+        out = PlaneRecords()
+        out._flat = array("q", self._flat)
+        out._time_codes = dict(self._time_codes)
+        return out
+
+    def _same(self, other: PackedSequence[PlaneInfo]) -> bool:
+        assert isinstance(other, PlaneRecords)
+        return self._flat == other._flat and self._time_codes == other._time_codes
 
 
 @dataclass(slots=True)

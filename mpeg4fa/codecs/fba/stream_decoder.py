@@ -35,7 +35,7 @@ from .constants import (
 from .fast_planes import FastPPlanes
 from .layout import ReconstructionError, apply_levels
 from .params import LostRange, StreamParams
-from .planes import PlaneInfo, Rows, Unsent, frames_from_planes, too_many_frames
+from .planes import PlaneInfo, PlaneRecords, Rows, Unsent, frames_from_planes, too_many_frames
 from .syntax import (
     CodingState,
     FbaPlane,
@@ -66,7 +66,7 @@ class DecodeResult:
     table: FapTable
     params: StreamParams
     header: StreamHeader
-    planes: tuple[PlaneInfo, ...]
+    planes: PlaneRecords  # a sequence of PlaneInfo, equal to the tuple of them
     lost: tuple[LostRange, ...] = ()
     warnings: tuple[str, ...] = ()
 
@@ -121,7 +121,7 @@ class StreamDecoder(FastPPlanes):
         self.st = CodingState()
         self.recon = [0] * NUM_FIELDS
         self.rows = Rows()
-        self.infos: list[PlaneInfo] = []
+        self.infos = PlaneRecords()
         self.infos_dropped = 0  # planes before infos[0] (a streaming decoder keeps no history)
         self.lost: list[LostRange] = []
         self.warnings = _Warnings()
@@ -506,17 +506,7 @@ class StreamDecoder(FastPPlanes):
 
     def _move_last_plane(self, frame: int) -> None:
         info = self.infos[-1]
-        self.infos[-1] = PlaneInfo(
-            info.plane,
-            frame,
-            info.bit,
-            info.end,
-            info.is_intra,
-            info.fap_quant,
-            info.skip,
-            info.has_start_code,
-            info.time_code,
-        )
+        self.infos.replace_last(info._replace(frame=frame))
         self.rows.frames[-1] = frame
         self.next_frame = frame + info.skip + 1
         if self.next_frame > self.max_frames:
@@ -550,27 +540,24 @@ class StreamDecoder(FastPPlanes):
                 )
         num_frames = self.next_frame
         table = frames_from_planes(rate, self.rows, num_frames, unsent, lr_copy, clamp_fap12)
-        # The records' columns at once (zip over the records, not a generator per field: one per frame).
-        _, frames, _, _, intra, fap_quant, _, starts, time_codes = (
-            tuple(zip(*self.infos)) if self.infos else ((),) * len(PlaneInfo._fields)
-        )
+        infos = self.infos
         params = (
             StreamParams(
                 fps=rate,
                 num_frames=num_frames,
-                plane_frames=frames,
-                intra=intra,
-                fap_quant=fap_quant,
+                plane_frames=infos.column("frame"),
+                intra=infos.column("is_intra"),
+                fap_quant=infos.column("fap_quant"),
                 header=self.header.style,  # type: ignore[arg-type]
-                plane_start_codes=starts,
-                time_codes=time_codes.count(None) < len(time_codes),
+                plane_start_codes=infos.column("has_start_code"),
+                time_codes=infos.has_time_codes(),
                 profile_and_level_indication=self.header.profile_and_level_indication,
                 partial_mask_type=self.partial_mask_type or 1,
             )
             if not self.lost or _valid_pattern(self.infos)
             else _loose_params(rate, num_frames, self)
         )
-        return DecodeResult(table, params, self.header, tuple(self.infos), tuple(self.lost), self.warnings.final())
+        return DecodeResult(table, params, self.header, self.infos.copy(), tuple(self.lost), self.warnings.final())
 
 
 def _valid_pattern(infos: Sequence[PlaneInfo]) -> bool:
