@@ -308,7 +308,7 @@ def test_incremental_decoder_keeps_no_plane_history() -> None:
     frames = sum(dec.push(payload, k).num_frames for k, (payload, *_rest) in enumerate(units))
     assert frames == table.num_frames
     assert len(dec._dec.infos) == 0 and dec._dec.infos_dropped == len(units)
-    assert len(dec._dec.rows.frames) == 1 and len(dec._dec.rows.values) == NUM_FIELDS
+    assert len(dec._dec.rows.frames) == 1 and len(dec._dec.rows.values) == 8 * NUM_FIELDS
 
 
 def test_plane_records_are_the_sequence_of_plane_infos_they_replaced() -> None:

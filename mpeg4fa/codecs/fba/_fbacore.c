@@ -1177,10 +1177,10 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Py_buffer buffer;
     Py_ssize_t nbits, pos, next_frame, max_frames, first_index, fap_quant;
     int start_code_seen;
-    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg;
-    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOnnnn:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
-                          &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &next_frame, &max_frames,
-                          &first_index, &fap_quant))
+    PyObject *vis_arg, *expr_arg, *low_arg, *high_table_arg, *low_table_arg, *recon_arg, *rows_arg;
+    if (!PyArg_ParseTuple(args, "y*nnpOOOOOOO!nnnn:decode_p_run", &buffer, &nbits, &pos, &start_code_seen, &vis_arg,
+                          &expr_arg, &low_arg, &high_table_arg, &low_table_arg, &recon_arg, &PyByteArray_Type,
+                          &rows_arg, &next_frame, &max_frames, &first_index, &fap_quant))
         return NULL;
     PyObject *result = NULL, *pending = Py_None;
     PlaneModels pm = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, {0, 0, 0}};
@@ -1382,14 +1382,16 @@ finished:
     {
         PyObject *records, *frames, *counts;
         if (run_records(&planes, first_index, fap_quant, &records, &frames, &counts) < 0) goto done;
-        PyObject *value_bytes = PyBytes_FromStringAndSize((const char *)values.items, values.len * 8);
-        if (value_bytes != NULL)
-            result = Py_BuildValue("nNNNNOn", pos, records, frames, counts, value_bytes, pending, next_frame);
-        else {
+        /* the states after the planes, onto the Rows' bytearray: one copy, once nothing else can fail */
+        Py_ssize_t had = PyByteArray_GET_SIZE(rows_arg), adding = values.len * (Py_ssize_t)sizeof(int64_t);
+        if (adding > PY_SSIZE_T_MAX - had || PyByteArray_Resize(rows_arg, had + adding) < 0) {
             Py_DECREF(records);
             Py_DECREF(frames);
             Py_DECREF(counts);
+            goto done;
         }
+        if (adding) memcpy(PyByteArray_AS_STRING(rows_arg) + had, values.items, (size_t)adding);
+        result = Py_BuildValue("nNNNOn", pos, records, frames, counts, pending, next_frame);
     }
 done:
     Py_XDECREF(pending);
@@ -2699,8 +2701,8 @@ static PyMethodDef fbacore_methods[] = {
      "i_plane_head(data, nbits, pos, start_code_seen, skip_limit) -> fields | None: an I plane's header and data "
      "up to its segments (stream_decoder.StreamDecoder._fast_i_plane)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
-     "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, next_frame, "
-     "max_frames, first_index, fap_quant) -> (pos, records, frames, counts, values, pending, next_frame): "
+     "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, rows_values, "
+     "next_frame, max_frames, first_index, fap_quant) -> (pos, records, frames, counts, pending, next_frame): "
      "a run of P planes (fast_planes._compiled_p_run)"},
     {NULL, NULL, 0, NULL},
 };

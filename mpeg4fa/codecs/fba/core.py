@@ -96,7 +96,7 @@ CORE_NAME = ""
 decode_segment: DecodeSegment = _pure_decode_segment  # type: ignore[assignment]
 encode_segment: EncodeSegment = _pure_encode_segment  # type: ignore[assignment]
 new_model: Callable[[int], AdaptiveModel] = FenwickModel
-decode_p_run: Callable[..., tuple[int, bytes, list[int], list[int], bytes, tuple[Any, ...] | None, int]] | None = None
+decode_p_run: Callable[..., tuple[int, bytes, list[int], list[int], tuple[Any, ...] | None, int]] | None = None
 """A run of P planes in one call (fast_planes.FastPPlanes._compiled_p_run); None on the pure core."""
 p_levels: Callable[..., Any] | None = None
 """The encoder's P-plane quantiser (encoder._PLevels); None on the pure core."""

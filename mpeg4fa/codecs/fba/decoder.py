@@ -135,7 +135,8 @@ def reconstruct(
 
     states: array[int] = array("q")
     planned = plan(table, params.encoder_options(), params, states)
-    rows = Rows([p.frame for p in planned], [p.skip + 1 for p in planned], [p.layout.mask for p in planned], states)
+    masks = [p.layout.mask for p in planned]
+    rows = Rows([p.frame for p in planned], [p.skip + 1 for p in planned], masks, bytearray(states))
     return frames_from_planes(params.fps, rows, table.num_frames, unsent, lr_copy, clamp_fap12)
 
 

@@ -220,7 +220,7 @@ class FastPPlanes:
         vis_models = st.viseme_p[0] if layout.viseme_cols else []
         expr_models = st.expression_p[0] if layout.expression_cols else []
         rows, infos = self.rows, self.infos
-        pos, records, frames, counts, values, pending, self.next_frame = run_p(
+        pos, records, frames, counts, pending, self.next_frame = run_p(
             bits.data,
             bits.nbits,
             bits.tell(),
@@ -231,6 +231,7 @@ class FastPPlanes:
             tables[1],
             tables[2],
             self.recon,
+            rows.values,  # the run's states are appended to it
             self.next_frame,
             self.max_frames,
             self.infos_dropped + len(infos),
@@ -242,7 +243,6 @@ class FastPPlanes:
             rows.frames += frames
             rows.counts += counts
             rows.masks += repeat(layout.mask, count)
-            rows.values.frombytes(values)
         bits.seek(pos)
         if pending is not None:
             if not count:

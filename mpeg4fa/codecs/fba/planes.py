@@ -12,6 +12,7 @@ left/right partner ([VF] interpolateLR).
 
 from __future__ import annotations
 
+import struct
 from array import array
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -145,30 +146,33 @@ class PlaneRecords(PackedSequence[PlaneInfo]):
 class Rows:
     """Per plane: its frame, the frames it covers, the FAPs it sends and the state after it.
 
-    The states are one flat int64 array, NUM_FIELDS values a plane, rather than a list per plane: a long
-    stream then holds 8 bytes a value instead of a list and an int object each, which kept the decoder's
-    time per plane growing with the stream's length (bench: "10x input").
+    The states are one flat buffer of native int64s, NUM_FIELDS values a plane, rather than a list per plane:
+    a long stream then holds 8 bytes a value instead of a list and an int object each, which kept the
+    decoder's time per plane growing with the stream's length (bench: "10x input").  A bytearray, which the
+    compiled P runs extend in place (an array.array cannot be resized from C: its rows were copied twice).
     """
 
     frames: list[int] = field(default_factory=list)
     counts: list[int] = field(default_factory=list)
     masks: list[tuple[bool, ...]] = field(default_factory=list)
-    values: array[int] = field(default_factory=lambda: array("q"))
+    values: bytearray = field(default_factory=bytearray)
 
     def add(self, frame: int, count: int, mask: tuple[bool, ...], state: list[int]) -> None:
         self.frames.append(frame)
         self.counts.append(count)
         self.masks.append(mask)
-        self.values.fromlist(state)  # twice as fast as extend()
+        self.values += _STATE.pack(*state)
 
     def state(self, index: int) -> list[int]:
         """The decoder state after plane ``index`` (negative counts from the end)."""
-        start = (index % len(self.frames)) * NUM_FIELDS
-        return self.values[start : start + NUM_FIELDS].tolist()
+        return list(_STATE.unpack_from(self.values, (index % len(self.frames)) * _STATE.size))
 
     def keep_last(self) -> None:
         """Forget every plane but the last (streaming: memory stays flat)."""
-        del self.frames[:-1], self.counts[:-1], self.masks[:-1], self.values[:-NUM_FIELDS]
+        del self.frames[:-1], self.counts[:-1], self.masks[:-1], self.values[: -_STATE.size]
+
+
+_STATE = struct.Struct(f"{NUM_FIELDS}q")  # one plane's state in Rows.values
 
 
 def _stack_masks(masks: list[tuple[bool, ...]]) -> np.ndarray:

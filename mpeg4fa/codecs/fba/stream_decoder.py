@@ -10,7 +10,6 @@ code.  :mod:`.decoder` holds the public entry points.
 from __future__ import annotations
 
 import math
-from array import array
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -521,7 +520,7 @@ class StreamDecoder(FastPPlanes):
             self.rows.frames.insert(0, first)
             self.rows.counts.insert(0, count)
             self.rows.masks.insert(0, (False,) * NUM_FAPS)
-            self.rows.values[0:0] = array("q", bytes(8 * NUM_FIELDS))
+            self.rows.values[0:0] = bytes(8 * NUM_FIELDS)
         else:
             self.rows.counts[position - 1] += count
 
