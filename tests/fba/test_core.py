@@ -945,6 +945,52 @@ def test_frames_from_planes_is_the_same_on_both_cores(
 
 
 @needs_compiled
+def test_i_plane_body_takes_only_what_python_gives(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The compiled rest of an I plane (``i_plane_body``) on the arguments a decode gives it: the reference's
+    state, else None with nothing changed where an input is not what Python gives (the reference path then
+    reads the plane); tables that do not fit are a UsageError."""
+    import copy
+
+    from mpeg4fa.codecs.fba import stream_decoder
+
+    assert core.COMPILED is not None
+    body = core.COMPILED.i_plane_body
+    calls: list[tuple[Any, ...]] = []
+    monkeypatch.setattr(core, "i_plane_body", lambda *a: calls.append(copy.deepcopy(a)) or body(*a))
+    table = FapTable(25, [[True] * 68] * 6, [[0] * 10 + [(k * 5 + j) % 40 - 20 for j in range(66)] for k in range(6)])
+    data = encode_stream(table).data
+    decoded = decode(data)
+    with monkeypatch.context() as m:
+        m.setattr(stream_decoder, "FAST_I_PLANES", False)
+        assert decode(data) == decoded  # the reference path: the same result
+    args = calls[0]
+    got = body(*copy.deepcopy(args))
+    assert got is not None and got[0] == decoded.planes[0].end and len(got[1]) == 66
+    for position, bad in (
+        (5, [[0] * 69] * 3),  # three code columns
+        (5, [[0] * 68] * 4),  # a column too short
+        (5, [[0.0] * 69] * 4),  # not ints
+        (5, [[32] * 69] * 4),  # not 5-bit codes
+        (9, [2**62] * 76),  # a state past what the core takes
+        (10, [0] * 6),  # the P tables' lengths differ from the layout's
+    ):
+        changed = list(copy.deepcopy(args))
+        changed[position] = bad
+        codes, recon = copy.deepcopy(changed[5]), list(changed[9])
+        assert body(*changed) is None, position
+        assert changed[5] == codes and changed[9] == recon  # nothing changed
+    for position, bad in ((3, bytes(271)), (6, bytes(16)), (6, bytes(23)), (2, -1)):
+        changed = list(copy.deepcopy(args))
+        changed[position] = bad
+        with pytest.raises(UsageError):
+            body(*changed)
+    cut = list(copy.deepcopy(args))
+    cut[1] = args[2] + 20  # the stream ends inside the FAP segment: the reference raises there
+    codes = copy.deepcopy(cut[5])
+    assert body(*cut) is None and cut[5] == codes
+
+
+@needs_compiled
 def test_frames_from_rows_takes_only_what_it_can_do() -> None:
     """Masks that are not tuples of 68 bools, a negative count, more frames than max_frames: NotImplemented
     (numpy's path runs); tables and lengths that do not fit: an error; nothing read past a buffer."""

@@ -189,6 +189,20 @@ for frames, mask_len, values_len in ((2, 136, 607), (2, 135, 608), (3, 136, 608)
         pass
     else:
         raise AssertionError("mismatched buffers were taken")
+calls = []  # the compiled I planes' rest on a real plane's arguments, cut short and with tables cut
+real_body = core.i_plane_body
+core.i_plane_body = lambda *a: calls.append(a) or real_body(*a)
+decode(encode_stream(FapTable(25, [[True] * 68] * 3, [[0] * 10 + [7] * 66] * 3)).data)
+core.i_plane_body = real_body
+args = calls[0]
+for position, bad in ((1, args[2]), (1, args[2] + 7), (1, args[2] + 40), (3, bytes(272)), (6, args[6][:-8]),
+                      (6, args[6][:24]), (9, [2**62] * 76), (10, [])):
+    changed = list(args)
+    changed[position] = bad
+    try:
+        module.i_plane_body(*changed)
+    except Mpeg4faError:
+        pass
 print("sanitized cross-check passed")
 """
 

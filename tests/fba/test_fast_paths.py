@@ -158,29 +158,39 @@ def test_every_truncation_and_bit_flip_of_one_stream() -> None:
 
 
 def test_every_bit_of_the_first_i_planes_flipped(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The compiled reader of an I plane's header and data up to its segments (``_fbacore.i_plane_head``) takes
-    only what it reads as the reference does and leaves the rest to it: every bit of the first 1,200 of a
+    """The compiled reader of an I plane's header and data up to its segments (``_fbacore.i_plane_head``), and
+    of the rest (``i_plane_body``: begin_intra, the segments, the levels), take only what they read as the
+    reference does and leave the rest to it: every bit of the first 1,200 of a
     stream with an I plane every 2nd frame, time codes, partial masks (fap_mask_type 1 and 2) and a plane start
     code before each I plane, flipped in turn, and every cut there, decode as on the reference path (value,
     or error with its message, bit and path)."""
     data = encode_stream(
         _vtts_like_table(5, n=8), EncoderOptions(plane_start_codes="intra", time_codes=True, intra_period=2)
     ).data
-    taken = []
-    real = fba_core.i_plane_head
-    if real is not None:  # the compiled core: the fast path must be the one tried
+    taken: list[Any] = []
+    bodies: list[Any] = []
+    real, real_body = fba_core.i_plane_head, fba_core.i_plane_body
+    if real is not None and real_body is not None:  # the compiled core: the fast paths must be the ones tried
         monkeypatch.setattr(fba_core, "i_plane_head", lambda *a: taken.append(real(*a)) or taken[-1])
+        monkeypatch.setattr(fba_core, "i_plane_body", lambda *a: bodies.append(real_body(*a)) or bodies[-1])
     fast, ref = both(lambda: decoded(data))
     assert fast == ref and not isinstance(fast[0], str)
-    assert real is None or sum(t is not None for t in taken) == 4  # the stream's four I planes
+    if real is not None:  # the stream's four I planes, each read by both compiled functions
+        assert sum(t is not None for t in taken) == 4 and len(bodies) == 4 and None not in bodies
+    bodies.clear()
     for bit in range(min(len(data) * 8, 1200)):
         bad = bytearray(data)
         bad[bit >> 3] ^= 0x80 >> (bit & 7)
         fast, ref = both(lambda bad=bad: decoded(bytes(bad)))
         assert fast == ref, bit
+    if real is not None:  # flips in the I planes' data: uniform models decode any bits, so all were taken
+        assert sum(b is not None for b in bodies) > 1000
+    bodies.clear()
     for cut in range(min(len(data), 150) + 1):
         fast, ref = both(lambda cut=cut: decoded(data[:cut], resync=True))
         assert fast == ref, cut
+    if real is not None:  # cuts in an I plane's segments: the body refused them (the reference raised)
+        assert None in bodies and any(b is not None for b in bodies)
     # Each fixed-length element of the I planes' headers and data set to 0 and to all ones (a reserved time
     # code, a BAP or empty fba_object_mask, DCT coding, a marker bit 0, a huge skip: values one flip cannot
     # make), and the frame rate's fields all 0 at once (0 fps).

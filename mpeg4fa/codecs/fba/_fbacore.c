@@ -221,18 +221,8 @@ found:
     return s;
 }
 
-static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
-    static char *kwlist[] = {"n", NULL};
-    Py_ssize_t n;
-    if (kwds == NULL && PyTuple_GET_SIZE(args) == 1 && PyLong_CheckExact(PyTuple_GET_ITEM(args, 0))) {
-        n = PyLong_AsSsize_t(PyTuple_GET_ITEM(args, 0)); /* Model(n), as begin_intra makes 73 an I plane */
-        if (n == -1 && PyErr_Occurred()) return -1;
-    } else if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n))
-        return -1;
-    if (self->freq != NULL) { /* a coder in progress may hold it (segment_models keeps its size) */
-        PyErr_SetString(PyExc_TypeError, "a Model cannot be initialised again");
-        return -1;
-    }
+/* Model(n)'s counts: n symbols (1..MAX_FREQUENCY), each counted once. */
+static int model_setup(ModelObject *self, Py_ssize_t n) {
     if (n < 1) {
         PyErr_Format(PyExc_ValueError, "a model needs at least one symbol, got %zd", n);
         return -1;
@@ -260,6 +250,28 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
     for (Py_ssize_t b = 0; b < blocks; b++) /* counts all 1: a block sums the symbols it holds */
         self->block[b] = (int32_t)((b + 1) << shift <= n ? (Py_ssize_t)1 << shift : n - (b << shift));
     return 0;
+}
+
+/* A new Model of n symbols, as Model(n) makes it (i_plane_body makes 73 an I plane). */
+static PyObject *model_of_size(Py_ssize_t n) {
+    ModelObject *m = (ModelObject *)ModelType.tp_alloc(&ModelType, 0);
+    if (m != NULL && model_setup(m, n) < 0) Py_CLEAR(m);
+    return (PyObject *)m;
+}
+
+static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
+    static char *kwlist[] = {"n", NULL};
+    Py_ssize_t n;
+    if (kwds == NULL && PyTuple_GET_SIZE(args) == 1 && PyLong_CheckExact(PyTuple_GET_ITEM(args, 0))) {
+        n = PyLong_AsSsize_t(PyTuple_GET_ITEM(args, 0)); /* Model(n), as begin_intra makes 73 an I plane */
+        if (n == -1 && PyErr_Occurred()) return -1;
+    } else if (!PyArg_ParseTupleAndKeywords(args, kwds, "n", kwlist, &n))
+        return -1;
+    if (self->freq != NULL) { /* a coder in progress may hold it (segment_models keeps its size) */
+        PyErr_SetString(PyExc_TypeError, "a Model cannot be initialised again");
+        return -1;
+    }
+    return model_setup(self, n);
 }
 
 static void model_dealloc(ModelObject *self) {
@@ -1525,6 +1537,249 @@ done:
     return result;
 }
 
+/* ---- i_plane_body: an I plane after its header (stream_decoder.StreamDecoder._fast_i_plane) ----------------
+ * What syntax.CodingState.begin_intra, decode_ifap and layout.apply_levels do for an I plane whose header
+ * i_plane_head read (14496-2 s6.2.10 decode_ifap; fba.md s5 [VD] decode_new_minmax, init_arith, dequant): the
+ * range codes the plane sends replace those in force (`codes`: CodingState.codes, four lists indexed by FAP
+ * number, changed in place), each low-level FAP's I and P range bounds, the sizes of its uniform I model and
+ * its adaptive P model, the seven high-level P models; the viseme, expression and FAP segments with their
+ * 1-bit fields; the levels dequantised into `recon`; and the P-plane tables of
+ * fast_planes.FastPPlanes._compiled_tables_for.  None, with nothing changed, when a segment or a field fails
+ * (the reference path then reads the plane and raises its error) or an input is not what Python gives.
+ *
+ * `layout` (layout.Layout.i_table): int64s nvis (0 or 3), nexpr (0 or 4), nlow, then (column, step) per
+ * high-level symbol and (FAP number, column, step) per low-level FAP; `high`: syntax._high_level_lists(fq)
+ * (I minima, I sizes, P minima, P sizes of the 7 symbols); `bounds`: quant.range_bounds(fq); `p_high`,
+ * `p_low`: layout.p_tables (the bases 0, which are filled in here). */
+#define NUM_HIGH 7
+
+static int small_ints(PyObject *seq, int64_t *out, Py_ssize_t count, int64_t lo, int64_t hi) {
+    if (!(PyList_CheckExact(seq) || PyTuple_CheckExact(seq)) || PySequence_Fast_GET_SIZE(seq) != count) return 1;
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    for (Py_ssize_t i = 0; i < count; i++) {
+        int overflow;
+        if (!PyLong_CheckExact(items[i])) return 1;
+        long long v = PyLong_AsLongLongAndOverflow(items[i], &overflow);
+        if (v == -1 && PyErr_Occurred()) return -1;
+        if (overflow || v < lo || v > hi) return 1;
+        out[i] = v;
+    }
+    return 0;
+}
+
+/* decode_core over uniform models of the given sizes; 1 when the segment fails as the stream's data can
+ * make it (EndOfStream, StuffingError: the reference path raises it), -1 on any other error. */
+static int uniform_segment(BitSource *r, const int64_t *sizes, Py_ssize_t count, int64_t *symbols, Py_ssize_t *pos) {
+    SegmentModel models[NUM_FAPS];
+    for (Py_ssize_t i = 0; i < count; i++) {
+        models[i].adaptive = NULL;
+        models[i].size = sizes[i];
+    }
+    Py_ssize_t end = decode_core(r, *pos, models, count, symbols, NULL);
+    if (end < 0) {
+        if (!PyErr_ExceptionMatches(EndOfStream_cls) && !PyErr_ExceptionMatches(StuffingError_cls)) return -1;
+        PyErr_Clear();
+        return 1;
+    }
+    *pos = end;
+    return 0;
+}
+
+static PyObject *fbacore_i_plane_body(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer buffer, new_codes, layout_buf;
+    Py_ssize_t nbits, pos;
+    int flags;
+    PyObject *codes_arg, *bounds_arg, *high_arg, *recon_arg, *p_high_arg, *p_low_arg;
+    if (!PyArg_ParseTuple(args, "y*nny*iO!y*O!O!O!O!O!:i_plane_body", &buffer, &nbits, &pos, &new_codes, &flags,
+                          &PyList_Type, &codes_arg, &layout_buf, &PyTuple_Type, &bounds_arg, &PyTuple_Type, &high_arg,
+                          &PyList_Type, &recon_arg, &PyList_Type, &p_high_arg, &PyList_Type, &p_low_arg))
+        return NULL;
+    PyObject *result = NULL, *lists[5] = {NULL, NULL, NULL, NULL, NULL}, *low_models = NULL, *high_models = NULL;
+    PyObject *p_high = NULL, *p_low = NULL;
+    const int64_t *lt = layout_buf.buf;
+    Py_ssize_t nlayout = layout_buf.len / (Py_ssize_t)sizeof(int64_t);
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || new_codes.len != 4 * NUM_FAPS ||
+        layout_buf.len % (Py_ssize_t)sizeof(int64_t) || nlayout < 3) {
+        PyErr_SetString(UsageError_cls, "i_plane_body: bad position or tables");
+        goto done;
+    }
+    int64_t nvis = lt[0], nexpr = lt[1], nlow = lt[2];
+    if (!(nvis == 0 || nvis == 3) || !(nexpr == 0 || nexpr == 4) || nlow < 0 || nlow > NUM_FAPS - 2 ||
+        nlayout != 3 + 2 * (nvis + nexpr) + 3 * nlow) {
+        PyErr_SetString(UsageError_cls, "i_plane_body: bad layout table");
+        goto done;
+    }
+    const int64_t *high_cols = lt + 3, *low_entries = lt + 3 + 2 * (nvis + nexpr);
+    Py_ssize_t nhigh = (Py_ssize_t)(nvis + nexpr);
+    for (Py_ssize_t i = 0; i < nhigh; i++)
+        if (high_cols[2 * i] < 0 || high_cols[2 * i] >= 10 || high_cols[2 * i + 1] < 0 || high_cols[2 * i + 1] > 31)
+            goto refuse;
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        const int64_t *e = low_entries + 3 * i;
+        if (e[0] < 3 || e[0] > NUM_FAPS || e[1] < 10 || e[1] >= NUM_FIELDS || e[2] < 0 || e[2] > (1 << 20)) goto refuse;
+    }
+    /* the inputs as Python made them, else its path: the codes in force, the bounds, the high-level lists */
+    int64_t codes[4][NUM_FAPS + 1], bound[32], high[4][NUM_HIGH], recon_now[NUM_FIELDS];
+    if (PyList_GET_SIZE(codes_arg) != 4) goto refuse;
+    for (int k = 0; k < 4; k++) {
+        int bad = small_ints(PyList_GET_ITEM(codes_arg, k), codes[k], NUM_FAPS + 1, 0, 31);
+        if (bad) goto bad_input;
+    }
+    {
+        int bad = small_ints(bounds_arg, bound, 32, 0, 1 << 20);
+        if (bad) goto bad_input;
+        if (PyTuple_GET_SIZE(high_arg) != 4) goto refuse;
+        for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyTuple_GET_ITEM(high_arg, k), high[k], NUM_HIGH, -Q1, Q1);
+        if (bad) goto bad_input;
+        bad = small_ints(recon_arg, recon_now, NUM_FIELDS, -RECON_LIMIT + 1, RECON_LIMIT - 1);
+        if (bad) goto bad_input;
+        if (PyList_GET_SIZE(p_high_arg) != 6 * nhigh || PyList_GET_SIZE(p_low_arg) != 3 * nlow) goto refuse;
+    }
+    for (int k = 0; k < NUM_HIGH; k++)
+        if (high[1][k] < 1 || high[1][k] > MAX_UNIFORM || high[3][k] < 1 || high[3][k] > MAX_FREQUENCY) goto refuse;
+    /* begin_intra: the codes sent replace those in force; then each FAP's bounds and model sizes */
+    const unsigned char *sent = new_codes.buf;
+    int64_t i_max[NUM_FAPS], i_min[NUM_FAPS], p_max[NUM_FAPS], p_min[NUM_FAPS], i_size[NUM_FAPS], p_size[NUM_FAPS];
+    for (int k = 0; k < 4; k++) {
+        if (!(flags >> k & 1)) continue;
+        for (Py_ssize_t i = 0; i < nlow; i++) {
+            int64_t n = low_entries[3 * i];
+            if (sent[k * NUM_FAPS + n - 1] > 31) goto refuse;
+            codes[k][n] = sent[k * NUM_FAPS + n - 1];
+        }
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        int64_t n = low_entries[3 * i];
+        i_max[i] = bound[codes[0][n]];
+        i_min[i] = -bound[codes[1][n]];
+        p_max[i] = bound[codes[2][n]];
+        p_min[i] = -bound[codes[3][n]];
+        i_size[i] = i_max[i] - i_min[i] + 1;
+        p_size[i] = p_max[i] - p_min[i] + 1;
+        if (i_size[i] < 1 || i_size[i] > MAX_UNIFORM || p_size[i] < 1 || p_size[i] > MAX_FREQUENCY) goto refuse;
+    }
+    /* decode_ifap: the segments with the uniform I models, and their 1-bit fields */
+    const unsigned char *data = buffer.buf;
+    int64_t symbols[NUM_HIGH + NUM_FAPS], defs[3] = {0, 0, 0};
+    int failed;
+    if (nvis) {
+        BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
+        if ((failed = uniform_segment(&r, high[1], 3, symbols, &pos)) != 0) goto failed_segment;
+        if (pos >= nbits) goto refuse;
+        defs[0] = (int64_t)peek_bits(data, nbits, pos, 1);
+        pos += 1;
+    }
+    if (nexpr) {
+        BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
+        if ((failed = uniform_segment(&r, high[1] + 3, 4, symbols + nvis, &pos)) != 0) goto failed_segment;
+        if (pos + 2 > nbits) goto refuse;
+        uint64_t pair = peek_bits(data, nbits, pos, 2);
+        defs[1] = (int64_t)(pair >> 1);
+        defs[2] = (int64_t)(pair & 1);
+        pos += 2;
+    }
+    {
+        BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
+        if ((failed = uniform_segment(&r, i_size, nlow, symbols + nhigh, &pos)) != 0) goto failed_segment;
+    }
+    /* apply_levels, is_intra: value = dequant(symbol + minimum, step); a select outside its range (which an I
+     * plane's ranges cannot give) is the reference's error */
+    int64_t recon[NUM_FIELDS];
+    memcpy(recon, recon_now, sizeof recon);
+    for (Py_ssize_t i = 0; i < nhigh; i++) {
+        int64_t q = symbols[i] + high[0][i < nvis ? i : 3 + (i - nvis)], step = high_cols[2 * i + 1];
+        int64_t value = step ? q * step : q;
+        int64_t select[3]; /* has bounds, min, max (layout.p_tables) */
+        for (int j = 0; j < 3; j++) {
+            PyObject *item = PyList_GET_ITEM(p_high_arg, 6 * i + 3 + j);
+            if (!PyLong_CheckExact(item)) goto refuse;
+            select[j] = PyLong_AsLongLong(item);
+            if (select[j] == -1 && PyErr_Occurred()) goto done;
+        }
+        if (select[0] && (value < select[1] || value > select[2])) goto refuse;
+        recon[high_cols[2 * i]] = value;
+    }
+    if (nvis) recon[3] = defs[0];
+    if (nexpr) {
+        recon[8] = defs[1];
+        recon[9] = defs[2];
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        int64_t q = symbols[nhigh + i] + i_min[i], step = low_entries[3 * i + 2];
+        recon[low_entries[3 * i + 1]] = step ? q * step : q;
+    }
+    /* what Python keeps: the lists of begin_intra, the models, the P tables with their bases */
+    const int64_t *columns[5] = {i_max, i_min, p_max, p_min, i_size};
+    for (int k = 0; k < 5; k++)
+        if ((lists[k] = int64_list(columns[k], nlow)) == NULL) goto done;
+    low_models = PyList_New(nlow);
+    high_models = PyList_New(NUM_HIGH);
+    p_high = PyList_GetSlice(p_high_arg, 0, PY_SSIZE_T_MAX);
+    p_low = PyList_GetSlice(p_low_arg, 0, PY_SSIZE_T_MAX);
+    if (low_models == NULL || high_models == NULL || p_high == NULL || p_low == NULL) goto done;
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        PyObject *model = model_of_size(p_size[i]);
+        if (model == NULL) goto done;
+        PyList_SET_ITEM(low_models, i, model);
+    }
+    for (int k = 0; k < NUM_HIGH; k++) {
+        PyObject *model = model_of_size(high[3][k]);
+        if (model == NULL) goto done;
+        PyList_SET_ITEM(high_models, k, model);
+    }
+    for (Py_ssize_t i = 0; i < nhigh; i++) { /* base = P minimum x multiplier */
+        PyObject *mult = PyList_GET_ITEM(p_high, 6 * i + 1);
+        long m = PyLong_CheckExact(mult) ? PyLong_AsLong(mult) : -1;
+        if (m < 0 || m > (1 << 20)) goto refuse;
+        PyObject *base = PyLong_FromLongLong(high[2][i < nvis ? i : 3 + (i - nvis)] * m);
+        if (base == NULL) goto done;
+        PyList_SetItem(p_high, 6 * i + 2, base);
+    }
+    for (Py_ssize_t i = 0; i < nlow; i++) {
+        PyObject *mult = PyList_GET_ITEM(p_low, 3 * i + 1);
+        long m = PyLong_CheckExact(mult) ? PyLong_AsLong(mult) : -1;
+        if (m < 0 || m > (1 << 20)) goto refuse;
+        PyObject *base = PyLong_FromLongLong(p_min[i] * m);
+        if (base == NULL) goto done;
+        PyList_SetItem(p_low, 3 * i + 2, base);
+    }
+    /* nothing can fail now but an allocation: the state changes */
+    for (int k = 0; k < 4; k++) {
+        if (!(flags >> k & 1)) continue;
+        PyObject *column = PyList_GET_ITEM(codes_arg, k);
+        for (Py_ssize_t i = 0; i < nlow; i++) {
+            int64_t n = low_entries[3 * i];
+            PyObject *code = PyLong_FromLongLong(codes[k][n]);
+            if (code == NULL || PyList_SetItem(column, (Py_ssize_t)n, code) < 0) goto done;
+        }
+    }
+    for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
+        if (recon[i] == recon_now[i]) continue;
+        PyObject *v = PyLong_FromLongLong(recon[i]);
+        if (v == NULL || PyList_SetItem(recon_arg, i, v) < 0) goto done;
+    }
+    result = Py_BuildValue("(nOOOOOOOOO)", pos, lists[0], lists[1], lists[2], lists[3], lists[4], low_models,
+                           high_models, p_high, p_low);
+    goto done;
+failed_segment:
+    if (failed < 0) goto done;
+    goto refuse;
+bad_input:
+    if (PyErr_Occurred()) goto done;
+refuse:
+    result = Py_NewRef(Py_None);
+done:
+    for (int k = 0; k < 5; k++) Py_XDECREF(lists[k]);
+    Py_XDECREF(low_models);
+    Py_XDECREF(high_models);
+    Py_XDECREF(p_high);
+    Py_XDECREF(p_low);
+    PyBuffer_Release(&buffer);
+    PyBuffer_Release(&new_codes);
+    PyBuffer_Release(&layout_buf);
+    return result;
+}
+
 /* ---- p_levels: the encoder's P-plane quantiser (encoder._PLevels) ----------------------------------------
  *
  * (fba.md s5 [VE] quant) The level of each coded field of a P plane: the quantised difference between the
@@ -2700,6 +2955,10 @@ static PyMethodDef fbacore_methods[] = {
     {"i_plane_head", fbacore_i_plane_head, METH_VARARGS,
      "i_plane_head(data, nbits, pos, start_code_seen, skip_limit) -> fields | None: an I plane's header and data "
      "up to its segments (stream_decoder.StreamDecoder._fast_i_plane)"},
+    {"i_plane_body", fbacore_i_plane_body, METH_VARARGS,
+     "i_plane_body(data, nbits, pos, new_codes, flags, codes, layout_table, bounds, high, recon, p_high, p_low) "
+     "-> (end, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models, p_high, p_low) | None: an I plane "
+     "after its header (stream_decoder.StreamDecoder._fast_i_plane)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, rows_values, "
      "next_frame, max_frames, first_index, fap_quant) -> (pos, records, frames, counts, pending, next_frame): "

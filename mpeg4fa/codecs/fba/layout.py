@@ -6,6 +6,7 @@ the decoder's state (closed loop, no drift).
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -52,14 +53,23 @@ class Layout:
     p_tables: tuple[list[int], list[int]] = field(default=((), ()), compare=False, repr=False)  # type: ignore[assignment]
     # The mask as 68 bytes 0/1, as a numpy bool row's buffer (the compiled planner compares frames with it).
     mask_bytes: bytes = field(default=b"", compare=False, repr=False)
+    # For the compiled I planes (_fbacore.i_plane_body), int64s: the viseme and expression symbols' counts and
+    # the low-level FAPs', then (column, step) per high-level symbol and (FAP number, column, step) per FAP.
+    i_table: bytes = field(default=b"", compare=False, repr=False)
 
 
-_LAYOUTS: dict[tuple[tuple[bool, ...], int], Layout] = {}
+_LAYOUTS: dict[tuple[tuple[bool, ...] | bytes, int], Layout] = {}
 
 
 def layout_for(mask: Sequence[bool], fap_quant: int) -> Layout:
-    """The layout of a run of planes with this mask (68 FAPs) and fap_quant (cached: one per I plane)."""
-    key = (tuple(map(bool, mask[:NUM_FAPS])), fap_quant)
+    """The layout of a run of planes with this mask (68 FAPs) and fap_quant (cached: one per I plane).
+
+    ``mask`` may be the 68 bytes 0/1 of the compiled I-plane header, cached as they are."""
+    key = (
+        (mask, fap_quant)
+        if type(mask) is bytes and len(mask) == NUM_FAPS
+        else (tuple(map(bool, mask[:NUM_FAPS])), fap_quant)
+    )
     layout = _LAYOUTS.get(key)
     if layout is None:
         layout = _make_layout(mask, fap_quant)
@@ -91,7 +101,18 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
         low_mults=low_mults,
         p_tables=_flat_tables(p_high, low_cols, low_mults),
         mask_bytes=bytes(bool(m) for m in mask[:NUM_FAPS]),
+        i_table=_i_table(high_cols, fap_quant, low, low_cols, low_steps),
     )
+
+
+def _i_table(
+    high_cols: tuple[int, ...], fap_quant: int, low: tuple[int, ...], low_cols: tuple[int, ...], steps: tuple[int, ...]
+) -> bytes:
+    nvis = sum(c < 3 for c in high_cols)
+    table = [nvis, len(high_cols) - nvis, len(low)]
+    table += [v for c in high_cols for v in (c, field_step(c, fap_quant))]
+    table += [v for entry in zip(low, low_cols, steps) for v in entry]
+    return array("q", table).tobytes()
 
 
 def _flat_tables(

@@ -32,14 +32,16 @@ from .constants import (
     VISUAL_OBJECT_START_CODE,
 )
 from .fast_planes import FastPPlanes
-from .layout import ReconstructionError, apply_levels
+from .layout import ReconstructionError, apply_levels, layout_for
 from .params import LostRange, StreamParams
 from .planes import PlaneInfo, PlaneRecords, Rows, Unsent, frames_from_planes, too_many_frames
+from .quant import range_bounds
 from .syntax import (
     CodingState,
     FbaPlane,
     StreamHeader,
     SyntaxReader,
+    _high_level_lists,
     decode_ifap,
     fba_object_plane,
     next_start_code,
@@ -268,6 +270,8 @@ class StreamDecoder(FastPPlanes):
         got = head(bits.data, bits.nbits, start, start_code_seen, skip_limit)
         if got is None:
             return False
+        if _core.i_plane_body is not None and self._compiled_i_plane(start, got):
+            return True
         index = self.infos_dropped + len(self.infos)
         plane = FbaPlane(index=index, skip_limit=skip_limit, bit=start, start_code_seen=start_code_seen)
         (
@@ -316,6 +320,47 @@ class StreamDecoder(FastPPlanes):
         self._accept(plane)
         return True
 
+    def _compiled_i_plane(self, start: int, head: tuple[Any, ...]) -> bool:
+        """The rest of an I plane whose header ``_fbacore.i_plane_head`` read (``head``), by the compiled core:
+        begin_intra, decode_ifap and the levels applied in one call (``_fbacore.i_plane_body``), then the plane
+        recorded.  False, with nothing changed, where the reference path must read the plane (an error in
+        its segments, which it raises with its own path)."""
+        st, bits = self.st, self.bits
+        end, seen, _, is_rate, frame_rate, seconds, offset, is_time_code, hours, minutes, tc_seconds = head[:11]
+        skip, fap_quant, mask_types, mask, flags, codes = head[12], head[13], head[14], head[15], head[18:22], head[22]
+        layout = layout_for(mask, fap_quant)
+        high, low = layout.p_tables
+        done = _core.i_plane_body(  # type: ignore[misc]  # the caller checked that the compiled core is in use
+            bits.data,
+            bits.nbits,
+            end,
+            codes,
+            sum(bool(flag) << k for k, flag in enumerate(flags)),
+            st.codes,
+            layout.i_table,
+            range_bounds(fap_quant),
+            _high_level_lists(fap_quant),
+            self.recon,
+            high,
+            low,
+        )
+        if done is None:
+            return False
+        end, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models, p_high, p_low = done
+        st.set_intra(layout, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models)
+        self._compiled_tables = (st.low_p_min, p_high, p_low)  # what _compiled_tables_for would make
+        bits.seek(end)
+        index = self.infos_dropped + len(self.infos)
+        time_code = self._intra_header(
+            index,
+            start,
+            mask_types,
+            (frame_rate, seconds, offset) if is_rate else None,
+            (hours, minutes, tc_seconds) if is_time_code else None,
+        )
+        self._record(index, start, end, True, fap_quant, skip, bool(seen), time_code)
+        return True
+
     def _apply(self, plane: FbaPlane) -> None:
         """The plane's levels applied to the state (layout.apply_levels); a value out of its range is an
         InputError at the plane."""
@@ -340,52 +385,82 @@ class StreamDecoder(FastPPlanes):
     def _accept(self, plane: FbaPlane) -> None:
         time_code = None
         if plane.is_intra:
-            if not self.partial_mask_type:
-                self.partial_mask_type = next((t for t in plane.fap_mask_type if t in (1, 2)), 0)
-            if plane.is_frame_rate:
-                rate = fps_from_fields(plane.frame_rate, plane.seconds, plane.frequency_offset)
-                if self.fps is None:
-                    self.fps = rate
-                elif rate is not self.fps and rate != self.fps:  # a rate sent again: the cached object
-                    raise UnsupportedError(
-                        f"the frame rate changes from {self.fps} to {rate} fps at plane {plane.index}: "
-                        f"a decoded table has one frame rate",
-                        source=self.bits.source,
-                        bit=plane.bit,
-                        path=["fba_object", f"fba_object_plane[{plane.index}]", "decode_frame_rate"],
+            time_code = self._intra_header(
+                plane.index,
+                plane.bit,
+                plane.fap_mask_type,
+                (plane.frame_rate, plane.seconds, plane.frequency_offset) if plane.is_frame_rate else None,
+                (plane.time_code_hours, plane.time_code_minutes, plane.time_code_seconds)
+                if plane.is_time_code
+                else None,
+            )
+        self._record(
+            plane.index,
+            plane.bit,
+            plane.end,
+            plane.is_intra,
+            plane.fap_quant,
+            plane.number_of_frames_to_skip,
+            plane.has_start_code,
+            time_code,
+        )
+
+    def _intra_header(
+        self,
+        index: int,
+        bit: int,
+        mask_types: Sequence[int],
+        rate: tuple[int, int, int] | None,
+        time_code: tuple[int, int, int] | None,
+    ) -> tuple[int, int, int] | None:
+        """What an I plane's header tells the stream (the first partial mask type, the frame rate, the time
+        code against the frame time); returns the time code."""
+        if not self.partial_mask_type:
+            self.partial_mask_type = next((t for t in mask_types if t in (1, 2)), 0)
+        if rate is not None:
+            fps = fps_from_fields(*rate)
+            if self.fps is None:
+                self.fps = fps
+            elif fps is not self.fps and fps != self.fps:  # a rate sent again: the cached object
+                raise UnsupportedError(
+                    f"the frame rate changes from {self.fps} to {fps} fps at plane {index}: "
+                    f"a decoded table has one frame rate",
+                    source=self.bits.source,
+                    bit=bit,
+                    path=["fba_object", f"fba_object_plane[{index}]", "decode_frame_rate"],
+                )
+        if time_code is not None:
+            seconds = time_code_seconds(time_code)
+            if self.first_time_code is None:
+                self.first_time_code = (self.next_frame, seconds)
+            elif self.fps is not None:
+                f0, s0 = self.first_time_code
+                expected = (self.next_frame - f0) / self.fps
+                if abs(seconds - s0 - expected) >= 1:
+                    self.warnings.append(
+                        f"plane {index}: time code {seconds - s0} s after the first disagrees "
+                        f"with its frame time {float(expected):.3f} s"
                     )
-            if plane.is_time_code:
-                time_code = (plane.time_code_hours, plane.time_code_minutes, plane.time_code_seconds)
-                seconds = time_code_seconds(time_code)
-                if self.first_time_code is None:
-                    self.first_time_code = (self.next_frame, seconds)
-                elif self.fps is not None:
-                    f0, s0 = self.first_time_code
-                    expected = (self.next_frame - f0) / self.fps
-                    if abs(seconds - s0 - expected) >= 1:
-                        self.warnings.append(
-                            f"plane {plane.index}: time code {seconds - s0} s after the first disagrees "
-                            f"with its frame time {float(expected):.3f} s"
-                        )
+        return time_code
+
+    def _record(
+        self,
+        index: int,
+        bit: int,
+        end: int,
+        is_intra: bool,
+        fap_quant: int,
+        skip: int,
+        has_start_code: bool,
+        time_code: tuple[int, int, int] | None,
+    ) -> None:
+        """The plane counted (its frame and the frames it skips), its state row and its record kept."""
         frame = self.next_frame
-        skip = plane.number_of_frames_to_skip
         self.next_frame = frame + skip + 1
         if self.next_frame > self.max_frames:
-            raise too_many_frames(self.bits.source, plane.bit, plane.index, self.max_frames, self.input_bytes)
+            raise too_many_frames(self.bits.source, bit, index, self.max_frames, self.input_bytes)
         self.rows.add(frame, skip + 1, self.st.mask, self.recon)
-        self.infos.append(
-            PlaneInfo(
-                plane.index,
-                frame,
-                plane.bit,
-                plane.end,
-                plane.is_intra,
-                plane.fap_quant,
-                skip,
-                plane.has_start_code,
-                time_code,
-            )
-        )
+        self.infos.append(PlaneInfo(index, frame, bit, end, is_intra, fap_quant, skip, has_start_code, time_code))
 
     def _end(self, code: int) -> None:
         io = self.io

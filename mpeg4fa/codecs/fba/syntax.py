@@ -390,22 +390,50 @@ class CodingState:
                 for number, code in codes.items():
                     column[number] = code
         faps = self.layout.low_faps
-        self.low_names = _low_names(faps)
         bound = range_bounds(fq)  # range_from_code(code, fq) for each 5-bit code
         i_max_codes, i_min_codes, p_max_codes, p_min_codes = self.codes
-        self.low_i_max = i_max = [bound[i_max_codes[n]] for n in faps]
-        self.low_i_min = i_min = [-bound[i_min_codes[n]] for n in faps]
-        self.low_p_max = p_max = [bound[p_max_codes[n]] for n in faps]
-        self.low_p_min = p_min = [-bound[p_min_codes[n]] for n in faps]
-        self.low_i_sizes = [hi - lo + 1 for lo, hi in zip(i_min, i_max)]
-        self.low_p_models = list(map(_core.new_model, [hi - lo + 1 for lo, hi in zip(p_min, p_max)]))
-        # The 7 high-level symbols' models and minima, split per segment once per I plane.
-        hl_i_min, hl_i_sizes, hl_p_min, hl_p_sizes = _high_level_lists(fq)
-        models: list[Model] = list(map(_core.new_model, hl_p_sizes))
+        i_max = [bound[i_max_codes[n]] for n in faps]
+        i_min = [-bound[i_min_codes[n]] for n in faps]
+        p_max = [bound[p_max_codes[n]] for n in faps]
+        p_min = [-bound[p_min_codes[n]] for n in faps]
+        low_models = list(map(_core.new_model, [hi - lo + 1 for lo, hi in zip(p_min, p_max)]))
+        high_models: list[Model] = list(map(_core.new_model, _high_level_lists(fq)[3]))
+        self.set_intra(
+            self.layout,
+            i_max,
+            i_min,
+            p_max,
+            p_min,
+            [hi - lo + 1 for lo, hi in zip(i_min, i_max)],
+            low_models,
+            high_models,
+        )
+
+    def set_intra(
+        self,
+        layout: Layout,
+        i_max: list[int],
+        i_min: list[int],
+        p_max: list[int],
+        p_min: list[int],
+        i_sizes: list[int],
+        low_models: list[_core.AdaptiveModel],
+        high_models: list[Model],
+    ) -> None:
+        """The state an I plane leaves (the end of :meth:`begin_intra`, which the compiled I planes share):
+        its layout, the low-level FAPs' ranges and models, the 7 high-level symbols' models (fresh, of
+        their P-range sizes) and minima split per segment."""
+        self.intra_seen = True
+        self.layout = layout
+        self.low_names = _low_names(layout.low_faps)
+        self.low_i_max, self.low_i_min, self.low_p_max, self.low_p_min = i_max, i_min, p_max, p_min
+        self.low_i_sizes = i_sizes
+        self.low_p_models = low_models
+        hl_i_min, hl_i_sizes, hl_p_min, _ = _high_level_lists(layout.fap_quant)
         self.viseme_i = (list(hl_i_sizes[:3]), list(hl_i_min[:3]))
-        self.viseme_p = (models[:3], list(hl_p_min[:3]))
+        self.viseme_p = (high_models[:3], list(hl_p_min[:3]))
         self.expression_i = (list(hl_i_sizes[3:]), list(hl_i_min[3:]))
-        self.expression_p = (models[3:], list(hl_p_min[3:]))
+        self.expression_p = (high_models[3:], list(hl_p_min[3:]))
 
 
 @cache  # 32 fap_quant values: made once each, not at every I plane
