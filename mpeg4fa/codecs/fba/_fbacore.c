@@ -1200,7 +1200,8 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
     int64_t *high_table = NULL, *low_table = NULL, recon[NUM_FIELDS];
     int64_t *symbols = NULL;
-    Int64s planes = {NULL, 0, 0}, values = {NULL, 0, 0};
+    Int64s planes = {NULL, 0, 0};
+    Py_ssize_t rows_had = PyByteArray_GET_SIZE(rows_arg); /* the Rows' states before the run (restored on error) */
     Py_INCREF(pending);
     if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || !PyList_Check(recon_arg) ||
         PyList_GET_SIZE(recon_arg) != NUM_FIELDS || first_index < 0 || fap_quant < 0) {
@@ -1362,7 +1363,12 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         }
         for (Py_ssize_t i = 0; i < nlow; i++) recon[low_table[3 * i]] = low_values[i];
         int64_t record[5] = {next_frame, start, pos, skip, seen};
-        if (push_int64s(&planes, record, 5) < 0 || push_int64s(&values, recon, NUM_FIELDS) < 0) goto done;
+        /* the state after the plane, onto the Rows' bytearray (which grows by a proportion: amortised) */
+        Py_ssize_t rows_size = PyByteArray_GET_SIZE(rows_arg);
+        if (push_int64s(&planes, record, 5) < 0 || rows_size > PY_SSIZE_T_MAX - (Py_ssize_t)sizeof recon ||
+            PyByteArray_Resize(rows_arg, rows_size + (Py_ssize_t)sizeof recon) < 0)
+            goto done;
+        memcpy(PyByteArray_AS_STRING(rows_arg) + rows_size, recon, sizeof recon);
         next_frame += skip + 1;
         continue;
     rewind: /* not a plane this run decodes: Python reads it from its start */
@@ -1394,21 +1400,18 @@ finished:
     {
         PyObject *records, *frames, *counts;
         if (run_records(&planes, first_index, fap_quant, &records, &frames, &counts) < 0) goto done;
-        /* the states after the planes, onto the Rows' bytearray: one copy, once nothing else can fail */
-        Py_ssize_t had = PyByteArray_GET_SIZE(rows_arg), adding = values.len * (Py_ssize_t)sizeof(int64_t);
-        if (adding > PY_SSIZE_T_MAX - had || PyByteArray_Resize(rows_arg, had + adding) < 0) {
-            Py_DECREF(records);
-            Py_DECREF(frames);
-            Py_DECREF(counts);
-            goto done;
-        }
-        if (adding) memcpy(PyByteArray_AS_STRING(rows_arg) + had, values.items, (size_t)adding);
         result = Py_BuildValue("nNNNOn", pos, records, frames, counts, pending, next_frame);
     }
 done:
+    /* an error: the Rows as they were (the run's records never reach Python) */
+    if (result == NULL && PyByteArray_Check(rows_arg) && PyByteArray_GET_SIZE(rows_arg) > rows_had) {
+        PyObject *type, *value, *traceback;
+        PyErr_Fetch(&type, &value, &traceback);
+        if (PyByteArray_Resize(rows_arg, rows_had) < 0) PyErr_Clear(); /* shrinking: cannot fail */
+        PyErr_Restore(type, value, traceback);
+    }
     Py_XDECREF(pending);
     PyMem_Free(planes.items);
-    PyMem_Free(values.items);
     PyMem_Free(symbols);
     PyMem_Free(high_table);
     PyMem_Free(low_table);
