@@ -189,20 +189,29 @@ for frames, mask_len, values_len in ((2, 136, 607), (2, 135, 608), (3, 136, 608)
         pass
     else:
         raise AssertionError("mismatched buffers were taken")
-calls = []  # the compiled I planes' rest on a real plane's arguments, cut short and with tables cut
-real_body = core.i_plane_body
-core.i_plane_body = lambda *a: calls.append(a) or real_body(*a)
-decode(encode_stream(FapTable(25, [[True] * 68] * 3, [[0] * 10 + [7] * 66] * 3)).data)
-core.i_plane_body = real_body
-args = calls[0]
-for position, bad in ((1, args[2]), (1, args[2] + 7), (1, args[2] + 40), (3, bytes(272)), (6, args[6][:-8]),
-                      (6, args[6][:24]), (9, [2**62] * 76), (10, [])):
-    changed = list(args)
-    changed[position] = bad
-    try:
-        module.i_plane_body(*changed)
-    except Mpeg4faError:
-        pass
+def with_changes(name, make, cases):  # _fbacore's `name` on a real call's arguments, each case's one changed
+    calls, real = [], getattr(core, name)
+    setattr(core, name, lambda *a: calls.append(a) or real(*a))
+    make()
+    setattr(core, name, real)
+    for position, bad in cases(calls[0]):
+        changed = list(calls[0])
+        changed[position] = bad
+        try:
+            getattr(module, name)(*changed)
+        except Mpeg4faError:
+            pass
+
+
+full = FapTable(25, [[True] * 68] * 3, [[0] * 10 + [7] * 66] * 3)
+# the compiled I planes' rest, cut short and with tables cut; the I-plane writer, fields and levels at extremes
+with_changes("i_plane_body", lambda: decode(encode_stream(full).data), lambda args: (
+    (1, args[2]), (1, args[2] + 7), (1, args[2] + 40), (3, bytes(272)), (6, args[6][:-8]), (6, args[6][:24]),
+    (9, [2**62] * 76), (10, [])))
+big = array("q", [255, 15, 1, 1, 23, 59, 59, 2**24, 2**24]).tobytes()
+with_changes("encode_i_plane", lambda: encode_stream(full), lambda args: (
+    (0, big), (0, bytes(72)), (2, bytes([3] * 10)), (4, bytes([31]) * len(args[4])), (4, b""), (6, args[6][:24]),
+    (9, [-(2**40)] * 3), (11, [2**62] * len(args[11])), (12, (1, 1))))
 print("sanitized cross-check passed")
 """
 

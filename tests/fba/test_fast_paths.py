@@ -228,6 +228,7 @@ def test_an_i_plane_the_writer_must_handle_is_left_to_it(monkeypatch: pytest.Mon
         return real(plane, st)
 
     monkeypatch.setattr(fba_encoder, "_i_payload", spy)
+    monkeypatch.setattr(fba_core, "encode_i_plane", None)  # the compiled I planes come first: the Python path
     encode_stream(_vtts_like_table(3, n=4), EncoderOptions(time_codes=True))
     plane, st = seen[0]
     assert real(copy.deepcopy(plane), copy.deepcopy(st)) is not None
@@ -246,6 +247,69 @@ def test_an_i_plane_the_writer_must_handle_is_left_to_it(monkeypatch: pytest.Mon
         before = copy.deepcopy(bad)
         assert real(bad, state) is None
         assert bad == before and state.codes == st.codes and state.layout == st.layout
+
+
+@pytest.mark.skipif(fba_core.COMPILED is None, reason="the compiled core is not built")
+def test_the_compiled_i_planes_write_what_i_payload_writes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """encoder._compiled_i_payload (``_fbacore.encode_i_plane``) writes every I plane of streams with time codes,
+    partial masks, skips, start codes and both range styles as _i_payload does (the same bytes, segments and
+    legacy stops), and leaves what it refuses, with nothing changed, to the Python path."""
+    assert fba_core.COMPILED is not None
+    real = fba_core.COMPILED.encode_i_plane
+    calls: list[tuple[Any, ...]] = []
+    taken: list[Any] = []
+    monkeypatch.setattr(
+        fba_core, "encode_i_plane", lambda *a: calls.append(copy.deepcopy(a)) or taken.append(real(*a)) or taken[-1]
+    )
+    rng = random.Random(4)
+    for seed in range(6):
+        table = _vtts_like_table(seed, n=60)
+        sent = table.mask.copy()
+        sent[rng.randrange(10, 50) :, rng.choice((18, 19, 30, 47))] = False  # a mask change: another I plane
+        table = FapTable(table.fps, sent, table.values * sent[:, fba_syntax_fields()])
+        options = EncoderOptions(
+            time_codes=seed % 2 == 0,
+            plane_start_codes=("intra", "all", "none")[seed % 3],
+            partial_mask_type=1 + seed % 2,
+            ranges=("default", "tight")[seed % 2],
+            fap_quant=(1, 0, 5)[seed % 3],
+            intra_period=(10, 25, 0)[seed % 3],
+        )
+        calls.clear()
+        taken.clear()
+        compiled = encode_stream(table, options)
+        with monkeypatch.context() as m:
+            m.setattr(fba_core, "encode_i_plane", None)
+            python = encode_stream(table, options)
+        assert compiled.data == python.data and compiled.segments == python.segments
+        assert compiled.legacy_stops == python.legacy_stops and compiled.plane_bits == python.plane_bits
+        assert len(taken) == compiled.intra_planes >= 2 and None not in taken  # each I plane written in C
+    args = calls[0]
+    assert real(*copy.deepcopy(args)) is not None
+    for position, bad in (
+        (2, bytes([3] * 10)),  # every group full by its type: the mask says otherwise
+        (3, bytes(68)),  # another mask than the layout's
+        (4, bytes([32]) * len(args[4])),  # range codes past 5 bits
+        (11, [*args[11][:-1], 10**6]),  # a level outside its I range
+        (12, (2, 0, 0)),  # a 1-bit field of 2
+    ):
+        changed = list(copy.deepcopy(args))
+        changed[position] = bad
+        codes = copy.deepcopy(changed[5])
+        assert real(*changed) is None, position
+        assert changed[5] == codes  # the codes in force unchanged
+    for position, bad in ((0, bytes(16)), (4, bytes(3)), (6, bytes(16))):
+        changed = list(copy.deepcopy(args))
+        changed[position] = bad
+        with pytest.raises(UsageError):
+            real(*changed)
+
+
+def fba_syntax_fields() -> Any:
+    """Each table field's FAP (0-based): a FAP mask to field columns."""
+    from mpeg4fa.table.fap_table import field_fap
+
+    return np.array([field_fap(c) - 1 for c in range(NUM_FIELDS)])
 
 
 def test_range_lists_missing_codes_are_written_as_the_element_loop_writes_them() -> None:

@@ -787,6 +787,13 @@ static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
 
 static int put_raw(BitSink *w, int bit) { return put_raw_bits(w, (uint32_t)bit, 1); }
 
+/* `count` bits of a field outside the coded data (no stuffing), MSB first */
+static int put_field(BitSink *w, uint64_t value, int count) {
+    for (int i = count - 1; i >= 0; i--)
+        if (put_raw(w, (int)((value >> i) & 1)) < 0) return -1;
+    return 0;
+}
+
 /* [VE] bit_in_psc_layer: never 23 zeros in a row inside coded data. */
 static int put_bit(BitSink *w, int bit) {
     if (w->zerorun == ZERO_RUN_LIMIT) {
@@ -1540,21 +1547,24 @@ done:
     return result;
 }
 
-/* ---- i_plane_body: an I plane after its header (stream_decoder.StreamDecoder._fast_i_plane) ----------------
- * What syntax.CodingState.begin_intra, decode_ifap and layout.apply_levels do for an I plane whose header
- * i_plane_head read (14496-2 s6.2.10 decode_ifap; fba.md s5 [VD] decode_new_minmax, init_arith, dequant): the
- * range codes the plane sends replace those in force (`codes`: CodingState.codes, four lists indexed by FAP
- * number, changed in place), each low-level FAP's I and P range bounds, the sizes of its uniform I model and
- * its adaptive P model, the seven high-level P models; the viseme, expression and FAP segments with their
- * 1-bit fields; the levels dequantised into `recon`; and the P-plane tables of
- * fast_planes.FastPPlanes._compiled_tables_for.  None, with nothing changed, when a segment or a field fails
- * (the reference path then reads the plane and raises its error) or an input is not what Python gives.
- *
- * `layout` (layout.Layout.i_table): int64s nvis (0 or 3), nexpr (0 or 4), nlow, then (column, step) per
- * high-level symbol and (FAP number, column, step) per low-level FAP; `high`: syntax._high_level_lists(fq)
- * (I minima, I sizes, P minima, P sizes of the 7 symbols); `bounds`: quant.range_bounds(fq); `p_high`,
- * `p_low`: layout.p_tables (the bases 0, which are filled in here). */
+/* ---- begin_intra in C: what an I plane sets up (i_plane_body on the decoder, encode_i_plane on the encoder) --
+ * syntax.CodingState.begin_intra for one I plane: the range codes it sends replace those in force
+ * (CodingState.codes, four lists indexed by FAP number), each low-level FAP's I and P range bounds, the sizes of
+ * its uniform I model and its adaptive P model, and the seven high-level symbols' P models (fba.md s5 [VD]
+ * decode_new_minmax, init_arith).  The plane's columns come from its layout (layout.Layout.i_table: int64s
+ * nvis (0 or 3), nexpr (0 or 4), nlow, then (column, step) per high-level symbol and (FAP number, column,
+ * step) per low-level FAP); `high` is syntax._high_level_lists(fq) (I minima, I sizes, P minima, P sizes of
+ * the 7 symbols) and `bounds` quant.range_bounds(fq).  Each step returns 0, 1 for an input that is not what
+ * Python gives (its path then runs), or -1 with an exception set. */
 #define NUM_HIGH 7
+
+typedef struct {
+    Py_ssize_t nvis, nexpr, nhigh, nlow;
+    const int64_t *high_cols; /* (column, step) per high-level symbol */
+    const int64_t *low;       /* (FAP number, column, step) per low-level FAP */
+    int64_t codes[4][NUM_FAPS + 1], high[4][NUM_HIGH];
+    int64_t i_max[NUM_FAPS], i_min[NUM_FAPS], p_max[NUM_FAPS], p_min[NUM_FAPS], i_size[NUM_FAPS], p_size[NUM_FAPS];
+} Intra;
 
 static int small_ints(PyObject *seq, int64_t *out, Py_ssize_t count, int64_t lo, int64_t hi) {
     if (!(PyList_CheckExact(seq) || PyTuple_CheckExact(seq)) || PySequence_Fast_GET_SIZE(seq) != count) return 1;
@@ -1569,6 +1579,116 @@ static int small_ints(PyObject *seq, int64_t *out, Py_ssize_t count, int64_t lo,
     }
     return 0;
 }
+
+/* The layout table (a UsageError if it does not hold together) */
+static int intra_layout(Intra *in, const Py_buffer *table, const char *who) {
+    const int64_t *t = table->buf;
+    Py_ssize_t n = table->len / (Py_ssize_t)sizeof(int64_t);
+    int ok = table->len % (Py_ssize_t)sizeof(int64_t) == 0 && n >= 3;
+    if (ok) {
+        in->nvis = (Py_ssize_t)t[0], in->nexpr = (Py_ssize_t)t[1], in->nlow = (Py_ssize_t)t[2];
+        ok = (in->nvis == 0 || in->nvis == 3) && (in->nexpr == 0 || in->nexpr == 4) && in->nlow >= 0 &&
+             in->nlow <= NUM_FAPS - 2 && n == 3 + 2 * (in->nvis + in->nexpr) + 3 * in->nlow;
+    }
+    if (!ok) {
+        PyErr_Format(UsageError_cls, "%s: bad layout table", who);
+        return -1;
+    }
+    in->nhigh = in->nvis + in->nexpr;
+    in->high_cols = t + 3;
+    in->low = t + 3 + 2 * in->nhigh;
+    for (Py_ssize_t i = 0; i < in->nhigh; i++)
+        if (in->high_cols[2 * i] < 0 || in->high_cols[2 * i] >= 10 || in->high_cols[2 * i + 1] < 0 ||
+            in->high_cols[2 * i + 1] > 31)
+            return 1;
+    for (Py_ssize_t i = 0; i < in->nlow; i++) {
+        const int64_t *e = in->low + 3 * i;
+        if (e[0] < 3 || e[0] > NUM_FAPS || e[1] < 10 || e[1] >= NUM_FIELDS || e[2] < 0 || e[2] > (1 << 20)) return 1;
+    }
+    return 0;
+}
+
+/* The codes in force, with the plane's (`sent[k][i]`: list k's code of the i-th low-level FAP, for each list
+ * k whose bit is set in `flags`), and what begin_intra derives from them.  `codes_arg` is not changed here. */
+static int intra_begin(Intra *in, PyObject *codes_arg, const int64_t (*sent)[NUM_FAPS], int flags,
+                       PyObject *bounds_arg, PyObject *high_arg) {
+    int64_t bound[32];
+    int bad = !PyList_CheckExact(codes_arg) || PyList_GET_SIZE(codes_arg) != 4 || !PyTuple_CheckExact(bounds_arg) ||
+              !PyTuple_CheckExact(high_arg) || PyTuple_GET_SIZE(high_arg) != 4;
+    for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyList_GET_ITEM(codes_arg, k), in->codes[k], NUM_FAPS + 1, 0, 31);
+    if (!bad) bad = small_ints(bounds_arg, bound, 32, 0, 1 << 20);
+    for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyTuple_GET_ITEM(high_arg, k), in->high[k], NUM_HIGH, -Q1, Q1);
+    if (bad) return bad;
+    for (int k = 0; k < NUM_HIGH; k++)
+        if (in->high[1][k] < 1 || in->high[1][k] > MAX_UNIFORM || in->high[3][k] < 1 || in->high[3][k] > MAX_FREQUENCY)
+            return 1;
+    for (int k = 0; k < 4; k++) {
+        if (!(flags >> k & 1)) continue;
+        for (Py_ssize_t i = 0; i < in->nlow; i++) {
+            if (sent[k][i] < 0 || sent[k][i] > 31) return 1;
+            in->codes[k][in->low[3 * i]] = sent[k][i];
+        }
+    }
+    for (Py_ssize_t i = 0; i < in->nlow; i++) {
+        int64_t n = in->low[3 * i];
+        in->i_max[i] = bound[in->codes[0][n]];
+        in->i_min[i] = -bound[in->codes[1][n]];
+        in->p_max[i] = bound[in->codes[2][n]];
+        in->p_min[i] = -bound[in->codes[3][n]];
+        in->i_size[i] = in->i_max[i] - in->i_min[i] + 1;
+        in->p_size[i] = in->p_max[i] - in->p_min[i] + 1;
+        if (in->i_size[i] < 1 || in->i_size[i] > MAX_UNIFORM || in->p_size[i] < 1 || in->p_size[i] > MAX_FREQUENCY)
+            return 1;
+    }
+    return 0;
+}
+
+/* begin_intra's results for CodingState.set_intra: i_max, i_min, p_max, p_min, i_sizes, the low-level FAPs'
+ * fresh P models, the high-level ones (new references in out[0..6], or -1 with nothing kept). */
+static int intra_results(const Intra *in, PyObject **out) {
+    const int64_t *columns[5] = {in->i_max, in->i_min, in->p_max, in->p_min, in->i_size};
+    for (int k = 0; k < 7; k++) out[k] = NULL;
+    for (int k = 0; k < 5; k++)
+        if ((out[k] = int64_list(columns[k], in->nlow)) == NULL) goto fail;
+    if ((out[5] = PyList_New(in->nlow)) == NULL || (out[6] = PyList_New(NUM_HIGH)) == NULL) goto fail;
+    for (Py_ssize_t i = 0; i < in->nlow; i++) {
+        PyObject *model = model_of_size(in->p_size[i]);
+        if (model == NULL) goto fail;
+        PyList_SET_ITEM(out[5], i, model);
+    }
+    for (int k = 0; k < NUM_HIGH; k++) {
+        PyObject *model = model_of_size(in->high[3][k]);
+        if (model == NULL) goto fail;
+        PyList_SET_ITEM(out[6], k, model);
+    }
+    return 0;
+fail:
+    for (int k = 0; k < 7; k++) Py_CLEAR(out[k]);
+    return -1;
+}
+
+/* The plane's codes into CodingState.codes (after everything else has succeeded) */
+static int intra_commit(const Intra *in, PyObject *codes_arg, int flags) {
+    for (int k = 0; k < 4; k++) {
+        if (!(flags >> k & 1)) continue;
+        PyObject *column = PyList_GET_ITEM(codes_arg, k);
+        for (Py_ssize_t i = 0; i < in->nlow; i++) {
+            Py_ssize_t n = (Py_ssize_t)in->low[3 * i];
+            PyObject *code = PyLong_FromLongLong(in->codes[k][n]);
+            if (code == NULL || PyList_SetItem(column, n, code) < 0) return -1;
+        }
+    }
+    return 0;
+}
+
+/* ---- i_plane_body: an I plane after its header (stream_decoder.StreamDecoder._compiled_i_plane) -----------
+ * What begin_intra, decode_ifap and layout.apply_levels do for an I plane whose header i_plane_head read
+ * (14496-2 s6.2.10 decode_ifap; fba.md s5 [VD] dequant): begin_intra above with the codes the header read
+ * (`new_codes`: i_plane_head's 4 x 68 bytes, by FAP number), the viseme, expression and FAP segments with
+ * their 1-bit fields and the uniform I models, the levels dequantised into `recon`, and the P-plane tables of
+ * fast_planes.FastPPlanes._compiled_tables_for (`p_high`, `p_low`: layout.p_tables, whose bases, 0, are
+ * filled in).  None, with nothing changed, when a segment or a field fails (the reference path then reads the
+ * plane and raises its error) or an input is not what Python gives. */
 
 /* decode_core over uniform models of the given sizes; 1 when the segment fails as the stream's data can
  * make it (EndOfStream, StuffingError: the reference path raises it), -1 on any other error. */
@@ -1588,93 +1708,61 @@ static int uniform_segment(BitSource *r, const int64_t *sizes, Py_ssize_t count,
     return 0;
 }
 
+/* A copy of a P table (layout.p_tables) with each entry's base (its index `base_at` within the entry of
+ * `width`) set to minimum x multiplier (the entry's index 1); NULL with an exception, or Py_None to refuse. */
+static PyObject *p_table_with_bases(PyObject *table, Py_ssize_t entries, Py_ssize_t width, const int64_t *minima) {
+    PyObject *out = PyList_GetSlice(table, 0, PY_SSIZE_T_MAX);
+    for (Py_ssize_t i = 0; out != NULL && i < entries; i++) {
+        PyObject *mult = PyList_GET_ITEM(out, width * i + 1);
+        long m = PyLong_CheckExact(mult) ? PyLong_AsLong(mult) : -1;
+        if (m < 0 || m > (1 << 20)) {
+            PyErr_Clear();
+            Py_DECREF(out);
+            return Py_NewRef(Py_None);
+        }
+        PyObject *base = PyLong_FromLongLong(minima[i] * m);
+        if (base == NULL || PyList_SetItem(out, width * i + 2, base) < 0) Py_CLEAR(out);
+    }
+    return out;
+}
+
 static PyObject *fbacore_i_plane_body(PyObject *Py_UNUSED(module), PyObject *args) {
     Py_buffer buffer, new_codes, layout_buf;
     Py_ssize_t nbits, pos;
     int flags;
     PyObject *codes_arg, *bounds_arg, *high_arg, *recon_arg, *p_high_arg, *p_low_arg;
-    if (!PyArg_ParseTuple(args, "y*nny*iO!y*O!O!O!O!O!:i_plane_body", &buffer, &nbits, &pos, &new_codes, &flags,
-                          &PyList_Type, &codes_arg, &layout_buf, &PyTuple_Type, &bounds_arg, &PyTuple_Type, &high_arg,
-                          &PyList_Type, &recon_arg, &PyList_Type, &p_high_arg, &PyList_Type, &p_low_arg))
+    if (!PyArg_ParseTuple(args, "y*nny*iOy*OOO!O!O!:i_plane_body", &buffer, &nbits, &pos, &new_codes, &flags,
+                          &codes_arg, &layout_buf, &bounds_arg, &high_arg, &PyList_Type, &recon_arg, &PyList_Type,
+                          &p_high_arg, &PyList_Type, &p_low_arg))
         return NULL;
-    PyObject *result = NULL, *lists[5] = {NULL, NULL, NULL, NULL, NULL}, *low_models = NULL, *high_models = NULL;
-    PyObject *p_high = NULL, *p_low = NULL;
-    const int64_t *lt = layout_buf.buf;
-    Py_ssize_t nlayout = layout_buf.len / (Py_ssize_t)sizeof(int64_t);
-    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || new_codes.len != 4 * NUM_FAPS ||
-        layout_buf.len % (Py_ssize_t)sizeof(int64_t) || nlayout < 3) {
-        PyErr_SetString(UsageError_cls, "i_plane_body: bad position or tables");
+    PyObject *result = NULL, *kept[7] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL}, *p_high = NULL, *p_low = NULL;
+    Intra in;
+    int state;
+    if (nbits < 0 || nbits > buffer.len * 8 || pos < 0 || pos > nbits || new_codes.len != 4 * NUM_FAPS) {
+        PyErr_SetString(UsageError_cls, "i_plane_body: bad position or codes");
         goto done;
     }
-    int64_t nvis = lt[0], nexpr = lt[1], nlow = lt[2];
-    if (!(nvis == 0 || nvis == 3) || !(nexpr == 0 || nexpr == 4) || nlow < 0 || nlow > NUM_FAPS - 2 ||
-        nlayout != 3 + 2 * (nvis + nexpr) + 3 * nlow) {
-        PyErr_SetString(UsageError_cls, "i_plane_body: bad layout table");
-        goto done;
-    }
-    const int64_t *high_cols = lt + 3, *low_entries = lt + 3 + 2 * (nvis + nexpr);
-    Py_ssize_t nhigh = (Py_ssize_t)(nvis + nexpr);
-    for (Py_ssize_t i = 0; i < nhigh; i++)
-        if (high_cols[2 * i] < 0 || high_cols[2 * i] >= 10 || high_cols[2 * i + 1] < 0 || high_cols[2 * i + 1] > 31)
-            goto refuse;
-    for (Py_ssize_t i = 0; i < nlow; i++) {
-        const int64_t *e = low_entries + 3 * i;
-        if (e[0] < 3 || e[0] > NUM_FAPS || e[1] < 10 || e[1] >= NUM_FIELDS || e[2] < 0 || e[2] > (1 << 20)) goto refuse;
-    }
-    /* the inputs as Python made them, else its path: the codes in force, the bounds, the high-level lists */
-    int64_t codes[4][NUM_FAPS + 1], bound[32], high[4][NUM_HIGH], recon_now[NUM_FIELDS];
-    if (PyList_GET_SIZE(codes_arg) != 4) goto refuse;
-    for (int k = 0; k < 4; k++) {
-        int bad = small_ints(PyList_GET_ITEM(codes_arg, k), codes[k], NUM_FAPS + 1, 0, 31);
-        if (bad) goto bad_input;
-    }
-    {
-        int bad = small_ints(bounds_arg, bound, 32, 0, 1 << 20);
-        if (bad) goto bad_input;
-        if (PyTuple_GET_SIZE(high_arg) != 4) goto refuse;
-        for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyTuple_GET_ITEM(high_arg, k), high[k], NUM_HIGH, -Q1, Q1);
-        if (bad) goto bad_input;
-        bad = small_ints(recon_arg, recon_now, NUM_FIELDS, -RECON_LIMIT + 1, RECON_LIMIT - 1);
-        if (bad) goto bad_input;
-        if (PyList_GET_SIZE(p_high_arg) != 6 * nhigh || PyList_GET_SIZE(p_low_arg) != 3 * nlow) goto refuse;
-    }
-    for (int k = 0; k < NUM_HIGH; k++)
-        if (high[1][k] < 1 || high[1][k] > MAX_UNIFORM || high[3][k] < 1 || high[3][k] > MAX_FREQUENCY) goto refuse;
-    /* begin_intra: the codes sent replace those in force; then each FAP's bounds and model sizes */
-    const unsigned char *sent = new_codes.buf;
-    int64_t i_max[NUM_FAPS], i_min[NUM_FAPS], p_max[NUM_FAPS], p_min[NUM_FAPS], i_size[NUM_FAPS], p_size[NUM_FAPS];
-    for (int k = 0; k < 4; k++) {
-        if (!(flags >> k & 1)) continue;
-        for (Py_ssize_t i = 0; i < nlow; i++) {
-            int64_t n = low_entries[3 * i];
-            if (sent[k * NUM_FAPS + n - 1] > 31) goto refuse;
-            codes[k][n] = sent[k * NUM_FAPS + n - 1];
-        }
-    }
-    for (Py_ssize_t i = 0; i < nlow; i++) {
-        int64_t n = low_entries[3 * i];
-        i_max[i] = bound[codes[0][n]];
-        i_min[i] = -bound[codes[1][n]];
-        p_max[i] = bound[codes[2][n]];
-        p_min[i] = -bound[codes[3][n]];
-        i_size[i] = i_max[i] - i_min[i] + 1;
-        p_size[i] = p_max[i] - p_min[i] + 1;
-        if (i_size[i] < 1 || i_size[i] > MAX_UNIFORM || p_size[i] < 1 || p_size[i] > MAX_FREQUENCY) goto refuse;
-    }
+    if ((state = intra_layout(&in, &layout_buf, "i_plane_body")) != 0) goto refused;
+    int64_t recon_now[NUM_FIELDS], sent[4][NUM_FAPS];
+    for (int k = 0; k < 4; k++)
+        for (Py_ssize_t i = 0; i < in.nlow; i++)
+            sent[k][i] = ((const unsigned char *)new_codes.buf)[k * NUM_FAPS + in.low[3 * i] - 1];
+    if ((state = intra_begin(&in, codes_arg, sent, flags, bounds_arg, high_arg)) != 0) goto refused;
+    if ((state = small_ints(recon_arg, recon_now, NUM_FIELDS, -RECON_LIMIT + 1, RECON_LIMIT - 1)) != 0) goto refused;
+    if (PyList_GET_SIZE(p_high_arg) != 6 * in.nhigh || PyList_GET_SIZE(p_low_arg) != 3 * in.nlow) goto refuse;
     /* decode_ifap: the segments with the uniform I models, and their 1-bit fields */
     const unsigned char *data = buffer.buf;
     int64_t symbols[NUM_HIGH + NUM_FAPS], defs[3] = {0, 0, 0};
-    int failed;
-    if (nvis) {
+    if (in.nvis) {
         BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
-        if ((failed = uniform_segment(&r, high[1], 3, symbols, &pos)) != 0) goto failed_segment;
+        if ((state = uniform_segment(&r, in.high[1], 3, symbols, &pos)) != 0) goto refused;
         if (pos >= nbits) goto refuse;
         defs[0] = (int64_t)peek_bits(data, nbits, pos, 1);
         pos += 1;
     }
-    if (nexpr) {
+    if (in.nexpr) {
         BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
-        if ((failed = uniform_segment(&r, high[1] + 3, 4, symbols + nvis, &pos)) != 0) goto failed_segment;
+        if ((state = uniform_segment(&r, in.high[1] + 3, 4, symbols + in.nvis, &pos)) != 0) goto refused;
         if (pos + 2 > nbits) goto refuse;
         uint64_t pair = peek_bits(data, nbits, pos, 2);
         defs[1] = (int64_t)(pair >> 1);
@@ -1683,15 +1771,17 @@ static PyObject *fbacore_i_plane_body(PyObject *Py_UNUSED(module), PyObject *arg
     }
     {
         BitSource r = {data, buffer.len, nbits, pos, 0, 0, 0, -1, -1, -1};
-        if ((failed = uniform_segment(&r, i_size, nlow, symbols + nhigh, &pos)) != 0) goto failed_segment;
+        if ((state = uniform_segment(&r, in.i_size, in.nlow, symbols + in.nhigh, &pos)) != 0) goto refused;
     }
     /* apply_levels, is_intra: value = dequant(symbol + minimum, step); a select outside its range (which an I
      * plane's ranges cannot give) is the reference's error */
-    int64_t recon[NUM_FIELDS];
+    int64_t recon[NUM_FIELDS], high_min[NUM_HIGH], p_high_min[NUM_HIGH];
     memcpy(recon, recon_now, sizeof recon);
-    for (Py_ssize_t i = 0; i < nhigh; i++) {
-        int64_t q = symbols[i] + high[0][i < nvis ? i : 3 + (i - nvis)], step = high_cols[2 * i + 1];
-        int64_t value = step ? q * step : q;
+    for (Py_ssize_t i = 0; i < in.nhigh; i++) { /* the segment's symbol i is the high-level symbol `symbol` */
+        Py_ssize_t symbol = i < in.nvis ? i : 3 + (i - in.nvis);
+        high_min[i] = in.high[0][symbol];
+        p_high_min[i] = in.high[2][symbol];
+        int64_t q = symbols[i] + high_min[i], step = in.high_cols[2 * i + 1], value = step ? q * step : q;
         int64_t select[3]; /* has bounds, min, max (layout.p_tables) */
         for (int j = 0; j < 3; j++) {
             PyObject *item = PyList_GET_ITEM(p_high_arg, 6 * i + 3 + j);
@@ -1700,85 +1790,208 @@ static PyObject *fbacore_i_plane_body(PyObject *Py_UNUSED(module), PyObject *arg
             if (select[j] == -1 && PyErr_Occurred()) goto done;
         }
         if (select[0] && (value < select[1] || value > select[2])) goto refuse;
-        recon[high_cols[2 * i]] = value;
+        recon[in.high_cols[2 * i]] = value;
     }
-    if (nvis) recon[3] = defs[0];
-    if (nexpr) {
+    if (in.nvis) recon[3] = defs[0];
+    if (in.nexpr) {
         recon[8] = defs[1];
         recon[9] = defs[2];
     }
-    for (Py_ssize_t i = 0; i < nlow; i++) {
-        int64_t q = symbols[nhigh + i] + i_min[i], step = low_entries[3 * i + 2];
-        recon[low_entries[3 * i + 1]] = step ? q * step : q;
+    for (Py_ssize_t i = 0; i < in.nlow; i++) {
+        int64_t q = symbols[in.nhigh + i] + in.i_min[i], step = in.low[3 * i + 2];
+        recon[in.low[3 * i + 1]] = step ? q * step : q;
     }
-    /* what Python keeps: the lists of begin_intra, the models, the P tables with their bases */
-    const int64_t *columns[5] = {i_max, i_min, p_max, p_min, i_size};
-    for (int k = 0; k < 5; k++)
-        if ((lists[k] = int64_list(columns[k], nlow)) == NULL) goto done;
-    low_models = PyList_New(nlow);
-    high_models = PyList_New(NUM_HIGH);
-    p_high = PyList_GetSlice(p_high_arg, 0, PY_SSIZE_T_MAX);
-    p_low = PyList_GetSlice(p_low_arg, 0, PY_SSIZE_T_MAX);
-    if (low_models == NULL || high_models == NULL || p_high == NULL || p_low == NULL) goto done;
-    for (Py_ssize_t i = 0; i < nlow; i++) {
-        PyObject *model = model_of_size(p_size[i]);
-        if (model == NULL) goto done;
-        PyList_SET_ITEM(low_models, i, model);
-    }
-    for (int k = 0; k < NUM_HIGH; k++) {
-        PyObject *model = model_of_size(high[3][k]);
-        if (model == NULL) goto done;
-        PyList_SET_ITEM(high_models, k, model);
-    }
-    for (Py_ssize_t i = 0; i < nhigh; i++) { /* base = P minimum x multiplier */
-        PyObject *mult = PyList_GET_ITEM(p_high, 6 * i + 1);
-        long m = PyLong_CheckExact(mult) ? PyLong_AsLong(mult) : -1;
-        if (m < 0 || m > (1 << 20)) goto refuse;
-        PyObject *base = PyLong_FromLongLong(high[2][i < nvis ? i : 3 + (i - nvis)] * m);
-        if (base == NULL) goto done;
-        PyList_SetItem(p_high, 6 * i + 2, base);
-    }
-    for (Py_ssize_t i = 0; i < nlow; i++) {
-        PyObject *mult = PyList_GET_ITEM(p_low, 3 * i + 1);
-        long m = PyLong_CheckExact(mult) ? PyLong_AsLong(mult) : -1;
-        if (m < 0 || m > (1 << 20)) goto refuse;
-        PyObject *base = PyLong_FromLongLong(p_min[i] * m);
-        if (base == NULL) goto done;
-        PyList_SetItem(p_low, 3 * i + 2, base);
-    }
+    /* what Python keeps: begin_intra's results, the P tables with their bases */
+    if (intra_results(&in, kept) < 0) goto done;
+    if ((p_high = p_table_with_bases(p_high_arg, in.nhigh, 6, p_high_min)) == NULL ||
+        (p_low = p_table_with_bases(p_low_arg, in.nlow, 3, in.p_min)) == NULL)
+        goto done;
+    if (p_high == Py_None || p_low == Py_None) goto refuse;
     /* nothing can fail now but an allocation: the state changes */
-    for (int k = 0; k < 4; k++) {
-        if (!(flags >> k & 1)) continue;
-        PyObject *column = PyList_GET_ITEM(codes_arg, k);
-        for (Py_ssize_t i = 0; i < nlow; i++) {
-            int64_t n = low_entries[3 * i];
-            PyObject *code = PyLong_FromLongLong(codes[k][n]);
-            if (code == NULL || PyList_SetItem(column, (Py_ssize_t)n, code) < 0) goto done;
-        }
-    }
+    if (intra_commit(&in, codes_arg, flags) < 0) goto done;
     for (Py_ssize_t i = 0; i < NUM_FIELDS; i++) {
         if (recon[i] == recon_now[i]) continue;
         PyObject *v = PyLong_FromLongLong(recon[i]);
         if (v == NULL || PyList_SetItem(recon_arg, i, v) < 0) goto done;
     }
-    result = Py_BuildValue("(nOOOOOOOOO)", pos, lists[0], lists[1], lists[2], lists[3], lists[4], low_models,
-                           high_models, p_high, p_low);
+    result = Py_BuildValue("(nOOOOOOOOO)", pos, kept[0], kept[1], kept[2], kept[3], kept[4], kept[5], kept[6], p_high,
+                           p_low);
     goto done;
-failed_segment:
-    if (failed < 0) goto done;
-    goto refuse;
-bad_input:
-    if (PyErr_Occurred()) goto done;
+refused:
+    if (state < 0) goto done;
 refuse:
     result = Py_NewRef(Py_None);
 done:
-    for (int k = 0; k < 5; k++) Py_XDECREF(lists[k]);
-    Py_XDECREF(low_models);
-    Py_XDECREF(high_models);
+    for (int k = 0; k < 7; k++) Py_XDECREF(kept[k]);
     Py_XDECREF(p_high);
     Py_XDECREF(p_low);
     PyBuffer_Release(&buffer);
     PyBuffer_Release(&new_codes);
+    PyBuffer_Release(&layout_buf);
+    return result;
+}
+
+/* ---- encode_i_plane: an I plane written (encoder._compiled_i_payload) --------------------------------------
+ * What encoder._i_payload writes for an I plane, and the state it leaves: fba_object_plane_header (is_intra 1,
+ * fba_object_mask 01, the frame rate, the time code, the skip count in 4-bit chunks) and fba_object_plane_data
+ * up to its segments (fap_quant, each group's marker bit, mask type and mask bits, suggested_gender 0,
+ * coding_type 0, all four is_*_new_* flags set and their range lists with the marker bits of decode_new_minmax),
+ * then begin_intra above, then decode_ifap's segments with the uniform I models and their 1-bit fields
+ * (14496-2 s6.2.10; fba.md s5, s6 [VE]).
+ *
+ * header: int64s (frame_rate, seconds, frequency_offset, is_time_code, hours, minutes, seconds, skip,
+ * skip_limit); mask_types: 10 bytes; mask: 68 bytes 0/1 (the layout's); new_codes: 4 bytes per low-level FAP
+ * in the layout's order (i_max, i_min, p_max, p_min codes, as encoder._range_codes chose them); the levels of
+ * the viseme, expression and FAP segments (lists) and the 3 one-bit fields.  Returns (bits, ends, segments) as
+ * encode_p_run does for a run of one plane, then begin_intra's results; None, with nothing changed, for
+ * anything _i_payload refuses (a field that does not fit, a level outside its I range): the reference writer
+ * then writes the plane, and raises what it raises. */
+static PyObject *fbacore_encode_i_plane(PyObject *Py_UNUSED(module), PyObject *args) {
+    Py_buffer header_buf, types_buf, mask_buf, codes_buf, layout_buf;
+    PyObject *codes_arg, *bounds_arg, *high_arg, *vis_arg, *expr_arg, *low_arg, *defs_arg;
+    int fap_quant;
+    if (!PyArg_ParseTuple(args, "y*iy*y*y*Oy*OOOOOO:encode_i_plane", &header_buf, &fap_quant, &types_buf, &mask_buf,
+                          &codes_buf, &codes_arg, &layout_buf, &bounds_arg, &high_arg, &vis_arg, &expr_arg, &low_arg,
+                          &defs_arg))
+        return NULL;
+    PyObject *result = NULL, *kept[7] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+    BitSink w = {NULL, 0, 0, 0, 0};
+    Intra in;
+    int state;
+    if (header_buf.len != 9 * (Py_ssize_t)sizeof(int64_t) || types_buf.len != NUM_GROUPS || mask_buf.len != NUM_FAPS) {
+        PyErr_SetString(UsageError_cls, "encode_i_plane: bad header, mask types or mask");
+        goto done;
+    }
+    if ((state = intra_layout(&in, &layout_buf, "encode_i_plane")) != 0) goto refused;
+    if (codes_buf.len != 4 * in.nlow) {
+        PyErr_SetString(UsageError_cls, "encode_i_plane: 4 range codes per low-level FAP");
+        goto done;
+    }
+    int64_t h[9];
+    memcpy(h, header_buf.buf, sizeof h);
+    const unsigned char *types = types_buf.buf, *mask = mask_buf.buf, *sent_codes = codes_buf.buf;
+    /* the fields _i_payload refuses: its values must fit their bits, the frame rate not 0 fps, a time code
+     * not reserved, the skip within its limit; the groups as their types say; the layout's own mask */
+    if (h[0] < 0 || h[0] > 255 || h[1] < 0 || h[1] > 15 || h[2] < 0 || h[2] > 1 || (h[0] == 0 && h[1] == 0) ||
+        h[3] < 0 || h[3] > 1 || h[4] < 0 || h[4] > 23 || h[5] < 0 || h[5] > 59 || h[6] < 0 || h[6] > 59 || h[7] < 0 ||
+        h[8] < 0 || h[8] > ((int64_t)1 << 24) || h[7] > h[8] + 15 || fap_quant < 0 || fap_quant > 31)
+        goto refuse; /* (a skip past its limit by more than a chunk: the loop below would refuse it too; the
+                      * limit is at most MAX_FRAMES, so that the chunks are a few megabits at the most) */
+    for (int g = 0; g < NUM_GROUPS; g++) {
+        if (types[g] > 3) goto refuse;
+        for (int i = GROUP_BOUNDS[g]; i < GROUP_BOUNDS[g + 1]; i++)
+            if (mask[i] > 1 || ((types[g] == 0 || types[g] == 3) && mask[i] != (types[g] == 3))) goto refuse;
+    }
+    {
+        Py_ssize_t masked = 0, at = 0;
+        for (int i = 2; i < NUM_FAPS; i++) masked += mask[i];
+        if (masked != in.nlow || (mask[0] ? 3 : 0) != in.nvis || (mask[1] ? 4 : 0) != in.nexpr) goto refuse;
+        for (int i = 2; i < NUM_FAPS; i++)
+            if (mask[i] && in.low[3 * at++] != i + 1) goto refuse;
+    }
+    int64_t sent[4][NUM_FAPS];
+    for (Py_ssize_t i = 0; i < in.nlow; i++)
+        for (int k = 0; k < 4; k++) sent[k][i] = sent_codes[4 * i + k];
+    if ((state = intra_begin(&in, codes_arg, sent, 15, bounds_arg, high_arg)) != 0) goto refused;
+    /* the levels as symbols of the uniform I models, and the 1-bit fields */
+    int64_t symbols[NUM_HIGH + NUM_FAPS], mins[NUM_HIGH + NUM_FAPS], sizes[NUM_HIGH + NUM_FAPS], defs[3];
+    SegmentModel models[NUM_HIGH + NUM_FAPS];
+    for (Py_ssize_t i = 0; i < in.nhigh; i++) {
+        Py_ssize_t symbol = i < in.nvis ? i : 3 + (i - in.nvis);
+        mins[i] = in.high[0][symbol];
+        sizes[i] = in.high[1][symbol];
+    }
+    for (Py_ssize_t i = 0; i < in.nlow; i++) {
+        mins[in.nhigh + i] = in.i_min[i];
+        sizes[in.nhigh + i] = in.i_size[i];
+    }
+    if ((state = small_ints(defs_arg, defs, 3, 0, 1)) != 0 ||
+        (in.nvis && (state = small_ints(vis_arg, symbols, 3, -Q1, Q1)) != 0) ||
+        (in.nexpr && (state = small_ints(expr_arg, symbols + in.nvis, 4, -Q1, Q1)) != 0) ||
+        (state = small_ints(low_arg, symbols + in.nhigh, in.nlow, -Q1, Q1)) != 0)
+        goto refused;
+    for (Py_ssize_t i = 0; i < in.nhigh + in.nlow; i++) {
+        symbols[i] -= mins[i];
+        if (symbols[i] < 0 || symbols[i] >= sizes[i]) goto refuse; /* the reference's encode_segment raises */
+        models[i].adaptive = NULL;
+        models[i].size = sizes[i];
+    }
+    /* fba_object_plane_header, I plane */
+    if (sink_open(&w) < 0) goto done;
+    int skip_frames = h[7] > 0;
+    if (put_field(&w, 0xB, 4) < 0 || /* is_intra 1, fba_object_mask 01, is_frame_rate 1 */
+        put_field(&w, (uint64_t)h[0], 8) < 0 || put_field(&w, (uint64_t)h[1], 4) < 0 ||
+        put_field(&w, (uint64_t)h[2], 1) < 0 || put_field(&w, (uint64_t)h[3], 1) < 0)
+        goto done;
+    if (h[3] && (put_field(&w, (uint64_t)h[4], 5) < 0 || put_field(&w, (uint64_t)h[5], 6) < 0 ||
+                 put_field(&w, 1, 1) < 0 || put_field(&w, (uint64_t)h[6], 6) < 0))
+        goto done;
+    if (put_field(&w, (uint64_t)skip_frames, 1) < 0) goto done;
+    for (int64_t left = h[7], total = 0; skip_frames;) { /* decode_skip_frames' chunks: 15s, then one below */
+        int64_t chunk = left < 15 ? left : 15;
+        if (put_field(&w, (uint64_t)chunk, 4) < 0) goto done;
+        left -= chunk;
+        total += chunk;
+        if (chunk != 15) break;
+        if (total > h[8]) goto refuse; /* the reference raises at the next chunk */
+    }
+    /* fba_object_plane_data up to the segments */
+    if (put_field(&w, (uint64_t)fap_quant, 5) < 0) goto done;
+    for (int g = 0; g < NUM_GROUPS; g++) {
+        if (put_field(&w, 4 | types[g], 3) < 0) goto done; /* marker_bit, fap_mask_type */
+        if (types[g] == 1 || types[g] == 2)
+            for (int i = GROUP_BOUNDS[g]; i < GROUP_BOUNDS[g + 1]; i++)
+                if (put_field(&w, mask[i], 1) < 0) goto done;
+    }
+    if (put_field(&w, 0x0F, 6) < 0) goto done; /* suggested_gender 0, coding_type 0, the four is_*_new_* flags */
+    for (int k = 0; k < 4; k++) /* decode_new_minmax: FAPs 3..68, a marker bit where the groups put one */
+        for (int i = 2; i < NUM_FAPS; i++) {
+            if (marker_before(i) && put_field(&w, 1, 1) < 0) goto done;
+            if (mask[i] && put_field(&w, (uint64_t)in.codes[k][i + 1], 5) < 0) goto done;
+        }
+    /* decode_ifap: the segments, each followed by its 1-bit fields */
+    Int64s segs = {NULL, 0, 0};
+    struct {
+        int on;
+        Py_ssize_t first, count;
+    } parts[3] = {{in.nvis > 0, 0, in.nvis}, {in.nexpr > 0, in.nvis, in.nexpr}, {1, in.nhigh, in.nlow}};
+    for (int part = 0; part < 3; part++) {
+        if (!parts[part].on) continue;
+        int64_t seg[3] = {w.nbits, 0, 0};
+        if (encode_core(&w, models + parts[part].first, parts[part].count, symbols + parts[part].first, &seg[2]) < 0 ||
+            (seg[1] = w.nbits, push_int64s(&segs, seg, 3) < 0)) {
+            PyMem_Free(segs.items);
+            goto done;
+        }
+        if ((part == 0 && put_raw(&w, (int)defs[0]) < 0) ||
+            (part == 1 && (put_raw(&w, (int)defs[1]) < 0 || put_raw(&w, (int)defs[2]) < 0))) {
+            PyMem_Free(segs.items);
+            goto done;
+        }
+    }
+    int64_t end = w.nbits;
+    Int64s ends = {&end, 1, 1};
+    PyObject *bits = PyBytes_FromStringAndSize((const char *)w.buf, (w.nbits + 7) >> 3);
+    PyObject *ends_out = bits ? int64_bytes(&ends) : NULL, *segs_out = ends_out ? int64_bytes(&segs) : NULL;
+    PyMem_Free(segs.items);
+    if (segs_out != NULL && intra_results(&in, kept) == 0 && intra_commit(&in, codes_arg, 15) == 0)
+        result = Py_BuildValue("(OOOOOOOOOO)", bits, ends_out, segs_out, kept[0], kept[1], kept[2], kept[3], kept[4],
+                               kept[5], kept[6]);
+    Py_XDECREF(bits);
+    Py_XDECREF(ends_out);
+    Py_XDECREF(segs_out);
+    goto done;
+refused:
+    if (state < 0) goto done;
+refuse:
+    result = Py_NewRef(Py_None);
+done:
+    for (int k = 0; k < 7; k++) Py_XDECREF(kept[k]);
+    PyMem_Free(w.buf);
+    PyBuffer_Release(&header_buf);
+    PyBuffer_Release(&types_buf);
+    PyBuffer_Release(&mask_buf);
+    PyBuffer_Release(&codes_buf);
     PyBuffer_Release(&layout_buf);
     return result;
 }
@@ -2205,11 +2418,6 @@ done:
  * coding them (session 12).
  */
 
-static int put_field(BitSink *w, uint64_t value, int count) {
-    for (int i = count - 1; i >= 0; i--)
-        if (put_raw(w, (int)((value >> i) & 1)) < 0) return -1;
-    return 0;
-}
 
 /* The levels of one segment of a plane as symbols (level - minimum); 1 if they are not ones it codes. */
 static int plane_symbols(PyObject *levels, const SegmentModel *models, const int64_t *mins, Py_ssize_t count,
@@ -2962,6 +3170,10 @@ static PyMethodDef fbacore_methods[] = {
      "i_plane_body(data, nbits, pos, new_codes, flags, codes, layout_table, bounds, high, recon, p_high, p_low) "
      "-> (end, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models, p_high, p_low) | None: an I plane "
      "after its header (stream_decoder.StreamDecoder._fast_i_plane)"},
+    {"encode_i_plane", fbacore_encode_i_plane, METH_VARARGS,
+     "encode_i_plane(header, fap_quant, mask_types, mask, new_codes, codes, layout_table, bounds, high, viseme, "
+     "expression, faps, defs) -> (bits, ends, segments, i_max, i_min, p_max, p_min, i_sizes, low_models, "
+     "high_models) | None: an I plane written (encoder._compiled_i_payload)"},
     {"decode_p_run", fbacore_decode_p_run, METH_VARARGS,
      "decode_p_run(data, nbits, pos, start_code_seen, vis, expr, low, high_table, low_table, recon, rows_values, "
      "next_frame, max_frames, first_index, fap_quant) -> (pos, records, frames, counts, pending, next_frame): "

@@ -116,6 +116,8 @@ zero_tails: Callable[[bytes, Any, int], Any] | None = None
 """The segments that end in a run of zeros (encoder._legacy_safe's screen); None on the pure core."""
 i_plane_head: Callable[[bytes, int, int, bool, int], tuple[Any, ...] | None] | None = None
 """An I plane's header and data up to its segments (stream_decoder._fast_i_plane); None on the pure core."""
+encode_i_plane: Callable[..., tuple[Any, ...] | None] | None = None
+"""An I plane written, and begin_intra's results (encoder._compiled_i_payload); None on the pure core."""
 i_plane_body: Callable[..., tuple[Any, ...] | None] | None = None
 """The rest of an I plane: begin_intra, decode_ifap, the levels (stream_decoder._compiled_i_plane); None on
 the pure core."""
@@ -125,6 +127,7 @@ _COMPILED_ONLY = (
     "decode_p_run",
     "i_plane_head",
     "i_plane_body",
+    "encode_i_plane",
     "p_levels",
     "apply_p_levels",
     "frames_from_rows",

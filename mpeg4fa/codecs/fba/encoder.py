@@ -14,7 +14,8 @@ from bisect import bisect_left
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import repeat
+from functools import lru_cache
+from itertools import chain, repeat
 from typing import TypeAlias, overload
 
 import numpy as np
@@ -41,12 +42,21 @@ from .layout import Layout, ReconstructionError, apply_levels, apply_p_levels, l
 from .legacy import MIN_ZEROS, LegacyStop, legacy_stop, peek_bits
 from .packed import PackedSequence
 from .params import EncoderOptions, StreamParams
-from .quant import codes_for_ranges, fap_step, high_level_ranges, max_level, quant, suggest_fap_quant
+from .quant import (
+    codes_for_ranges,
+    fap_step,
+    high_level_ranges,
+    max_level,
+    quant,
+    range_bounds,
+    suggest_fap_quant,
+)
 from .syntax import (
     CodingState,
     FbaPlane,
     StreamHeader,
     SyntaxWriter,
+    _high_level_lists,
     fba_object_plane,
     next_start_code,
     pack_range_list,
@@ -811,6 +821,50 @@ def _i_payload(plane: FbaPlane, st: CodingState) -> tuple[int, int, _Segments] |
     return (acc << nbits) | value, count + nbits, segments
 
 
+def _compiled_i_payload(
+    pp: PlannedPlane,
+    st: CodingState,
+    fps_fields: tuple[int, int, int],
+    time_code: TimeCode | None,
+    codes: dict[int, tuple[int, int, int, int]] | None,
+    options: EncoderOptions,
+) -> PackedPlanes | None:
+    """:func:`_i_payload` for the planned I plane ``pp`` by the compiled core (``_fbacore.encode_i_plane``),
+    without its FbaPlane: its bits and segments as a run of one plane, and the same changes to ``st``.  None,
+    with nothing changed, where the Python path must write it (what _i_payload refuses; range codes that are
+    not the layout's FAPs in order)."""
+    layout = pp.layout
+    if codes is None or tuple(codes) != layout.low_faps:
+        return None
+    fq = layout.fap_quant
+    header = array("q", (*fps_fields, time_code is not None, *(time_code or (0, 0, 0)), pp.skip, MAX_FRAMES))
+    got = _core.encode_i_plane(  # type: ignore[misc]  # the caller checked that the compiled core is in use
+        header.tobytes(),
+        fq,
+        _mask_type_bytes(layout.mask, options.partial_mask_type),
+        layout.mask_bytes,
+        bytes(chain.from_iterable(codes.values())),
+        st.codes,
+        layout.i_table,
+        range_bounds(fq),
+        _high_level_lists(fq),
+        pp.viseme,
+        pp.expression,
+        pp.faps,
+        pp.defs,
+    )
+    if got is None:
+        return None
+    bits, ends, segs, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models = got
+    st.set_intra(layout, i_max, i_min, p_max, p_min, i_sizes, low_models, high_models)
+    return PackedPlanes(bits, ends, segs)
+
+
+@lru_cache(maxsize=256)
+def _mask_type_bytes(mask: tuple[bool, ...], partial: int) -> bytes:
+    return bytes(_mask_types(mask, partial))
+
+
 def _p_run_payloads(
     run: list[PlannedPlane] | _PRun, st: CodingState, payloads: list[_Payload], segments: list[_Segments | None]
 ) -> int:
@@ -904,6 +958,13 @@ def _encode_stream(table: FapTable, options: EncoderOptions, pattern: StreamPara
                 continue
             pp = records[done]
         time_code = time_code_for(Fraction(pp.frame) / table.fps) if options.time_codes and pp.is_intra else None
+        if pp.is_intra and FAST_I_PLANES and _core.encode_i_plane is not None:
+            packed = _compiled_i_payload(pp, st, fps_fields, time_code, codes.get(index), options)
+            if packed is not None:
+                payloads.append(packed)
+                segments.append(None)
+                i, index = i + 1, index + 1
+                continue
         fast = _p_payload(pp, st) if FAST_P_PLANES and not pp.is_intra else None
         if fast is None:
             plane = _syntax_plane(index, pp, fps_fields, time_code, codes.get(index), options)
