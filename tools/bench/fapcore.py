@@ -179,11 +179,7 @@ def _p_runs_alone(data: bytes, runs: int) -> tuple[float, int]:
 # CPU seconds, timed call by call around the functions that do it (inclusive: a stage's C part is inside it).
 DECODE_STAGES = (
     ("P-plane runs (C: headers, segments, levels, state rows)", core, "decode_p_run"),
-    (
-        "I planes (C: header to ranges; Python: models, segments, levels)",
-        fba_stream_decoder.StreamDecoder,
-        "_fast_i_plane",
-    ),
+    ("I planes (C: header; then begin_intra, segments, levels)", fba_stream_decoder.StreamDecoder, "_fast_i_plane"),
     ("frame grid and table checks (C grid, FapTable)", fba_stream_decoder, "frames_from_planes"),
 )
 ENCODE_STAGES = (
@@ -191,7 +187,7 @@ ENCODE_STAGES = (
     ("  of it, the P-frame runs (C)", core, "plan_p_run"),
     ("range codes (level bounds: C)", fba_encoder, "_range_codes"),
     ("P-plane payloads (C)", core, "encode_p_run"),
-    ("I planes (Python: one accumulated value; segments: C)", fba_encoder, "_i_payload"),
+    ("I planes (C: fields, range lists, begin_intra, segments)", fba_encoder, "_compiled_i_payload"),
     ("assembly (joining: C; start codes, legacy checks)", fba_encoder, "_assemble"),
 )
 
