@@ -971,6 +971,7 @@ def test_i_plane_body_takes_only_what_python_gives(monkeypatch: pytest.MonkeyPat
         (5, [[0] * 68] * 4),  # a column too short
         (5, [[0.0] * 69] * 4),  # not ints
         (5, [[32] * 69] * 4),  # not 5-bit codes
+        (5, [(0,) * 69] * 4),  # tuples: not the lists the plane's codes go into
         (9, [2**62] * 76),  # a state past what the core takes
         (10, [0] * 6),  # the P tables' lengths differ from the layout's
     ):

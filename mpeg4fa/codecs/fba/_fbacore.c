@@ -1615,7 +1615,10 @@ static int intra_begin(Intra *in, PyObject *codes_arg, const int64_t (*sent)[NUM
     int64_t bound[32];
     int bad = !PyList_CheckExact(codes_arg) || PyList_GET_SIZE(codes_arg) != 4 || !PyTuple_CheckExact(bounds_arg) ||
               !PyTuple_CheckExact(high_arg) || PyTuple_GET_SIZE(high_arg) != 4;
-    for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyList_GET_ITEM(codes_arg, k), in->codes[k], NUM_FAPS + 1, 0, 31);
+    for (int k = 0; k < 4 && !bad; k++) { /* lists, which intra_commit changes */
+        PyObject *column = PyList_GET_ITEM(codes_arg, k);
+        bad = PyList_CheckExact(column) ? small_ints(column, in->codes[k], NUM_FAPS + 1, 0, 31) : 1;
+    }
     if (!bad) bad = small_ints(bounds_arg, bound, 32, 0, 1 << 20);
     for (int k = 0; k < 4 && !bad; k++) bad = small_ints(PyTuple_GET_ITEM(high_arg, k), in->high[k], NUM_HIGH, -Q1, Q1);
     if (bad) return bad;
@@ -1667,11 +1670,18 @@ fail:
     return -1;
 }
 
-/* The plane's codes into CodingState.codes (after everything else has succeeded) */
+/* The plane's codes into CodingState.codes (after everything else has succeeded).  The lists are looked up
+ * afresh, with their bounds checked: a finalizer run by an allocation since intra_begin read them may have
+ * changed them. */
 static int intra_commit(const Intra *in, PyObject *codes_arg, int flags) {
     for (int k = 0; k < 4; k++) {
         if (!(flags >> k & 1)) continue;
-        PyObject *column = PyList_GET_ITEM(codes_arg, k);
+        PyObject *column = PyList_GetItem(codes_arg, k);
+        if (column == NULL) return -1;
+        if (!PyList_Check(column)) {
+            PyErr_SetString(PyExc_RuntimeError, "the codes in force changed while an I plane was coded");
+            return -1;
+        }
         for (Py_ssize_t i = 0; i < in->nlow; i++) {
             Py_ssize_t n = (Py_ssize_t)in->low[3 * i];
             PyObject *code = PyLong_FromLongLong(in->codes[k][n]);
