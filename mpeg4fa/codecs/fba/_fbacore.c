@@ -1192,6 +1192,16 @@ fail:
     return -1;
 }
 
+/* A bytearray resized to `size`, its room doubled when it runs out.  bytearray grows by an eighth at a time,
+ * and a realloc that cannot grow in place copies the whole buffer: a long stream's states (4.5 MB for 7,500
+ * planes) were copied about eight times over once glibc's mmap threshold had risen, as it does in any process
+ * that has freed a large block (callgrind: 8 % of a 66-FAP decode).  A resize to twice the size, then down to
+ * `size`, keeps the room (bytearray shrinks its allocation only below half of it). */
+static int rows_grow(PyObject *rows, Py_ssize_t size) { /* size <= PY_SSIZE_T_MAX / 2 (the caller's check) */
+    if (size >= ((PyByteArrayObject *)rows)->ob_alloc && PyByteArray_Resize(rows, 2 * size) < 0) return -1;
+    return PyByteArray_Resize(rows, size);
+}
+
 static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *args) {
     Py_buffer buffer;
     Py_ssize_t nbits, pos, next_frame, max_frames, first_index, fap_quant;
@@ -1370,10 +1380,10 @@ static PyObject *fbacore_decode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         }
         for (Py_ssize_t i = 0; i < nlow; i++) recon[low_table[3 * i]] = low_values[i];
         int64_t record[5] = {next_frame, start, pos, skip, seen};
-        /* the state after the plane, onto the Rows' bytearray (which grows by a proportion: amortised) */
+        /* the state after the plane, onto the Rows' bytearray */
         Py_ssize_t rows_size = PyByteArray_GET_SIZE(rows_arg);
-        if (push_int64s(&planes, record, 5) < 0 || rows_size > PY_SSIZE_T_MAX - (Py_ssize_t)sizeof recon ||
-            PyByteArray_Resize(rows_arg, rows_size + (Py_ssize_t)sizeof recon) < 0)
+        if (push_int64s(&planes, record, 5) < 0 || rows_size > PY_SSIZE_T_MAX / 2 - (Py_ssize_t)sizeof recon ||
+            rows_grow(rows_arg, rows_size + (Py_ssize_t)sizeof recon) < 0)
             goto done;
         memcpy(PyByteArray_AS_STRING(rows_arg) + rows_size, recon, sizeof recon);
         next_frame += skip + 1;
