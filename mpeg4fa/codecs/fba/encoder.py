@@ -25,7 +25,7 @@ import mpeg4fa.codecs.fba.core as _core  # a module reference: core.select() reb
 from ...bits import BitWriter
 from ...errors import InputError, UsageError
 from ...face.tables import FAPS, NUM_FAPS
-from ...table.fap_table import MAX_FRAMES, FapTable, field_fap
+from ...table.fap_table import MAX_FRAMES, NUM_FIELDS, FapTable, field_fap
 from .constants import (
     DEFAULT_RANGE_CODES,
     FAP_PARAMSET_MASK,
@@ -453,9 +453,19 @@ class PatternPlanner:
 _Levels = tuple[list[int], list[int], list[int]]
 
 
+_ZERO_STATE = [0] * NUM_FIELDS
+
+
 def _i_levels(layout: Layout, x: list[int], limit: int, k: int, table: FapTable | None) -> _Levels:
     """The I-plane levels of frame ``k`` (fields ``x``); ``table``: the table it is from, for an error's hint
-    (None: the frame alone)."""
+    (None: the frame alone).  On the compiled core, the P-plane quantiser from a zero state, without ranges for
+    the high-level fields (None where a level passes ``limit``: the code below raises the error)."""
+    compiled = _core.p_levels
+    if compiled is not None:
+        high, low, nvis = layout.i_quant
+        got = compiled(x, _ZERO_STATE, high, low, limit, nvis)
+        if got is not None and got is not NotImplemented:
+            return got  # type: ignore[no-any-return]
     viseme = [quant(x[c], s) for c, s in zip(layout.viseme_cols, layout.viseme_steps)]
     expression = [quant(x[c], s) for c, s in zip(layout.expression_cols, layout.expression_steps)]
     faps = []
@@ -617,10 +627,10 @@ def _range_codes(planned: _Planned, options: EncoderOptions) -> dict[int, dict[i
         for run in runs:
             highs, lows = list(map(max, highs, run.highs)), list(map(min, lows, run.lows))
         needed = (  # per slot (i_max, i_min, p_max, p_min), the magnitude each FAP's bound must reach
-            [max(q, 0) for q in head.faps],
-            [max(-q, 0) for q in head.faps],
-            [max(h, 0) for h in highs],
-            [max(-lo, 0) for lo in lows],
+            [q if q > 0 else 0 for q in head.faps],  # (not max(q, 0): a call per FAP and slot)
+            [-q if q < 0 else 0 for q in head.faps],
+            [h if h > 0 else 0 for h in highs],
+            [-lo if lo < 0 else 0 for lo in lows],
         )
         # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
         chosen = list(zip(*(codes_for_ranges(levels, fq) for levels in needed)))

@@ -56,6 +56,9 @@ class Layout:
     # For the compiled I planes (_fbacore.i_plane_body), int64s: the viseme and expression symbols' counts and
     # the low-level FAPs', then (column, step) per high-level symbol and (FAP number, column, step) per FAP.
     i_table: bytes = field(default=b"", compare=False, repr=False)
+    # The I-plane quantiser's tables for the compiled core (_fbacore.p_levels with a zero state): (column, step,
+    # no range) per high-level field, (column, step, step >> 1) per low-level FAP, and the viseme's count.
+    i_quant: tuple[list[int], list[int], int] = field(default=((), (), 0), compare=False, repr=False)  # type: ignore[assignment]
 
 
 _LAYOUTS: dict[tuple[tuple[bool, ...] | bytes, int], Layout] = {}
@@ -102,7 +105,15 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
         p_tables=_flat_tables(p_high, low_cols, low_mults),
         mask_bytes=bytes(bool(m) for m in mask[:NUM_FAPS]),
         i_table=_i_table(high_cols, fap_quant, low, low_cols, low_steps),
+        i_quant=(
+            [v for c in high_cols for v in (c, field_step(c, fap_quant), -_UNLIMITED, _UNLIMITED)],
+            [v for c, step in zip(low_cols, low_steps) for v in (c, step, step >> 1)],
+            len(viseme_cols),
+        ),
     )
+
+
+_UNLIMITED = 1 << 40  # an I plane's high-level levels are not range-checked by its quantiser (_i_levels)
 
 
 def _i_table(
