@@ -188,6 +188,25 @@ def test_pattern_is_followed() -> None:
     assert result.params.frame_types() == "I-PI--P-"
 
 
+def test_a_plane_pattern_that_breaks_its_rules_is_refused() -> None:
+    """StreamParams checks the pattern (frames increasing, an I plane first at frame 0, the last inside the
+    table, fap_quant changing at I planes only), whether fap_quant is one value throughout or not."""
+    good = (Fraction(25), 8, (0, 2, 3, 6), (True, False, True, False))
+    StreamParams(*good, (1, 1, 2, 2))
+    StreamParams(*good, (3, 3, 3, 3))
+    for frames, intra, fap_quant, message in (
+        ((0, 3, 2, 6), good[3], (1, 1, 1, 1), "increase"),
+        ((1, 2, 3, 6), good[3], (1, 1, 1, 1), "I plane at frame 0"),
+        ((0, 2, 3, 8), good[3], (1, 1, 1, 1), "inside the table"),
+        ((0, 2, 3, 6), (False, False, True, False), (1, 1, 1, 1), "I plane at frame 0"),
+        ((0, 2, 3, 6), good[3], (1, 2, 2, 2), "only change at an I plane"),
+        ((0, 2, 3, 6), good[3], (1, 1, 2, 3), "only change at an I plane"),
+        ((0, 2, 3, 6), good[3], (1, 1, 1), "one entry per plane"),
+    ):
+        with pytest.raises(UsageError, match=message):
+            StreamParams(Fraction(25), 8, frames, intra, fap_quant)
+
+
 def test_pattern_tolerates_other_masks() -> None:
     # Coding a table "as stream S was coded" when its masks differ: P planes hold what it lacks.
     table = FapTable.from_frames(25, [{3: 5, 4: 6}, {3: 7}, {3: 8, 4: 9, 5: 1}])

@@ -112,6 +112,8 @@ class StreamParams:
             raise UsageError("plane_frames must increase")
         if n and (self.plane_frames[0] != 0 or not self.intra[0] or self.plane_frames[-1] >= self.num_frames):
             raise UsageError("the first plane must be an I plane at frame 0, the last inside the table")
+        if n and self.fap_quant.count(self.fap_quant[0]) == n:  # one fap_quant throughout: nothing to check
+            return
         p_planes = list(map(not_, self.intra[1:]))  # plane j + 1 is a P plane: its fap_quant is plane j's
         if any(map(ne, compress(self.fap_quant, p_planes), compress(self.fap_quant[1:], p_planes))):
             raise UsageError("fap_quant can only change at an I plane")
