@@ -626,10 +626,12 @@ def _range_codes(planned: _Planned, options: EncoderOptions) -> dict[int, dict[i
         highs, lows = _level_bounds(rows, len(head.layout.low_faps))
         for run in runs:
             highs, lows = list(map(max, highs, run.highs)), list(map(min, lows, run.lows))
-        needed = (  # per slot (i_max, i_min, p_max, p_min), the magnitude each FAP's bound must reach
-            [q if q > 0 else 0 for q in head.faps],  # (not max(q, 0): a call per FAP and slot)
+        # Per slot (i_max, i_min, p_max, p_min), the magnitude each FAP's bound must reach; conditional
+        # expressions, not max(q, 0): a call per FAP and slot was 3 % of the 66-FAP encode.
+        needed = (
+            [q if q > 0 else 0 for q in head.faps],  # noqa: FURB136
             [-q if q < 0 else 0 for q in head.faps],
-            [h if h > 0 else 0 for h in highs],
+            [h if h > 0 else 0 for h in highs],  # noqa: FURB136
             [-lo if lo < 0 else 0 for lo in lows],
         )
         # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
