@@ -1728,8 +1728,8 @@ static int uniform_segment(BitSource *r, const int64_t *sizes, Py_ssize_t count,
     return 0;
 }
 
-/* A copy of a P table (layout.p_tables) with each entry's base (its index `base_at` within the entry of
- * `width`) set to minimum x multiplier (the entry's index 1); NULL with an exception, or Py_None to refuse. */
+/* A copy of a P table (layout.p_tables, entries of `width` values) with each entry's base (its value 2) set to
+ * minimum x multiplier (its value 1); NULL with an exception, or Py_None to refuse. */
 static PyObject *p_table_with_bases(PyObject *table, Py_ssize_t entries, Py_ssize_t width, const int64_t *minima) {
     PyObject *out = PyList_GetSlice(table, 0, PY_SSIZE_T_MAX);
     for (Py_ssize_t i = 0; out != NULL && i < entries; i++) {

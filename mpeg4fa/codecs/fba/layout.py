@@ -53,8 +53,9 @@ class Layout:
     p_tables: tuple[list[int], list[int]] = field(default=((), ()), compare=False, repr=False)  # type: ignore[assignment]
     # The mask as 68 bytes 0/1, as a numpy bool row's buffer (the compiled planner compares frames with it).
     mask_bytes: bytes = field(default=b"", compare=False, repr=False)
-    # For the compiled I planes (_fbacore.i_plane_body), int64s: the viseme and expression symbols' counts and
-    # the low-level FAPs', then (column, step) per high-level symbol and (FAP number, column, step) per FAP.
+    # For the compiled I planes (_fbacore.i_plane_body and encode_i_plane), int64s: the viseme and expression
+    # symbols' counts and the low-level FAPs', then (column, step) per high-level symbol and (FAP number,
+    # column, step) per FAP.
     i_table: bytes = field(default=b"", compare=False, repr=False)
     # The I-plane quantiser's tables for the compiled core (_fbacore.p_levels with a zero state): (column, step,
     # no range) per high-level field, (column, step, step >> 1) per low-level FAP, and the viseme's count.
@@ -104,7 +105,7 @@ def _make_layout(mask: Sequence[bool], fap_quant: int) -> Layout:
         low_mults=low_mults,
         p_tables=_flat_tables(p_high, low_cols, low_mults),
         mask_bytes=bytes(bool(m) for m in mask[:NUM_FAPS]),
-        i_table=_i_table(high_cols, fap_quant, low, low_cols, low_steps),
+        i_table=_i_table(len(viseme_cols), high_cols, fap_quant, low, low_cols, low_steps),
         i_quant=(
             [v for c in high_cols for v in (c, field_step(c, fap_quant), -_UNLIMITED, _UNLIMITED)],
             [v for c, step in zip(low_cols, low_steps) for v in (c, step, step >> 1)],
@@ -117,9 +118,13 @@ _UNLIMITED = 1 << 40  # an I plane's high-level levels are not range-checked by 
 
 
 def _i_table(
-    high_cols: tuple[int, ...], fap_quant: int, low: tuple[int, ...], low_cols: tuple[int, ...], steps: tuple[int, ...]
+    nvis: int,
+    high_cols: tuple[int, ...],
+    fap_quant: int,
+    low: tuple[int, ...],
+    low_cols: tuple[int, ...],
+    steps: tuple[int, ...],
 ) -> bytes:
-    nvis = sum(c < 3 for c in high_cols)
     table = [nvis, len(high_cols) - nvis, len(low)]
     table += [v for c in high_cols for v in (c, field_step(c, fap_quant))]
     table += [v for entry in zip(low, low_cols, steps) for v in entry]
