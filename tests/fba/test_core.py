@@ -9,6 +9,7 @@ directory runs on the pure core with ``MPEG4FA_PURE=1``.
 
 from __future__ import annotations
 
+import functools
 import os
 import random
 import subprocess
@@ -685,6 +686,69 @@ def test_arbitrary_bits_decode_the_same(data: bytes, sizes: list[int], adaptive:
     py = outcome(lambda: arith.decode_segment(data, nbits, pos, py_models, []))
     c = outcome(lambda: core.COMPILED.decode_segment(data, nbits, pos, c_models, []))
     assert c == py
+
+
+@needs_compiled
+@pytest.mark.parametrize("hold", [0.0, 0.6, 0.95])
+def test_the_search_agrees_where_a_count_meets_the_line(hold: float) -> None:
+    """decode_core finds an adaptive symbol without a division: the last s with prefix(s) * length <=
+    total * (high - code), among the symbols near the last one (after repeats, by one branch).  Where the
+    two sides are equal the symbol is the upper one, and small totals meet that line often: tiny models
+    carried from segment to segment as P planes carry them, symbols that hold (repeats), step and jump,
+    coded by the Python encoder and decoded by both cores, then the same bits damaged."""
+    assert core.COMPILED is not None
+    rng = random.Random(14)
+    for _ in range(30):
+        sizes = [rng.choice((2, 3, 4, 5, 8, 17, 40)) for _ in range(rng.randint(1, 10))]
+        last = [0] * len(sizes)
+        enc_models = [models.FenwickModel(n) for n in sizes]
+        value = bits = 0
+        for _ in range(60):
+            for i, n in enumerate(sizes):
+                r = rng.random()
+                step = 0 if r < hold else rng.choice((-1, 1, -2, 2, -3, 3, 4, -4)) if r < 0.9 else rng.randrange(n)
+                last[i] = min(max(last[i] + step, 0), n - 1) if r < 0.9 else step
+            got, nbits = arith.encode_segment(enc_models, list(last))
+            value, bits = (value << nbits) | got, bits + nbits
+        pad = -bits % 8 + 32
+        clean = (value << pad).to_bytes((bits + pad) // 8, "big")
+        damaged = bytearray(clean)
+        for _ in range(3):
+            damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
+        for data in (clean, bytes(damaged)):
+            py_models = [models.FenwickModel(n) for n in sizes]
+            c_models = [core.COMPILED.Model(n) for n in sizes]
+            pos = 0
+            for _ in range(60):
+                py = outcome(functools.partial(arith.decode_segment, data, len(data) * 8, pos, py_models))
+                c = outcome(functools.partial(core.COMPILED.decode_segment, data, len(data) * 8, pos, c_models))
+                assert c == py
+                if py[0] != "ok":
+                    break
+                pos = py[1][1]
+
+
+@needs_compiled
+@pytest.mark.parametrize(("n", "repeats", "symbol"), [(4, 0, 2), (4, 2, 1), (8, 0, 4)])
+def test_a_code_exactly_on_the_line_decodes_the_upper_symbol(n: int, repeats: int, symbol: int) -> None:
+    """The boundary itself.  An n-symbol model decodes symbol 0 `repeats` times (a 16-bit code of 0xFFFF:
+    total * (high - code) = 0), then a segment with the code 0x7FFF: length 65536 and high - code = 32768,
+    so prefix(s) * length <= total * (high - code) reads 2 * prefix(s) <= total.  With counts 1 + r, 1, ...
+    the line is met exactly: by prefix(2) = 2 of total 4 (the window's test), prefix(1) = 3 of total 6 (two
+    repeats: decode_core's one-branch test for a model that repeats) and prefix(4) = 4 of total 8 (the edge
+    just past the window, found by the walk).  The reference takes the upper symbol there."""
+    assert core.COMPILED is not None
+    hold, line = b"\xff\xff\x00\x00", b"\x7f\xff\x00\x00"
+    counts = [1 + repeats] + [1] * (n - 1)
+    assert 2 * sum(counts[:symbol]) == sum(counts)  # on the line, by construction
+    answers = []
+    for coder, model in ((arith.decode_segment, models.FenwickModel(n)), (core.COMPILED.decode_segment, None)):
+        model = model or core.COMPILED.Model(n)
+        for _ in range(repeats):
+            assert coder(hold, 32, 0, [model])[0] == [0]
+        answers.append((coder(line, 32, 0, [model]), model.total, model.freq))
+    assert answers[0] == answers[1]
+    assert answers[0][0][0] == [symbol]
 
 
 @needs_compiled

@@ -118,6 +118,10 @@ static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0;
  * A symbol more than WALK_LIMIT away is found through block sums (a block holds 2**shift counts, about the
  * square root of n), so no symbol costs more than about 2 sqrt(n) steps (n <= MAX_FREQUENCY). */
 #define WALK_LIMIT 8
+/* decode_core's first search covers the symbols within WINDOW of the last (87 % of the 66-FAP corpus' P-plane
+ * symbols, 86 % of the typical VTTS streams'), with no data-dependent branch; freq has WINDOW zero counts
+ * before its first and after its last, so that the window never reads outside the allocation. */
+#define WINDOW 3
 
 typedef struct {
     PyObject_HEAD
@@ -125,10 +129,11 @@ typedef struct {
     int32_t total; /* == cumul[0] */
     int shift;     /* a block holds 2**shift symbols */
     Py_ssize_t blocks;
-    int32_t *freq;  /* n counts */
+    int32_t *freq;  /* n counts (WINDOW zeros on each side) */
     int32_t *block; /* block[b] = sum(freq[b << shift .. (b + 1) << shift)) */
     Py_ssize_t hit; /* the last symbol looked up (0 at first) ... */
     int32_t hit_below; /* ... and sum(freq[:hit]), kept exact by every change of the counts */
+    int repeats; /* decode_core: how often (up to 2) the last symbol was decoded again in a row */
 } ModelObject;
 
 static PyTypeObject ModelType;
@@ -221,6 +226,30 @@ found:
     return s;
 }
 
+/* decode_a_symbol's search without its division: with scaled = total * (high - code) and the register length,
+ * prefix(s) < t <= prefix(s + 1) for t = total - (offset * total - 1) / length (offset = code - low + 1)
+ * holds exactly when prefix(s) * length <= scaled < prefix(s + 1) * length (both sides are integers).  The
+ * symbol is found among hit - WINDOW .. hit + WINDOW by counting the prefixes at or below the line, without
+ * a branch on the data; -1 when it lies outside (nothing changed).  *below = prefix(s), *above =
+ * prefix(s + 1).  The products stay below 2**47 (prefix <= total < 2**31, length <= 2**16). */
+static inline Py_ssize_t model_find_window(ModelObject *m, uint64_t scaled, uint64_t length, int32_t *below,
+                                           int32_t *above) {
+    const int32_t *f = m->freq + m->hit - WINDOW;
+    int32_t prefix[2 * WINDOW + 2]; /* prefix[i] = prefix(hit - WINDOW + i); the zero guards repeat prefix(0) */
+    prefix[WINDOW] = m->hit_below;
+    for (int i = WINDOW; i > 0; i--) prefix[i - 1] = prefix[i] - f[i - 1];
+    for (int i = WINDOW; i <= 2 * WINDOW; i++) prefix[i + 1] = prefix[i] + f[i];
+    int at_or_below = 0;
+    for (int i = 1; i <= 2 * WINDOW; i++) at_or_below += (uint64_t)prefix[i] * length <= scaled;
+    if ((uint64_t)prefix[0] * length > scaled || (uint64_t)prefix[2 * WINDOW + 1] * length <= scaled) return -1;
+    *below = prefix[at_or_below];
+    *above = prefix[at_or_below + 1];
+    Py_ssize_t s = m->hit - WINDOW + at_or_below;
+    m->hit = s;
+    m->hit_below = *below;
+    return s;
+}
+
 /* Model(n)'s counts: n symbols (1..MAX_FREQUENCY), each counted once. */
 static int model_setup(ModelObject *self, Py_ssize_t n) {
     if (n < 1) {
@@ -233,19 +262,23 @@ static int model_setup(ModelObject *self, Py_ssize_t n) {
     }
     int shift = (bit_length((uint32_t)(n - 1)) + 1) / 2; /* blocks of about sqrt(n) counts */
     Py_ssize_t blocks = ((n - 1) >> shift) + 1;
-    int32_t *freq = PyMem_New(int32_t, n + blocks); /* the counts, then the block sums: one allocation */
+    /* the counts between their zero guards, then the block sums: one allocation */
+    int32_t *freq = PyMem_New(int32_t, n + 2 * WINDOW + blocks);
     if (freq == NULL) { /* nothing kept: the model stays uninitialised */
         PyErr_NoMemory();
         return -1;
     }
+    for (int g = 0; g < WINDOW; g++) freq[g] = freq[WINDOW + n + g] = 0;
+    freq += WINDOW;
     self->freq = freq;
-    self->block = freq + n;
+    self->block = freq + n + WINDOW;
     self->n = n;
     self->total = (int32_t)n;
     self->shift = shift;
     self->blocks = blocks;
     self->hit = 0;
     self->hit_below = 0;
+    self->repeats = 0;
     for (Py_ssize_t i = 0; i < n; i++) freq[i] = 1;
     for (Py_ssize_t b = 0; b < blocks; b++) /* counts all 1: a block sums the symbols it holds */
         self->block[b] = (int32_t)((b + 1) << shift <= n ? (Py_ssize_t)1 << shift : n - (b << shift));
@@ -275,7 +308,7 @@ static int model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
 }
 
 static void model_dealloc(ModelObject *self) {
-    PyMem_Free(self->freq); /* the block sums too */
+    if (self->freq != NULL) PyMem_Free(self->freq - WINDOW); /* the guards and block sums too */
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -640,15 +673,24 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             symbol = (Py_ssize_t)(total - 1 - cum);
             c_high = total - symbol;
             c_low = c_high - 1;
-        } else { /* decode_a_symbol's search, as a walk from the last symbol; then [VE] update */
+        } else { /* decode_a_symbol's search: near the last symbol, else as a walk from it; then [VE] update */
             total = m->total;
-            int64_t cum = cum_count((int64_t)code - low + 1, total, length);
-            if (cum < 0 || cum >= total) return broken_invariant();
-            int32_t t = (int32_t)(total - cum);
-            int32_t below;
-            symbol = model_find_cached(m, t, &below);
+            int32_t below = m->hit_below, above = below + m->freq[m->hit];
+            uint64_t scaled = (uint64_t)total * (high - code);
+            Py_ssize_t last = m->hit;
+            if (m->repeats >= 2 && (uint64_t)below * length <= scaled && (uint64_t)above * length > scaled)
+                symbol = last; /* the model repeats its symbol: a branch that holds costs nothing */
+            else /* a branch on where the symbol lies would mostly be mispredicted */
+                symbol = model_find_window(m, scaled, (uint64_t)length, &below, &above);
+            if (symbol < 0) {
+                int64_t cum = cum_count((int64_t)code - low + 1, total, length);
+                if (cum < 0 || cum >= total) return broken_invariant();
+                symbol = model_find_cached(m, (int32_t)(total - cum), &below);
+                above = below + m->freq[symbol];
+            }
             c_high = total - below;
-            c_low = c_high - m->freq[symbol];
+            c_low = total - above;
+            m->repeats = symbol == last ? (m->repeats < 2 ? m->repeats + 1 : 2) : 0;
             model_update(m, symbol);
         }
         high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
@@ -763,7 +805,7 @@ static inline void store_be64(unsigned char *p, uint64_t word) {
 
 /* `count` (0..32) bits, MSB first, as they are (no stuffing).  The buffer keeps 8 zero bytes past the last
  * bit, so that the bits are ORed in with one 64-bit load and store. */
-static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
+static inline int sink_room(BitSink *w, int count) {
     Py_ssize_t need = ((w->nbits + count) >> 3) + 9;
     if (need > w->cap) {
         Py_ssize_t cap = w->cap;
@@ -777,12 +819,24 @@ static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
         w->buf = grown;
         w->cap = cap;
     }
+    return 0;
+}
+
+static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
+    if (sink_room(w, count) < 0) return -1;
     if (count) {
         unsigned char *at = w->buf + (w->nbits >> 3);
         store_be64(at, load_be64(at) | ((uint64_t)bits << (64 - (w->nbits & 7) - count)));
         w->nbits += count;
     }
     return 0;
+}
+
+/* `count` (0..22) bits as they are, where sink_room has made room for them */
+static inline void put_few_bits(BitSink *w, uint32_t bits, int count) {
+    unsigned char *at = w->buf + (w->nbits >> 3);
+    store_be64(at, load_be64(at) | (((uint64_t)bits << (63 - (w->nbits & 7) - count)) << 1));
+    w->nbits += count;
 }
 
 static int put_raw(BitSink *w, int bit) { return put_raw_bits(w, (uint32_t)bit, 1); }
@@ -878,15 +932,26 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
         uint32_t lo = (uint32_t)(low + muldiv(length, c_low, total));
         /* The renormalisation in two batches, as decode_core's: the k1 leading bits low and high share are
          * settled (E1/E2: the first with the pending bits after it), then k3 straddling doublings (E3) add
-         * to the pending bits; E1/E2 cannot follow E3. */
+         * to the pending bits; E1/E2 cannot follow E3.  The settled bits go out with the pending ones in one
+         * write where no '1' can need to be stuffed among them. */
         int k1 = 16 - bit_length(lo ^ hi);
         if (k1) {
-            uint32_t settled = lo >> (16 - k1);
-            if (put_settled(w, (int)(settled >> (k1 - 1))) < 0) return -1;
-            if (k1 > 1 && put_bits(w, settled & ((1u << (k1 - 1)) - 1), k1 - 1) < 0) return -1;
-            lo = (lo << k1) & TOP;
-            hi = ((hi << k1) & TOP) | ((1u << k1) - 1);
+            uint32_t settled = lo >> (16 - k1), first = settled >> (k1 - 1), others = settled & ((1u << (k1 - 1)) - 1);
+            Py_ssize_t count = k1 + w->pending; /* the first settled bit, the pending ones, the other k1 - 1 */
+            if (count <= ZERO_RUN_LIMIT - w->zerorun) {
+                if (sink_room(w, ZERO_RUN_LIMIT) < 0) return -1;
+                uint32_t opposite = ((1u << w->pending) - 1) & (first - 1); /* 1s after a 0, 0s after a 1 */
+                uint32_t bits = (first << (count - 1)) | (opposite << (k1 - 1)) | others;
+                put_few_bits(w, bits, (int)count);
+                w->zerorun = bits ? __builtin_ctz(bits) : w->zerorun + (int)count;
+                w->pending = 0;
+            } else {
+                if (put_settled(w, (int)first) < 0) return -1;
+                if (put_bits(w, others, k1 - 1) < 0) return -1;
+            }
         }
+        lo = (lo << k1) & TOP;
+        hi = ((hi << k1) & TOP) | ((1u << k1) - 1);
         if (lo >= Q1 && hi < Q3) {
             int ones = 15 - bit_length(~lo & 0x7FFF), zeros = 15 - bit_length(hi & 0x7FFF);
             int k3 = ones < zeros ? ones : zeros;
