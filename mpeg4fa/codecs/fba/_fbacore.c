@@ -84,6 +84,21 @@ static inline int64_t muldiv(int64_t a, int64_t b, int64_t c) {
     return a * b / c;
 }
 
+/* The interval a coder narrows to: low + length * c / total, less 1 for c_high ([VE] AR_Encode, [VD]
+ * decode_a_symbol).  A model's total is 2..Q1 but for a one-symbol model (or one of MAX_FREQUENCY symbols
+ * after its halving): then one test covers both products' muldiv conditions (c <= total). */
+static inline void narrow(int64_t low, int64_t length, int64_t c_low, int64_t c_high, int64_t total, uint32_t *lo,
+                          uint32_t *hi) {
+    if (total >= 2 && total <= Q1 && length >= 0 && length <= 65536) {
+        uint64_t r = RECIPROCAL[total];
+        *hi = (uint32_t)(low - 1 + (int64_t)mul_high((uint64_t)(length * c_high), r));
+        *lo = (uint32_t)(low + (int64_t)mul_high((uint64_t)(length * c_low), r));
+    } else {
+        *hi = (uint32_t)(low - 1 + muldiv(length, c_high, total));
+        *lo = (uint32_t)(low + muldiv(length, c_low, total));
+    }
+}
+
 /* The decoder's other division, by the register length, which after the first symbol always exceeds Q1 (the
  * renormalisation leaves more than a quarter): floor(n / d) = (n * RECIPROCAL_LENGTH[d]) >> 46 with
  * RECIPROCAL_LENGTH[d] = ceil(2**46 / d), exact for n < 2**30 and d <= 2**16 (the same theorem with N = 30,
@@ -107,7 +122,8 @@ static inline int64_t cum_count(int64_t offset, int64_t total, int64_t length) {
     return (offset * total - 1) / length;
 }
 
-static inline int bit_length(uint32_t x) { return x ? 32 - __builtin_clz(x) : 0; }
+/* x's bits, for x < 2**31 (the coder's registers, model sizes): no test for 0, whose count is taken from 1 */
+static inline int bit_length(uint32_t x) { return 31 - __builtin_clz((x << 1) | 1); }
 
 /* ---- Model: the counts of models.FenwickModel, kept for a walk from the last symbol ---------------------- */
 
@@ -693,8 +709,7 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
             m->repeats = symbol == last ? (m->repeats < 2 ? m->repeats + 1 : 2) : 0;
             model_update(m, symbol);
         }
-        high = (uint32_t)((int64_t)low - 1 + muldiv(length, c_high, total));
-        low = (uint32_t)((int64_t)low + muldiv(length, c_low, total));
+        narrow(low, length, c_low, c_high, total, &low, &high);
         /* Without branches (whether a doubling applies is the data's, which a branch would mispredict): a
          * shift by 0 leaves each register as it is. */
         int k1 = 16 - bit_length(low ^ high);
@@ -928,8 +943,8 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
             c_low = c_high - m->freq[s];
             model_update(m, (Py_ssize_t)s);
         }
-        uint32_t hi = (uint32_t)(low - 1 + muldiv(length, c_high, total));
-        uint32_t lo = (uint32_t)(low + muldiv(length, c_low, total));
+        uint32_t lo, hi;
+        narrow(low, length, c_low, c_high, total, &lo, &hi);
         /* The renormalisation in two batches, as decode_core's: the k1 leading bits low and high share are
          * settled (E1/E2: the first with the pending bits after it), then k3 straddling doublings (E3) add
          * to the pending bits; E1/E2 cannot follow E3.  The settled bits go out with the pending ones in one
@@ -2108,11 +2123,12 @@ static inline int64_t quant_level(int64_t d, int64_t step, int64_t half) {
     if (!step) return d;
     int64_t a = d < 0 ? -d : d;
     int64_t q;
-    if (a <= half) q = 0;
-    else if (a + half <= 0xFFFFFFFF && step >= 2 && step <= Q1) /* exact below 2**32 (division_misses) */
+    if (a + half <= 0xFFFFFFFF && step >= 2 && step <= Q1) /* exact below 2**32 (division_misses) */
         q = (int64_t)mul_high((uint64_t)(a + half), RECIPROCAL[step]);
+    else if (step == 1) q = a + half;
     else if (a + half <= 0xFFFFFFFF && step <= 0xFFFFFFFF) q = (uint32_t)(a + half) / (uint32_t)step; /* cheaper */
     else q = (a + half) / step;
+    q = a <= half ? 0 : q; /* a select: whether a level is 0 is the data's */
     return d < 0 ? -q : q;
 }
 
@@ -2384,13 +2400,15 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             fits = q[i] >= h[2] && q[i] <= h[3];
             zero &= q[i] == 0;
         }
-        for (Py_ssize_t i = 0; fits && i < nlow; i++) { /* low-level FAPs */
+        int outside = 0; /* low-level FAPs: no branch per FAP (whether a level fits is tested once) */
+        for (Py_ssize_t i = 0; fits && i < nlow; i++) {
             const int64_t *l = ql + 3 * i;
             int64_t level = quant_level(x[l[0]] - recon[l[0]], l[1], l[2]);
-            fits = level <= limit && level >= -limit;
+            outside |= (level > limit) | (level < -limit);
             q[nhigh + i] = level;
             zero &= level == 0;
         }
+        fits &= !outside;
         if (!fits) break; /* a level past its P range: an I plane */
         if (skip_frames && zero && (!has_vis || x[3] == recon[3]) &&
             (!has_expr || (x[8] == recon[8] && x[9] == recon[9]))) { /* _holds: the frame repeats the last */
@@ -2409,8 +2427,9 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
         for (Py_ssize_t i = 0; ok && i < nlow; i++) {
             const int64_t *l = al + 3 * i;
             next[nhigh + i] = recon[l[0]] + q[nhigh + i] * l[1];
-            ok = next[nhigh + i] >= INT32_MIN_VALUE && next[nhigh + i] <= INT32_MAX_VALUE;
+            outside |= (next[nhigh + i] < INT32_MIN_VALUE) | (next[nhigh + i] > INT32_MAX_VALUE);
         }
+        ok &= !outside;
         if (!ok) break; /* the reference raises its error */
         for (Py_ssize_t i = 0; i < nhigh; i++) recon[ah[6 * i]] = next[i];
         if (has_vis) recon[3] = x[3];
@@ -2556,7 +2575,7 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     Int64s ends = {NULL, 0, 0}, segs = {NULL, 0, 0};
     SegmentModel *vis = NULL, *expr = NULL, *low = NULL;
     Py_ssize_t nvis = 0, nexpr = 0, nlow = 0;
-    int64_t *mins = NULL, *symbols = NULL;
+    int64_t *mins = NULL, *symbols = NULL, *sizes = NULL;
     BitSink w = {NULL, 0, 0, 0, 0};
     Py_ssize_t nplanes = PyList_GET_SIZE(skips_arg);
     if (!compact && (PyList_GET_SIZE(vis_levels) != nplanes || PyList_GET_SIZE(expr_levels) != nplanes ||
@@ -2575,10 +2594,13 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
     }
     mins = PyMem_New(int64_t, nsym + 1);
     symbols = PyMem_New(int64_t, nsym + 1);
-    if (mins == NULL || symbols == NULL) {
+    sizes = PyMem_New(int64_t, nsym + 1);
+    if (mins == NULL || symbols == NULL || sizes == NULL) {
         PyErr_NoMemory();
         goto done;
     }
+    for (Py_ssize_t i = 0; i < nsym; i++)
+        sizes[i] = (i < nvis ? vis[i] : i < nvis + nexpr ? expr[i - nvis] : low[i - nvis - nexpr]).size;
     if (load_int64s(vis_min_arg, mins, nvis, "viseme minima") < 0 ||
         load_int64s(expr_min_arg, mins + nvis, nexpr, "expression minima") < 0 ||
         load_int64s(low_min_arg, mins + nvis + nexpr, nlow, "low-level minima") < 0)
@@ -2618,11 +2640,13 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
         if (loaded == 0 && compact) { /* the row's levels as symbols, each within its model */
             const char *row = PyBytes_AS_STRING(vis_levels) + 8 * nsym * count;
             memcpy(symbols, row, 8 * (size_t)nsym);
-            for (Py_ssize_t i = 0; loaded == 0 && i < nsym; i++) {
-                const SegmentModel *m = i < nvis ? vis + i : i < nvis + nexpr ? expr + (i - nvis) : low + (i - nvis - nexpr);
-                if (symbols[i] <= -LEVEL_VALUE_LIMIT || symbols[i] >= LEVEL_VALUE_LIMIT) loaded = 1;
-                else if ((symbols[i] -= mins[i]) < 0 || symbols[i] >= m->size) loaded = 1;
+            int outside = 0; /* one test for the row, no branch per symbol */
+            for (Py_ssize_t i = 0; i < nsym; i++) {
+                outside |= symbols[i] <= -LEVEL_VALUE_LIMIT || symbols[i] >= LEVEL_VALUE_LIMIT;
+                symbols[i] -= mins[i]; /* |level|, |min| < 2**40: no overflow */
+                outside |= symbols[i] < 0 || symbols[i] >= sizes[i];
             }
+            loaded = outside;
         } else {
             if (loaded == 0 && has_vis)
                 loaded = plane_symbols(PyList_GET_ITEM(vis_levels, count), vis, mins, nvis, symbols);
@@ -2675,6 +2699,7 @@ done:
     PyMem_Free(w.buf);
     PyMem_Free(mins);
     PyMem_Free(symbols);
+    PyMem_Free(sizes);
     PyMem_Free(ends.items);
     PyMem_Free(segs.items);
     plane_models_close(&pm);
