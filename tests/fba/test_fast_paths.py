@@ -465,6 +465,15 @@ def test_layouts_are_shared_and_equal_to_fresh_ones() -> None:
     assert first.low_mults == tuple(s or 1 for s in first.low_steps)
 
 
+def test_the_layout_cache_keeps_sharing_once_full() -> None:
+    """The cache is bounded (1,024 layouts): past that the oldest go, and a new layout is still shared
+    (it was once left out for good, which made the test above depend on what ran before it)."""
+    for fap_quant in range(1, 1200):
+        layout_for([True] * 68, fap_quant)
+    mask = [i % 5 == 0 for i in range(68)]
+    assert layout_for(mask, 4) is layout_for(list(mask), 4)
+
+
 @pytest.mark.parametrize("n", [1, 2, 13, 127, 721])
 def test_repeat_cache_through_halvings_matches_the_plain_model(n: int) -> None:
     """Long runs of one symbol (the cache), switches, and totals reaching MAX_FREQUENCY (halving)."""

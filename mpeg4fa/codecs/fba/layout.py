@@ -77,8 +77,9 @@ def layout_for(mask: Sequence[bool], fap_quant: int) -> Layout:
     layout = _LAYOUTS.get(key)
     if layout is None:
         layout = _make_layout(mask, fap_quant)
-        if len(_LAYOUTS) < 1024:
-            _LAYOUTS[key] = layout
+        if len(_LAYOUTS) >= 1024:  # bounded; the oldest goes, so that a long process still shares new ones
+            del _LAYOUTS[next(iter(_LAYOUTS))]
+        _LAYOUTS[key] = layout
     return layout
 
 
