@@ -12,6 +12,8 @@ import os
 from setuptools import Extension, setup
 
 FLAGS = ["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-missing-field-initializers"]
+# The FAP core's loops gain a few per cent at -O3 (make bench, taking turns with -O2; integer code only)
+CORE_FLAGS = ["-O3", *FLAGS[1:]]
 ext_modules = []
 if os.environ.get("MPEG4FA_NO_EXTENSION") != "1":
     ext_modules.append(
@@ -19,7 +21,7 @@ if os.environ.get("MPEG4FA_NO_EXTENSION") != "1":
             "mpeg4fa.codecs.fba._fbacore",
             ["mpeg4fa/codecs/fba/_fbacore.c"],
             optional=True,
-            extra_compile_args=FLAGS,
+            extra_compile_args=CORE_FLAGS,
         )
     )
     ext_modules.append(

@@ -23,7 +23,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpeg4fa.codecs.fba import DecodeResult, EncodeResult, arith, core, decode, encode, encode_stream, models
-from mpeg4fa.codecs.fba.constants import MAX_FREQUENCY
+from mpeg4fa.codecs.fba import encoder as fba_encoder
+from mpeg4fa.codecs.fba.constants import DEFAULT_RANGE_CODES, MAX_FREQUENCY
 from mpeg4fa.codecs.fba.decoder import IncrementalDecoder
 from mpeg4fa.errors import InputError, Mpeg4faError, UsageError
 from mpeg4fa.table.fap_table import FapTable
@@ -580,6 +581,32 @@ def test_the_encoder_runs_take_only_what_they_can_do() -> None:
     assert c.level_bounds([[1, 2], [3]], 2) is NotImplemented
     assert c.level_bounds([[1, 2**70]], 2) is NotImplemented
     assert c.level_bounds([[1, -5], [4, 2]], 2) == ([4, 2], [1, -5])
+
+
+@needs_compiled
+@settings(max_examples=300, deadline=None)
+@given(
+    rows=st.lists(st.tuples(st.integers(-2000, 2000), st.integers(-2000, 2000), st.integers(-2000, 2000)), max_size=66),
+    fap_quant=st.integers(0, 31),
+    with_defaults=st.booleans(),
+)
+def test_range_codes_are_the_python_ones(rows: list[tuple[int, int, int]], fap_quant: int, with_defaults: bool) -> None:
+    """An I plane's range codes (encoder._range_codes): the compiled ones are encoder._range_codes_of's,
+    defaults and fap_quant 0 included; where a level has no code the compiled function declines
+    (NotImplemented) and the Python one raises."""
+    assert core.COMPILED is not None
+    faps, highs, lows = ([r[i] for r in rows] for i in range(3))
+    defaults = [DEFAULT_RANGE_CODES[n] for n in range(3, 3 + len(rows))] if with_defaults else None
+    compiled = core.COMPILED.range_codes(faps, highs, lows, fap_quant, defaults)
+    try:
+        python = fba_encoder._range_codes_of(faps, highs, lows, fap_quant, defaults)
+    except ValueError:
+        assert compiled is NotImplemented
+    else:
+        assert compiled == python
+    assert core.COMPILED.range_codes([1], [0], [0], 32, None) is NotImplemented  # not a fap_quant
+    assert core.COMPILED.range_codes([2**50], [0], [0], 1, None) is NotImplemented
+    assert core.COMPILED.range_codes([1], [0], [0], 1, [(0, 0, 0, 32)]) is NotImplemented  # not a code
 
 
 @needs_compiled

@@ -2389,6 +2389,7 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
     const int32_t *vals = vbuf.buf;
     const unsigned char *masks = mbuf.buf, *row_mask = mask_row.buf;
     Py_ssize_t nsym = nhigh + nlow, k = k0, skipped = 0;
+    int64_t top[NUM_FIELDS], bottom[NUM_FIELDS];
     for (; k < nframes; k++) {
         if (memcmp(masks + 68 * k, row_mask, 68) != 0) break; /* a new mask: an I plane */
         const int32_t *x = vals + NUM_FIELDS * k;
@@ -2400,12 +2401,18 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             fits = q[i] >= h[2] && q[i] <= h[3];
             zero &= q[i] == 0;
         }
-        int outside = 0; /* low-level FAPs: no branch per FAP (whether a level fits is tested once) */
+        /* Low-level FAPs, levels and the values they give (apply_p_levels) in one pass: whether a level or a
+         * value is out of range is tested once a frame, not a branch a FAP. */
+        int64_t next[7 + NUM_FIELDS];
+        int outside = 0, broken = 0;
         for (Py_ssize_t i = 0; fits && i < nlow; i++) {
             const int64_t *l = ql + 3 * i;
             int64_t level = quant_level(x[l[0]] - recon[l[0]], l[1], l[2]);
+            int64_t value = recon[l[0]] + level * al[3 * i + 1]; /* |level| < 2**41, step <= 2**20: no overflow */
             outside |= (level > limit) | (level < -limit);
+            broken |= (value < INT32_MIN_VALUE) | (value > INT32_MAX_VALUE);
             q[nhigh + i] = level;
+            next[nhigh + i] = value;
             zero &= level == 0;
         }
         fits &= !outside;
@@ -2417,19 +2424,12 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             continue;
         }
         if (k >= intra_due) break; /* the intra period */
-        int64_t next[7 + NUM_FIELDS]; /* apply_p_levels: every value checked before the state changes */
-        int ok = 1;
+        int ok = !broken; /* every value checked before the state changes */
         for (Py_ssize_t i = 0; ok && i < nhigh; i++) {
             const int64_t *h = ah + 6 * i;
             next[i] = recon[h[0]] + q[i] * h[1];
             ok = !h[3] || (next[i] >= h[4] && next[i] <= h[5]);
         }
-        for (Py_ssize_t i = 0; ok && i < nlow; i++) {
-            const int64_t *l = al + 3 * i;
-            next[nhigh + i] = recon[l[0]] + q[nhigh + i] * l[1];
-            outside |= (next[nhigh + i] < INT32_MIN_VALUE) | (next[nhigh + i] > INT32_MAX_VALUE);
-        }
-        ok &= !outside;
         if (!ok) break; /* the reference raises its error */
         for (Py_ssize_t i = 0; i < nhigh; i++) recon[ah[6 * i]] = next[i];
         if (has_vis) recon[3] = x[3];
@@ -2437,7 +2437,13 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
             recon[8] = x[8];
             recon[9] = x[9];
         }
-        for (Py_ssize_t i = 0; i < nlow; i++) recon[al[3 * i]] = next[nhigh + i];
+        int first = planes.len == 0; /* each low-level FAP's bounds over the run, kept as the levels come */
+        for (Py_ssize_t i = 0; i < nlow; i++) {
+            int64_t v = q[nhigh + i];
+            recon[al[3 * i]] = next[nhigh + i];
+            top[i] = first || v > top[i] ? v : top[i];
+            bottom[i] = first || v < bottom[i] ? v : bottom[i];
+        }
         int64_t record[2] = {k, 0}, fields[3] = {x[3], x[8], x[9]};
         if (push_int64s(&planes, record, 2) < 0 || push_int64s(&defs, fields, 3) < 0 ||
             push_int64s(&levels, q, nsym) < 0)
@@ -2445,14 +2451,6 @@ static PyObject *fbacore_plan_p_run(PyObject *Py_UNUSED(module), PyObject *args)
     }
     {
         Py_ssize_t count = planes.len / 2;
-        int64_t top[NUM_FIELDS], bottom[NUM_FIELDS]; /* each low-level FAP's bounds over the run */
-        for (Py_ssize_t j = 0; j < nlow; j++) {
-            for (Py_ssize_t i = 0; i < count; i++) {
-                int64_t v = levels.items[i * nsym + nhigh + j];
-                if (i == 0 || v > top[j]) top[j] = v;
-                if (i == 0 || v < bottom[j]) bottom[j] = v;
-            }
-        }
         PyObject *parts[6] = {PyList_New(count),
                               PyList_New(count),
                               PyBytes_FromStringAndSize((const char *)levels.items, 8 * levels.len),
@@ -2740,6 +2738,66 @@ static PyObject *fbacore_level_bounds(PyObject *Py_UNUSED(module), PyObject *arg
         return NULL;
     }
     return Py_BuildValue("NN", maxima, minima);
+}
+
+/* ---- range_codes: an I plane's range codes, from the levels they must hold (encoder._range_codes) ----------
+ *
+ * faps: the I plane's low-level levels; highs, lows: each FAP's largest and smallest P-plane level over the
+ * planes the codes govern; fap_quant 0..31; defaults: None, or per FAP the 4 codes of DEFAULT_RANGE_CODES
+ * that each code is at least (ranges="default").  Per FAP (i_max, i_min, p_max, p_min): the smallest 5-bit
+ * code whose range (code * RANGE_DELTA / fap_quant, [VD] decode_new_minmax) reaches the magnitude the slot
+ * must hold (quant.codes_for_ranges).  NotImplemented for anything else, a level past 2**40 or one that no
+ * code reaches: Python's path runs (and raises its ValueError).
+ */
+#define RANGE_DELTA 60
+#define MAX_RANGE_CODE 31
+
+static PyObject *fbacore_range_codes(PyObject *Py_UNUSED(module), PyObject *args) {
+    PyObject *faps_arg, *highs_arg, *lows_arg, *defaults_arg;
+    Py_ssize_t fap_quant;
+    if (!PyArg_ParseTuple(args, "OOOnO:range_codes", &faps_arg, &highs_arg, &lows_arg, &fap_quant, &defaults_arg))
+        return NULL;
+    if (!PyList_CheckExact(faps_arg) || fap_quant < 0 || fap_quant > 31) Py_RETURN_NOTIMPLEMENTED;
+    Py_ssize_t width = PyList_GET_SIZE(faps_arg);
+    if (width > NUM_FIELDS || (defaults_arg != Py_None && (!PyList_CheckExact(defaults_arg) ||
+                                                           PyList_GET_SIZE(defaults_arg) != width)))
+        Py_RETURN_NOTIMPLEMENTED;
+    int64_t levels[3][NUM_FIELDS], floor_codes[NUM_FIELDS][4] = {{0}};
+    PyObject *given[3] = {faps_arg, highs_arg, lows_arg};
+    for (int g = 0; g < 3; g++) {
+        int loaded = small_ints(given[g], levels[g], width, -LEVEL_VALUE_LIMIT, LEVEL_VALUE_LIMIT);
+        if (loaded < 0) return NULL;
+        if (loaded > 0) Py_RETURN_NOTIMPLEMENTED;
+    }
+    for (Py_ssize_t j = 0; defaults_arg != Py_None && j < width; j++) {
+        int loaded = small_ints(PyList_GET_ITEM(defaults_arg, j), floor_codes[j], 4, 0, MAX_RANGE_CODE);
+        if (loaded < 0) return NULL;
+        if (loaded > 0) Py_RETURN_NOTIMPLEMENTED;
+    }
+    int64_t divisor = fap_quant ? fap_quant : 1; /* [VD] scaler: fap_quant = 0 divides by 1 */
+    PyObject *out = PyList_New(width);
+    if (out == NULL) return NULL;
+    for (Py_ssize_t j = 0; j < width; j++) {
+        int64_t f = levels[0][j], h = levels[1][j], l = levels[2][j];
+        int64_t needed[4] = {f > 0 ? f : 0, f < 0 ? -f : 0, h > 0 ? h : 0, l < 0 ? -l : 0};
+        int64_t codes[4];
+        for (int slot = 0; slot < 4; slot++) {
+            int64_t code = (needed[slot] * divisor + RANGE_DELTA - 1) / RANGE_DELTA; /* ceil: code_for_range */
+            if (code > MAX_RANGE_CODE) {
+                Py_DECREF(out);
+                Py_RETURN_NOTIMPLEMENTED;
+            }
+            codes[slot] = code > floor_codes[j][slot] ? code : floor_codes[j][slot];
+        }
+        PyObject *item = Py_BuildValue("(LLLL)", (long long)codes[0], (long long)codes[1], (long long)codes[2],
+                                       (long long)codes[3]);
+        if (item == NULL) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, j, item);
+    }
+    return out;
 }
 
 /* ---- join_planes: the planes one after another (encoder._assemble's loop) ----------------------------------
@@ -3265,6 +3323,9 @@ static PyMethodDef fbacore_methods[] = {
      "encode_p_run(vis, vis_min, expr, expr_min, low, low_min, has_viseme, has_expression, viseme, expression, "
      "faps, defs, skips, max_frames) -> (count, bits, ends, segments): encoder._p_payload for a run of P planes "
      "(the levels as lists per plane, or compact: levels bytes, None, None, defs bytes)"},
+    {"range_codes", fbacore_range_codes, METH_VARARGS,
+     "range_codes(faps, highs, lows, fap_quant, defaults) -> [(i_max, i_min, p_max, p_min), ...] | NotImplemented: "
+     "encoder._range_codes' codes of an I plane"},
     {"level_bounds", fbacore_level_bounds, METH_VARARGS,
      "level_bounds(rows, width) -> (maxima, minima) | NotImplemented: encoder._range_codes' per-FAP bounds"},
     {"join_planes", fbacore_join_planes, METH_VARARGS,

@@ -110,6 +110,8 @@ encode_p_run: Callable[..., tuple[int, bytes, bytes, bytes]] | None = None
 """The payloads of a run of P planes, packed (encoder._p_run_payloads); None on the pure core."""
 level_bounds: Callable[[list[list[int]], int], Any] | None = None
 """Each FAP's largest and smallest level over a run (encoder._level_bounds); None on the pure core."""
+range_codes: Callable[..., Any] | None = None
+"""An I plane's range codes from the levels they must hold (encoder._range_codes); None on the pure core."""
 join_planes: Callable[..., Any] | None = None
 """The planes of a stream one after another (encoder._write_planes); None on the pure core."""
 zero_tails: Callable[[bytes, Any, int], Any] | None = None
@@ -134,6 +136,7 @@ _COMPILED_ONLY = (
     "plan_p_run",
     "encode_p_run",
     "level_bounds",
+    "range_codes",
     "join_planes",
     "zero_tails",
 )

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from array import array
 from bisect import bisect_left
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
@@ -626,23 +626,35 @@ def _range_codes(planned: _Planned, options: EncoderOptions) -> dict[int, dict[i
         highs, lows = _level_bounds(rows, len(head.layout.low_faps))
         for run in runs:
             highs, lows = list(map(max, highs, run.highs)), list(map(min, lows, run.lows))
-        # Per slot (i_max, i_min, p_max, p_min), the magnitude each FAP's bound must reach; conditional
-        # expressions, not max(q, 0): a call per FAP and slot was 3 % of the 66-FAP encode.
-        needed = (
-            [q if q > 0 else 0 for q in head.faps],  # noqa: FURB136
-            [-q if q < 0 else 0 for q in head.faps],
-            [h if h > 0 else 0 for h in highs],  # noqa: FURB136
-            [-lo if lo < 0 else 0 for lo in lows],
-        )
-        # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
-        chosen = list(zip(*(codes_for_ranges(levels, fq) for levels in needed)))
         numbers = head.layout.low_faps
-        if options.ranges == "default":
-            chosen = [tuple(map(max, c, DEFAULT_RANGE_CODES[number])) for c, number in zip(chosen, numbers)]
-        codes = {number: (c[0], c[1], c[2], c[3]) for number, c in zip(numbers, chosen)}
-        out[index] = codes
+        defaults = [DEFAULT_RANGE_CODES[number] for number in numbers] if options.ranges == "default" else None
+        compiled = _core.range_codes
+        chosen = NotImplemented if compiled is None else compiled(head.faps, highs, lows, fq, defaults)
+        if chosen is NotImplemented:
+            chosen = _range_codes_of(head.faps, highs, lows, fq, defaults)
+        out[index] = dict(zip(numbers, chosen))
         start, index = stop, index + count
     return out
+
+
+def _range_codes_of(
+    faps: list[int], highs: list[int], lows: list[int], fap_quant: int, defaults: Sequence[tuple[int, ...]] | None
+) -> list[tuple[int, int, int, int]]:
+    """Per FAP (i_max, i_min, p_max, p_min): the smallest code whose range holds the I plane's level, and the
+    P planes' largest and smallest; each at least its default code where ``defaults`` are given."""
+    # Per slot, the magnitude each FAP's bound must reach; conditional expressions, not max(q, 0): a call
+    # per FAP and slot was 3 % of the 66-FAP encode.
+    needed = (
+        [q if q > 0 else 0 for q in faps],  # noqa: FURB136
+        [-q if q < 0 else 0 for q in faps],
+        [h if h > 0 else 0 for h in highs],  # noqa: FURB136
+        [-lo if lo < 0 else 0 for lo in lows],
+    )
+    # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
+    chosen = list(zip(*(codes_for_ranges(levels, fap_quant) for levels in needed)))
+    if defaults is not None:
+        chosen = [tuple(map(max, c, d)) for c, d in zip(chosen, defaults)]
+    return [(c[0], c[1], c[2], c[3]) for c in chosen]
 
 
 def _level_bounds(rows: list[list[int]], width: int) -> tuple[list[int], list[int]]:
