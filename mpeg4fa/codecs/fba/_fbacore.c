@@ -820,7 +820,8 @@ static inline void store_be64(unsigned char *p, uint64_t word) {
 
 /* `count` (0..32) bits, MSB first, as they are (no stuffing).  The buffer keeps 8 zero bytes past the last
  * bit, so that the bits are ORed in with one 64-bit load and store. */
-static inline int sink_room(BitSink *w, int count) {
+/* Room for `count` more bits (and the 8 zero bytes past them) */
+static inline int sink_room(BitSink *w, Py_ssize_t count) {
     Py_ssize_t need = ((w->nbits + count) >> 3) + 9;
     if (need > w->cap) {
         Py_ssize_t cap = w->cap;
@@ -2838,14 +2839,18 @@ static int long_to_be_bytes(PyObject *value, unsigned char *out, Py_ssize_t nbyt
 
 /* Bits [from, to) of src (`nbytes` long; no byte past it is read) appended, 32 at a time. */
 static int put_copied_bits(BitSink *w, const unsigned char *src, Py_ssize_t nbytes, Py_ssize_t from, Py_ssize_t to) {
-    while (from < to) {
-        int take = to - from < 32 ? (int)(to - from) : 32;
+    if (to > from && sink_room(w, to - from) < 0) return -1; /* bits of bytes objects: no overflow */
+    while (from < to) { /* 56 bits a step: one load from the source, one load and store in the sink */
+        int take = to - from < 56 ? (int)(to - from) : 56;
         Py_ssize_t byte = from >> 3;
         uint64_t word = 0;
         if (byte + 8 <= nbytes) word = load_be64(src + byte);
         else
             for (int i = 0; i < 8; i++) word = (word << 8) | (byte + i < nbytes ? src[byte + i] : 0);
-        if (put_raw_bits(w, (uint32_t)((word << (from & 7)) >> (64 - take)), take) < 0) return -1;
+        uint64_t bits = (word << (from & 7)) >> (64 - take); /* take <= 56: the shift stays below 64 */
+        unsigned char *at = w->buf + (w->nbits >> 3);
+        store_be64(at, load_be64(at) | (bits << (64 - (w->nbits & 7) - take)));
+        w->nbits += take;
         from += take;
     }
     return 0;
