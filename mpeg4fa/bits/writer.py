@@ -50,6 +50,20 @@ class BitWriter:
     def write_flag(self, flag: bool | int) -> None:
         self.write_u(1 if flag else 0, 1)
 
+    def write_bytes(self, data: bytes, nbits: int) -> None:
+        """Append the first ``nbits`` bits of ``data`` (MSB first; ``nbits <= 8 * len(data)``).  At a byte
+        boundary the whole bytes are appended as they are, without a conversion to one int and back."""
+        if not 0 <= nbits <= 8 * len(data):
+            raise UsageError(f"{nbits} bit(s) asked of {len(data)} byte(s)")
+        if self._nacc & 7:
+            self.write_u(int.from_bytes(data[: (nbits + 7) >> 3], "big") >> (-nbits % 8), nbits)
+            return
+        self._flush()  # nothing is left in the int at a byte boundary
+        whole, keep = nbits >> 3, nbits & 7
+        self._buf += data[:whole]
+        if keep:
+            self.write_u(data[whole] >> (8 - keep), keep)
+
     def _flush(self) -> None:
         keep = self._nacc & 7
         whole = self._nacc >> 3
@@ -115,6 +129,11 @@ class BitstringWriter:
 
     def write_flag(self, flag: bool | int) -> None:
         self.write_u(1 if flag else 0, 1)
+
+    def write_bytes(self, data: bytes, nbits: int) -> None:
+        if not 0 <= nbits <= 8 * len(data):
+            raise UsageError(f"{nbits} bit(s) asked of {len(data)} byte(s)")
+        self.write_u(int.from_bytes(data, "big") >> (8 * len(data) - nbits), nbits)
 
     def truncate(self, pos: int) -> None:
         if not 0 <= pos <= self.tell():

@@ -16,6 +16,7 @@ _OPS = st.lists(
         st.tuples(st.just("w"), _WIDTHS, st.integers(0, 2**300)),
         st.tuples(st.just("t"), st.integers(0, 10**5), st.just(0)),
         st.tuples(st.just("b"), st.integers(0, 10**5), st.just(0)),
+        st.tuples(st.just("y"), st.integers(0, 300), st.integers(0, 2**320)),
     ),
     max_size=60,
 )
@@ -30,6 +31,10 @@ def test_writers_agree(ops: list[tuple[str, int, int]]) -> None:
             value = b & ((1 << a) - 1)
             fast.write_u(value, a)
             ref.write_u(value, a)
+        elif op == "y":  # write_bytes: a bytes object's first a bits (a byte boundary or not)
+            data = (b % 2**320).to_bytes(40, "big")[: (a + 7) // 8 + b % 3]
+            fast.write_bytes(data, a)
+            ref.write_bytes(data, a)
         elif op == "t":
             pos = a % (fast.tell() + 1)
             fast.truncate(pos)
@@ -84,6 +89,8 @@ def test_errors_are_mpeg4fa_errors() -> None:
             writer.write_u(-1, 3)
         with pytest.raises(UsageError):
             writer.truncate(1)
+        with pytest.raises(UsageError):
+            writer.write_bytes(b"\x00", 9)
 
 
 def test_only_the_facade_imports_bitstring() -> None:

@@ -1150,7 +1150,7 @@ def _write_planes(
         got = compiled(payloads, starts, segments, base)
         if got is not NotImplemented:
             data, nbits, joined_boundaries, joined_spans = got
-            out.write_u(int.from_bytes(data, "big") >> (-nbits % 8), nbits)
+            out.write_bytes(data, nbits)
             return joined_boundaries, array("q", joined_spans)
     boundaries = []
     spans: _Spans = array("q")
