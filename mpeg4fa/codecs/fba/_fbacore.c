@@ -125,6 +125,17 @@ static inline int64_t cum_count(int64_t offset, int64_t total, int64_t length) {
 /* x's bits, for x < 2**31 (the coder's registers, model sizes): no test for 0, whose count is taken from 1 */
 static inline int bit_length(uint32_t x) { return 31 - __builtin_clz((x << 1) | 1); }
 
+/* E3's doublings after E1/E2's (low < Q2 <= high), which apply while low >= Q1 and high < Q3: the leading
+ * 1s of low and 0s of high below their top bits, the fewer of the two; 0 where E3 does not apply.  Masks,
+ * not a branch or a conditional expression (which gcc made a branch: a mispredicted one on the decoder's
+ * chain of dependent steps, half a symbol in cachegrind's branch model), since whether it applies is the
+ * data's. */
+static inline int straddle_doublings(uint32_t low, uint32_t high) {
+    int ones = 15 - bit_length(~low & 0x7FFF), zeros = 15 - bit_length(high & 0x7FFF);
+    int fewer = zeros ^ ((ones ^ zeros) & -(ones < zeros));
+    return fewer & -((low >= Q1) & (high < Q3));
+}
+
 /* ---- Model: the counts of models.FenwickModel, kept for a walk from the last symbol ---------------------- */
 
 /* FAP levels move little from plane to plane, so the symbol a P-plane model codes is mostly the last one or
@@ -715,9 +726,7 @@ static Py_ssize_t decode_core(BitSource *r, Py_ssize_t pos, const SegmentModel *
         int k1 = 16 - bit_length(low ^ high);
         low = (low << k1) & TOP;
         high = ((high << k1) & TOP) | ((1u << k1) - 1);
-        /* now low < Q2 <= high: the straddle case applies at least once when low >= Q1 and high < Q3 */
-        int ones = 15 - bit_length(~low & 0x7FFF), zeros = 15 - bit_length(high & 0x7FFF);
-        int k3 = (low >= Q1) & (high < Q3) ? (ones < zeros ? ones : zeros) : 0;
+        int k3 = straddle_doublings(low, high); /* now low < Q2 <= high */
         low = (low & Q2) | ((low << k3) & 0x7FFF);
         high = (high & Q2) | ((high << k3) & 0x7FFF) | ((1u << k3) - 1);
         uint32_t bits = read_data_bits(r, k1 + k3); /* bits < 2**(k1 + k3) */
@@ -968,15 +977,10 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
         }
         lo = (lo << k1) & TOP;
         hi = ((hi << k1) & TOP) | ((1u << k1) - 1);
-        if (lo >= Q1 && hi < Q3) {
-            int ones = 15 - bit_length(~lo & 0x7FFF), zeros = 15 - bit_length(hi & 0x7FFF);
-            int k3 = ones < zeros ? ones : zeros;
-            w->pending += k3;
-            lo = (lo & Q2) | ((lo << k3) & 0x7FFF);
-            hi = (hi & Q2) | ((hi << k3) & 0x7FFF) | ((1u << k3) - 1);
-        }
-        low = lo;
-        high = hi;
+        int k3 = straddle_doublings(lo, hi);
+        w->pending += k3;
+        low = (lo & Q2) | ((lo << k3) & 0x7FFF);
+        high = (hi & Q2) | ((hi << k3) & 0x7FFF) | ((1u << k3) - 1);
     }
     /* encoder_flush(): one more pending bit, then the bit that selects the quarter holding the interval. */
     *slack = low >= Q1 ? high - Q3 : -1; /* arith.flush_slack */
