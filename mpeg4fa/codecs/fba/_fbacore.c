@@ -215,9 +215,17 @@ static inline void model_update(ModelObject *m, Py_ssize_t symbol) {
 
 /* The coders' steps.  prefix(s), walking from the last symbol when s is near it; s becomes hit. */
 static inline int32_t model_below(ModelObject *m, Py_ssize_t s) {
-    Py_ssize_t h = m->hit;
+    Py_ssize_t h = m->hit, d = s - h;
     int32_t below = m->hit_below;
-    if (s >= h && s - h <= WALK_LIMIT) {
+    if (d >= -WINDOW && d <= WINDOW) { /* near: the counts between, summed under masks (no branch on d) */
+        const int32_t *f = m->freq + h; /* the zero guards allow every read */
+        int32_t up = 0, down = 0;
+        for (int i = 0; i < WINDOW; i++) {
+            up += f[i] & -(int32_t)(i < d);
+            down += f[-1 - i] & -(int32_t)(i < -d);
+        }
+        below += up - down;
+    } else if (s >= h && s - h <= WALK_LIMIT) {
         for (Py_ssize_t i = h; i < s; i++) below += m->freq[i];
     } else if (s < h && h - s <= WALK_LIMIT) {
         for (Py_ssize_t i = s; i < h; i++) below -= m->freq[i];
