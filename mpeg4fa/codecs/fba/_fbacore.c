@@ -145,8 +145,8 @@ static inline int straddle_doublings(uint32_t low, uint32_t high) {
  * A symbol more than WALK_LIMIT away is found through block sums (a block holds 2**shift counts, about the
  * square root of n), so no symbol costs more than about 2 sqrt(n) steps (n <= MAX_FREQUENCY). */
 #define WALK_LIMIT 8
-/* decode_core's first search covers the symbols within WINDOW of the last (87 % of the 66-FAP corpus' P-plane
- * symbols, 86 % of the typical VTTS streams'), with no data-dependent branch; freq has WINDOW zero counts
+/* Both coders' model steps take the symbols within WINDOW of the last (87 % of the 66-FAP corpus' P-plane
+ * symbols, 86 % of the typical VTTS streams') with no data-dependent branch; freq has WINDOW zero counts
  * before its first and after its last, so that the window never reads outside the allocation. */
 #define WINDOW 3
 
@@ -160,7 +160,7 @@ typedef struct {
     int32_t *block; /* block[b] = sum(freq[b << shift .. (b + 1) << shift)) */
     Py_ssize_t hit; /* the last symbol looked up (0 at first) ... */
     int32_t hit_below; /* ... and sum(freq[:hit]), kept exact by every change of the counts */
-    int repeats; /* decode_core: how often (up to 2) the last symbol was decoded again in a row */
+    int repeats; /* decode_core's hint: how often (up to 2) the last symbol came again in a row */
 } ModelObject;
 
 static PyTypeObject ModelType;
@@ -213,7 +213,8 @@ static inline void model_update(ModelObject *m, Py_ssize_t symbol) {
     if (symbol < m->hit) m->hit_below += 1;
 }
 
-/* The coders' steps.  prefix(s), walking from the last symbol when s is near it; s becomes hit. */
+/* The coders' steps.  prefix(s): within WINDOW of the last symbol the counts between summed under masks,
+ * else a walk from it when s is near, else the block sums; s becomes hit. */
 static inline int32_t model_below(ModelObject *m, Py_ssize_t s) {
     Py_ssize_t h = m->hit, d = s - h;
     int32_t below = m->hit_below;
@@ -835,9 +836,8 @@ static inline void store_be64(unsigned char *p, uint64_t word) {
     memcpy(p, &word, 8);
 }
 
-/* `count` (0..32) bits, MSB first, as they are (no stuffing).  The buffer keeps 8 zero bytes past the last
- * bit, so that the bits are ORed in with one 64-bit load and store. */
-/* Room for `count` more bits (and the 8 zero bytes past them) */
+/* Room for `count` more bits and the 8 zero bytes past them, which let the bits be ORed in with one 64-bit
+ * load and store. */
 static inline int sink_room(BitSink *w, Py_ssize_t count) {
     Py_ssize_t need = ((w->nbits + count) >> 3) + 9;
     if (need > w->cap) {
@@ -855,6 +855,7 @@ static inline int sink_room(BitSink *w, Py_ssize_t count) {
     return 0;
 }
 
+/* `count` (0..32) bits, MSB first, as they are (no stuffing). */
 static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
     if (sink_room(w, count) < 0) return -1;
     if (count) {
