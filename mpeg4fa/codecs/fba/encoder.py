@@ -650,7 +650,7 @@ def _range_codes_of(
         [h if h > 0 else 0 for h in highs],  # noqa: FURB136
         [-lo if lo < 0 else 0 for lo in lows],
     )
-    # (the loop keeps every level within max_level(fq): codes_for_ranges finds a code for each)
+    # (the loop keeps every level within max_level(fap_quant): codes_for_ranges finds a code for each)
     chosen = list(zip(*(codes_for_ranges(levels, fap_quant) for levels in needed)))
     if defaults is not None:
         chosen = [tuple(map(max, c, d)) for c, d in zip(chosen, defaults)]
