@@ -779,6 +779,28 @@ def test_a_code_exactly_on_the_line_decodes_the_upper_symbol(n: int, repeats: in
 
 
 @needs_compiled
+def test_an_empty_interval_is_refused_alike() -> None:
+    """A model of MAX_FREQUENCY symbols halves only when its total equals MAX_FREQUENCY ([VE] update), so
+    after its first halving the total grows past the coder's shortest length and a symbol's interval can
+    come out empty: no stream has such a model (an I range has at most 3,721 symbols), but the API builds one.
+    Both coders refuse the symbol with the same UsageError (the C one had shifted by a negative count there),
+    the symbols before it counted alike."""
+    assert core.COMPILED is not None
+    rng = random.Random(21)
+    symbols = [rng.randrange(MAX_FREQUENCY) for _ in range(20_000)]
+    got = []
+    for coder, model in (
+        (arith.encode_segment, models.FenwickModel(MAX_FREQUENCY)),
+        (core.COMPILED.encode_segment, core.COMPILED.Model(MAX_FREQUENCY)),
+    ):
+        got.append((outcome(functools.partial(coder, [model] * len(symbols), symbols)), model.total, model.freq))
+    assert got[0] == got[1]
+    (kind, (error, message, _, _)), total, _ = got[0]
+    assert kind == "error" and error is UsageError and "interval is empty" in message
+    assert MAX_FREQUENCY < total < MAX_FREQUENCY + len(symbols)  # refused part-way, not at once
+
+
+@needs_compiled
 def test_models_agree_through_halving() -> None:
     """Thousands of updates (several halvings at MAX_FREQUENCY) on both models; every query agrees."""
     assert core.COMPILED is not None

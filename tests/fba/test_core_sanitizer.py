@@ -106,6 +106,21 @@ for _ in range(300):
     offsets = [rng.randint(-500, 500) for _ in symbols]
     levels = [s + o for s, o in zip(symbols, offsets)]
     assert module.encode_segment(cm, levels, [], offsets) == arith.encode_segment(pm, levels, [], offsets)
+# a 16,383-symbol model past its halving: the empty interval is refused (it was a negative shift in C)
+symbols = [rng.randrange(16383) for _ in range(20000)]
+refused = []
+for coder, m in ((module.encode_segment, module.Model(16383)), (arith.encode_segment, models.FenwickModel(16383))):
+    try:
+        coder([m] * len(symbols), symbols)
+    except Mpeg4faError as e:
+        refused.append((str(e), m.total))
+assert len(refused) == 2 and refused[0] == refused[1], refused
+# compact encode_p_run rows with levels at the int64 edge: refused before any arithmetic on them
+import struct
+for level in (-(2**63), 2**63 - 1, 2**40, -(2**40)):
+    got = module.encode_p_run([], [], [], [], [module.Model(3)], [0], False, False, struct.pack("=q", level),
+                              None, None, struct.pack("=3q", 0, 0, 0), [0], 10)
+    assert got[0] == 0, got
 import numpy as np
 for _ in range(50):
     n = rng.randint(0, 60)

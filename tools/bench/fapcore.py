@@ -185,7 +185,7 @@ DECODE_STAGES = (
 ENCODE_STAGES = (
     ("planner, whole (closed loop)", fba_encoder, "_plan"),
     ("  of it, the P-frame runs (C)", core, "plan_p_run"),
-    ("range codes (level bounds: C)", fba_encoder, "_range_codes"),
+    ("range codes (C: level bounds and codes)", fba_encoder, "_range_codes"),
     ("P-plane payloads (C)", core, "encode_p_run"),
     ("I planes (C: fields, range lists, begin_intra, segments)", fba_encoder, "_compiled_i_payload"),
     ("assembly (joining: C; start codes, legacy checks)", fba_encoder, "_assemble"),

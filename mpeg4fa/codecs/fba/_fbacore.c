@@ -964,6 +964,13 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
         }
         uint32_t lo, hi;
         narrow(low, length, c_low, c_high, total, &lo, &hi);
+        if (total > length && (int64_t)low - 1 + muldiv(length, c_high, total) < (int64_t)lo) {
+            /* an empty interval (arith._EMPTY_INTERVAL): a MAX_FREQUENCY-symbol model past its halving */
+            PyErr_Format(UsageError_cls,
+                         "a symbol's interval is empty: its model's total (%lld) exceeds the coder's length (%lld)",
+                         (long long)total, (long long)length);
+            return -1;
+        }
         /* The renormalisation in two batches, as decode_core's: the k1 leading bits low and high share are
          * settled (E1/E2: the first with the pending bits after it), then k3 straddling doublings (E3) add
          * to the pending bits; E1/E2 cannot follow E3.  The settled bits go out with the pending ones in one
@@ -2654,9 +2661,9 @@ static PyObject *fbacore_encode_p_run(PyObject *Py_UNUSED(module), PyObject *arg
             memcpy(symbols, row, 8 * (size_t)nsym);
             int outside = 0; /* one test for the row, no branch per symbol */
             for (Py_ssize_t i = 0; i < nsym; i++) {
-                outside |= symbols[i] <= -LEVEL_VALUE_LIMIT || symbols[i] >= LEVEL_VALUE_LIMIT;
-                symbols[i] -= mins[i]; /* |level|, |min| < 2**40: no overflow */
-                outside |= symbols[i] < 0 || symbols[i] >= sizes[i];
+                int wild = symbols[i] <= -LEVEL_VALUE_LIMIT || symbols[i] >= LEVEL_VALUE_LIMIT; /* any int64 */
+                symbols[i] = wild ? 0 : symbols[i] - mins[i]; /* |level|, |min| < 2**40: no overflow */
+                outside |= wild | (symbols[i] < 0) | (symbols[i] >= sizes[i]);
             }
             loaded = outside;
         } else {
@@ -2850,7 +2857,7 @@ static int long_to_be_bytes(PyObject *value, unsigned char *out, Py_ssize_t nbyt
 #endif
 }
 
-/* Bits [from, to) of src (`nbytes` long; no byte past it is read) appended, 32 at a time. */
+/* Bits [from, to) of src (`nbytes` long; no byte past it is read) appended, 56 at a time. */
 static int put_copied_bits(BitSink *w, const unsigned char *src, Py_ssize_t nbytes, Py_ssize_t from, Py_ssize_t to) {
     if (to > from && sink_room(w, to - from) < 0) return -1; /* bits of bytes objects: no overflow */
     while (from < to) { /* 56 bits a step: one load from the source, one load and store in the sink */

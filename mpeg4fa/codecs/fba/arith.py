@@ -175,6 +175,12 @@ MAX_UNIFORM = Q1
 registers can hold (Q1 + 1), or a symbol's interval could be empty (an I range has at most 3,721 symbols)."""
 
 
+# The encoder's refusal of a symbol whose interval is empty (the compiled coder raises the same words): no
+# stream the codec makes has such a model (an I range has at most 3,721 symbols), but Model(16383) can be
+# built, and its total grows past 16,383 after its halving ([VE] update halves only at equality).
+_EMPTY_INTERVAL = "a symbol's interval is empty: its model's total ({total}) exceeds the coder's length ({length})"
+
+
 def _uniform_error(model: int) -> UsageError:
     return UsageError(f"a uniform model has 1..{MAX_UNIFORM} symbols, got {model!r}")
 
@@ -274,6 +280,8 @@ def encode_segment(
                 model.pend += 1  # type: ignore[union-attr]
         high = low - 1 + (length * c_high) // total
         low += (length * c_low) // total
+        if high < low:  # only a model of MAX_FREQUENCY symbols past its halving, whose total outgrows length
+            raise UsageError(_EMPTY_INTERVAL.format(total=total, length=length))
         k1 = 16 - (low ^ high).bit_length()
         if k1:
             top = low >> (16 - k1)
