@@ -855,22 +855,19 @@ static inline int sink_room(BitSink *w, Py_ssize_t count) {
     return 0;
 }
 
+/* `count` (0..56) bits (bits < 2**count), MSB first, as they are, where sink_room has made room for them: one
+ * 64-bit load and store (the two shifts keep count 0 defined). */
+static inline void or_bits(BitSink *w, uint64_t bits, int count) {
+    unsigned char *at = w->buf + (w->nbits >> 3);
+    store_be64(at, load_be64(at) | ((bits << (63 - (w->nbits & 7) - count)) << 1));
+    w->nbits += count;
+}
+
 /* `count` (0..32) bits, MSB first, as they are (no stuffing). */
 static inline int put_raw_bits(BitSink *w, uint32_t bits, int count) {
     if (sink_room(w, count) < 0) return -1;
-    if (count) {
-        unsigned char *at = w->buf + (w->nbits >> 3);
-        store_be64(at, load_be64(at) | ((uint64_t)bits << (64 - (w->nbits & 7) - count)));
-        w->nbits += count;
-    }
+    or_bits(w, bits, count);
     return 0;
-}
-
-/* `count` (0..22) bits as they are, where sink_room has made room for them */
-static inline void put_few_bits(BitSink *w, uint32_t bits, int count) {
-    unsigned char *at = w->buf + (w->nbits >> 3);
-    store_be64(at, load_be64(at) | (((uint64_t)bits << (63 - (w->nbits & 7) - count)) << 1));
-    w->nbits += count;
 }
 
 static int put_raw(BitSink *w, int bit) { return put_raw_bits(w, (uint32_t)bit, 1); }
@@ -964,8 +961,8 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
         }
         uint32_t lo, hi;
         narrow(low, length, c_low, c_high, total, &lo, &hi);
-        if (total > length && (int64_t)low - 1 + muldiv(length, c_high, total) < (int64_t)lo) {
-            /* an empty interval (arith._EMPTY_INTERVAL): a MAX_FREQUENCY-symbol model past its halving */
+        if (hi + 1 == lo) { /* hi = lo - 1 (mod 2**32): an empty interval (arith._EMPTY_INTERVAL), which only a
+                             * MAX_FREQUENCY-symbol model past its halving gives (its total outgrows length) */
             PyErr_Format(UsageError_cls,
                          "a symbol's interval is empty: its model's total (%lld) exceeds the coder's length (%lld)",
                          (long long)total, (long long)length);
@@ -983,7 +980,7 @@ static int encode_core(BitSink *w, const SegmentModel *models, Py_ssize_t count,
                 if (sink_room(w, ZERO_RUN_LIMIT) < 0) return -1;
                 uint32_t opposite = ((1u << w->pending) - 1) & (first - 1); /* 1s after a 0, 0s after a 1 */
                 uint32_t bits = (first << (count - 1)) | (opposite << (k1 - 1)) | others;
-                put_few_bits(w, bits, (int)count);
+                or_bits(w, bits, (int)count);
                 w->zerorun = bits ? __builtin_ctz(bits) : w->zerorun + (int)count;
                 w->pending = 0;
             } else {
@@ -2867,10 +2864,7 @@ static int put_copied_bits(BitSink *w, const unsigned char *src, Py_ssize_t nbyt
         if (byte + 8 <= nbytes) word = load_be64(src + byte);
         else
             for (int i = 0; i < 8; i++) word = (word << 8) | (byte + i < nbytes ? src[byte + i] : 0);
-        uint64_t bits = (word << (from & 7)) >> (64 - take); /* take <= 56: the shift stays below 64 */
-        unsigned char *at = w->buf + (w->nbits >> 3);
-        store_be64(at, load_be64(at) | (bits << (64 - (w->nbits & 7) - take)));
-        w->nbits += take;
+        or_bits(w, (word << (from & 7)) >> (64 - take), take); /* take <= 56: the shift stays below 64 */
         from += take;
     }
     return 0;
